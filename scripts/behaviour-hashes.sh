@@ -1,0 +1,32 @@
+#!/usr/bin/env bash
+# Behaviour fingerprint of rotorsim: sha256 of the seed000 trace, of the generated
+# comparison (docs/results.md as `compare` writes it; it holds no wall times) and of
+# the TRMS identification summary. A refactoring must leave all three unchanged.
+#
+#   scripts/behaviour-hashes.sh           check against tests/golden/behaviour.sha256
+#   scripts/behaviour-hashes.sh --record  rewrite that file (a deliberate change of
+#                                         behaviour; say why in the commit message)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bin=target/release/rotorsim
+[ -x "$bin" ] || cargo build --release --bin rotorsim
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+
+"$bin" simulate --out "$tmp/sim" >/dev/null
+"$bin" compare --results "$tmp/results.md" --out "$tmp/compare" >/dev/null
+"$bin" identify --json --out "$tmp/identify" >"$tmp/identify.json"
+
+( cd "$tmp" && sha256sum sim/trace.csv results.md identify.json ) >"$tmp/now.sha256"
+golden=tests/golden/behaviour.sha256
+if [ "${1:-}" = "--record" ]; then
+  cp "$tmp/now.sha256" "$golden"
+  cat "$golden"
+  exit 0
+fi
+if ! diff -u "$golden" "$tmp/now.sha256"; then
+  echo "behaviour changed: the hashes above differ from $golden" >&2
+  echo "(if the change is deliberate, run $0 --record and say why in the commit)" >&2
+  exit 1
+fi
+echo "behaviour hashes match $golden"
