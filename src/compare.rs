@@ -11,7 +11,6 @@ use std::time::Instant;
 use anyhow::{bail, Context, Result};
 use rayon::prelude::*;
 use rotorsim_model::compare::{self, Focus, Row};
-use rotorsim_model::params::ParamTable;
 
 use crate::report::{line_chart, page, Series};
 
@@ -489,76 +488,21 @@ lost in extraction), so a verdict is about this reproduction, not about the pape
     d
 }
 
-/// Gain table (name, default value, unit, description) of a registry entry.
+/// Gain table (name, default value, unit, description) of a registry entry,
+/// from the entry's own variable table.
 fn gain_table(name: &str) -> Option<Vec<(String, String, String, String)>> {
-    use rotorsim_model::controller::*;
-    let c = ControllerConfig::default();
-    let (vars, get): (
-        &[rotorsim_model::VarSpec],
-        Box<dyn Fn(usize) -> Option<f64>>,
-    ) = match name {
-        "dual-nn-smc" => (
-            dual_nn_smc::DualNnSmcGains::VARS,
-            Box::new(move |i| c.dual_nn_smc.get(i)),
-        ),
-        "pd" => (
-            pd::PdGains::VARS,
-            Box::new({
-                let c = c.clone();
-                move |i| c.pd.get(i)
-            }),
-        ),
-        "elm-smc" => (
-            elm_smc::ElmSmcGains::VARS,
-            Box::new({
-                let c = c.clone();
-                move |i| c.elm_smc.get(i)
-            }),
-        ),
-        "smc" => (
-            smc::SmcGains::VARS,
-            Box::new({
-                let c = c.clone();
-                move |i| c.smc.get(i)
-            }),
-        ),
-        "bp-nn-smc" => (
-            bp_nn_smc::BpNnSmcGains::VARS,
-            Box::new({
-                let c = c.clone();
-                move |i| c.bp_nn_smc.get(i)
-            }),
-        ),
-        "fuzzy-dsc" => (
-            fuzzy_dsc::FuzzyDscGains::VARS,
-            Box::new({
-                let c = c.clone();
-                move |i| c.fuzzy_dsc.get(i)
-            }),
-        ),
-        "lqr" => (
-            lqr::LqrGains::VARS,
-            Box::new({
-                let c = c.clone();
-                move |i| c.lqr.get(i)
-            }),
-        ),
-        "backstepping-smc" => (
-            backstepping_smc::BacksteppingSmcGains::VARS,
-            Box::new({
-                let c = c.clone();
-                move |i| c.backstepping_smc.get(i)
-            }),
-        ),
-        _ => return None,
-    };
+    let entry = rotorsim_model::controller::lookup(name)?;
     Some(
-        vars.iter()
+        entry
+            .gain_vars
+            .iter()
             .enumerate()
             .map(|(i, v)| {
                 (
                     v.name.to_string(),
-                    get(i).map(|x| format!("{x}")).unwrap_or_default(),
+                    (entry.default_gain)(i)
+                        .map(|x| format!("{x}"))
+                        .unwrap_or_default(),
                     v.unit.to_string(),
                     v.description.replace('|', "/"),
                 )

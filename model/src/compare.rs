@@ -1,27 +1,21 @@
-//! Controller comparison (issue 5): run a matrix of scenarios × controllers and
+//! Controller comparison: run a matrix of scenarios × controllers and
 //! turn each run into a table row, and judge each seed's claim from the rows.
 //! Pure: no I/O, no clocks; the same inputs give bit-identical rows.
 
 use crate::metrics::{self, Metrics, Trace};
-use crate::scenario::{preset, Scenario};
+use crate::scenario::{preset, Claim, Scenario};
 
-/// Presets that belong to each seed's claim.
-pub const SEED000_SCENARIOS: &[&str] = &["seed000"];
-pub const SEED001_SCENARIOS: &[&str] = &[
-    "seed001-attitude-regulation",
-    "seed001-attitude-tracking",
-    "seed001-line",
-    "seed001-circle",
-];
-pub const SEED002_SCENARIOS: &[&str] = &["seed002-position", "seed002-attitude"];
+/// The presets judged under a claim (their `claim` tag), in list order.
+pub fn claim_scenarios(claim: Claim) -> Vec<&'static str> {
+    crate::scenario::presets::with_claim(claim).collect()
+}
 
-/// The default matrix: every seed preset plus the hover check.
+/// The default matrix: the checks, then every seed's presets.
 pub fn default_scenarios() -> Vec<&'static str> {
-    let mut v = vec!["hover"];
-    v.extend_from_slice(SEED000_SCENARIOS);
-    v.extend_from_slice(SEED001_SCENARIOS);
-    v.extend_from_slice(SEED002_SCENARIOS);
-    v
+    [Claim::Check, Claim::Seed000, Claim::Seed001, Claim::Seed002]
+        .into_iter()
+        .flat_map(claim_scenarios)
+        .collect()
 }
 
 /// Position error above this [m] (or attitude error above 1 rad) counts as divergence.
@@ -288,7 +282,7 @@ fn beats(
     }
 }
 
-/// The three claims of the issue, judged by the primary metric of each scenario.
+/// The three seed claims, judged by the primary metric of each scenario.
 pub fn verdicts(rows: &[Row]) -> Vec<Verdict> {
     let mut v = vec![
         beats(
@@ -297,7 +291,7 @@ pub fn verdicts(rows: &[Row]) -> Vec<Verdict> {
             "ELM-SMC beats PD, standard SMC and SMC with a BP network",
             "elm-smc",
             &["pd", "smc", "bp-nn-smc"],
-            SEED001_SCENARIOS,
+            &claim_scenarios(Claim::Seed001),
         ),
         beats(
             rows,
@@ -305,7 +299,7 @@ pub fn verdicts(rows: &[Row]) -> Vec<Verdict> {
             "Adaptive fuzzy quantized DSC beats LQR and backstepping-SMC",
             "fuzzy-dsc",
             &["lqr", "backstepping-smc"],
-            SEED002_SCENARIOS,
+            &claim_scenarios(Claim::Seed002),
         ),
     ];
     // seed 000: the dual-NN SMC flies the seed-000 scenario (disturbances, +50 %)
@@ -321,7 +315,7 @@ pub fn verdicts(rows: &[Row]) -> Vec<Verdict> {
         "Dual-NN SMC tracks robustly under the eq. 33 disturbances and +50 % parameters (here: better than every other controller)",
         "dual-nn-smc",
         &others,
-        SEED000_SCENARIOS,
+        &claim_scenarios(Claim::Seed000),
     );
     if let Some(r) = find(rows, "seed000", "dual-nn-smc") {
         s0.evidence.push(format!(

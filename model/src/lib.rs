@@ -14,7 +14,6 @@ pub mod disturbance;
 pub mod ident;
 pub mod integrator;
 pub mod metrics;
-pub mod paper_presets;
 pub mod quadrotor;
 pub mod quantizer;
 pub mod reference;

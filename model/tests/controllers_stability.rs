@@ -1,8 +1,9 @@
 //! Every issue-5 controller holds a hover and stays stable (no NaN, no
 //! divergence, no crash) on its own paper's scenarios; the test fails otherwise.
 
-use rotorsim_model::compare::{run_one, SEED001_SCENARIOS, SEED002_SCENARIOS};
+use rotorsim_model::compare::{claim_scenarios, run_one};
 use rotorsim_model::scenario::preset;
+use rotorsim_model::scenario::Claim;
 
 const NEW: [&str; 6] = [
     "elm-smc",
@@ -28,11 +29,11 @@ fn every_controller_holds_a_hover() {
     }
 }
 
-fn own_scenarios(controller: &str) -> &'static [&'static str] {
+fn own_scenarios(controller: &str) -> Vec<&'static str> {
     match controller {
-        "elm-smc" | "smc" | "bp-nn-smc" => SEED001_SCENARIOS,
-        "fuzzy-dsc" | "lqr" | "backstepping-smc" => SEED002_SCENARIOS,
-        _ => &[],
+        "elm-smc" | "smc" | "bp-nn-smc" => claim_scenarios(Claim::Seed001),
+        "fuzzy-dsc" | "lqr" | "backstepping-smc" => claim_scenarios(Claim::Seed002),
+        _ => Vec::new(),
     }
 }
 

@@ -2,9 +2,9 @@
 
 use nalgebra::DMatrix;
 use rotorsim_model::controller::lqr::{bryson, hover_linearisation, LqrGains};
-use rotorsim_model::controller::lyapunov::{companion2, lyapunov_residual, solve_lyapunov};
-use rotorsim_model::controller::observer::HighGainObserver;
-use rotorsim_model::controller::riccati::{care_residual, lqr_gain};
+use rotorsim_model::controller::parts::lyapunov::{companion2, lyapunov_residual, solve_lyapunov};
+use rotorsim_model::controller::parts::observer::HighGainObserver;
+use rotorsim_model::controller::parts::riccati::{care_residual, lqr_gain};
 use rotorsim_model::controller::{self, ControllerConfig, ControllerContext, Setpoint};
 use rotorsim_model::quadrotor::QuadParams;
 use rotorsim_model::quantizer::{HysteresisQuantizer, QuantizerConfig, WrenchQuantizer};

@@ -10,16 +10,20 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::position_loop::{sat, AttitudeShaper};
+use super::parts::position_loop::{sat, AttitudeShaper};
 use super::{
     wrap_angle, CommonSettings, ControlInput, Controller, ControllerConfig, ControllerContext,
 };
 use crate::params::VarSpec;
 use crate::quadrotor::QuadParams;
 use crate::virtual_control::attitude_from_virtual;
-use crate::{controller_common, param_table};
+use crate::param_table;
 
 pub const NAME: &str = "backstepping-smc";
+pub const SUMMARY: &str = "Backstepping sliding-mode control with nominal-model compensation";
+pub const SOURCE: &str = "seed 002 baseline (its ref. [36])";
+/// This controller's `[controller.<name>]` table.
+pub type Gains = BacksteppingSmcGains;
 
 param_table! {
     /// c1 = c2 put the linear error poles of s² + (c1+c2)s + c1c2 + 1 (shared rule).

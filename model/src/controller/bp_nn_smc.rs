@@ -10,16 +10,20 @@
 use serde::{Deserialize, Serialize};
 
 use super::elm_smc::{draw_hidden, network_input, HIDDEN};
-use super::position_loop::{sat, seed001_outer, AttitudeShaper};
-use super::rbf::RbfLayer;
+use super::parts::position_loop::{sat, seed001_outer, AttitudeShaper};
+use super::parts::rbf::RbfLayer;
 use super::{
     wrap_angle, CommonSettings, ControlInput, Controller, ControllerConfig, ControllerContext,
 };
 use crate::params::VarSpec;
 use crate::quadrotor::QuadParams;
-use crate::{controller_common, param_table};
+use crate::param_table;
 
 pub const NAME: &str = "bp-nn-smc";
+pub const SUMMARY: &str = "SMC with a back-propagation-trained RBF network (same size and initial parameters as the ELM)";
+pub const SOURCE: &str = "seed 001 baseline";
+/// This controller's `[controller.<name>]` table.
+pub type Gains = BpNnSmcGains;
 
 param_table! {
     /// Gains: the SMC's, plus the ELM's network settings and learning rate.

@@ -9,15 +9,19 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use super::position_loop::{select_thrust, AttitudeShaper};
+use super::parts::position_loop::{select_thrust, AttitudeShaper};
 use super::{
     wrap_angle, CommonSettings, ControlInput, Controller, ControllerConfig, ControllerContext,
 };
 use crate::params::VarSpec;
 use crate::virtual_control::attitude_from_virtual;
-use crate::{controller_common, param_table};
+use crate::param_table;
 
 pub const NAME: &str = "dual-nn-smc";
+pub const SUMMARY: &str = "Dual-neural-network adaptive sliding-mode control";
+pub const SOURCE: &str = "seed 000 (Boudjedir et al. 2012), SPEC §3";
+/// This controller's `[controller.<name>]` table.
+pub type Gains = DualNnSmcGains;
 
 param_table! {
     /// Table 2 of seed 000 (SPEC §3). Per-axis gains are named after the axis.

@@ -13,17 +13,21 @@
 use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
 
-use super::lyapunov::{companion2, solve_lyapunov};
-use super::position_loop::{sat, seed001_outer, AttitudeShaper};
-use super::rbf::RbfLayer;
+use super::parts::lyapunov::{companion2, solve_lyapunov};
+use super::parts::position_loop::{sat, seed001_outer, AttitudeShaper};
+use super::parts::rbf::RbfLayer;
 use super::{
     wrap_angle, CommonSettings, ControlInput, Controller, ControllerConfig, ControllerContext,
 };
 use crate::params::VarSpec;
 use crate::quadrotor::QuadParams;
-use crate::{controller_common, param_table};
+use crate::param_table;
 
 pub const NAME: &str = "elm-smc";
+pub const SUMMARY: &str = "ELM-assisted SMC: PD position, backstepping altitude, RBF-ELM attitude with Lyapunov-adapted output weights";
+pub const SOURCE: &str = "seed 001, SPEC §4";
+/// This controller's `[controller.<name>]` table.
+pub type Gains = ElmSmcGains;
 
 param_table! {
     /// Seed 001's numeric gains were lost in extraction; these follow one design

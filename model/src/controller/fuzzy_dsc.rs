@@ -17,16 +17,20 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::observer::HighGainObserver;
-use super::position_loop::AttitudeShaper;
+use super::parts::observer::HighGainObserver;
+use super::parts::position_loop::AttitudeShaper;
 use super::{
     wrap_angle, CommonSettings, ControlInput, Controller, ControllerConfig, ControllerContext,
 };
 use crate::params::VarSpec;
 use crate::quadrotor::QuadParams;
-use crate::{controller_common, param_table};
+use crate::param_table;
 
 pub const NAME: &str = "fuzzy-dsc";
+pub const SUMMARY: &str = "Adaptive fuzzy dynamic surface control with a high-gain velocity observer";
+pub const SOURCE: &str = "seed 002, SPEC §5";
+/// This controller's `[controller.<name>]` table.
+pub type Gains = FuzzyDscGains;
 
 param_table! {
     /// k1 = k2 give the linearised error poles: s² + (k1+k2)s + k1k2 + 1.

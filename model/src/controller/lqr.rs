@@ -14,16 +14,20 @@
 use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 
-use super::position_loop::AttitudeShaper;
-use super::riccati::lqr_gain;
+use super::parts::position_loop::AttitudeShaper;
+use super::parts::riccati::lqr_gain;
 use super::{
     wrap_angle, CommonSettings, ControlInput, Controller, ControllerConfig, ControllerContext,
 };
 use crate::params::VarSpec;
 use crate::quadrotor::QuadParams;
-use crate::{controller_common, param_table};
+use crate::param_table;
 
 pub const NAME: &str = "lqr";
+pub const SUMMARY: &str = "LQR on the hover linearisation (CARE solved at build time)";
+pub const SOURCE: &str = "seed 002 baseline";
+/// This controller's `[controller.<name>]` table.
+pub type Gains = LqrGains;
 
 param_table! {
     /// Bryson's rule: Q_ii = 1/max_i², R_jj = 1/max_j², one design pass. Nominal

@@ -3,16 +3,20 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::position_loop::{select_thrust, AttitudeShaper};
+use super::parts::position_loop::{select_thrust, AttitudeShaper};
 use super::{
     wrap_angle, CommonSettings, ControlInput, Controller, ControllerConfig, ControllerContext,
 };
 use crate::params::VarSpec;
 use crate::quadrotor::QuadParams;
 use crate::virtual_control::attitude_from_virtual;
-use crate::{controller_common, param_table};
+use crate::param_table;
 
 pub const NAME: &str = "pd";
+pub const SUMMARY: &str = "Cascaded PD with model-based feed-forward (sanity baseline)";
+pub const SOURCE: &str = "rotorsim baseline; PD of seed 001";
+/// This controller's `[controller.<name>]` table.
+pub type Gains = PdGains;
 
 param_table! {
     /// Cascaded PD gains (poles at about 2 rad/s for position, 20 rad/s for attitude).

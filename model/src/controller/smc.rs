@@ -8,15 +8,19 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::position_loop::{sat, seed001_outer, AttitudeShaper};
+use super::parts::position_loop::{sat, seed001_outer, AttitudeShaper};
 use super::{
     wrap_angle, CommonSettings, ControlInput, Controller, ControllerConfig, ControllerContext,
 };
 use crate::params::VarSpec;
 use crate::quadrotor::QuadParams;
-use crate::{controller_common, param_table};
+use crate::param_table;
 
 pub const NAME: &str = "smc";
+pub const SUMMARY: &str = "Standard sliding-mode attitude control with a boundary layer (seed-001 outer loop)";
+pub const SOURCE: &str = "seed 001 baseline";
+/// This controller's `[controller.<name>]` table.
+pub type Gains = SmcGains;
 
 param_table! {
     /// Standard SMC gains (seed 001's values lost; same design rule as ELM-SMC).

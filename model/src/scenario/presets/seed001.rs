@@ -1,23 +1,20 @@
-//! Scenario presets of seeds 001 and 002 (listed in [`crate::scenario::PRESETS`]).
+//! Presets of seed 001 (ELM-SMC, §5.1).
 //!
 //! Both seeds lost their numbers in extraction (initial/target attitudes, the
 //! sinusoid, the line, the uncertainty of seed 001 eq. 22; the trajectories,
 //! disturbances and quantizer density of seed 002). Every value below is our
 //! choice, made once here and named; change it here only.
 
+use super::{airborne, base};
 use crate::disturbance::Disturbance;
-use crate::quadrotor::QuadParams;
-use crate::quantizer::QuantizerConfig;
 use crate::reference::Reference;
-use crate::scenario::{preset, Events, ParamChange, Scenario, SimSettings};
+use crate::scenario::{Events, ParamChange, Scenario, SimSettings};
 
 pub const SEED001_REGULATION: &str = "Seed 001 §5.1 case 1: attitude regulation from (0.3, -0.3, 0) rad to (0, 0, 0.2) rad at 1 m, with the seed-001 model uncertainty";
 pub const SEED001_TRACKING: &str = "Seed 001 §5.1 case 2: roll and pitch track 0.2 sin(t) rad, yaw fixed, at 1 m, with the seed-001 model uncertainty";
 pub const SEED001_LINE: &str = "Seed 001 §5.1: straight line from (0, 0, 1) m at (0.5, 0.3, 0.1) m/s, with the seed-001 model uncertainty";
 pub const SEED001_CIRCLE: &str =
     "Seed 001 §5.1: 1 m / 0.5 rad/s circle at 1 m, with the seed-001 model uncertainty";
-pub const SEED002_POSITION: &str = "Seed 002 §V: 0.5 m / 0.5 rad/s circle at 1 m, Qball-X4 thrust lag (15 rad/s), hysteresis quantizer on, seed-002 uncertainty";
-pub const SEED002_ATTITUDE: &str = "Seed 002 §V: attitude tracking (0.1 sin t, 0.1 cos t, 0.2 sin 0.5t) rad at 1 m, Qball-X4 thrust lag, quantizer on, seed-002 uncertainty";
 
 /// Seed 001 eq. 22 model uncertainty, our reading: from t = 0 the plant's mass is
 /// +20 %, inertias +30 % and drag ×2 relative to the controller's nominal model,
@@ -38,22 +35,6 @@ fn seed001_uncertainty(mut s: Scenario) -> Scenario {
         phase: [0.0; 6],
     };
     s.controller.name = "elm-smc".into();
-    s
-}
-
-fn airborne(duration: f64, metrics_start: f64) -> SimSettings {
-    SimSettings {
-        duration,
-        metrics_start,
-        initial_position: [0.0, 0.0, 1.0],
-        ..SimSettings::default()
-    }
-}
-
-fn base(name: &str, description: &str) -> Scenario {
-    let mut s = preset("hover").expect("hover preset");
-    s.name = name.into();
-    s.description = description.into();
     s
 }
 
@@ -112,72 +93,4 @@ pub fn seed001_circle() -> Scenario {
     };
     s.sim = airborne(30.0, 5.0);
     seed001_uncertainty(s)
-}
-
-/// Qball-X4 thrust of seed 002 §V: F = K u ω_a/(s + ω_a), K = 120 N, ω_a = 15 rad/s.
-/// On our plant the lag is `thrust_lag_omega` = 15 rad/s, and K (the thrust at
-/// full command u = 1) maps to the rotor-speed limit through kp:
-/// ω_max = sqrt(K/kp) = sqrt(120/2.98e-5) ≈ 2007 rad/s. That limit is ~25× the
-/// hover thrust per rotor for the seed-000 airframe, so saturation is rare here;
-/// the lag is what seed 002's conditions add.
-pub const QBALL_K: f64 = 120.0;
-pub const QBALL_OMEGA_A: f64 = 15.0;
-
-pub fn qball_plant() -> QuadParams {
-    let mut p = QuadParams::default();
-    p.thrust_lag_omega = QBALL_OMEGA_A;
-    p.omega_max = (QBALL_K / p.kp).sqrt();
-    p
-}
-
-/// Seed 002's uncertainty (a1..a11 unknown to the controller), our choice: mass
-/// +10 %, inertias +20 %, drag ×2 from t = 0; d = 0.2 sin(0.5 t) m/s² and
-/// 0.2 sin(t) rad/s². Quantizer: [`QuantizerConfig::default`] (ρ = 0.95).
-fn seed002_conditions(mut s: Scenario) -> Scenario {
-    s.plant = qball_plant();
-    s.events = Events {
-        param_change: vec![ParamChange {
-            t: 0.0,
-            mass: 1.1,
-            inertia: 1.2,
-            drag: 2.0,
-        }],
-    };
-    s.disturbance = Disturbance::Sinusoid {
-        offset: [0.0; 6],
-        amplitude: [0.2; 6],
-        frequency: [0.5, 0.5, 0.5, 1.0, 1.0, 1.0],
-        phase: [0.0; 6],
-    };
-    s.sim.quantizer = Some(QuantizerConfig::default());
-    s.controller.name = "fuzzy-dsc".into();
-    s
-}
-
-pub fn seed002_position() -> Scenario {
-    let mut s = base("seed002-position", SEED002_POSITION);
-    s.reference = Reference::Circle {
-        center: [0.0, 0.0, 1.0],
-        radius: 0.5,
-        omega: 0.5,
-        ramp_time: 3.0,
-        circle_start: 0.0,
-        start_altitude: 1.0,
-        yaw: 0.0,
-    };
-    s.sim = airborne(30.0, 5.0);
-    seed002_conditions(s)
-}
-
-pub fn seed002_attitude() -> Scenario {
-    let mut s = base("seed002-attitude", SEED002_ATTITUDE);
-    s.reference = Reference::Attitude {
-        position: [0.0, 0.0, 1.0],
-        offset: [0.0; 3],
-        amplitude: [0.1, 0.1, 0.2],
-        omega: [1.0, 1.0, 0.5],
-        phase: [0.0, std::f64::consts::FRAC_PI_2, 0.0],
-    };
-    s.sim = airborne(20.0, 2.0);
-    seed002_conditions(s)
 }

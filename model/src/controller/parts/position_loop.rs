@@ -3,7 +3,7 @@
 //! and the attitude-target selection (position-loop references through the
 //! command filter, or the set-point's attitude override).
 
-use super::Setpoint;
+use crate::controller::Setpoint;
 use serde::{Deserialize, Serialize};
 
 use crate::quadrotor::QuadParams;

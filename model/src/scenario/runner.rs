@@ -1,0 +1,120 @@
+//! The scenario runner: feeds the one stepper from the scenario's reference,
+//! disturbances and parameter-change events.
+
+use crate::controller::{self, ControllerContext, Setpoint};
+use crate::disturbance::Disturbance;
+use crate::integrator::substeps;
+use crate::quadrotor::QuadParams;
+use crate::reference::Reference;
+use crate::stepper::{ClosedLoop, QuadPlant, StepStatus};
+
+use super::{ConfigError, ParamChange, Scenario};
+
+impl Scenario {
+    /// Build the runner (plant, controller from the registry, stepper).
+    pub fn build(&self) -> Result<ScenarioSim, ConfigError> {
+        self.validate()?;
+        let ctx = ControllerContext {
+            nominal: self.plant.clone(),
+            control_dt: self.sim.control_dt,
+            seed: self.sim.seed,
+        };
+        let ctrl = controller::build(&self.controller, &ctx)?;
+        let plant = QuadPlant::new(self.plant.clone(), &self.sim.initial_state());
+        let n = substeps(self.sim.control_dt, self.sim.integration_dt);
+        let mut events = self.events.param_change.clone();
+        events.sort_by(|a, b| a.t.total_cmp(&b.t));
+        Ok(ScenarioSim {
+            closed_loop: ClosedLoop::new(plant, self.plant.clone(), ctrl, self.sim.control_dt, n)
+                .with_quantizer(self.sim.quantizer.as_ref()),
+            base_params: self.plant.clone(),
+            reference: self.reference.clone(),
+            disturbance: self.disturbance.clone(),
+            events,
+            next_event: 0,
+            total_steps: self.sim.total_steps(),
+        })
+    }
+}
+
+/// Runs a scenario through the one stepper.
+#[derive(Clone)]
+pub struct ScenarioSim {
+    pub closed_loop: ClosedLoop,
+    base_params: QuadParams,
+    pub reference: Reference,
+    pub disturbance: Disturbance,
+    events: Vec<ParamChange>,
+    next_event: usize,
+    pub total_steps: u64,
+}
+
+impl ScenarioSim {
+    pub fn done(&self) -> bool {
+        self.closed_loop.steps >= self.total_steps
+    }
+
+    /// The set-point the reference gives at time t.
+    pub fn setpoint_at(&self, t: f64) -> Setpoint {
+        self.reference.sample(t)
+    }
+
+    /// One control period. Events due at or before the step's start apply first;
+    /// reference and disturbance are sampled at the start and held (ZOH).
+    pub fn step(&mut self) -> StepStatus {
+        let t = self.closed_loop.time();
+        while let Some(ev) = self.events.get(self.next_event) {
+            if ev.t > t + 1e-12 {
+                break;
+            }
+            self.closed_loop.plant.params = self.base_params.scaled(ev.mass, ev.inertia, ev.drag);
+            self.next_event += 1;
+        }
+        let sp = self.reference.sample(t);
+        let d = self.disturbance.at(t);
+        self.closed_loop.step(&sp, &d)
+    }
+}
+
+/// A finished run: the logged trace, the final status and how far it got.
+#[derive(Clone, Debug)]
+pub struct RunResult {
+    pub trace: crate::metrics::Trace,
+    pub status: StepStatus,
+    /// Time at which the run stopped (duration, or the crash time).
+    pub t_end: f64,
+    pub steps: u64,
+    pub saturated_steps: u64,
+}
+
+impl ScenarioSim {
+    /// Run to the end (or the first non-Ok status), logging every `log_every`-th
+    /// step. `progress` is called every 1000 steps with the step count.
+    pub fn run(&mut self, log_every: u32, mut progress: impl FnMut(u64)) -> RunResult {
+        let mut trace = crate::metrics::Trace::new(self.closed_loop.columns());
+        let mut row = Vec::with_capacity(trace.ncols());
+        let every = log_every.max(1) as u64;
+        let mut status = StepStatus::Ok;
+        while !self.done() {
+            let k = self.closed_loop.steps;
+            status = self.step();
+            if k % every == 0 || !status.is_ok() {
+                self.closed_loop.record(&mut row);
+                trace.push(&row);
+            }
+            if k % 1000 == 0 {
+                progress(k);
+            }
+            if !status.is_ok() {
+                break;
+            }
+        }
+        RunResult {
+            trace,
+            status,
+            t_end: self.closed_loop.time(),
+            steps: self.closed_loop.steps,
+            saturated_steps: self.closed_loop.saturated_steps,
+        }
+    }
+}
