@@ -13,27 +13,6 @@ use std::path::PathBuf;
 
 use rotorsim_model::cosim::{Causality, Kind, ModelInfo, Variability, MODELS};
 
-const LOG_CATEGORIES: &[(&str, &str)] = &[
-    (
-        "logEvents",
-        "Instantiation, initialisation, termination and reset",
-    ),
-    ("logStatusWarning", "Calls that return fmiWarning"),
-    (
-        "logStatusDiscard",
-        "Calls that return fmiDiscard (model terminated)",
-    ),
-    (
-        "logStatusError",
-        "Calls that return fmiError (always logged)",
-    ),
-    (
-        "logStatusFatal",
-        "Calls that return fmiFatal (always logged)",
-    ),
-    ("logAll", "Every category"),
-];
-
 fn esc(s: &str) -> String {
     s.replace('&', "&amp;")
         .replace('<', "&lt;")
@@ -131,7 +110,7 @@ fn type_definitions(info: &ModelInfo) -> String {
 
 fn log_categories() -> String {
     let mut s = String::from("  <LogCategories>\n");
-    for (n, d) in LOG_CATEGORIES {
+    for (n, d) in rotorsim_model::cosim::LOG_CATEGORIES {
         let _ = writeln!(s, "    <Category name=\"{n}\" description=\"{}\"/>", esc(d));
     }
     s.push_str("  </LogCategories>\n");

@@ -9,7 +9,6 @@ pub mod params;
 pub mod compare;
 pub mod controller;
 pub mod cosim;
-pub mod cosim_trms;
 pub mod disturbance;
 pub mod ident;
 pub mod integrator;

@@ -119,6 +119,8 @@ pub trait ParamTable {
 ///     /// Doc.
 ///     pub struct Gains {
 ///         kp: "1" = 4.0, [0.0, 1e6], tunable, "Proportional gain";
+///         // the variable (FMU, bridge) may carry the paper's symbol instead of the field name
+///         i1 as "I1": "kg.m2" = 6.8e-2, [1e-6, 1e3], tunable, "Pitch inertia";
 ///     }
 /// }
 /// ```
@@ -127,7 +129,7 @@ macro_rules! param_table {
     (
         $(#[$meta:meta])*
         pub struct $name:ident {
-            $( $field:ident : $unit:literal = $default:expr, [$min:expr, $max:expr], $tun:ident, $desc:literal; )*
+            $( $field:ident $(as $vname:literal)? : $unit:literal = $default:expr, [$min:expr, $max:expr], $tun:ident, $desc:literal; )*
         }
     ) => {
         $(#[$meta])*
@@ -146,7 +148,7 @@ macro_rules! param_table {
         impl $crate::params::ParamTable for $name {
             const VARS: &'static [$crate::params::VarSpec] = &[
                 $( $crate::params::VarSpec {
-                    name: stringify!($field),
+                    name: $crate::param_table!(@name $field $($vname)?),
                     unit: $unit,
                     start: $default,
                     min: $min,
@@ -167,6 +169,8 @@ macro_rules! param_table {
             }
         }
     };
+    (@name $field:ident $vname:literal) => { $vname };
+    (@name $field:ident) => { stringify!($field) };
     (@tunable tunable) => { true };
     (@tunable fixed) => { false };
 }

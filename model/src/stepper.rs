@@ -248,11 +248,18 @@ impl ClosedLoop {
     }
 }
 
+const X_REF: VarSpec = VarSpec::signal("x_ref", "m", "Position reference x");
+const Y_REF: VarSpec = VarSpec::signal("y_ref", "m", "Position reference y");
+const Z_REF: VarSpec = VarSpec::signal("z_ref", "m", "Position reference z (up)");
+const X_REF_DOT: VarSpec = VarSpec::signal("x_ref_dot", "m/s", "Velocity reference x");
+const Y_REF_DOT: VarSpec = VarSpec::signal("y_ref_dot", "m/s", "Velocity reference y");
+const Z_REF_DOT: VarSpec = VarSpec::signal("z_ref_dot", "m/s", "Velocity reference z");
+
 /// Reference columns of the log.
 pub const REFERENCE_VARS: &[VarSpec] = &[
-    VarSpec::signal("x_ref", "m", "Position reference x"),
-    VarSpec::signal("y_ref", "m", "Position reference y"),
-    VarSpec::signal("z_ref", "m", "Position reference z"),
+    X_REF,
+    Y_REF,
+    Z_REF,
     VarSpec::signal(
         "phi_ref",
         "rad",
@@ -264,9 +271,27 @@ pub const REFERENCE_VARS: &[VarSpec] = &[
         "Pitch reference (from the position loop, eq. 4)",
     ),
     VarSpec::signal("psi_ref", "rad", "Yaw reference"),
-    VarSpec::signal("x_ref_dot", "m/s", "Velocity reference x"),
-    VarSpec::signal("y_ref_dot", "m/s", "Velocity reference y"),
-    VarSpec::signal("z_ref_dot", "m/s", "Velocity reference z"),
+    X_REF_DOT,
+    Y_REF_DOT,
+    Z_REF_DOT,
+];
+
+/// The set-point as signals (a [`Setpoint`] without the attitude override):
+/// position and yaw, then their first and second derivatives. The co-simulation
+/// models take these as inputs.
+pub const SETPOINT_VARS: [VarSpec; 12] = [
+    X_REF,
+    Y_REF,
+    Z_REF,
+    VarSpec::signal("yaw_ref", "rad", "Yaw reference"),
+    X_REF_DOT,
+    Y_REF_DOT,
+    Z_REF_DOT,
+    VarSpec::signal("yaw_ref_dot", "rad/s", "Yaw-rate reference"),
+    VarSpec::signal("x_ref_ddot", "m/s2", "Acceleration reference x"),
+    VarSpec::signal("y_ref_ddot", "m/s2", "Acceleration reference y"),
+    VarSpec::signal("z_ref_ddot", "m/s2", "Acceleration reference z"),
+    VarSpec::signal("yaw_ref_ddot", "rad/s2", "Yaw-acceleration reference"),
 ];
 
 /// Control columns of the log.

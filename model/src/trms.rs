@@ -60,52 +60,33 @@ pub fn smooth_sign(v: f64, v_eps: f64) -> f64 {
     }
 }
 
-/// TRMS parameters, SPEC §6 (manual values are the default).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct TrmsParams {
-    /// Moment of inertia of the vertical (pitch) motion [kg m²].
-    pub i1: f64,
-    /// Moment of inertia of the horizontal (yaw) motion [kg m²].
-    pub i2: f64,
-    /// Main propeller torque M1 = a1 τ1² + b1 τ1.
-    pub a1: f64,
-    pub b1: f64,
-    /// Tail propeller torque M2 = a2 τ2² + b2 τ2.
-    pub a2: f64,
-    pub b2: f64,
-    /// Gravity momentum Mg [N m].
-    pub mg: f64,
-    /// Pitch viscous and Coulomb friction B1ψ, B2ψ.
-    pub b1_psi: f64,
-    pub b2_psi: f64,
-    /// Yaw viscous and Coulomb friction B1φ, B2φ.
-    pub b1_phi: f64,
-    pub b2_phi: f64,
-    /// Gyroscopic constant Kgy.
-    pub kgy: f64,
-    /// Main motor τ1 = k1/(T11 s + T10) u1.
-    pub k1: f64,
-    pub t11: f64,
-    pub t10: f64,
-    /// Tail motor τ2 = k2/(T21 s + T20) u2.
-    pub k2: f64,
-    pub t21: f64,
-    pub t20: f64,
-    /// Cross-reaction momentum M_R = kc (T0 s + 1)/(Tp s + 1) τ1.
-    pub tp: f64,
-    pub t0: f64,
-    pub kc: f64,
-    /// Control voltage limit: u1, u2 ∈ [−u_max, u_max] (seed 003 §2.2: ±2.5 V).
-    pub u_max: f64,
-    /// Velocity scale of the smoothed sign in the Coulomb friction [rad/s]
-    /// (see [`smooth_sign`]).
-    pub friction_v_eps: f64,
-}
-
-impl Default for TrmsParams {
-    fn default() -> Self {
-        Self::manual()
+crate::param_table! {
+    /// TRMS parameters, SPEC §6; the defaults are the Feedback Instruments manual
+    /// values. The variables (FMU) carry the manual's symbols.
+    pub struct TrmsParams {
+        i1 as "I1": "kg.m2" = 6.8e-2, [1e-6, 1e3], tunable, "Moment of inertia of the vertical (pitch) motion";
+        i2 as "I2": "kg.m2" = 2e-2, [1e-6, 1e3], tunable, "Moment of inertia of the horizontal (yaw) motion";
+        a1: "N.m" = 0.0135, [-1e3, 1e3], tunable, "Main propeller torque M1 = a1 tau1^2 + b1 tau1: quadratic coefficient";
+        b1: "N.m" = 0.0924, [-1e3, 1e3], tunable, "Main propeller torque M1 = a1 tau1^2 + b1 tau1: linear coefficient";
+        a2: "N.m" = 0.02, [-1e3, 1e3], tunable, "Tail propeller torque M2 = a2 tau2^2 + b2 tau2: quadratic coefficient";
+        b2: "N.m" = 0.09, [-1e3, 1e3], tunable, "Tail propeller torque M2 = a2 tau2^2 + b2 tau2: linear coefficient (published table: 0.9)";
+        mg as "Mg": "N.m" = 0.32, [0.0, 1e3], tunable, "Gravity momentum of the beam (pitch restoring torque Mg sin psi)";
+        b1_psi as "B1_psi": "N.m.s/rad" = 6e-3, [0.0, 1e3], tunable, "Pitch viscous friction coefficient";
+        b2_psi as "B2_psi": "N.m" = 1e-3, [0.0, 1e3], tunable, "Pitch Coulomb friction torque (sign smoothed, see friction_v_eps)";
+        b1_phi as "B1_phi": "N.m.s/rad" = 1e-1, [0.0, 1e3], tunable, "Yaw viscous friction coefficient";
+        b2_phi as "B2_phi": "N.m" = 1e-2, [0.0, 1e3], tunable, "Yaw Coulomb friction torque (sign smoothed, see friction_v_eps)";
+        kgy as "Kgy": "s/rad" = 0.05, [-1e3, 1e3], tunable, "Gyroscopic constant (pitch torque -Kgy M1 yaw_rate cos psi)";
+        k1: "1" = 1.1, [-1e3, 1e3], tunable, "Main motor gain: tau1 = k1/(T11 s + T10) u1";
+        t11 as "T11": "s" = 1.1, [1e-6, 1e3], tunable, "Main motor time constant T11";
+        t10 as "T10": "1" = 1.0, [1e-6, 1e3], tunable, "Main motor denominator constant T10";
+        k2: "1" = 0.8, [-1e3, 1e3], tunable, "Tail motor gain: tau2 = k2/(T21 s + T20) u2";
+        t21 as "T21": "s" = 1.0, [1e-6, 1e3], tunable, "Tail motor time constant T21";
+        t20 as "T20": "1" = 1.0, [1e-6, 1e3], tunable, "Tail motor denominator constant T20";
+        tp as "Tp": "s" = 2.0, [1e-6, 1e3], tunable, "Cross-reaction momentum M_R = kc (T0 s + 1)/(Tp s + 1) tau1: lag time constant";
+        t0 as "T0": "s" = 3.5, [0.0, 1e3], tunable, "Cross-reaction momentum: lead time constant T0";
+        kc: "N.m" = -0.2, [-1e3, 1e3], tunable, "Cross-reaction momentum gain kc (published table: 2)";
+        u_max: "1" = 2.5, [0.0, 1e3], tunable, "Control voltage limit [V]: u1, u2 are clamped to [-u_max, u_max] (seed 003: 2.5 V)";
+        friction_v_eps: "rad/s" = 0.01, [0.0, 1e3], tunable, "Velocity scale of the smoothed sign tanh(v/v_eps) in the Coulomb friction (0 = discontinuous sign)";
     }
 }
 
@@ -121,33 +102,9 @@ pub enum TrmsPreset {
 }
 
 impl TrmsParams {
-    /// Manual parameter values, SPEC §6.
+    /// Manual parameter values, SPEC §6 (the table's defaults).
     pub fn manual() -> Self {
-        Self {
-            i1: 6.8e-2,
-            i2: 2e-2,
-            a1: 0.0135,
-            b1: 0.0924,
-            a2: 0.02,
-            b2: 0.09,
-            mg: 0.32,
-            b1_psi: 6e-3,
-            b2_psi: 1e-3,
-            b1_phi: 1e-1,
-            b2_phi: 1e-2,
-            kgy: 0.05,
-            k1: 1.1,
-            t11: 1.1,
-            t10: 1.0,
-            k2: 0.8,
-            t21: 1.0,
-            t20: 1.0,
-            tp: 2.0,
-            t0: 3.5,
-            kc: -0.2,
-            u_max: 2.5,
-            friction_v_eps: 0.01,
-        }
+        Self::default()
     }
 
     /// Alternative published table (SPEC §6): same as the manual except b2 and kc.

@@ -1,4 +1,4 @@
-//! The `Trms` co-simulation model (issue 6 item 7): the Twin Rotor MIMO System plant of
+//! The `Trms` co-simulation model: the Twin Rotor MIMO System plant of
 //! SPEC §6 ([`crate::trms`]) behind the [`CosimModel`] interface, so that the generic
 //! FMI 2.0 / 3.0 glue turns it into an FMU like the quadrotor models (registered in
 //! [`crate::cosim::MODELS`]).
@@ -21,99 +21,18 @@ use std::sync::Arc;
 
 use serde::{Deserialize, Serialize};
 
-use crate::cosim::{Causality, CosimModel, CosimVar, Kind, ModelInfo, StepResult, Variability};
+use super::builder::Builder;
+use super::{Causality, CosimModel, Kind, ModelInfo, StepResult};
+use crate::params::{ParamTable, VarSpec};
 use crate::trms::{idx, TrmsParams, TrmsPlant, TRMS_NX};
 
-const INF: f64 = f64::INFINITY;
-
-/// (name, unit, min, max, description) of each [`TrmsParams`] field, in
-/// [`trms_params_get`] order.
-const PARAMS: [(&str, &str, f64, f64, &str); 23] = [
-    ("I1", "kg.m2", 1e-6, 1e3, "Moment of inertia of the vertical (pitch) motion"),
-    ("I2", "kg.m2", 1e-6, 1e3, "Moment of inertia of the horizontal (yaw) motion"),
-    ("a1", "N.m", -1e3, 1e3, "Main propeller torque M1 = a1 tau1^2 + b1 tau1: quadratic coefficient"),
-    ("b1", "N.m", -1e3, 1e3, "Main propeller torque M1 = a1 tau1^2 + b1 tau1: linear coefficient"),
-    ("a2", "N.m", -1e3, 1e3, "Tail propeller torque M2 = a2 tau2^2 + b2 tau2: quadratic coefficient"),
-    ("b2", "N.m", -1e3, 1e3, "Tail propeller torque M2 = a2 tau2^2 + b2 tau2: linear coefficient (published table: 0.9)"),
-    ("Mg", "N.m", 0.0, 1e3, "Gravity momentum of the beam (pitch restoring torque Mg sin psi)"),
-    ("B1_psi", "N.m.s/rad", 0.0, 1e3, "Pitch viscous friction coefficient"),
-    ("B2_psi", "N.m", 0.0, 1e3, "Pitch Coulomb friction torque (sign smoothed, see friction_v_eps)"),
-    ("B1_phi", "N.m.s/rad", 0.0, 1e3, "Yaw viscous friction coefficient"),
-    ("B2_phi", "N.m", 0.0, 1e3, "Yaw Coulomb friction torque (sign smoothed, see friction_v_eps)"),
-    ("Kgy", "s/rad", -1e3, 1e3, "Gyroscopic constant (pitch torque -Kgy M1 yaw_rate cos psi)"),
-    ("k1", "1", -1e3, 1e3, "Main motor gain: tau1 = k1/(T11 s + T10) u1"),
-    ("T11", "s", 1e-6, 1e3, "Main motor time constant T11"),
-    ("T10", "1", 1e-6, 1e3, "Main motor denominator constant T10"),
-    ("k2", "1", -1e3, 1e3, "Tail motor gain: tau2 = k2/(T21 s + T20) u2"),
-    ("T21", "s", 1e-6, 1e3, "Tail motor time constant T21"),
-    ("T20", "1", 1e-6, 1e3, "Tail motor denominator constant T20"),
-    ("Tp", "s", 1e-6, 1e3, "Cross-reaction momentum M_R = kc (T0 s + 1)/(Tp s + 1) tau1: lag time constant"),
-    ("T0", "s", 0.0, 1e3, "Cross-reaction momentum: lead time constant T0"),
-    ("kc", "N.m", -1e3, 1e3, "Cross-reaction momentum gain kc (published table: 2)"),
-    ("u_max", "1", 0.0, 1e3, "Control voltage limit [V]: u1, u2 are clamped to [-u_max, u_max] (seed 003: 2.5 V)"),
-    (
-        "friction_v_eps",
-        "rad/s",
-        0.0,
-        1e3,
-        "Velocity scale of the smoothed sign tanh(v/v_eps) in the Coulomb friction (0 = discontinuous sign)",
-    ),
-];
-
-fn trms_params_get(p: &TrmsParams) -> [f64; 23] {
-    [
-        p.i1,
-        p.i2,
-        p.a1,
-        p.b1,
-        p.a2,
-        p.b2,
-        p.mg,
-        p.b1_psi,
-        p.b2_psi,
-        p.b1_phi,
-        p.b2_phi,
-        p.kgy,
-        p.k1,
-        p.t11,
-        p.t10,
-        p.k2,
-        p.t21,
-        p.t20,
-        p.tp,
-        p.t0,
-        p.kc,
-        p.u_max,
-        p.friction_v_eps,
-    ]
-}
-
-fn trms_params_from(v: &[f64]) -> TrmsParams {
-    TrmsParams {
-        i1: v[0],
-        i2: v[1],
-        a1: v[2],
-        b1: v[3],
-        a2: v[4],
-        b2: v[5],
-        mg: v[6],
-        b1_psi: v[7],
-        b2_psi: v[8],
-        b1_phi: v[9],
-        b2_phi: v[10],
-        kgy: v[11],
-        k1: v[12],
-        t11: v[13],
-        t10: v[14],
-        k2: v[15],
-        t21: v[16],
-        t20: v[17],
-        tp: v[18],
-        t0: v[19],
-        kc: v[20],
-        u_max: v[21],
-        friction_v_eps: v[22],
+/// The plant parameters held in `values` (in [`TrmsParams::VARS`] order).
+fn params_from(values: &[f64]) -> TrmsParams {
+    let mut p = TrmsParams::default();
+    for (i, v) in values.iter().enumerate() {
+        p.set(i, *v);
     }
+    p
 }
 
 /// (name, unit, description) of the initial-state parameters, in state order
@@ -145,27 +64,27 @@ struct Layout {
     outputs: usize,
 }
 
-/// Output names, in [`write_outputs`](TrmsModel::write_outputs) order.
-const OUTPUTS: [(&str, &str, &str); 7] = [
-    (
+/// Outputs, in [`write_outputs`](TrmsModel::write_outputs) order.
+const OUTPUTS: &[VarSpec] = &[
+    VarSpec::signal(
         "pitch",
         "rad",
         "Pitch angle psi (vertical plane; 0 = beam hanging)",
     ),
-    ("pitch_rate", "rad/s", "Pitch rate d(psi)/dt"),
-    ("yaw", "rad", "Yaw angle phi (horizontal plane; no stop)"),
-    ("yaw_rate", "rad/s", "Yaw rate d(phi)/dt"),
-    (
+    VarSpec::signal("pitch_rate", "rad/s", "Pitch rate d(psi)/dt"),
+    VarSpec::signal("yaw", "rad", "Yaw angle phi (horizontal plane; no stop)"),
+    VarSpec::signal("yaw_rate", "rad/s", "Yaw rate d(phi)/dt"),
+    VarSpec::signal(
         "tau1",
         "1",
         "Main-rotor momentum tau1 (M1 = a1 tau1^2 + b1 tau1)",
     ),
-    (
+    VarSpec::signal(
         "tau2",
         "1",
         "Tail-rotor momentum tau2 (M2 = a2 tau2^2 + b2 tau2)",
     ),
-    (
+    VarSpec::signal(
         "M_R",
         "N.m",
         "Cross-reaction momentum M_R = kc (T0 s + 1)/(Tp s + 1) tau1 acting on the yaw",
@@ -175,137 +94,56 @@ const OUTPUTS: [(&str, &str, &str); 7] = [
 /// Default longest RK4 step [s] (the identification experiments: Ts = 0.1 s, 10 sub-steps).
 pub const DEFAULT_INTEGRATION_DT: f64 = 0.01;
 
-#[allow(clippy::too_many_arguments)]
-fn var(
-    name: &str,
-    unit: &'static str,
-    desc: &str,
-    c: Causality,
-    v: Variability,
-    kind: Kind,
-    start: f64,
-    range: (f64, f64),
-) -> CosimVar {
-    CosimVar {
-        name: name.to_string(),
-        unit,
-        description: desc.to_string(),
-        causality: c,
-        variability: v,
-        kind,
-        start,
-        min: range.0,
-        max: range.1,
-    }
-}
-
 fn layout() -> (ModelInfo, Layout) {
-    let mut vars = Vec::new();
-    let p0 = trms_params_get(&TrmsParams::manual());
-    let params = vars.len();
-    for (i, (n, u, lo, hi, d)) in PARAMS.iter().enumerate() {
-        vars.push(var(
-            n,
-            u,
-            d,
-            Causality::Parameter,
-            Variability::Tunable,
-            Kind::Real,
-            p0[i],
-            (*lo, *hi),
-        ));
-    }
-    let integration_dt = vars.len();
-    vars.push(var(
+    let mut b = Builder::new();
+    let params = b.params("", TrmsParams::VARS);
+    let integration_dt = b.param(
         "integration_dt",
         "s",
-        "Longest internal RK4 step; a communication step h is split into ceil(h/integration_dt) equal RK4 steps",
-        Causality::Parameter,
-        Variability::Fixed,
         Kind::Real,
         DEFAULT_INTEGRATION_DT,
         (1e-7, 10.0),
-    ));
-    let x0 = vars.len();
+        "Longest internal RK4 step; a communication step h is split into ceil(h/integration_dt) equal RK4 steps",
+    );
+    let x0 = b.vars.len();
     for (n, u, d) in X0 {
-        vars.push(var(
-            n,
-            u,
-            d,
-            Causality::Parameter,
-            Variability::Fixed,
-            Kind::Real,
-            0.0,
-            (-1e6, 1e6),
-        ));
+        b.param(n, u, Kind::Real, 0.0, (-1e6, 1e6), d);
     }
-    let at_op = vars.len();
-    vars.push(var(
+    let at_op = b.param(
         "start_at_operating_point",
         "1",
-        "true: start at the steady state of the constant inputs (op_u1, op_u2): rotor momenta, pitch balance and steady yaw rate, with yaw = yaw_0, the other *_0 ignored; false: start at the *_0 values",
-        Causality::Parameter,
-        Variability::Fixed,
         Kind::Boolean,
         0.0,
         (0.0, 1.0),
-    ));
-    let op = vars.len();
+        "true: start at the steady state of the constant inputs (op_u1, op_u2): rotor momenta, pitch balance and steady yaw rate, with yaw = yaw_0, the other *_0 ignored; false: start at the *_0 values",
+    );
+    let op = b.vars.len();
     for (n, start, d) in [
         ("op_u1", 0.5, "Main-rotor voltage [V] of the operating point (with start_at_operating_point; identification experiments: 0.5 V)"),
         ("op_u2", 0.0, "Tail-rotor voltage [V] of the operating point (with start_at_operating_point)"),
     ] {
-        vars.push(var(
-            n,
-            "1",
-            d,
-            Causality::Parameter,
-            Variability::Fixed,
-            Kind::Real,
-            start,
-            (-1e3, 1e3),
-        ));
+        b.param(n, "1", Kind::Real, start, (-1e3, 1e3), d);
     }
-    let u1 = vars.len();
-    vars.push(var(
+    let u1 = b.input(
         "u1",
         "1",
-        "Main-rotor control voltage [V], held over the step, clamped to [-u_max, u_max]",
-        Causality::Input,
-        Variability::Continuous,
-        Kind::Real,
         0.5,
         (-1e3, 1e3),
-    ));
-    let u2 = vars.len();
-    vars.push(var(
+        "Main-rotor control voltage [V], held over the step, clamped to [-u_max, u_max]",
+    );
+    let u2 = b.input(
         "u2",
         "1",
-        "Tail-rotor control voltage [V], held over the step, clamped to [-u_max, u_max]",
-        Causality::Input,
-        Variability::Continuous,
-        Kind::Real,
         0.0,
         (-1e3, 1e3),
-    ));
-    let outputs = vars.len();
-    for (n, u, d) in OUTPUTS {
-        vars.push(var(
-            n,
-            u,
-            d,
-            Causality::Output,
-            Variability::Continuous,
-            Kind::Real,
-            0.0,
-            (-INF, INF),
-        ));
-    }
+        "Tail-rotor control voltage [V], held over the step, clamped to [-u_max, u_max]",
+    );
+    let outputs = b.signals(Causality::Output, "", "", OUTPUTS, "");
     (
         ModelInfo {
             name: "Trms",
             description: "Twin Rotor MIMO System (seed 003, SPEC §6): main/tail rotor voltages u1, u2 -> pitch, yaw, rates, rotor momenta",
-            vars,
+            vars: b.vars,
             default_step: DEFAULT_INTEGRATION_DT,
             default_stop: 20.0,
         },
@@ -323,7 +161,7 @@ fn layout() -> (ModelInfo, Layout) {
 }
 
 /// The model's info (for [`crate::cosim::MODELS`]).
-pub fn trms_info() -> ModelInfo {
+pub(super) fn info() -> ModelInfo {
     layout().0
 }
 
@@ -371,7 +209,7 @@ impl TrmsModel {
     }
 
     fn params(&self) -> Result<TrmsParams, String> {
-        let p = trms_params_from(&self.values[self.l.params..self.l.params + PARAMS.len()]);
+        let p = params_from(&self.values[self.l.params..self.l.params + TrmsParams::VARS.len()]);
         // The divisions of the model: zero would give a non-finite state.
         for (n, v) in [
             ("I1", p.i1),
@@ -427,7 +265,7 @@ impl CosimModel for TrmsModel {
         v.check(value)?;
         if self.values[index].to_bits() != value.to_bits() {
             self.values[index] = value;
-            if (self.l.params..self.l.params + PARAMS.len()).contains(&index) {
+            if (self.l.params..self.l.params + TrmsParams::VARS.len()).contains(&index) {
                 self.dirty = true;
             }
         }
@@ -597,7 +435,7 @@ mod tests {
 
     #[test]
     fn table_units_and_ranges() {
-        let info = trms_info();
+        let info = info();
         for v in &info.vars {
             assert!(!v.description.is_empty(), "{}", v.name);
             assert!(v.min <= v.start && v.start <= v.max, "{}", v.name);
@@ -613,9 +451,10 @@ mod tests {
             .filter(|v| v.causality == Causality::Output)
             .count();
         assert_eq!((n_in, n_out), (2, 7));
-        assert_eq!(
-            trms_params_get(&trms_params_from(&trms_params_get(&TrmsParams::manual()))),
-            trms_params_get(&TrmsParams::manual())
-        );
+        let manual = TrmsParams::manual();
+        let values: Vec<f64> = (0..TrmsParams::VARS.len())
+            .map(|i| manual.get(i).unwrap())
+            .collect();
+        assert_eq!(params_from(&values), manual);
     }
 }

@@ -1,0 +1,175 @@
+//! The table builder every co-simulation model uses to declare its variables,
+//! and the checks and step bookkeeping they share.
+
+use super::{Causality, CosimVar, Kind, ModelInfo, StepResult, Variability};
+use crate::params::VarSpec;
+use crate::stepper::StepStatus;
+
+pub(super) struct Builder {
+    pub(super) vars: Vec<CosimVar>,
+}
+
+impl Builder {
+    pub(super) fn new() -> Self {
+        Builder { vars: Vec::new() }
+    }
+    pub(super) fn push(&mut self, v: CosimVar) -> usize {
+        self.vars.push(v);
+        self.vars.len() - 1
+    }
+    /// Parameters from a variable table; returns the first index.
+    pub(super) fn params(&mut self, prefix: &str, specs: &[VarSpec]) -> usize {
+        let first = self.vars.len();
+        for s in specs {
+            self.push(CosimVar {
+                name: format!("{prefix}{}", s.name),
+                unit: s.unit,
+                description: s.description.to_string(),
+                causality: Causality::Parameter,
+                variability: if s.tunable {
+                    Variability::Tunable
+                } else {
+                    Variability::Fixed
+                },
+                kind: Kind::Real,
+                start: s.start,
+                min: s.min,
+                max: s.max,
+            });
+        }
+        first
+    }
+    pub(super) fn param(
+        &mut self,
+        name: &str,
+        unit: &'static str,
+        kind: Kind,
+        start: f64,
+        range: (f64, f64),
+        desc: &str,
+    ) -> usize {
+        self.push(CosimVar {
+            name: name.into(),
+            unit,
+            description: desc.into(),
+            causality: Causality::Parameter,
+            variability: Variability::Fixed,
+            kind,
+            start,
+            min: range.0,
+            max: range.1,
+        })
+    }
+    pub(super) fn signals(
+        &mut self,
+        causality: Causality,
+        prefix: &str,
+        suffix: &str,
+        specs: &[VarSpec],
+        desc_prefix: &str,
+    ) -> usize {
+        let first = self.vars.len();
+        for s in specs {
+            self.push(CosimVar {
+                name: format!("{prefix}{}{suffix}", s.name),
+                unit: s.unit,
+                description: format!("{desc_prefix}{}", s.description),
+                causality,
+                variability: Variability::Continuous,
+                kind: Kind::Real,
+                start: s.start,
+                min: s.min,
+                max: s.max,
+            });
+        }
+        first
+    }
+    pub(super) fn input(
+        &mut self,
+        name: &str,
+        unit: &'static str,
+        start: f64,
+        range: (f64, f64),
+        desc: &str,
+    ) -> usize {
+        self.push(CosimVar {
+            name: name.into(),
+            unit,
+            description: desc.into(),
+            causality: Causality::Input,
+            variability: Variability::Continuous,
+            kind: Kind::Real,
+            start,
+            min: range.0,
+            max: range.1,
+        })
+    }
+    pub(super) fn output(&mut self, name: &str, unit: &'static str, desc: &str) -> usize {
+        self.push(CosimVar {
+            name: name.into(),
+            unit,
+            description: desc.into(),
+            causality: Causality::Output,
+            variability: Variability::Continuous,
+            kind: Kind::Real,
+            start: 0.0,
+            min: -INF,
+            max: INF,
+        })
+    }
+}
+
+pub(super) fn starts(vars: &[CosimVar]) -> Vec<f64> {
+    vars.iter().map(|v| v.start).collect()
+}
+
+pub(super) const INF: f64 = f64::INFINITY;
+
+/// Common input check: finite and in range.
+pub(super) fn set_checked(
+    info: &ModelInfo,
+    values: &mut [f64],
+    index: usize,
+    v: f64,
+) -> Result<bool, String> {
+    let var = info
+        .vars
+        .get(index)
+        .ok_or_else(|| format!("no variable with index {index}"))?;
+    if var.causality == Causality::Output {
+        return Err(format!("`{}` is an output and cannot be set", var.name));
+    }
+    var.check(v)?;
+    let changed = values[index].to_bits() != v.to_bits();
+    values[index] = v;
+    Ok(changed)
+}
+
+pub(super) fn status_result(status: StepStatus, t_start: f64, t_end: f64) -> Option<StepResult> {
+    match status {
+        StepStatus::Ok => None,
+        StepStatus::Crashed { impact_speed } => Some(StepResult::Terminated {
+            reason: format!("ground impact at {impact_speed:.3} m/s in the control period [{t_start}, {t_end}] s"),
+            last_successful_time: t_start,
+        }),
+        StepStatus::NonFinite => Some(StepResult::Terminated {
+            reason: format!("non-finite state in the control period [{t_start}, {t_end}] s"),
+            last_successful_time: t_start,
+        }),
+    }
+}
+
+/// Number of control periods in a communication step of `h`.
+pub(super) fn periods(h: f64, dt: f64) -> Result<u64, String> {
+    let n = (h / dt).round();
+    if !(h > 0.0) || n < 1.0 || (n * dt - h).abs() > 1e-6 * dt {
+        return Err(format!(
+            "communication step {h} s is not a positive multiple of control_dt = {dt} s"
+        ));
+    }
+    Ok(n as u64)
+}
+
+pub(super) fn not_initialized() -> String {
+    "the model is not initialised".into()
+}

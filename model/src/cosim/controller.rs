@@ -1,0 +1,246 @@
+//! `DualNnSmc`: a registry controller alone (default the dual-NN SMC); state and
+//! reference in, rotor-speed commands out.
+
+use std::sync::Arc;
+
+use serde::{Deserialize, Serialize};
+
+use super::builder::*;
+use super::quad_parts::*;
+use super::{Causality, CosimModel, ModelInfo, StepResult, Variability};
+use crate::controller::{ControlInput, Controller};
+use crate::params::ParamTable;
+use crate::quadrotor::{inverse_mixer, MixOutput, QuadParams, STATE_VARS};
+use crate::scenario::SimSettings;
+
+#[derive(Clone, Debug)]
+pub(super) struct CtrlOnlyLayout {
+    pub(super) nominal: usize,
+    pub(super) ctrl: CtrlLayout,
+    pub(super) reference: RefLayout,
+    pub(super) states: usize,
+    pub(super) controls: usize,
+    pub(super) signals: Vec<(usize, usize)>,
+}
+
+pub(super) fn controller_layout() -> (ModelInfo, CtrlOnlyLayout) {
+    let mut b = Builder::new();
+    let nominal = b.params("", QuadParams::VARS);
+    for v in &mut b.vars[nominal..] {
+        v.variability = Variability::Fixed;
+        v.description = format!(
+            "Controller's vehicle model (allocation, feed-forward): {}",
+            v.description
+        );
+    }
+    let ctrl = ctrl_params(&mut b);
+    let reference = ref_vars(&mut b, 1.0);
+    let states = b.signals(Causality::Input, "", "", &STATE_VARS, "Measured ");
+    let controls = control_outputs(&mut b);
+    let signals = ctrl_signals(&mut b);
+    (
+        ModelInfo {
+            name: "DualNnSmc",
+            description: "Quadrotor controller alone: dual-NN adaptive sliding-mode control (seed 000) or another registry controller, with the thrust-priority mixer",
+            vars: b.vars,
+            default_step: SimSettings::default().control_dt,
+            default_stop: 5.0,
+        },
+        CtrlOnlyLayout {
+            nominal,
+            ctrl,
+            reference,
+            states,
+            controls,
+            signals,
+        },
+    )
+}
+
+#[derive(Clone)]
+pub(super) struct CtrlSim {
+    pub(super) nominal: QuadParams,
+    pub(super) controller: Box<dyn Controller>,
+    pub(super) t0: f64,
+    pub(super) steps: u64,
+    pub(super) prefilter: Prefilter,
+    pub(super) u: [f64; 4],
+    pub(super) mix: MixOutput,
+}
+
+#[derive(Serialize, Deserialize)]
+pub(super) struct CtrlSaved {
+    pub(super) values: Vec<f64>,
+    pub(super) sim: Option<(Vec<u8>, f64, u64, Prefilter, [f64; 4], MixOutput)>,
+}
+
+/// The controller behind the `DualNnSmc` FMU.
+#[derive(Clone)]
+pub struct ControllerModel {
+    info: Arc<ModelInfo>,
+    l: Arc<CtrlOnlyLayout>,
+    values: Vec<f64>,
+    sim: Option<CtrlSim>,
+}
+
+impl ControllerModel {
+    pub fn new() -> Self {
+        let (info, l) = controller_layout();
+        ControllerModel {
+            values: starts(&info.vars),
+            info: Arc::new(info),
+            l: Arc::new(l),
+            sim: None,
+        }
+    }
+    fn write_outputs(&mut self) {
+        let Some(s) = &self.sim else { return };
+        let l = &self.l;
+        let att = s.controller.attitude_reference();
+        write_controls(&mut self.values, l.controls, &s.u, &s.mix, &att);
+        let sel = self.values[l.ctrl.controller] as usize;
+        write_signals(&mut self.values, &l.signals, sel, s.controller.as_ref());
+    }
+    fn build(&self, start_time: f64) -> Result<CtrlSim, String> {
+        let l = &self.l;
+        let nominal = plant_params(&self.values, l.nominal)?;
+        let controller = build_controller(&self.values, &l.ctrl, &nominal)?;
+        // Until the first step the command is the hover thrust.
+        let u = [nominal.mass * nominal.g, 0.0, 0.0, 0.0];
+        let mix = inverse_mixer(&nominal, &u);
+        // The prefilter starts at the measured state given at initialisation.
+        let mut prefilter = Prefilter::default();
+        let x = l.states;
+        prefilter.reset([
+            self.values[x],
+            self.values[x + 1],
+            self.values[x + 2],
+            self.values[x + 5],
+        ]);
+        Ok(CtrlSim {
+            nominal,
+            controller,
+            t0: start_time,
+            steps: 0,
+            prefilter,
+            u,
+            mix,
+        })
+    }
+}
+
+impl Default for ControllerModel {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl CosimModel for ControllerModel {
+    fn info(&self) -> &ModelInfo {
+        &self.info
+    }
+    fn get(&self, index: usize) -> f64 {
+        self.values[index]
+    }
+    fn set(&mut self, index: usize, value: f64) -> Result<(), String> {
+        if set_checked(&self.info, &mut self.values, index, value)? {
+            if let Some(s) = &mut self.sim {
+                let sel = self.values[self.l.ctrl.controller] as usize;
+                let (first, n) = self.l.ctrl.gains[sel];
+                if (first..first + n).contains(&index) {
+                    s.controller
+                        .set_gain(index - first, value)
+                        .map_err(|e| e.to_string())?;
+                }
+            }
+        }
+        Ok(())
+    }
+    fn initialize(&mut self, start_time: f64) -> Result<(), String> {
+        self.sim = Some(self.build(start_time)?);
+        self.write_outputs();
+        Ok(())
+    }
+    fn step(&mut self, h: f64) -> Result<StepResult, String> {
+        let l = self.l.clone();
+        let s = self.sim.as_mut().ok_or_else(not_initialized)?;
+        let dt = self.values[l.ctrl.control_dt];
+        let n = periods(h, dt)?;
+        let state: [f64; 12] = std::array::from_fn(|i| self.values[l.states + i]);
+        for _ in 0..n {
+            let t = s.t0 + s.steps as f64 * dt;
+            let sp = setpoint(&self.values, &l.reference, &mut s.prefilter, dt);
+            s.u = s.controller.update(&ControlInput {
+                t,
+                dt,
+                setpoint: &sp,
+                state: &state,
+            });
+            s.mix = inverse_mixer(&s.nominal, &s.u);
+            s.steps += 1;
+        }
+        self.write_outputs();
+        Ok(StepResult::Ok)
+    }
+    fn time(&self) -> f64 {
+        self.sim
+            .as_ref()
+            .map(|s| s.t0 + s.steps as f64 * self.values[self.l.ctrl.control_dt])
+            .unwrap_or(0.0)
+    }
+    fn reset(&mut self) {
+        self.values = starts(&self.info.vars);
+        self.sim = None;
+    }
+    fn save(&self) -> Vec<u8> {
+        bincode::serialize(&CtrlSaved {
+            values: self.values.clone(),
+            sim: self.sim.as_ref().map(|s| {
+                (
+                    s.controller.save_state(),
+                    s.t0,
+                    s.steps,
+                    s.prefilter.clone(),
+                    s.u,
+                    s.mix,
+                )
+            }),
+        })
+        .expect("state serialises")
+    }
+    fn load(&mut self, bytes: &[u8]) -> Result<(), String> {
+        let saved: CtrlSaved =
+            bincode::deserialize(bytes).map_err(|e| format!("bad FMU state: {e}"))?;
+        if saved.values.len() != self.values.len() {
+            return Err("FMU state belongs to another model".into());
+        }
+        let old = std::mem::replace(&mut self.values, saved.values);
+        match saved.sim {
+            None => self.sim = None,
+            Some((bytes, t0, steps, prefilter, u, mix)) => {
+                let mut sim = match self.build(t0) {
+                    Ok(s) => s,
+                    Err(e) => {
+                        self.values = old;
+                        return Err(e);
+                    }
+                };
+                sim.controller.load_state(&bytes)?;
+                sim.steps = steps;
+                sim.prefilter = prefilter;
+                sim.u = u;
+                sim.mix = mix;
+                self.sim = Some(sim);
+            }
+        }
+        self.write_outputs();
+        Ok(())
+    }
+    fn boxed_clone(&self) -> Box<dyn CosimModel> {
+        Box::new(self.clone())
+    }
+}
+
+pub(super) fn info() -> ModelInfo {
+    controller_layout().0
+}

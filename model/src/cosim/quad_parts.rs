@@ -1,0 +1,370 @@
+//! Variable groups shared by the three quadrotor models: the reference inputs and
+//! their prefilter, the controller parameters and signals of every registry
+//! entry, the plant parameters and inputs, and the control outputs.
+
+use serde::{Deserialize, Serialize};
+
+use super::builder::{Builder, INF};
+use super::{Causality, Kind};
+use crate::controller::{self, Controller, ControllerConfig, ControllerContext, Setpoint};
+use crate::params::ParamTable;
+use crate::quadrotor::{MixOutput, QuadParams, DISTURBANCE_VARS, STATE_VARS};
+use crate::scenario::SimSettings;
+use crate::stepper::{CONTROL_VARS, REFERENCE_VARS, SETPOINT_VARS};
+use crate::virtual_control::CommandFilter;
+
+/// Indices of the variable groups shared by the models.
+#[derive(Clone, Debug)]
+pub(super) struct RefLayout {
+    pub(super) inputs: usize,
+    pub(super) use_derivatives: usize,
+    pub(super) prefilter_omega: usize,
+}
+
+pub(super) fn ref_vars(b: &mut Builder, default_z: f64) -> RefLayout {
+    let use_derivatives = b.param(
+        "use_reference_derivatives",
+        "1",
+        Kind::Boolean,
+        1.0,
+        (0.0, 1.0),
+        "true: the *_ref_dot and *_ref_ddot inputs are the reference derivatives; false: a critically damped second-order prefilter of the position/yaw inputs (starting at the initial position and yaw) generates the reference and its derivatives",
+    );
+    let prefilter_omega = b.param(
+        "prefilter_omega",
+        "rad/s",
+        Kind::Real,
+        2.0,
+        (1e-3, 1e4),
+        "Bandwidth of the reference prefilter (when use_reference_derivatives is false)",
+    );
+    let inputs = b.vars.len();
+    for (i, v) in SETPOINT_VARS.iter().enumerate() {
+        // the derivative inputs (after position and yaw) matter only when asked for
+        let note = if i >= 4 {
+            " (used when use_reference_derivatives)"
+        } else {
+            ""
+        };
+        let start = if i == 2 { default_z } else { 0.0 };
+        b.input(
+            v.name,
+            v.unit,
+            start,
+            (-INF, INF),
+            &format!("{}{note}", v.description),
+        );
+    }
+    RefLayout {
+        inputs,
+        use_derivatives,
+        prefilter_omega,
+    }
+}
+
+/// Critically damped second-order prefilter per reference channel (x, y, z, yaw):
+/// one `virtual_control::CommandFilter` (exact for inputs held over the step) each.
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
+pub(super) struct Prefilter(pub(super) [CommandFilter; 4]);
+
+impl Prefilter {
+    /// Start at rest on `r` (the initial position and yaw).
+    pub(super) fn reset(&mut self, r: [f64; 4]) {
+        self.0 = r.map(|y| CommandFilter::at_rest(0.0, y));
+    }
+}
+
+/// The set-point the reference inputs give (prefiltered when asked to).
+pub(super) fn setpoint(values: &[f64], l: &RefLayout, pf: &mut Prefilter, dt: f64) -> Setpoint {
+    let r = &values[l.inputs..l.inputs + 12];
+    if values[l.use_derivatives] != 0.0 {
+        Setpoint {
+            pos: [r[0], r[1], r[2]],
+            yaw: r[3],
+            vel: [r[4], r[5], r[6]],
+            yaw_rate: r[7],
+            acc: [r[8], r[9], r[10]],
+            yaw_acc: r[11],
+            attitude: None,
+        }
+    } else {
+        let w = values[l.prefilter_omega];
+        let o: [(f64, f64, f64); 4] = std::array::from_fn(|i| {
+            pf.0[i].omega_n = w;
+            pf.0[i].update(r[i], dt)
+        });
+        Setpoint {
+            pos: [o[0].0, o[1].0, o[2].0],
+            yaw: o[3].0,
+            vel: [o[0].1, o[1].1, o[2].1],
+            yaw_rate: o[3].1,
+            acc: [o[0].2, o[1].2, o[2].2],
+            yaw_acc: o[3].2,
+            attitude: None,
+        }
+    }
+}
+
+/// Per-controller gain parameters and signal outputs, for every registry entry.
+#[derive(Clone, Debug)]
+pub(super) struct CtrlLayout {
+    pub(super) controller: usize,
+    pub(super) seed: usize,
+    pub(super) control_dt: usize,
+    pub(super) tilt_max: usize,
+    pub(super) attitude_filter_omega: usize,
+    /// (first index, count) of each registry controller's gains.
+    pub(super) gains: Vec<(usize, usize)>,
+}
+
+pub(super) fn prefix(name: &str) -> String {
+    format!("{}.", name.replace('-', "_"))
+}
+
+pub(super) fn default_controllers() -> Vec<Box<dyn Controller>> {
+    let ctx = ControllerContext {
+        nominal: QuadParams::default(),
+        control_dt: SimSettings::default().control_dt,
+        seed: SimSettings::default().seed,
+    };
+    let cfg = ControllerConfig::default();
+    controller::REGISTRY
+        .iter()
+        .map(|e| (e.build)(&cfg, &ctx))
+        .collect()
+}
+
+pub(super) fn ctrl_params(b: &mut Builder) -> CtrlLayout {
+    let sim = SimSettings::default();
+    let cfg = ControllerConfig::default();
+    let names: Vec<String> = controller::REGISTRY
+        .iter()
+        .enumerate()
+        .map(|(i, e)| format!("{i} = {}", e.name))
+        .collect();
+    let controller = b.param(
+        "controller",
+        "1",
+        Kind::Integer,
+        controller::index_of(&cfg.name).unwrap_or(0) as f64,
+        (0.0, (controller::REGISTRY.len() - 1) as f64),
+        &format!("Controller from the registry: {}", names.join(", ")),
+    );
+    let seed = b.param(
+        "seed",
+        "1",
+        Kind::Integer,
+        sim.seed as f64,
+        (0.0, 2147483647.0),
+        "Seed of the controller's random initialisation (network weights)",
+    );
+    let control_dt = b.param(
+        "control_dt",
+        "s",
+        Kind::Real,
+        sim.control_dt,
+        (1e-6, 1.0),
+        "Control period; the communication step must be a multiple of it",
+    );
+    let tilt_max = b.param(
+        "tilt_max",
+        "rad",
+        Kind::Real,
+        cfg.tilt_max,
+        (0.01, 1.5),
+        "Tilt limit on the roll/pitch references (SPEC §2 guard)",
+    );
+    let attitude_filter_omega = b.param(
+        "attitude_filter_omega",
+        "rad/s",
+        Kind::Real,
+        cfg.attitude_filter_omega,
+        (0.1, 1e4),
+        "Natural frequency of the attitude-reference command filter (SPEC §3)",
+    );
+    let mut gains = Vec::new();
+    for (e, c) in controller::REGISTRY.iter().zip(default_controllers()) {
+        let specs = c.gain_vars();
+        let first = b.params(&prefix(e.name), specs);
+        for i in 0..specs.len() {
+            // start values of the tables are the defaults the controller was built with
+            if let Some(g) = c.gain(i) {
+                b.vars[first + i].start = g;
+            }
+            b.vars[first + i].description =
+                format!("{} ({}): {}", e.name, e.summary, specs[i].description);
+        }
+        gains.push((first, specs.len()));
+    }
+    CtrlLayout {
+        controller,
+        seed,
+        control_dt,
+        tilt_max,
+        attitude_filter_omega,
+        gains,
+    }
+}
+
+pub(super) fn ctrl_signals(b: &mut Builder) -> Vec<(usize, usize)> {
+    controller::REGISTRY
+        .iter()
+        .zip(default_controllers())
+        .map(|(e, c)| {
+            let s = c.signal_vars();
+            (
+                b.signals(
+                    Causality::Output,
+                    &prefix(e.name),
+                    "",
+                    s,
+                    &format!("{} signal (0 unless selected): ", e.name),
+                ),
+                s.len(),
+            )
+        })
+        .collect()
+}
+
+/// Build the selected controller from the parameter values.
+pub(super) fn build_controller(
+    values: &[f64],
+    l: &CtrlLayout,
+    nominal: &QuadParams,
+) -> Result<Box<dyn Controller>, String> {
+    let idx = values[l.controller] as usize;
+    let entry = controller::REGISTRY
+        .get(idx)
+        .ok_or_else(|| format!("no controller with index {idx}"))?;
+    let cfg = ControllerConfig {
+        name: entry.name.to_string(),
+        tilt_max: values[l.tilt_max],
+        attitude_filter_omega: values[l.attitude_filter_omega],
+        ..ControllerConfig::default()
+    };
+    let ctx = ControllerContext {
+        nominal: nominal.clone(),
+        control_dt: values[l.control_dt],
+        seed: values[l.seed] as u64,
+    };
+    let mut c = controller::build(&cfg, &ctx).map_err(|e| e.to_string())?;
+    let (first, n) = l.gains[idx];
+    for i in 0..n {
+        if c.gain(i) != Some(values[first + i]) {
+            c.set_gain(i, values[first + i])
+                .map_err(|e| e.to_string())?;
+        }
+    }
+    c.init();
+    Ok(c)
+}
+
+pub(super) fn plant_params(values: &[f64], first: usize) -> Result<QuadParams, String> {
+    let mut p = QuadParams::default();
+    for i in 0..QuadParams::VARS.len() {
+        p.set(i, values[first + i]);
+    }
+    p.validate("").map_err(|e| e.to_string())?;
+    Ok(p)
+}
+
+/// Plant side: parameters, scale inputs, initial state, integration step.
+#[derive(Clone, Debug)]
+pub(super) struct PlantLayout {
+    pub(super) params: usize,
+    pub(super) integration_dt: usize,
+    pub(super) x0: usize,
+    pub(super) disturbance: usize,
+    pub(super) scales: usize,
+}
+
+pub(super) fn plant_params_vars(b: &mut Builder) -> (usize, usize, usize) {
+    let params = b.params("", QuadParams::VARS);
+    let integration_dt = b.param(
+        "integration_dt",
+        "s",
+        Kind::Real,
+        SimSettings::default().integration_dt,
+        (1e-7, 1.0),
+        "Longest internal RK4 step; the plant is sub-stepped inside each step",
+    );
+    let x0 = b.vars.len();
+    for s in STATE_VARS.iter() {
+        b.param(
+            &format!("{}_0", s.name),
+            s.unit,
+            Kind::Real,
+            0.0,
+            (-1e6, 1e6),
+            &format!("Initial value: {}", s.description),
+        );
+    }
+    (params, integration_dt, x0)
+}
+
+pub(super) fn plant_inputs(b: &mut Builder) -> (usize, usize) {
+    let disturbance = b.vars.len();
+    for s in DISTURBANCE_VARS.iter() {
+        b.input(s.name, s.unit, 0.0, (-INF, INF), s.description);
+    }
+    let scales = b.vars.len();
+    for (n, d) in [
+        (
+            "mass_scale",
+            "Plant mass factor (parameter-change event; the controller is not told)",
+        ),
+        (
+            "inertia_scale",
+            "Plant inertia factor (parameter-change event; the controller is not told)",
+        ),
+        (
+            "drag_scale",
+            "Plant drag-coefficient factor (parameter-change event; the controller is not told)",
+        ),
+    ] {
+        b.input(n, "1", 1.0, (1e-3, 1e3), d);
+    }
+    (disturbance, scales)
+}
+
+pub(super) fn scaled_params(values: &[f64], base: &QuadParams, scales: usize) -> QuadParams {
+    base.scaled(values[scales], values[scales + 1], values[scales + 2])
+}
+
+pub(super) fn x0(values: &[f64], first: usize) -> [f64; 12] {
+    std::array::from_fn(|i| values[first + i])
+}
+
+/// Control outputs: CONTROL_VARS then the three attitude references.
+pub(super) fn control_outputs(b: &mut Builder) -> usize {
+    let first = b.signals(Causality::Output, "", "", CONTROL_VARS, "");
+    b.signals(Causality::Output, "", "", &REFERENCE_VARS[3..6], "");
+    first
+}
+
+pub(super) fn write_controls(
+    values: &mut [f64],
+    first: usize,
+    u_req: &[f64; 4],
+    mix: &MixOutput,
+    att: &[f64; 3],
+) {
+    let o = &mut values[first..first + 17];
+    o[0..4].copy_from_slice(&mix.wrench);
+    o[4..8].copy_from_slice(u_req);
+    o[8..12].copy_from_slice(&mix.omega);
+    o[12] = if mix.saturated { 1.0 } else { 0.0 };
+    o[13] = mix.torque_scale;
+    o[14..17].copy_from_slice(att);
+}
+
+pub(super) fn write_signals(
+    values: &mut [f64],
+    groups: &[(usize, usize)],
+    selected: usize,
+    c: &dyn Controller,
+) {
+    let (first, n) = groups[selected];
+    let s = c.signals();
+    values[first..first + n.min(s.len())].copy_from_slice(&s[..n.min(s.len())]);
+}

@@ -1,0 +1,297 @@
+//! `Quadrotor`: the closed loop (plant, mixer and a registry controller) as one model.
+
+use std::sync::Arc;
+
+use serde::{Deserialize, Serialize};
+
+use super::builder::*;
+use super::quad_parts::*;
+use super::{Causality, CosimModel, ModelInfo, StepResult};
+use crate::integrator::substeps;
+use crate::params::ParamTable;
+use crate::quadrotor::{QuadParams, STATE_VARS};
+use crate::scenario::SimSettings;
+use crate::stepper::{ClosedLoop, LastStep, QuadPlant};
+
+#[derive(Clone, Debug)]
+pub(super) struct QuadLayout {
+    pub(super) plant: PlantLayout,
+    pub(super) ctrl: CtrlLayout,
+    pub(super) reference: RefLayout,
+    pub(super) states: usize,
+    pub(super) rotor_speeds: usize,
+    pub(super) controls: usize,
+    pub(super) signals: Vec<(usize, usize)>,
+}
+
+pub(super) fn quadrotor_layout() -> (ModelInfo, QuadLayout) {
+    let mut b = Builder::new();
+    let (params, integration_dt, x0) = plant_params_vars(&mut b);
+    let ctrl = ctrl_params(&mut b);
+    let reference = ref_vars(&mut b, 1.0);
+    let (disturbance, scales) = plant_inputs(&mut b);
+    let states = b.signals(Causality::Output, "", "", &STATE_VARS, "");
+    let rotor_speeds = b.vars.len();
+    for i in 1..=4 {
+        b.output(
+            &format!("rotor_speed{i}"),
+            "rad/s",
+            &format!("Actual speed of rotor {i}"),
+        );
+    }
+    let controls = control_outputs(&mut b);
+    let signals = ctrl_signals(&mut b);
+    let sim = SimSettings::default();
+    (
+        ModelInfo {
+            name: "Quadrotor",
+            description: "Quadrotor closed loop (seed 000 plant + a registry controller, default the dual-NN adaptive SMC)",
+            vars: b.vars,
+            default_step: sim.control_dt,
+            default_stop: 20.0,
+        },
+        QuadLayout {
+            plant: PlantLayout {
+                params,
+                integration_dt,
+                x0,
+                disturbance,
+                scales,
+            },
+            ctrl,
+            reference,
+            states,
+            rotor_speeds,
+            controls,
+            signals,
+        },
+    )
+}
+
+#[derive(Clone)]
+pub(super) struct QuadSim {
+    pub(super) cl: ClosedLoop,
+    pub(super) base: QuadParams,
+    pub(super) prefilter: Prefilter,
+}
+
+#[derive(Serialize, Deserialize)]
+pub(super) struct QuadSaved {
+    pub(super) values: Vec<f64>,
+    pub(super) dirty: bool,
+    pub(super) sim: Option<QuadSimSaved>,
+}
+
+#[derive(Serialize, Deserialize)]
+pub(super) struct QuadSimSaved {
+    pub(super) plant: QuadPlant,
+    pub(super) mixer_params: QuadParams,
+    pub(super) controller: Vec<u8>,
+    pub(super) t0: f64,
+    pub(super) steps: u64,
+    pub(super) saturated_steps: u64,
+    pub(super) last: LastStep,
+    pub(super) base: QuadParams,
+    pub(super) prefilter: Prefilter,
+}
+
+/// The closed loop behind the `Quadrotor` FMU.
+#[derive(Clone)]
+pub struct QuadrotorModel {
+    info: Arc<ModelInfo>,
+    l: Arc<QuadLayout>,
+    values: Vec<f64>,
+    /// Plant parameters or scale inputs changed since the last step.
+    dirty: bool,
+    sim: Option<QuadSim>,
+}
+
+impl QuadrotorModel {
+    pub fn new() -> Self {
+        let (info, l) = quadrotor_layout();
+        QuadrotorModel {
+            values: starts(&info.vars),
+            info: Arc::new(info),
+            l: Arc::new(l),
+            dirty: false,
+            sim: None,
+        }
+    }
+
+    fn write_outputs(&mut self) {
+        let Some(s) = &self.sim else { return };
+        let l = &self.l;
+        self.values[l.states..l.states + 12].copy_from_slice(&s.cl.plant.state());
+        self.values[l.rotor_speeds..l.rotor_speeds + 4].copy_from_slice(&s.cl.plant.rotor_speeds());
+        let last = &s.cl.last;
+        write_controls(
+            &mut self.values,
+            l.controls,
+            &last.u_request,
+            &last.mix,
+            &last.attitude_ref,
+        );
+        let sel = self.values[l.ctrl.controller] as usize;
+        write_signals(&mut self.values, &l.signals, sel, s.cl.controller.as_ref());
+    }
+
+    fn build(&self, start_time: f64) -> Result<QuadSim, String> {
+        let l = &self.l;
+        let v = &self.values;
+        let params = plant_params(v, l.plant.params)?;
+        let ctrl = build_controller(v, &l.ctrl, &params)?;
+        let plant = QuadPlant::new(params.clone(), &x0(v, l.plant.x0));
+        let dt = v[l.ctrl.control_dt];
+        let n = substeps(dt, v[l.plant.integration_dt]);
+        let mut cl = ClosedLoop::new(plant, params.clone(), ctrl, dt, n);
+        cl.t0 = start_time;
+        cl.plant.params = scaled_params(v, &params, l.plant.scales);
+        // The prefilter starts where the vehicle starts.
+        let mut prefilter = Prefilter::default();
+        let x = l.plant.x0;
+        prefilter.reset([v[x], v[x + 1], v[x + 2], v[x + 5]]);
+        Ok(QuadSim {
+            cl,
+            base: params,
+            prefilter,
+        })
+    }
+}
+
+impl Default for QuadrotorModel {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl CosimModel for QuadrotorModel {
+    fn info(&self) -> &ModelInfo {
+        &self.info
+    }
+    #[inline]
+    fn get(&self, index: usize) -> f64 {
+        self.values[index]
+    }
+    fn set(&mut self, index: usize, value: f64) -> Result<(), String> {
+        if !set_checked(&self.info, &mut self.values, index, value)? {
+            return Ok(());
+        }
+        let l = &self.l;
+        let p = &l.plant;
+        if (p.params..p.params + QuadParams::VARS.len()).contains(&index)
+            || (p.scales..p.scales + 3).contains(&index)
+        {
+            self.dirty = true;
+        }
+        if let Some(s) = &mut self.sim {
+            let sel = self.values[l.ctrl.controller] as usize;
+            let (first, n) = l.ctrl.gains[sel];
+            if (first..first + n).contains(&index) {
+                s.cl.controller
+                    .set_gain(index - first, value)
+                    .map_err(|e| e.to_string())?;
+            }
+        }
+        Ok(())
+    }
+    fn initialize(&mut self, start_time: f64) -> Result<(), String> {
+        self.sim = Some(self.build(start_time)?);
+        self.dirty = false;
+        self.write_outputs();
+        Ok(())
+    }
+    fn step(&mut self, h: f64) -> Result<StepResult, String> {
+        let l = self.l.clone();
+        let s = self.sim.as_mut().ok_or_else(not_initialized)?;
+        if self.dirty {
+            s.base = plant_params(&self.values, l.plant.params)?;
+            s.cl.plant.params = scaled_params(&self.values, &s.base, l.plant.scales);
+            self.dirty = false;
+        }
+        let n = periods(h, s.cl.control_dt)?;
+        let d: [f64; 6] = std::array::from_fn(|i| self.values[l.plant.disturbance + i]);
+        let mut result = StepResult::Ok;
+        for _ in 0..n {
+            let t = s.cl.time();
+            let sp = setpoint(
+                &self.values,
+                &l.reference,
+                &mut s.prefilter,
+                s.cl.control_dt,
+            );
+            let status = s.cl.step(&sp, &d);
+            if let Some(r) = status_result(status, t, s.cl.time()) {
+                result = r;
+                break;
+            }
+        }
+        self.write_outputs();
+        Ok(result)
+    }
+    fn time(&self) -> f64 {
+        self.sim.as_ref().map(|s| s.cl.time()).unwrap_or(0.0)
+    }
+    fn reset(&mut self) {
+        self.values = starts(&self.info.vars);
+        self.sim = None;
+        self.dirty = false;
+    }
+    fn save(&self) -> Vec<u8> {
+        let saved = QuadSaved {
+            values: self.values.clone(),
+            dirty: self.dirty,
+            sim: self.sim.as_ref().map(|s| QuadSimSaved {
+                plant: s.cl.plant.clone(),
+                mixer_params: s.cl.mixer_params.clone(),
+                controller: s.cl.controller.save_state(),
+                t0: s.cl.t0,
+                steps: s.cl.steps,
+                saturated_steps: s.cl.saturated_steps,
+                last: s.cl.last.clone(),
+                base: s.base.clone(),
+                prefilter: s.prefilter.clone(),
+            }),
+        };
+        bincode::serialize(&saved).expect("state serialises")
+    }
+    fn load(&mut self, bytes: &[u8]) -> Result<(), String> {
+        let saved: QuadSaved =
+            bincode::deserialize(bytes).map_err(|e| format!("bad FMU state: {e}"))?;
+        if saved.values.len() != self.values.len() {
+            return Err("FMU state belongs to another model".into());
+        }
+        let old = std::mem::replace(&mut self.values, saved.values);
+        let restored = match saved.sim {
+            None => None,
+            Some(ss) => {
+                let mut sim = match self.build(ss.t0) {
+                    Ok(s) => s,
+                    Err(e) => {
+                        self.values = old;
+                        return Err(e);
+                    }
+                };
+                sim.cl.plant = ss.plant;
+                sim.cl.mixer_params = ss.mixer_params;
+                sim.cl.controller.load_state(&ss.controller)?;
+                sim.cl.steps = ss.steps;
+                sim.cl.saturated_steps = ss.saturated_steps;
+                sim.cl.last = ss.last;
+                sim.base = ss.base;
+                sim.prefilter = ss.prefilter;
+                Some(sim)
+            }
+        };
+        self.sim = restored;
+        self.dirty = saved.dirty;
+        self.write_outputs();
+        Ok(())
+    }
+    fn boxed_clone(&self) -> Box<dyn CosimModel> {
+        Box::new(self.clone())
+    }
+}
+
+pub(super) fn info() -> ModelInfo {
+    quadrotor_layout().0
+}
