@@ -155,3 +155,42 @@ macro_rules! controllers {
         ];
     };
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The index of a controller is public (the FMU's `controller` parameter,
+    /// saved in users' co-simulation set-ups): entries are only ever appended.
+    /// Extend this list when you append one; never reorder it.
+    #[test]
+    fn registry_is_append_only() {
+        const PUBLISHED: &[&str] = &[
+            "dual-nn-smc",
+            "pd",
+            "elm-smc",
+            "smc",
+            "bp-nn-smc",
+            "fuzzy-dsc",
+            "lqr",
+            "backstepping-smc",
+        ];
+        let now: Vec<&str> = names().collect();
+        assert!(now.len() >= PUBLISHED.len());
+        assert_eq!(&now[..PUBLISHED.len()], PUBLISHED);
+        for (i, n) in PUBLISHED.iter().enumerate() {
+            assert_eq!(index_of(n), Some(i));
+        }
+    }
+
+    #[test]
+    fn default_gains_come_from_each_table() {
+        for e in REGISTRY {
+            let n = e.default_gains().count();
+            assert_eq!(n, e.gain_vars.len(), "{}", e.name);
+            for (v, g) in e.default_gains() {
+                assert_eq!(g, v.start, "{}.{}", e.name, v.name);
+            }
+        }
+    }
+}
