@@ -80,13 +80,13 @@ impl Prefilter {
     /// Advance by `dt` towards the targets; yaw slews at most `yaw_rate_max`.
     pub fn step(&mut self, target: &[AxisTarget; 3], yaw_target: f64, dt: f64) {
         let l = self.limits;
-        for i in 0..3 {
+        for (i, target) in target.iter().enumerate() {
             let (vmin, vmax) = if i == 2 {
                 (-l.v_max_down, l.v_max_up)
             } else {
                 (-l.v_max_xy, l.v_max_xy)
             };
-            let a_cmd = match target[i] {
+            let a_cmd = match *target {
                 AxisTarget::Position { pos, vel } => {
                     // velocity the second-order law wants, limited, then tracked
                     // a = wn^2 e + 2 wn (vel - v): critically damped while unclamped
@@ -125,10 +125,10 @@ mod tests {
         let mut last_v = [0.0; 3];
         for _ in 0..(15.0 / dt) as usize {
             f.step(&t, 0.0, dt);
-            for i in 0..3 {
+            for (i, last) in last_v.iter_mut().enumerate() {
                 // velocity is continuous: bounded change per step
-                assert!((f.vel[i] - last_v[i]).abs() <= f.limits.a_max * dt + 1e-12);
-                last_v[i] = f.vel[i];
+                assert!((f.vel[i] - *last).abs() <= f.limits.a_max * dt + 1e-12);
+                *last = f.vel[i];
             }
             assert!(f.vel[0] <= 3.0 + 1e-9 && f.vel[2] <= 1.5 + 1e-9);
         }

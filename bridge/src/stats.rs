@@ -64,11 +64,7 @@ impl LoopStats {
     pub fn tick_start(&mut self, now: Instant) {
         if let Some(l) = self.last {
             let p = now - l;
-            let j = if p > self.nominal {
-                p - self.nominal
-            } else {
-                self.nominal - p
-            };
+            let j = p.abs_diff(self.nominal);
             let us = j.as_secs_f64() * 1e6;
             if us > 10_000.0 && self.stalls.len() < 32 {
                 let unix = std::time::SystemTime::now()
@@ -165,7 +161,7 @@ impl Report {
             },
             counters: c.snapshot(),
             vehicle: VehicleReport {
-                t_sim: v.t,
+                t_sim: v.t(),
                 armed: v.armed,
                 flying: v.flying,
                 crashed: v.crashed,

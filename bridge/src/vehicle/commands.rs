@@ -1,0 +1,439 @@
+//! COMMAND_LONG / COMMAND_INT / SET_MODE: arming, take-off, land, RTL, the PX4
+//! flight modes and the mode changes every other part of the vehicle uses.
+
+use mavlink::dialects::common::*;
+
+use super::{RtlPhase, Vehicle};
+use crate::codec::inc;
+
+/// Force value of ARM_DISARM param2 (PX4).
+const FORCE_MAGIC: f32 = 21196.0;
+
+/// PX4 flight modes we emulate.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Mode {
+    Takeoff,
+    Hold,
+    Mission,
+    Rtl,
+    Land,
+    Offboard,
+}
+
+impl Mode {
+    /// PX4 custom_mode = main << 16 | sub << 24.
+    pub fn custom_mode(self) -> u32 {
+        let (main, sub) = match self {
+            Mode::Takeoff => (4, 2),
+            Mode::Hold => (4, 3),
+            Mode::Mission => (4, 4),
+            Mode::Rtl => (4, 5),
+            Mode::Land => (4, 6),
+            Mode::Offboard => (6, 0),
+        };
+        (main << 16) | (sub << 24)
+    }
+
+    pub fn from_px4(main: u32, sub: u32) -> Option<Mode> {
+        match (main, sub) {
+            (4, 2) => Some(Mode::Takeoff),
+            (4, 3) => Some(Mode::Hold),
+            (4, 4) => Some(Mode::Mission),
+            (4, 5) => Some(Mode::Rtl),
+            (4, 6) => Some(Mode::Land),
+            (6, _) => Some(Mode::Offboard),
+            _ => None,
+        }
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Mode::Takeoff => "TAKEOFF",
+            Mode::Hold => "HOLD",
+            Mode::Mission => "MISSION",
+            Mode::Rtl => "RTL",
+            Mode::Land => "LAND",
+            Mode::Offboard => "OFFBOARD",
+        }
+    }
+}
+
+impl Vehicle {
+    /// COMMAND_LONG, COMMAND_INT and SET_MODE (the dispatch sends only these).
+    pub(super) fn on_command(&mut self, link: usize, from: (u8, u8), msg: MavMessage) {
+        match msg {
+            MavMessage::COMMAND_LONG(c) => {
+                let p = [
+                    c.param1, c.param2, c.param3, c.param4, c.param5, c.param6, c.param7,
+                ];
+                self.command(link, from, c.command, p, None);
+            }
+            MavMessage::COMMAND_INT(c) => {
+                let p = [
+                    c.param1, c.param2, c.param3, c.param4, c.x as f32, c.y as f32, c.z,
+                ];
+                self.command(link, from, c.command, p, Some((c.x, c.y, c.frame)));
+            }
+            MavMessage::SET_MODE(s) => {
+                let main = (s.custom_mode >> 16) & 0xff;
+                let sub = (s.custom_mode >> 24) & 0xff;
+                let _ = self.request_mode(main, sub);
+            }
+            _ => {}
+        }
+    }
+
+    pub(super) fn ack(&mut self, link: usize, from: (u8, u8), command: MavCmd, result: MavResult) {
+        self.send(
+            Some(link),
+            MavMessage::COMMAND_ACK(COMMAND_ACK_DATA {
+                command,
+                result,
+                progress: 0,
+                result_param2: 0,
+                target_system: from.0,
+                target_component: from.1,
+            }),
+        );
+    }
+
+    fn command(
+        &mut self,
+        link: usize,
+        from: (u8, u8),
+        cmd: MavCmd,
+        p: [f32; 7],
+        int: Option<(i32, i32, MavFrame)>,
+    ) {
+        inc(&self.counters.commands);
+        use MavCmd::*;
+        use MavResult::*;
+        let result = match cmd {
+            MAV_CMD_COMPONENT_ARM_DISARM => {
+                if p[0] >= 0.5 {
+                    self.arm()
+                } else if self.flying && p[1] != FORCE_MAGIC {
+                    self.text(
+                        MavSeverity::MAV_SEVERITY_WARNING,
+                        "Disarming denied: not landed",
+                    );
+                    MAV_RESULT_DENIED
+                } else {
+                    self.disarm(if p[1] == FORCE_MAGIC {
+                        "forced"
+                    } else {
+                        "command"
+                    });
+                    MAV_RESULT_ACCEPTED
+                }
+            }
+            MAV_CMD_NAV_TAKEOFF => self.takeoff_command(p[6], int.map(|i| i.2)),
+            MAV_CMD_NAV_LAND => {
+                self.start_land();
+                MAV_RESULT_ACCEPTED
+            }
+            MAV_CMD_NAV_RETURN_TO_LAUNCH => self.start_rtl(),
+            MAV_CMD_DO_SET_MODE => {
+                if (p[0] as u32) & 1 == 0 {
+                    MAV_RESULT_UNSUPPORTED
+                } else {
+                    self.request_mode(p[1] as u32, p[2] as u32)
+                }
+            }
+            MAV_CMD_MISSION_START => self.mission_start(p[0]),
+            MAV_CMD_REQUEST_MESSAGE => match self.build_message(p[0] as u32) {
+                Some(m) => {
+                    self.ack(link, from, cmd, MAV_RESULT_ACCEPTED);
+                    self.send(Some(link), m);
+                    return;
+                }
+                None => MAV_RESULT_DENIED,
+            },
+            MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES => {
+                self.ack(link, from, cmd, MAV_RESULT_ACCEPTED);
+                let m = self.autopilot_version();
+                self.send(Some(link), m);
+                return;
+            }
+            MAV_CMD_SET_MESSAGE_INTERVAL => self.set_message_interval(p[0] as u32, p[1]),
+            _ => {
+                inc(&self.counters.commands_unsupported);
+                MAV_RESULT_UNSUPPORTED
+            }
+        };
+        self.ack(link, from, cmd, result);
+    }
+
+    /// NAV_TAKEOFF to `alt` (param7; NaN: MIS_TAKEOFF_ALT). COMMAND_INT carries
+    /// its frame; COMMAND_LONG's param7 is AMSL (PX4).
+    fn takeoff_command(&mut self, alt: f32, frame: Option<MavFrame>) -> MavResult {
+        use MavResult::*;
+        let alt = if alt.is_finite() {
+            match frame {
+                Some(MavFrame::MAV_FRAME_GLOBAL_RELATIVE_ALT)
+                | Some(MavFrame::MAV_FRAME_GLOBAL_RELATIVE_ALT_INT) => alt as f64,
+                _ => alt as f64 - self.cfg.home.alt_m,
+            }
+        } else {
+            self.params.get("MIS_TAKEOFF_ALT")
+        };
+        if !self.armed {
+            self.text(
+                MavSeverity::MAV_SEVERITY_WARNING,
+                "Takeoff denied: disarmed",
+            );
+            return MAV_RESULT_DENIED;
+        }
+        if !(0.5..=1000.0).contains(&alt) {
+            self.reject_value("takeoff altitude");
+            return MAV_RESULT_DENIED;
+        }
+        let pos = self.ref_or_pos();
+        let target = [pos[0], pos[1], alt];
+        if !self.in_fence(target) {
+            self.fence_reject();
+            return MAV_RESULT_DENIED;
+        }
+        self.start_flying();
+        self.takeoff_target = target;
+        self.set_mode(Mode::Takeoff);
+        MAV_RESULT_ACCEPTED
+    }
+
+    pub(super) fn request_mode(&mut self, main: u32, sub: u32) -> MavResult {
+        use MavResult::*;
+        let Some(m) = Mode::from_px4(main, sub) else {
+            return MAV_RESULT_UNSUPPORTED;
+        };
+        match m {
+            Mode::Offboard => {
+                if !self.offboard_alive() {
+                    self.text(
+                        MavSeverity::MAV_SEVERITY_WARNING,
+                        "Offboard denied: no set-point stream",
+                    );
+                    return MAV_RESULT_DENIED;
+                }
+                if self.armed {
+                    self.start_flying();
+                }
+                self.set_mode(Mode::Offboard);
+            }
+            Mode::Hold => self.enter_hold(),
+            Mode::Land => self.start_land(),
+            Mode::Rtl => return self.start_rtl(),
+            Mode::Mission => {
+                if self.mission.items[0].is_empty() {
+                    return MAV_RESULT_DENIED;
+                }
+                self.mission.done = false;
+                self.mission.land_started = false;
+                if self.armed && !self.flying {
+                    self.start_flying();
+                }
+                self.set_mode(Mode::Mission);
+            }
+            Mode::Takeoff => {
+                if !self.armed {
+                    return MAV_RESULT_DENIED;
+                }
+                let pos = self.ref_or_pos();
+                self.start_flying();
+                self.takeoff_target = [pos[0], pos[1], self.params.get("MIS_TAKEOFF_ALT")];
+                self.set_mode(Mode::Takeoff);
+            }
+        }
+        MAV_RESULT_ACCEPTED
+    }
+
+    fn arm(&mut self) -> MavResult {
+        if self.crashed {
+            self.text(
+                MavSeverity::MAV_SEVERITY_CRITICAL,
+                "Arming denied: vehicle crashed",
+            );
+            return MavResult::MAV_RESULT_DENIED;
+        }
+        if !self.armed {
+            self.armed = true;
+            self.armed_at = self.t();
+            self.landed_at = None;
+            self.cl.controller.init();
+            if self.mode == Mode::Offboard && self.offboard_alive() {
+                // PX4: armed in OFFBOARD, the vehicle follows the set-points (take-off)
+                self.start_flying();
+            } else {
+                self.enter_hold();
+            }
+            self.text(MavSeverity::MAV_SEVERITY_INFO, "Armed");
+            let hb = self.heartbeat();
+            self.send(None, hb);
+        }
+        MavResult::MAV_RESULT_ACCEPTED
+    }
+
+    pub(super) fn disarm(&mut self, why: &str) {
+        if self.armed {
+            self.armed = false;
+            self.flying = false;
+            self.text(MavSeverity::MAV_SEVERITY_INFO, &format!("Disarmed ({why})"));
+            let hb = self.heartbeat();
+            self.send(None, hb);
+        }
+    }
+
+    pub(super) fn set_mode(&mut self, m: Mode) {
+        if self.mode != m {
+            self.mode = m;
+            self.log(&format!("mode {}", m.name()));
+            // tell clients at once (PX4 streams the heartbeat at 1 Hz; an extra one is harmless)
+            let hb = self.heartbeat();
+            self.send(None, hb);
+        }
+    }
+
+    pub(super) fn enter_hold(&mut self) {
+        self.hold_pos = self.ref_or_pos();
+        self.set_mode(Mode::Hold);
+    }
+
+    pub(super) fn start_land(&mut self) {
+        let p = self.ref_or_pos();
+        self.land_xy = [p[0], p[1]];
+        self.set_mode(Mode::Land);
+    }
+
+    /// RTL: climb, return, descend; only in the air.
+    pub(super) fn start_rtl(&mut self) -> MavResult {
+        if !self.flying {
+            return MavResult::MAV_RESULT_DENIED;
+        }
+        self.rtl_phase = RtlPhase::Climb;
+        self.set_mode(Mode::Rtl);
+        MavResult::MAV_RESULT_ACCEPTED
+    }
+
+    /// Start the controller from the current state (take-off from the ground).
+    fn start_flying(&mut self) {
+        if self.flying {
+            return;
+        }
+        self.cl.controller.init();
+        self.cl.t0 = self.t() - self.cl.steps as f64 * self.cl.control_dt;
+        let s = self.cl.plant.state();
+        self.pf.reset([s[0], s[1], s[2]], s[5]);
+        self.flying = true;
+        self.landed_at = None;
+        self.touchdown_since = None;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::test_util::*;
+    use super::*;
+
+    #[test]
+    fn takeoff_with_nan_altitude_hovers_at_mis_takeoff_alt() {
+        let mut v = vehicle();
+        assert_eq!(
+            cmd(&mut v, MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, ARM, 255),
+            Some(MavResult::MAV_RESULT_ACCEPTED)
+        );
+        assert_eq!(
+            cmd(&mut v, MavCmd::MAV_CMD_NAV_TAKEOFF, TAKEOFF_NAN, 255),
+            Some(MavResult::MAV_RESULT_ACCEPTED)
+        );
+        run(&mut v, 12.0);
+        assert_eq!(v.mode, Mode::Hold);
+        let p = v.ned_position();
+        // hover error well under 0.1 m without disturbances
+        let err = (p[0].powi(2) + p[1].powi(2) + (p[2] + 2.5).powi(2)).sqrt();
+        assert!(err < 0.05, "hover error {err}");
+    }
+
+    #[test]
+    fn force_disarm_and_do_set_mode() {
+        let mut v = vehicle();
+        assert_eq!(
+            cmd(&mut v, MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, ARM, 255),
+            Some(MavResult::MAV_RESULT_ACCEPTED)
+        );
+        // arming twice is harmless and acknowledged
+        assert_eq!(
+            cmd(&mut v, MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, ARM, 255),
+            Some(MavResult::MAV_RESULT_ACCEPTED)
+        );
+        assert_eq!(
+            cmd(&mut v, MavCmd::MAV_CMD_NAV_TAKEOFF, TAKEOFF_NAN, 255),
+            Some(MavResult::MAV_RESULT_ACCEPTED)
+        );
+        run(&mut v, 4.0);
+        assert!(v.flying);
+        // LAND, RTL and HOLD through DO_SET_MODE (base CUSTOM, main 4, sub)
+        for (sub, mode) in [(6.0, Mode::Land), (5.0, Mode::Rtl), (3.0, Mode::Hold)] {
+            assert_eq!(
+                cmd(
+                    &mut v,
+                    MavCmd::MAV_CMD_DO_SET_MODE,
+                    [1.0, 4.0, sub, 0.0, 0.0, 0.0, 0.0],
+                    255
+                ),
+                Some(MavResult::MAV_RESULT_ACCEPTED)
+            );
+            assert_eq!(v.mode, mode);
+        }
+        // MISSION without a mission is refused
+        assert_eq!(
+            cmd(
+                &mut v,
+                MavCmd::MAV_CMD_DO_SET_MODE,
+                [1.0, 4.0, 4.0, 0.0, 0.0, 0.0, 0.0],
+                255
+            ),
+            Some(MavResult::MAV_RESULT_DENIED)
+        );
+        // disarming in the air needs the force value
+        let disarm = [0.0; 7];
+        assert_eq!(
+            cmd(&mut v, MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, disarm, 255),
+            Some(MavResult::MAV_RESULT_DENIED)
+        );
+        assert!(v.armed);
+        let force = [0.0, FORCE_MAGIC, 0.0, 0.0, 0.0, 0.0, 0.0];
+        let before = v.ned_position();
+        assert_eq!(
+            cmd(&mut v, MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, force, 255),
+            Some(MavResult::MAV_RESULT_ACCEPTED)
+        );
+        assert!(!v.armed && !v.flying);
+        // rotors stopped: it falls straight down onto the ground and stays there
+        run(&mut v, 3.0);
+        let p = v.ned_position();
+        let drift = (p[0] - before[0]).hypot(p[1] - before[1]);
+        println!(
+            "fell from {:.3} m; drift {drift:.2e} m; z {:.2e} m",
+            -before[2], p[2]
+        );
+        assert!(-before[2] > 1.0, "was in the air: {before:?}");
+        assert!(p[2].abs() < 0.01, "on the ground: z = {}", p[2]);
+        assert!(drift < 0.01, "fell straight: horizontal drift {drift} m");
+        assert!(!v.armed && !v.flying);
+    }
+
+    #[test]
+    fn custom_modes_round_trip() {
+        for m in [
+            Mode::Takeoff,
+            Mode::Hold,
+            Mode::Mission,
+            Mode::Rtl,
+            Mode::Land,
+            Mode::Offboard,
+        ] {
+            let c = m.custom_mode();
+            assert_eq!(Mode::from_px4((c >> 16) & 0xff, (c >> 24) & 0xff), Some(m));
+        }
+        assert_eq!(Mode::Hold.custom_mode(), (4 << 16) | (3 << 24));
+    }
+}

@@ -1,0 +1,234 @@
+//! Failsafes and limits: offboard and GCS link loss (NAV_DLL_ACT), the
+//! geofence, crash and non-finite state, auto-disarm, and the battery model.
+
+use mavlink::dialects::common::*;
+use rotorsim_model::StepStatus;
+
+use super::{Mode, Vehicle};
+use crate::codec::inc;
+
+/// GCS heartbeats seen and whether the link is counted as lost.
+#[derive(Clone, Debug, Default)]
+pub(super) struct LinkWatch {
+    last_gcs_heartbeat: Option<f64>,
+    lost: bool,
+}
+
+/// State of charge, current and charge drawn of the simulated battery.
+#[derive(Clone, Debug)]
+pub(super) struct Battery {
+    pub(super) soc: f64,
+    pub(super) current_a: f64,
+    pub(super) consumed_mah: f64,
+}
+
+impl Default for Battery {
+    fn default() -> Self {
+        Battery {
+            soc: 1.0,
+            current_a: 0.0,
+            consumed_mah: 0.0,
+        }
+    }
+}
+
+impl Vehicle {
+    pub(super) fn gcs_heartbeat(&mut self, h: &HEARTBEAT_DATA) {
+        if h.mavtype == MavType::MAV_TYPE_GCS {
+            self.link.last_gcs_heartbeat = Some(self.t());
+            if self.link.lost {
+                self.link.lost = false;
+                self.text(MavSeverity::MAV_SEVERITY_INFO, "GCS link regained");
+            }
+        }
+    }
+
+    /// Offboard set-point loss and GCS link loss, checked every period.
+    pub(super) fn failsafes(&mut self) {
+        if self.mode == Mode::Offboard && !self.offboard_alive() {
+            self.text(
+                MavSeverity::MAV_SEVERITY_WARNING,
+                "Offboard set-points lost: holding",
+            );
+            self.enter_hold();
+        }
+        let act = self.params.get("NAV_DLL_ACT") as i32;
+        let timeout = self.params.get("COM_DL_LOSS_T");
+        if let Some(t) = self.link.last_gcs_heartbeat {
+            if !self.link.lost && self.t() - t > timeout {
+                self.link.lost = true;
+                if act != 0 && self.flying {
+                    if act == 3 {
+                        self.text(MavSeverity::MAV_SEVERITY_WARNING, "GCS link lost: landing");
+                        self.start_land();
+                    } else {
+                        self.text(MavSeverity::MAV_SEVERITY_WARNING, "GCS link lost: holding");
+                        self.enter_hold();
+                    }
+                } else {
+                    self.text(MavSeverity::MAV_SEVERITY_WARNING, "GCS link lost");
+                }
+            }
+        }
+    }
+
+    /// Inside the cylinder GF_MAX_HOR_DIST × GF_MAX_VER_DIST around home (≤ 0: no limit).
+    pub(super) fn in_fence(&self, enu: [f64; 3]) -> bool {
+        let r = self.params.get("GF_MAX_HOR_DIST");
+        let h = self.params.get("GF_MAX_VER_DIST");
+        let horiz = (enu[0] * enu[0] + enu[1] * enu[1]).sqrt();
+        (r <= 0.0 || horiz <= r) && (h <= 0.0 || enu[2] <= h)
+    }
+
+    /// Count a set-point outside the fence; warn at most once a second.
+    pub(super) fn fence_reject(&mut self) {
+        inc(&self.counters.rejected_fence);
+        let t = self.t();
+        if t - self.last_warn > 1.0 {
+            self.last_warn = t;
+            self.text(
+                MavSeverity::MAV_SEVERITY_WARNING,
+                "Geofence: set-point outside the fence rejected",
+            );
+        }
+    }
+
+    pub(super) fn check_status(&mut self, st: StepStatus) {
+        match st {
+            StepStatus::Ok => {}
+            StepStatus::Crashed { impact_speed } => {
+                if !self.crashed {
+                    self.crashed = true;
+                    self.text(
+                        MavSeverity::MAV_SEVERITY_CRITICAL,
+                        &format!("Crashed at {impact_speed:.1} m/s"),
+                    );
+                }
+                self.disarm("crash");
+            }
+            StepStatus::NonFinite => {
+                self.crashed = true;
+                self.text(
+                    MavSeverity::MAV_SEVERITY_EMERGENCY,
+                    "Simulation state became non-finite",
+                );
+                self.disarm("non-finite state");
+                let s = self.cl.plant.state();
+                let mut init = [0.0; 12];
+                if s[0].is_finite() && s[1].is_finite() {
+                    init[0] = s[0];
+                    init[1] = s[1];
+                }
+                self.cl.plant = rotorsim_model::QuadPlant::new(self.cl.plant.params.clone(), &init);
+            }
+        }
+    }
+
+    /// COM_DISARM_LAND after landing, COM_DISARM_PRFLT after arming without take-off.
+    pub(super) fn auto_disarm(&mut self) {
+        if !self.armed || self.flying {
+            return;
+        }
+        let t_land = self.params.get("COM_DISARM_LAND");
+        let t_pre = self.params.get("COM_DISARM_PRFLT");
+        let now = self.t();
+        match self.landed_at {
+            Some(t) if t_land >= 0.0 && now - t > t_land => self.disarm("auto, landed"),
+            None if t_pre > 0.0 && now - self.armed_at > t_pre => self.disarm("auto, no take-off"),
+            _ => {}
+        }
+    }
+
+    /// Battery over one period: current from the rotor speeds, charge drawn from BAT1_CAPACITY.
+    pub(super) fn battery_step(&mut self, dt: f64) {
+        let w = self.cl.plant.rotor_speeds();
+        let wh = self.cl.plant.params.hover_omega();
+        let w2: f64 = w.iter().map(|x| x * x).sum();
+        let cap = self.params.get("BAT1_CAPACITY");
+        let b = &mut self.battery;
+        b.current_a = 0.3 + 8.0 * w2 / (4.0 * wh * wh);
+        b.consumed_mah += b.current_a * dt / 3.6;
+        b.soc = (1.0 - b.consumed_mah / cap).clamp(0.0, 1.0);
+    }
+
+    pub(super) fn voltage(&self) -> f64 {
+        self.params.get("BAT1_N_CELLS") * (3.6 + 0.6 * self.battery.soc)
+            - 0.01 * self.battery.current_a
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::test_util::*;
+    use super::*;
+
+    fn gcs_heartbeat(v: &mut Vehicle) {
+        v.handle(inbound(
+            MavMessage::HEARTBEAT(HEARTBEAT_DATA {
+                mavtype: MavType::MAV_TYPE_GCS,
+                ..HEARTBEAT_DATA::DEFAULT
+            }),
+            255,
+        ));
+    }
+
+    #[test]
+    fn gcs_link_loss_lands_when_nav_dll_act_is_3() {
+        let mut v = vehicle();
+        v.params.set_own("NAV_DLL_ACT", 3.0);
+        gcs_heartbeat(&mut v);
+        cmd(&mut v, MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, ARM, 255);
+        cmd(&mut v, MavCmd::MAV_CMD_NAV_TAKEOFF, TAKEOFF_NAN, 255);
+        let timeout = v.params.get("COM_DL_LOSS_T");
+        run(&mut v, timeout - 0.1);
+        assert!(v.flying && v.mode != Mode::Land, "{:?}", v.mode);
+        run(&mut v, 0.2);
+        assert_eq!(v.mode, Mode::Land);
+        assert!(v.link.lost);
+        gcs_heartbeat(&mut v);
+        assert!(!v.link.lost);
+    }
+
+    #[test]
+    fn setpoints_outside_the_fence_are_refused_and_counted() {
+        let mut v = vehicle();
+        v.params.set_own("GF_MAX_HOR_DIST", 10.0);
+        assert!(v.in_fence([6.0, 8.0, 5.0]));
+        assert!(!v.in_fence([6.0, 8.1, 5.0]));
+        cmd(&mut v, MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, ARM, 255);
+        v.handle(inbound(
+            MavMessage::SET_POSITION_TARGET_LOCAL_NED(SET_POSITION_TARGET_LOCAL_NED_DATA {
+                x: 20.0,
+                z: -2.0,
+                target_system: 1,
+                coordinate_frame: MavFrame::MAV_FRAME_LOCAL_NED,
+                type_mask: PositionTargetTypemask::from_bits_truncate(0b110111111000),
+                ..SET_POSITION_TARGET_LOCAL_NED_DATA::DEFAULT
+            }),
+            255,
+        ));
+        assert_eq!(
+            v.counters
+                .rejected_fence
+                .load(std::sync::atomic::Ordering::Relaxed),
+            1
+        );
+        assert!(!v.offboard_alive());
+    }
+
+    #[test]
+    fn battery_drains_faster_in_the_air() {
+        let mut v = vehicle();
+        run(&mut v, 5.0);
+        let idle = v.battery.consumed_mah;
+        cmd(&mut v, MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, ARM, 255);
+        cmd(&mut v, MavCmd::MAV_CMD_NAV_TAKEOFF, TAKEOFF_NAN, 255);
+        run(&mut v, 5.0);
+        let flying = v.battery.consumed_mah - idle;
+        println!("mAh in 5 s: disarmed {idle:.3}, flying {flying:.3}");
+        // disarmed: 0.3 A; hovering: about 8.3 A
+        assert!((idle - 0.3 * 5.0 / 3.6).abs() < 1e-6, "{idle}");
+        assert!(flying > 20.0 * idle, "{flying} vs {idle}");
+        assert!(v.battery.soc < 1.0 && v.voltage() < v.params.get("BAT1_N_CELLS") * 4.2);
+    }
+}

@@ -1,0 +1,529 @@
+//! The MAVLink mission protocol (upload with retries, download, clear, set
+//! current; mission, fence and rally lists) and flying the mission items.
+
+use mavlink::dialects::common::*;
+
+use super::{dist, hold, Mode, RtlPhase, Vehicle};
+use crate::codec::inc;
+use crate::frames;
+use crate::prefilter::AxisTarget;
+
+/// Largest list an upload may announce.
+const MAX_ITEMS: u16 = 1000;
+/// Re-request an item after this long without an answer [s], at most `UPLOAD_RETRIES` times.
+const UPLOAD_RETRY_S: f64 = 0.25;
+const UPLOAD_RETRIES: u32 = 5;
+
+#[derive(Clone, Debug)]
+struct Upload {
+    link: usize,
+    from: (u8, u8),
+    mission_type: MavMissionType,
+    count: u16,
+    items: Vec<MISSION_ITEM_INT_DATA>,
+    last_request: f64,
+    retries: u32,
+}
+
+/// The stored lists and the progress through the mission.
+#[derive(Clone, Debug, Default)]
+pub(super) struct Missions {
+    /// Mission, fence and rally items.
+    pub(super) items: [Vec<MISSION_ITEM_INT_DATA>; 3],
+    upload: Option<Upload>,
+    pub(super) done: bool,
+    pub(super) land_started: bool,
+}
+
+fn list_index(t: MavMissionType) -> Option<usize> {
+    match t {
+        MavMissionType::MAV_MISSION_TYPE_MISSION => Some(0),
+        MavMissionType::MAV_MISSION_TYPE_FENCE => Some(1),
+        MavMissionType::MAV_MISSION_TYPE_RALLY => Some(2),
+        _ => None,
+    }
+}
+
+impl Vehicle {
+    /// The MISSION_* messages (the dispatch sends only these).
+    pub(super) fn on_mission(&mut self, link: usize, from: (u8, u8), msg: MavMessage) {
+        match msg {
+            MavMessage::MISSION_COUNT(c) => self.mission_count(link, from, &c),
+            MavMessage::MISSION_ITEM_INT(it) => self.mission_item(link, from, it),
+            MavMessage::MISSION_REQUEST_LIST(r) => {
+                let n = self.mission_list(r.mission_type).len() as u16;
+                self.send(
+                    Some(link),
+                    MavMessage::MISSION_COUNT(MISSION_COUNT_DATA {
+                        count: n,
+                        target_system: from.0,
+                        target_component: from.1,
+                        mission_type: r.mission_type,
+                        opaque_id: 0,
+                    }),
+                );
+            }
+            MavMessage::MISSION_REQUEST_INT(r) => {
+                self.mission_send_item(link, from, r.seq, r.mission_type)
+            }
+            MavMessage::MISSION_REQUEST(r) => {
+                self.mission_send_item(link, from, r.seq, r.mission_type)
+            }
+            MavMessage::MISSION_CLEAR_ALL(c) => {
+                match c.mission_type {
+                    MavMissionType::MAV_MISSION_TYPE_ALL => {
+                        self.mission.items.iter_mut().for_each(|m| m.clear())
+                    }
+                    t => {
+                        if let Some(l) = self.mission_list_mut(t) {
+                            l.clear()
+                        }
+                    }
+                }
+                self.mission_seq = 0;
+                self.mission_ack(
+                    link,
+                    from,
+                    c.mission_type,
+                    MavMissionResult::MAV_MISSION_ACCEPTED,
+                );
+            }
+            MavMessage::MISSION_SET_CURRENT(s)
+                if (s.seq as usize) < self.mission.items[0].len() =>
+            {
+                self.mission_seq = s.seq as usize;
+                self.mission.done = false;
+                let mc = self.mission_current();
+                self.send(None, mc);
+            }
+            _ => {} // MISSION_ACK, a MISSION_SET_CURRENT past the end: nothing to do
+        }
+    }
+
+    fn mission_list(&self, t: MavMissionType) -> &[MISSION_ITEM_INT_DATA] {
+        match list_index(t) {
+            Some(i) => &self.mission.items[i],
+            None => &[],
+        }
+    }
+
+    fn mission_list_mut(&mut self, t: MavMissionType) -> Option<&mut Vec<MISSION_ITEM_INT_DATA>> {
+        list_index(t).map(|i| &mut self.mission.items[i])
+    }
+
+    fn mission_ack(&mut self, link: usize, from: (u8, u8), t: MavMissionType, r: MavMissionResult) {
+        self.send(
+            Some(link),
+            MavMessage::MISSION_ACK(MISSION_ACK_DATA {
+                target_system: from.0,
+                target_component: from.1,
+                mavtype: r,
+                mission_type: t,
+                opaque_id: 0,
+            }),
+        );
+    }
+
+    fn request_item(&mut self, link: usize, from: (u8, u8), seq: u16, t: MavMissionType) {
+        self.send(
+            Some(link),
+            MavMessage::MISSION_REQUEST_INT(MISSION_REQUEST_INT_DATA {
+                seq,
+                target_system: from.0,
+                target_component: from.1,
+                mission_type: t,
+            }),
+        );
+    }
+
+    fn mission_count(&mut self, link: usize, from: (u8, u8), c: &MISSION_COUNT_DATA) {
+        use MavMissionResult::*;
+        let t = c.mission_type;
+        if self.mission_list_mut(t).is_none() {
+            return self.mission_ack(link, from, t, MAV_MISSION_UNSUPPORTED);
+        }
+        if t == MavMissionType::MAV_MISSION_TYPE_MISSION
+            && self.mode == Mode::Mission
+            && self.flying
+        {
+            return self.mission_ack(link, from, t, MAV_MISSION_DENIED);
+        }
+        if c.count == 0 {
+            if let Some(l) = self.mission_list_mut(t) {
+                l.clear();
+            }
+            self.mission.upload = None;
+            return self.mission_ack(link, from, t, MAV_MISSION_ACCEPTED);
+        }
+        if c.count > MAX_ITEMS {
+            return self.mission_ack(link, from, t, MAV_MISSION_NO_SPACE);
+        }
+        self.mission.upload = Some(Upload {
+            link,
+            from,
+            mission_type: t,
+            count: c.count,
+            items: Vec::with_capacity(c.count as usize),
+            last_request: self.t(),
+            retries: 0,
+        });
+        self.request_item(link, from, 0, t);
+    }
+
+    fn mission_item(&mut self, link: usize, from: (u8, u8), it: MISSION_ITEM_INT_DATA) {
+        let now = self.t();
+        let Some(up) = self.mission.upload.as_mut() else {
+            return;
+        };
+        if up.mission_type != it.mission_type || up.from != from {
+            return;
+        }
+        let expected = up.items.len() as u16;
+        if it.seq != expected {
+            // duplicate or out of order: ask again for the one we need
+            let t = up.mission_type;
+            up.last_request = now;
+            return self.request_item(link, from, expected, t);
+        }
+        if !(it.param1.is_finite() || it.param1.is_nan()) || !it.z.is_finite() {
+            let t = up.mission_type;
+            self.mission.upload = None;
+            inc(&self.counters.rejected_values);
+            return self.mission_ack(link, from, t, MavMissionResult::MAV_MISSION_INVALID);
+        }
+        up.items.push(it);
+        up.last_request = now;
+        up.retries = 0;
+        if up.items.len() < up.count as usize {
+            let (n, t) = (up.items.len() as u16, up.mission_type);
+            return self.request_item(link, from, n, t);
+        }
+        let up = self.mission.upload.take().expect("upload in progress");
+        // geofence check of the navigation items
+        if up.mission_type == MavMissionType::MAV_MISSION_TYPE_MISSION {
+            for item in &up.items {
+                if let Some(p) = self.item_position(item) {
+                    if !self.in_fence(p) {
+                        self.fence_reject();
+                        return self.mission_ack(
+                            link,
+                            from,
+                            up.mission_type,
+                            MavMissionResult::MAV_MISSION_DENIED,
+                        );
+                    }
+                }
+            }
+            self.mission_seq = 0;
+            self.mission.done = false;
+        }
+        if let Some(l) = self.mission_list_mut(up.mission_type) {
+            *l = up.items;
+        }
+        self.mission_ack(
+            link,
+            from,
+            up.mission_type,
+            MavMissionResult::MAV_MISSION_ACCEPTED,
+        );
+        self.text(
+            MavSeverity::MAV_SEVERITY_INFO,
+            &format!("Mission uploaded: {} items", up.count),
+        );
+    }
+
+    /// Called every period: re-request a lost item, give up after the retries.
+    pub(super) fn upload_timeouts(&mut self) {
+        let now = self.t();
+        let Some(up) = self.mission.upload.as_mut() else {
+            return;
+        };
+        if now - up.last_request > UPLOAD_RETRY_S {
+            up.retries += 1;
+            up.last_request = now;
+            let (link, from, n, t, r) = (
+                up.link,
+                up.from,
+                up.items.len() as u16,
+                up.mission_type,
+                up.retries,
+            );
+            if r > UPLOAD_RETRIES {
+                self.mission.upload = None;
+                self.mission_ack(
+                    link,
+                    from,
+                    t,
+                    MavMissionResult::MAV_MISSION_OPERATION_CANCELLED,
+                );
+            } else {
+                self.request_item(link, from, n, t);
+            }
+        }
+    }
+
+    fn mission_send_item(&mut self, link: usize, from: (u8, u8), seq: u16, t: MavMissionType) {
+        let list = self.mission_list(t);
+        if let Some(item) = list.get(seq as usize) {
+            let mut item = item.clone();
+            item.target_system = from.0;
+            item.target_component = from.1;
+            item.current = u8::from(
+                t == MavMissionType::MAV_MISSION_TYPE_MISSION && seq as usize == self.mission_seq,
+            );
+            self.send(Some(link), MavMessage::MISSION_ITEM_INT(item));
+        } else {
+            self.mission_ack(
+                link,
+                from,
+                t,
+                MavMissionResult::MAV_MISSION_INVALID_SEQUENCE,
+            );
+        }
+    }
+
+    pub(super) fn mission_start(&mut self, first: f32) -> MavResult {
+        let n = self.mission.items[0].len();
+        if n == 0 || !self.armed {
+            return MavResult::MAV_RESULT_DENIED;
+        }
+        if first.is_finite() && first >= 0.0 && (first as usize) < n {
+            self.mission_seq = first as usize;
+        }
+        let main_sub = Mode::Mission.custom_mode();
+        self.request_mode((main_sub >> 16) & 0xff, (main_sub >> 24) & 0xff)
+    }
+
+    /// Position (ENU) of a navigation item, None for items without one.
+    fn item_position(&self, it: &MISSION_ITEM_INT_DATA) -> Option<[f64; 3]> {
+        use MavCmd::*;
+        use MavFrame::*;
+        if !matches!(
+            it.command,
+            MAV_CMD_NAV_WAYPOINT | MAV_CMD_NAV_TAKEOFF | MAV_CMD_NAV_LAND
+        ) {
+            return None;
+        }
+        let h = self.cfg.home;
+        let (lat, lon) = (it.x as f64 * 1e-7, it.y as f64 * 1e-7);
+        let global = matches!(
+            it.frame,
+            MAV_FRAME_GLOBAL
+                | MAV_FRAME_GLOBAL_INT
+                | MAV_FRAME_GLOBAL_RELATIVE_ALT
+                | MAV_FRAME_GLOBAL_RELATIVE_ALT_INT
+        );
+        let enu = match it.frame {
+            MAV_FRAME_GLOBAL | MAV_FRAME_GLOBAL_INT => {
+                frames::ned_to_enu(h.global_to_ned(lat, lon, it.z as f64))
+            }
+            MAV_FRAME_GLOBAL_RELATIVE_ALT | MAV_FRAME_GLOBAL_RELATIVE_ALT_INT => {
+                frames::ned_to_enu(h.global_to_ned(lat, lon, h.alt_m + it.z as f64))
+            }
+            MAV_FRAME_LOCAL_NED => {
+                frames::ned_to_enu([it.x as f64 * 1e-4, it.y as f64 * 1e-4, it.z as f64])
+            }
+            _ => return None,
+        };
+        // lat/lon 0 on take-off/land: "here"
+        if it.x == 0 && it.y == 0 && global {
+            let here = self.pos();
+            return Some([here[0], here[1], enu[2]]);
+        }
+        Some(enu)
+    }
+
+    pub(super) fn mission_current(&self) -> MavMessage {
+        let n = self.mission.items[0].len();
+        let state = if n == 0 {
+            MissionState::MISSION_STATE_NO_MISSION
+        } else if self.mission.done {
+            MissionState::MISSION_STATE_COMPLETE
+        } else if self.mode == Mode::Mission {
+            MissionState::MISSION_STATE_ACTIVE
+        } else {
+            MissionState::MISSION_STATE_NOT_STARTED
+        };
+        MavMessage::MISSION_CURRENT(MISSION_CURRENT_DATA {
+            seq: self.mission_seq.min(n.saturating_sub(1)) as u16,
+            total: n as u16,
+            mission_state: state,
+            mission_mode: u8::from(self.mode == Mode::Mission),
+            mission_id: 0,
+            fence_id: 0,
+            rally_points_id: 0,
+        })
+    }
+
+    pub(super) fn item_reached(&mut self) {
+        let seq = self.mission_seq as u16;
+        self.send(
+            None,
+            MavMessage::MISSION_ITEM_REACHED(MISSION_ITEM_REACHED_DATA { seq }),
+        );
+        self.log(&format!("mission item {seq} reached"));
+        self.mission_seq += 1;
+        self.mission.land_started = false;
+        let n = self.mission.items[0].len();
+        if self.mission_seq >= n {
+            self.mission_seq = n - 1;
+            self.mission.done = true;
+            self.hold_pos = self.pf.pos;
+            self.text(MavSeverity::MAV_SEVERITY_INFO, "Mission finished, holding");
+        }
+        let mc = self.mission_current();
+        self.send(None, mc);
+    }
+
+    /// Mission target for this tick; advances items.
+    pub(super) fn mission_target(&mut self) -> [AxisTarget; 3] {
+        if self.mission.done || self.mission.items[0].is_empty() {
+            return hold(self.hold_pos);
+        }
+        let it = self.mission.items[0][self.mission_seq].clone();
+        let here = self.pos();
+        let rad = self.params.get("NAV_ACC_RAD");
+        match it.command {
+            MavCmd::MAV_CMD_NAV_TAKEOFF | MavCmd::MAV_CMD_NAV_WAYPOINT => {
+                let mut p = self.item_position(&it).unwrap_or(here);
+                if it.command == MavCmd::MAV_CMD_NAV_TAKEOFF {
+                    p[0] = self.pf.pos[0];
+                    p[1] = self.pf.pos[1];
+                }
+                if dist(p, here) < rad {
+                    self.hold_pos = p;
+                    self.item_reached();
+                }
+                hold(p)
+            }
+            MavCmd::MAV_CMD_NAV_LAND => {
+                let p = self.item_position(&it).unwrap_or(here);
+                let dxy = ((p[0] - here[0]).powi(2) + (p[1] - here[1]).powi(2)).sqrt();
+                if dxy < rad.min(0.5) || self.mission.land_started {
+                    self.mission.land_started = true;
+                    self.land_xy = [p[0], p[1]];
+                    self.descend_at([p[0], p[1]])
+                } else {
+                    hold([p[0], p[1], self.pf.pos[2].max(here[2])])
+                }
+            }
+            MavCmd::MAV_CMD_NAV_RETURN_TO_LAUNCH => {
+                self.item_reached();
+                self.rtl_phase = RtlPhase::Climb;
+                self.set_mode(Mode::Rtl);
+                hold(self.pf.pos)
+            }
+            _ => {
+                // DO_* and other items: nothing to fly
+                self.item_reached();
+                hold(self.pf.pos)
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::test_util::*;
+    use super::*;
+
+    fn item(seq: u16, command: MavCmd, x_dm: i32, y_dm: i32, z: f32) -> MavMessage {
+        MavMessage::MISSION_ITEM_INT(MISSION_ITEM_INT_DATA {
+            seq,
+            command,
+            x: x_dm,
+            y: y_dm,
+            z,
+            target_system: 1,
+            frame: MavFrame::MAV_FRAME_LOCAL_NED,
+            mission_type: MavMissionType::MAV_MISSION_TYPE_MISSION,
+            autocontinue: 1,
+            ..MISSION_ITEM_INT_DATA::DEFAULT
+        })
+    }
+
+    fn acks(v: &Vehicle) -> Vec<MavMissionResult> {
+        sent(v)
+            .filter_map(|m| match m {
+                MavMessage::MISSION_ACK(a) => Some(a.mavtype),
+                _ => None,
+            })
+            .collect()
+    }
+
+    #[test]
+    fn upload_then_fly_the_mission_to_its_landing() {
+        let mut v = vehicle();
+        v.out.clear();
+        v.handle(inbound(
+            MavMessage::MISSION_COUNT(MISSION_COUNT_DATA {
+                count: 2,
+                target_system: 1,
+                target_component: 1,
+                mission_type: MavMissionType::MAV_MISSION_TYPE_MISSION,
+                opaque_id: 0,
+            }),
+            255,
+        ));
+        // a wrong sequence number is answered with a request for the right one
+        v.handle(inbound(
+            item(1, MavCmd::MAV_CMD_NAV_WAYPOINT, 0, 0, -2.0),
+            255,
+        ));
+        let asked: Vec<u16> = sent(&v)
+            .filter_map(|m| match m {
+                MavMessage::MISSION_REQUEST_INT(r) => Some(r.seq),
+                _ => None,
+            })
+            .collect();
+        assert_eq!(asked, [0, 0]);
+        // 1 m north, 2 m up (x, y in 1e-4 m), then land there
+        v.handle(inbound(
+            item(0, MavCmd::MAV_CMD_NAV_WAYPOINT, 10000, 0, -2.0),
+            255,
+        ));
+        v.handle(inbound(
+            item(1, MavCmd::MAV_CMD_NAV_LAND, 10000, 0, 0.0),
+            255,
+        ));
+        assert_eq!(acks(&v), [MavMissionResult::MAV_MISSION_ACCEPTED]);
+        assert_eq!(v.mission.items[0].len(), 2);
+
+        cmd(&mut v, MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, ARM, 255);
+        assert_eq!(
+            cmd(&mut v, MavCmd::MAV_CMD_MISSION_START, [0.0; 7], 255),
+            Some(MavResult::MAV_RESULT_ACCEPTED)
+        );
+        assert_eq!(v.mode, Mode::Mission);
+        run(&mut v, 20.0);
+        let p = v.ned_position();
+        let err = (p[0] - 1.0).hypot(p[1]);
+        println!("landed at {p:?}, {err:.3} m from the item");
+        assert!(!v.flying && v.mission.done, "landed and done");
+        assert!(err < 0.1, "landed {err} m from the land item");
+        assert!(p[2].abs() < 0.02, "on the ground: {p:?}");
+    }
+
+    #[test]
+    fn an_upload_without_answers_is_cancelled() {
+        let mut v = vehicle();
+        v.handle(inbound(
+            MavMessage::MISSION_COUNT(MISSION_COUNT_DATA {
+                count: 3,
+                target_system: 1,
+                target_component: 1,
+                mission_type: MavMissionType::MAV_MISSION_TYPE_MISSION,
+                opaque_id: 0,
+            }),
+            255,
+        ));
+        let mut cancelled = false;
+        for _ in 0..(3.0 / v.cl.control_dt) as usize {
+            v.tick();
+            cancelled |= acks(&v).contains(&MavMissionResult::MAV_MISSION_OPERATION_CANCELLED);
+            v.out.clear();
+        }
+        assert!(cancelled && v.mission.upload.is_none());
+        assert!(v.mission.items[0].is_empty());
+    }
+}

@@ -1,0 +1,490 @@
+//! PX4 emulation around the model crate's [`ClosedLoop`]. Pure logic: MAVLink
+//! in ([`Vehicle::handle`]), one control period ([`Vehicle::tick`]), MAVLink
+//! out ([`Vehicle::out`]). No sockets here: `lib.rs` moves the frames.
+//!
+//! This file holds the state, the dispatch of an incoming message to its
+//! sub-protocol (after [`security`] has let it through) and the control
+//! period with the per-mode targets. The sub-protocols:
+//! [`commands`] (COMMAND_LONG/INT, SET_MODE, arming, modes), [`offboard`]
+//! (SET_POSITION_TARGET_LOCAL_NED, SET_ATTITUDE_TARGET), [`mission`] (the
+//! mission protocol and mission flight), [`param_protocol`] (PARAM_* over the
+//! table in `crate::params`), [`telemetry`] (streams, REQUEST_MESSAGE,
+//! TIMESYNC, FTP) and [`failsafe`] (link loss, geofence, crash, auto-disarm,
+//! battery).
+
+use std::sync::Arc;
+
+use mavlink::dialects::common::*;
+use mavlink::Message;
+use rotorsim_model::controller::Setpoint;
+use rotorsim_model::params::ParamTable;
+use rotorsim_model::quadrotor::QuadParams;
+use rotorsim_model::ClosedLoop;
+
+use crate::codec::{inc, Counters, Decoded, Inbound, COMPONENT_ID, SYSTEM_ID};
+use crate::frames::{self, Home};
+use crate::params::ParamStore;
+use crate::prefilter::{AxisTarget, Prefilter};
+
+mod commands;
+mod failsafe;
+mod mission;
+mod offboard;
+mod param_protocol;
+mod security;
+mod telemetry;
+#[cfg(test)]
+mod test_util;
+
+pub use commands::Mode;
+pub use security::{is_state_changing, Security};
+
+/// An outgoing message: `link` None = every link.
+#[derive(Clone, Debug)]
+pub struct Out {
+    pub link: Option<usize>,
+    pub msg: OutMsg,
+}
+
+#[derive(Clone, Debug)]
+pub enum OutMsg {
+    Msg(Box<MavMessage>),
+    /// COMMAND_ACK for a command id outside the dialect.
+    RawAck {
+        command: u16,
+        result: u8,
+        target: (u8, u8),
+    },
+}
+
+/// What to do on GCS link loss (CLI default; parameter NAV_DLL_ACT at run time).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum GcsLoss {
+    Off,
+    Hold,
+    Land,
+}
+
+#[derive(Clone, Debug)]
+pub struct VehicleConfig {
+    pub home: Home,
+    pub security: Security,
+    pub gcs_loss: GcsLoss,
+    pub links: usize,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum RtlPhase {
+    Climb,
+    Return,
+    Descend,
+}
+
+pub struct Vehicle {
+    pub cl: ClosedLoop,
+    pub pf: Prefilter,
+    pub params: ParamStore,
+    pub cfg: VehicleConfig,
+    pub counters: Arc<Counters>,
+    pub out: Vec<Out>,
+    /// Control periods run so far; the time is `ticks · control_dt` ([`Vehicle::t`]).
+    ticks: u64,
+    pub armed: bool,
+    /// Controller running (in the air or taking off).
+    pub flying: bool,
+    pub mode: Mode,
+    pub crashed: bool,
+    armed_at: f64,
+    landed_at: Option<f64>,
+    touchdown_since: Option<f64>,
+    hold_pos: [f64; 3],
+    takeoff_target: [f64; 3],
+    land_xy: [f64; 2],
+    rtl_phase: RtlPhase,
+    ob: offboard::Offboard,
+    mission: mission::Missions,
+    /// The current mission item.
+    pub mission_seq: usize,
+    streams: Vec<telemetry::Stream>,
+    link: failsafe::LinkWatch,
+    battery: failsafe::Battery,
+    log_budget: u32,
+    last_warn: f64,
+    /// Log lines go here when set (see [`Vehicle::emit`]).
+    pub log_tx: Option<std::sync::mpsc::Sender<String>>,
+}
+
+impl Vehicle {
+    pub fn new(cl: ClosedLoop, cfg: VehicleConfig, counters: Arc<Counters>) -> Self {
+        let c = &cl.controller;
+        let gv: Vec<f64> = (0..c.gain_vars().len())
+            .map(|i| c.gain(i).unwrap_or(f64::NAN))
+            .collect();
+        let pv: Vec<f64> = (0..QuadParams::VARS.len())
+            .map(|i| cl.plant.params.get(i).unwrap_or(f64::NAN))
+            .collect();
+        let params = ParamStore::new(c.gain_vars(), &gv, QuadParams::VARS, &pv);
+        let s = cl.plant.state();
+        let pf = Prefilter::new([s[0], s[1], s[2]], s[5]);
+        let mut v = Vehicle {
+            cl,
+            pf,
+            params,
+            cfg,
+            counters,
+            out: Vec::new(),
+            ticks: 0,
+            armed: false,
+            flying: false,
+            mode: Mode::Hold,
+            crashed: false,
+            armed_at: 0.0,
+            landed_at: None,
+            touchdown_since: None,
+            hold_pos: [s[0], s[1], s[2]],
+            takeoff_target: [0.0; 3],
+            land_xy: [0.0; 2],
+            rtl_phase: RtlPhase::Climb,
+            ob: offboard::Offboard::new(),
+            mission: mission::Missions::default(),
+            mission_seq: 0,
+            streams: telemetry::default_streams(),
+            link: failsafe::LinkWatch::default(),
+            battery: failsafe::Battery::default(),
+            log_budget: 200,
+            last_warn: -10.0,
+            log_tx: None,
+        };
+        let dll = match v.cfg.gcs_loss {
+            GcsLoss::Off => 0.0,
+            GcsLoss::Hold => 1.0,
+            GcsLoss::Land => 3.0,
+        };
+        v.params.set_own("NAV_DLL_ACT", dll);
+        v.apply_limits();
+        v.text(
+            MavSeverity::MAV_SEVERITY_INFO,
+            "rotorsim bridge: simulated vehicle (not PX4), PX4-compatible MAVLink",
+        );
+        v
+    }
+
+    /// Simulation time [s]: a whole number of control periods, never accumulated.
+    pub fn t(&self) -> f64 {
+        self.ticks as f64 * self.cl.control_dt
+    }
+
+    fn log(&mut self, s: &str) {
+        if self.log_budget > 0 {
+            self.log_budget -= 1;
+            self.emit(format!("rotorsim-bridge t={:.3}: {s}", self.t()));
+            if self.log_budget == 0 {
+                self.emit(
+                    "rotorsim-bridge: log budget exhausted; see the counters in --stats".into(),
+                );
+            }
+        }
+    }
+
+    /// A log line: to the logger thread when there is one (the control thread
+    /// never writes to stderr itself: a slow terminal or disk would stall it).
+    fn emit(&self, line: String) {
+        match &self.log_tx {
+            Some(tx) => {
+                let _ = tx.send(line);
+            }
+            None => eprintln!("{line}"),
+        }
+    }
+
+    // ---------------------------------------------------------------- output
+
+    fn send(&mut self, link: Option<usize>, msg: MavMessage) {
+        self.out.push(Out {
+            link,
+            msg: OutMsg::Msg(Box::new(msg)),
+        });
+    }
+
+    fn raw_ack(&mut self, link: usize, command: u16, result: MavResult, target: (u8, u8)) {
+        self.out.push(Out {
+            link: Some(link),
+            msg: OutMsg::RawAck {
+                command,
+                result: result as u8,
+                target,
+            },
+        });
+    }
+
+    pub fn text(&mut self, severity: MavSeverity, s: &str) {
+        self.emit(format!("rotorsim-bridge t={:.3}: {s}", self.t()));
+        let mut text = [0u8; 50];
+        let n = s.len().min(50);
+        text[..n].copy_from_slice(&s.as_bytes()[..n]);
+        self.send(
+            None,
+            MavMessage::STATUSTEXT(STATUSTEXT_DATA {
+                severity,
+                text: text.into(),
+                id: 0,
+                chunk_seq: 0,
+            }),
+        );
+    }
+
+    fn reject_value(&mut self, what: &str) {
+        inc(&self.counters.rejected_values);
+        self.log(&format!("rejected {what}: NaN or out-of-range value"));
+    }
+
+    // ---------------------------------------------------------------- state helpers
+
+    fn pos(&self) -> [f64; 3] {
+        let s = self.cl.plant.state();
+        [s[0], s[1], s[2]]
+    }
+
+    /// Where the vehicle is meant to be: the reference when flying, else the plant.
+    fn ref_or_pos(&self) -> [f64; 3] {
+        if self.flying {
+            self.pf.pos
+        } else {
+            self.pos()
+        }
+    }
+
+    /// Horizontal and vertical distance of the vehicle from the reference it holds.
+    pub fn tracking_error(&self) -> f64 {
+        dist(self.pos(), self.pf.pos)
+    }
+
+    pub fn ned_position(&self) -> [f64; 3] {
+        frames::enu_to_ned(self.pos())
+    }
+
+    // ---------------------------------------------------------------- input
+
+    /// Handle one decoded frame (security policy first), then hand it to its
+    /// sub-protocol.
+    pub fn handle(&mut self, m: Inbound) {
+        let from = (m.sysid, m.compid);
+        let link = m.link;
+        if m.sysid == SYSTEM_ID && m.compid == COMPONENT_ID {
+            return; // our own echo
+        }
+        if is_state_changing(m.msgid) && !self.authorized(&m) {
+            return self.refuse(&m);
+        }
+        let msg = match m.msg {
+            Decoded::UnknownCommand {
+                command,
+                target_system,
+                ..
+            } => {
+                if target_system == SYSTEM_ID || target_system == 0 {
+                    inc(&self.counters.commands);
+                    inc(&self.counters.commands_unsupported);
+                    self.raw_ack(link, command, MavResult::MAV_RESULT_UNSUPPORTED, from);
+                }
+                return;
+            }
+            Decoded::Msg(b) => *b,
+        };
+        if let Some(ts) = msg.target_system_id() {
+            if ts != SYSTEM_ID && ts != 0 {
+                inc(&self.counters.drop_not_for_us);
+                return;
+            }
+        }
+        use MavMessage as M;
+        match msg {
+            M::HEARTBEAT(h) => self.gcs_heartbeat(&h),
+            M::COMMAND_LONG(_) | M::COMMAND_INT(_) | M::SET_MODE(_) => {
+                self.on_command(link, from, msg)
+            }
+            M::SET_POSITION_TARGET_LOCAL_NED(d) => self.position_target(&d),
+            M::SET_ATTITUDE_TARGET(d) => self.attitude_target(&d),
+            M::PARAM_REQUEST_LIST(_) | M::PARAM_REQUEST_READ(_) | M::PARAM_SET(_) => {
+                self.on_param(link, msg)
+            }
+            M::MISSION_COUNT(_)
+            | M::MISSION_ITEM_INT(_)
+            | M::MISSION_REQUEST_LIST(_)
+            | M::MISSION_REQUEST_INT(_)
+            | M::MISSION_REQUEST(_)
+            | M::MISSION_CLEAR_ALL(_)
+            | M::MISSION_SET_CURRENT(_)
+            | M::MISSION_ACK(_) => self.on_mission(link, from, msg),
+            M::FILE_TRANSFER_PROTOCOL(_) | M::TIMESYNC(_) => self.on_link_service(link, from, msg),
+            M::SETUP_SIGNING(_) => {
+                self.text(
+                    MavSeverity::MAV_SEVERITY_WARNING,
+                    "SETUP_SIGNING refused: keys come from --signing-key-file or the environment",
+                );
+            }
+            _ => {}
+        }
+    }
+
+    // ---------------------------------------------------------------- the control period
+
+    /// One control period of the simulation plus the vehicle logic.
+    pub fn tick(&mut self) {
+        let dt = self.cl.control_dt;
+        self.ticks += 1;
+        self.failsafes();
+        self.upload_timeouts();
+
+        if self.flying {
+            let target = self.targets();
+            let yaw_t = match self.mode {
+                Mode::Offboard => self.offboard_yaw(dt),
+                _ => self.pf.yaw,
+            };
+            self.pf.step(&target, yaw_t, dt);
+            let sp = Setpoint {
+                pos: self.pf.pos,
+                vel: self.pf.vel,
+                acc: self.pf.acc,
+                yaw: self.pf.yaw,
+                yaw_rate: self.pf.yaw_rate,
+                yaw_acc: self.pf.yaw_acc,
+                attitude: if self.mode == Mode::Offboard {
+                    self.ob.attitude
+                } else {
+                    None
+                },
+            };
+            let st = self.cl.step(&sp, &[0.0; 6]);
+            self.check_status(st);
+            self.landing_detector();
+        } else {
+            // on the ground (or falling, disarmed): rotors at idle when armed, else stopped
+            let idle = if self.armed {
+                0.3 * self.cl.plant.params.hover_omega()
+            } else {
+                0.0
+            };
+            let st = self
+                .cl
+                .plant
+                .advance(&[idle; 4], &[0.0; 6], dt, self.cl.substeps);
+            self.check_status(st);
+        }
+        self.auto_disarm();
+        self.battery_step(dt);
+        self.streams_due();
+    }
+
+    /// The position targets of this period for the current mode.
+    fn targets(&mut self) -> [AxisTarget; 3] {
+        let here = self.pos();
+        match self.mode {
+            Mode::Hold => hold(self.hold_pos),
+            Mode::Takeoff => {
+                let t = self.takeoff_target;
+                let s = self.cl.plant.state();
+                if (here[2] - t[2]).abs() < 0.1 && s[8].abs() < 0.2 {
+                    self.text(MavSeverity::MAV_SEVERITY_INFO, "Takeoff complete, holding");
+                    self.hold_pos = t;
+                    self.set_mode(Mode::Hold);
+                }
+                hold(t)
+            }
+            Mode::Land => self.descend_at(self.land_xy),
+            Mode::Rtl => {
+                let alt = self.params.get("RTL_RETURN_ALT").max(self.pf.pos[2]);
+                match self.rtl_phase {
+                    RtlPhase::Climb => {
+                        if here[2] > alt - 0.3 {
+                            self.rtl_phase = RtlPhase::Return;
+                        }
+                        hold([self.pf.pos[0], self.pf.pos[1], alt])
+                    }
+                    RtlPhase::Return => {
+                        if here[0].hypot(here[1]) < 0.5 {
+                            self.rtl_phase = RtlPhase::Descend;
+                            self.land_xy = [0.0, 0.0];
+                        }
+                        hold([0.0, 0.0, alt])
+                    }
+                    RtlPhase::Descend => self.descend_at([0.0, 0.0]),
+                }
+            }
+            Mode::Mission => self.mission_target(),
+            Mode::Offboard => self.ob.target,
+        }
+    }
+
+    /// Hold `xy` and sink at MPC_LAND_SPEED.
+    fn descend_at(&self, xy: [f64; 2]) -> [AxisTarget; 3] {
+        let v = self.params.get("MPC_LAND_SPEED");
+        [
+            AxisTarget::Position {
+                pos: xy[0],
+                vel: 0.0,
+            },
+            AxisTarget::Position {
+                pos: xy[1],
+                vel: 0.0,
+            },
+            AxisTarget::Velocity(-v),
+        ]
+    }
+
+    fn landing(&self) -> bool {
+        match self.mode {
+            Mode::Land => true,
+            Mode::Rtl => self.rtl_phase == RtlPhase::Descend,
+            Mode::Mission => self.mission.land_started,
+            _ => false,
+        }
+    }
+
+    fn landing_detector(&mut self) {
+        let s = self.cl.plant.state();
+        let down = self.landing() || (self.mode == Mode::Offboard && self.pf.vel[2] < 0.0);
+        let t = self.t();
+        if down && s[2] < 0.02 && s[8].abs() < 0.3 {
+            let since = *self.touchdown_since.get_or_insert(t);
+            if t - since > 0.3 {
+                self.flying = false;
+                self.touchdown_since = None;
+                self.landed_at = Some(t);
+                if self.mode == Mode::Mission && self.mission.land_started {
+                    self.item_reached();
+                    self.mission.land_started = false;
+                }
+                self.text(MavSeverity::MAV_SEVERITY_INFO, "Landing detected");
+            }
+        } else {
+            self.touchdown_since = None;
+        }
+    }
+}
+
+/// Hold position `p` on every axis.
+fn hold(p: [f64; 3]) -> [AxisTarget; 3] {
+    std::array::from_fn(|i| AxisTarget::Position {
+        pos: p[i],
+        vel: 0.0,
+    })
+}
+
+fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
+    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::test_util::*;
+
+    #[test]
+    fn time_is_a_whole_number_of_periods() {
+        let mut v = vehicle();
+        run(&mut v, 1.0);
+        let n = (1.0 / v.cl.control_dt) as u64;
+        assert_eq!(v.t(), n as f64 * v.cl.control_dt);
+    }
+}

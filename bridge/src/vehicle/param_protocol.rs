@@ -1,0 +1,150 @@
+//! The MAVLink parameter protocol (PARAM_REQUEST_LIST, PARAM_REQUEST_READ,
+//! PARAM_SET, PARAM_VALUE) over the parameter table of `crate::params`.
+
+use mavlink::dialects::common::*;
+
+use super::Vehicle;
+use crate::codec::inc;
+use crate::params::{Kind, Source};
+use rotorsim_model::params::ParamTable;
+
+impl Vehicle {
+    /// The PARAM_* requests (the dispatch sends only these).
+    pub(super) fn on_param(&mut self, link: usize, msg: MavMessage) {
+        match msg {
+            MavMessage::PARAM_REQUEST_LIST(_) => {
+                for i in 0..self.params.params.len() {
+                    let pv = self.param_value(i);
+                    self.send(Some(link), pv);
+                }
+            }
+            MavMessage::PARAM_REQUEST_READ(r) => {
+                let idx = if r.param_index >= 0 {
+                    Some(r.param_index as usize).filter(|&i| i < self.params.params.len())
+                } else {
+                    r.param_id
+                        .to_str()
+                        .ok()
+                        .and_then(|s| self.params.index_of(s))
+                };
+                if let Some(i) = idx {
+                    let pv = self.param_value(i);
+                    self.send(Some(link), pv);
+                }
+            }
+            MavMessage::PARAM_SET(s) => self.param_set(&s),
+            _ => {}
+        }
+    }
+
+    fn param_value(&self, i: usize) -> MavMessage {
+        let p = &self.params.params[i];
+        MavMessage::PARAM_VALUE(PARAM_VALUE_DATA {
+            param_value: self.params.wire_value(i),
+            param_count: self.params.params.len() as u16,
+            param_index: i as u16,
+            param_id: p.id.as_str().into(),
+            param_type: match p.kind {
+                Kind::Real32 => MavParamType::MAV_PARAM_TYPE_REAL32,
+                Kind::Int32 => MavParamType::MAV_PARAM_TYPE_INT32,
+            },
+        })
+    }
+
+    fn param_set(&mut self, s: &PARAM_SET_DATA) {
+        let Ok(id) = s.param_id.to_str() else { return };
+        let Some(i) = self.params.index_of(id) else {
+            self.log(&format!("PARAM_SET of unknown parameter {id:?}"));
+            return;
+        };
+        let v = self.params.decode_wire(i, s.param_value);
+        let p = self.params.params[i].clone();
+        let ok = v.is_finite() && v >= p.min && v <= p.max && p.tunable;
+        let applied = ok
+            && match p.source {
+                Source::Own => true,
+                Source::Gain(k) => self.cl.controller.set_gain(k, v).is_ok(),
+                Source::Plant(k) => self.cl.plant.params.set_checked(k, v, "plant").is_ok(),
+            };
+        if applied {
+            self.params.params[i].value = v;
+            if id.starts_with("MPC_") {
+                self.apply_limits();
+            }
+        } else {
+            inc(&self.counters.rejected_values);
+            self.text(
+                MavSeverity::MAV_SEVERITY_ERROR,
+                &format!("{id}: {v} rejected [{}, {}]", p.min, p.max),
+            );
+        }
+        // echo (new or unchanged) value to every link
+        let pv = self.param_value(i);
+        self.send(None, pv);
+    }
+
+    /// The prefilter's speed limits from the MPC_* parameters.
+    pub(super) fn apply_limits(&mut self) {
+        let l = &mut self.pf.limits;
+        l.v_max_xy = self.params.get("MPC_XY_VEL_MAX");
+        l.v_max_up = self.params.get("MPC_Z_VEL_MAX_UP");
+        l.v_max_down = self.params.get("MPC_Z_VEL_MAX_DN");
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::test_util::*;
+    use super::*;
+
+    fn set(v: &mut Vehicle, id: &str, value: f32) -> Option<f32> {
+        v.out.clear();
+        v.handle(inbound(
+            MavMessage::PARAM_SET(PARAM_SET_DATA {
+                param_value: value,
+                target_system: 1,
+                target_component: 1,
+                param_id: id.into(),
+                param_type: MavParamType::MAV_PARAM_TYPE_REAL32,
+            }),
+            255,
+        ));
+        sent(v).find_map(|m| match m {
+            MavMessage::PARAM_VALUE(p) if p.param_id.to_str() == Ok(id) => Some(p.param_value),
+            _ => None,
+        })
+    }
+
+    #[test]
+    fn param_set_applies_in_range_and_echoes_the_old_value_otherwise() {
+        let mut v = vehicle();
+        assert_eq!(v.pf.limits.v_max_xy, 3.0); // the default
+        assert_eq!(set(&mut v, "MPC_XY_VEL_MAX", 2.0), Some(2.0));
+        assert_eq!(v.pf.limits.v_max_xy, 2.0);
+        assert_eq!(set(&mut v, "MPC_XY_VEL_MAX", f32::NAN), Some(2.0));
+        assert_eq!(set(&mut v, "MPC_XY_VEL_MAX", 1e9), Some(2.0));
+        assert_eq!(v.pf.limits.v_max_xy, 2.0);
+        assert_eq!(
+            v.counters
+                .rejected_values
+                .load(std::sync::atomic::Ordering::Relaxed),
+            2
+        );
+        // a list request answers every parameter once, with its index
+        v.out.clear();
+        v.handle(inbound(
+            MavMessage::PARAM_REQUEST_LIST(PARAM_REQUEST_LIST_DATA {
+                target_system: 1,
+                target_component: 1,
+            }),
+            255,
+        ));
+        let idx: Vec<u16> = sent(&v)
+            .filter_map(|m| match m {
+                MavMessage::PARAM_VALUE(p) => Some(p.param_index),
+                _ => None,
+            })
+            .collect();
+        assert_eq!(idx, (0..v.params.params.len() as u16).collect::<Vec<_>>());
+    }
+}

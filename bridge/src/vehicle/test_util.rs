@@ -1,0 +1,93 @@
+//! Shared by the vehicle's tests: a default vehicle, inbound frames, commands.
+
+use std::sync::Arc;
+
+use mavlink::dialects::common::*;
+use mavlink::Message;
+
+use super::{GcsLoss, OutMsg, Security, Vehicle, VehicleConfig};
+use crate::codec::{Counters, Decoded, Inbound};
+use crate::{build_closed_loop, BridgeConfig};
+
+/// ARM_DISARM params: arm.
+pub const ARM: [f32; 7] = [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+/// NAV_TAKEOFF params with a NaN altitude (MIS_TAKEOFF_ALT).
+pub const TAKEOFF_NAN: [f32; 7] = [0.0, 0.0, 0.0, f32::NAN, f32::NAN, f32::NAN, f32::NAN];
+
+pub fn vehicle() -> Vehicle {
+    let cfg = BridgeConfig::default();
+    let vcfg = VehicleConfig {
+        home: cfg.home,
+        security: Security {
+            signing: false,
+            allow: cfg.allow.clone(),
+        },
+        gcs_loss: GcsLoss::Off,
+        links: 2,
+    };
+    Vehicle::new(
+        build_closed_loop(&cfg).unwrap(),
+        vcfg,
+        Arc::new(Counters::default()),
+    )
+}
+
+pub fn inbound(msg: MavMessage, sysid: u8) -> Inbound {
+    Inbound {
+        link: 1,
+        version: mavlink::MavlinkVersion::V2,
+        sysid,
+        compid: 190,
+        msgid: msg.message_id(),
+        signed: false,
+        msg: Decoded::Msg(Box::new(msg)),
+    }
+}
+
+/// The dialect messages in the output queue.
+pub fn sent(v: &Vehicle) -> impl Iterator<Item = &MavMessage> {
+    v.out.iter().filter_map(|o| match &o.msg {
+        OutMsg::Msg(m) => Some(m.as_ref()),
+        OutMsg::RawAck { .. } => None,
+    })
+}
+
+/// Send COMMAND_LONG from `sysid`; the result of its acknowledgement.
+pub fn cmd(v: &mut Vehicle, command: MavCmd, p: [f32; 7], sysid: u8) -> Option<MavResult> {
+    v.out.clear();
+    v.handle(inbound(
+        MavMessage::COMMAND_LONG(COMMAND_LONG_DATA {
+            param1: p[0],
+            param2: p[1],
+            param3: p[2],
+            param4: p[3],
+            param5: p[4],
+            param6: p[5],
+            param7: p[6],
+            command,
+            target_system: 1,
+            target_component: 1,
+            confirmation: 0,
+        }),
+        sysid,
+    ));
+    v.out.iter().find_map(|o| match &o.msg {
+        OutMsg::Msg(m) => match m.as_ref() {
+            MavMessage::COMMAND_ACK(a) if a.command == command => Some(a.result),
+            _ => None,
+        },
+        OutMsg::RawAck { result, .. } => Some(if *result == 2 {
+            MavResult::MAV_RESULT_DENIED
+        } else {
+            MavResult::MAV_RESULT_FAILED
+        }),
+    })
+}
+
+/// Run `seconds` of control periods, dropping the output.
+pub fn run(v: &mut Vehicle, seconds: f64) {
+    for _ in 0..(seconds / v.cl.control_dt) as usize {
+        v.tick();
+        v.out.clear();
+    }
+}
