@@ -5,29 +5,21 @@ use std::sync::Arc;
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use mavlink::dialects::common::*;
+use mavlink::MessageData;
 use rotorsim_bridge::codec::{encode, Counters, Decoded, Inbound, Parser};
-use rotorsim_bridge::vehicle::{GcsLoss, Security, Vehicle, VehicleConfig};
+use rotorsim_bridge::vehicle::Vehicle;
 use rotorsim_bridge::{build_closed_loop, BridgeConfig};
 
 fn hovering_vehicle() -> Vehicle {
     let cfg = BridgeConfig::default();
     let cl = build_closed_loop(&cfg).unwrap();
-    let vcfg = VehicleConfig {
-        home: cfg.home,
-        security: Security {
-            signing: false,
-            allow: cfg.allow.clone(),
-        },
-        gcs_loss: GcsLoss::Off,
-        links: 2,
-    };
-    let mut v = Vehicle::new(cl, vcfg, Arc::new(Counters::default()));
+    let mut v = Vehicle::new(cl, cfg.vehicle_config(), Arc::new(Counters::default()));
     let cmd = |command, p7: f32, p1: f32| Inbound {
         link: 1,
         version: mavlink::MavlinkVersion::V2,
         sysid: 255,
         compid: 190,
-        msgid: 76,
+        msgid: COMMAND_LONG_DATA::ID,
         signed: false,
         msg: Decoded::Msg(Box::new(MavMessage::COMMAND_LONG(COMMAND_LONG_DATA {
             param1: p1,

@@ -4,8 +4,8 @@
 
 use std::sync::atomic::{AtomicU64, Ordering::Relaxed};
 
-use mavlink::dialects::common::MavMessage;
-use mavlink::{MAVLinkV2MessageRaw, MavlinkVersion, Message, SigningData};
+use mavlink::dialects::common::{MavMessage, COMMAND_INT_DATA, COMMAND_LONG_DATA};
+use mavlink::{MAVLinkV2MessageRaw, MavlinkVersion, Message, MessageData, SigningData};
 use serde::Serialize;
 
 /// Our identity (PX4 SITL: system 1, autopilot component 1).
@@ -290,7 +290,7 @@ impl Parser {
         };
         let msg = match MavMessage::parse(version, msgid, payload) {
             Ok(m) => Decoded::Msg(Box::new(m)),
-            Err(_) if msgid == 76 || msgid == 75 => {
+            Err(_) if msgid == COMMAND_LONG_DATA::ID || msgid == COMMAND_INT_DATA::ID => {
                 // COMMAND_LONG: command u16 at 28, targets at 30/31; COMMAND_INT: 28/30/31 too
                 let mut p = [0u8; 35];
                 let n = payload.len().min(35);

@@ -125,6 +125,21 @@ fn load_timestamp(p: &Option<PathBuf>) -> u64 {
         .unwrap_or(0)
 }
 
+impl BridgeConfig {
+    /// The vehicle's part of the configuration.
+    pub fn vehicle_config(&self) -> VehicleConfig {
+        VehicleConfig {
+            home: self.home,
+            security: Security {
+                signing: self.signing_key.is_some(),
+                allow: self.allow.clone(),
+            },
+            gcs_loss: self.gcs_loss,
+            links: self.remotes.len(),
+        }
+    }
+}
+
 /// Run the bridge until `stop` is set, `duration` (real seconds) passes, or a signal.
 pub fn run(cfg: BridgeConfig, stop: Arc<AtomicBool>) -> anyhow::Result<Report> {
     anyhow::ensure!(
@@ -134,15 +149,7 @@ pub fn run(cfg: BridgeConfig, stop: Arc<AtomicBool>) -> anyhow::Result<Report> {
     anyhow::ensure!(!cfg.remotes.is_empty(), "at least one link is needed");
     let cl = build_closed_loop(&cfg)?;
     let counters = Arc::new(Counters::default());
-    let vcfg = VehicleConfig {
-        home: cfg.home,
-        security: Security {
-            signing: cfg.signing_key.is_some(),
-            allow: cfg.allow.clone(),
-        },
-        gcs_loss: cfg.gcs_loss,
-        links: cfg.remotes.len(),
-    };
+    let vcfg = cfg.vehicle_config();
     let (log_tx, log_rx) = mpsc::channel::<String>();
     let logger = std::thread::Builder::new()
         .name("bridge-log".into())

@@ -336,14 +336,7 @@ mod tests {
     #[test]
     fn takeoff_with_nan_altitude_hovers_at_mis_takeoff_alt() {
         let mut v = vehicle();
-        assert_eq!(
-            cmd(&mut v, MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, ARM, 255),
-            Some(MavResult::MAV_RESULT_ACCEPTED)
-        );
-        assert_eq!(
-            cmd(&mut v, MavCmd::MAV_CMD_NAV_TAKEOFF, TAKEOFF_NAN, 255),
-            Some(MavResult::MAV_RESULT_ACCEPTED)
-        );
+        arm_and_take_off(&mut v);
         run(&mut v, 12.0);
         assert_eq!(v.mode, Mode::Hold);
         let p = v.ned_position();
@@ -360,14 +353,7 @@ mod tests {
             Some(MavResult::MAV_RESULT_ACCEPTED)
         );
         // arming twice is harmless and acknowledged
-        assert_eq!(
-            cmd(&mut v, MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, ARM, 255),
-            Some(MavResult::MAV_RESULT_ACCEPTED)
-        );
-        assert_eq!(
-            cmd(&mut v, MavCmd::MAV_CMD_NAV_TAKEOFF, TAKEOFF_NAN, 255),
-            Some(MavResult::MAV_RESULT_ACCEPTED)
-        );
+        arm_and_take_off(&mut v);
         run(&mut v, 4.0);
         assert!(v.flying);
         // LAND, RTL and HOLD through DO_SET_MODE (base CUSTOM, main 4, sub)

@@ -177,8 +177,7 @@ mod tests {
         let mut v = vehicle();
         v.params.set_own("NAV_DLL_ACT", 3.0);
         gcs_heartbeat(&mut v);
-        cmd(&mut v, MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, ARM, 255);
-        cmd(&mut v, MavCmd::MAV_CMD_NAV_TAKEOFF, TAKEOFF_NAN, 255);
+        arm_and_take_off(&mut v);
         let timeout = v.params.get("COM_DL_LOSS_T");
         run(&mut v, timeout - 0.1);
         assert!(v.flying && v.mode != Mode::Land, "{:?}", v.mode);
@@ -196,23 +195,8 @@ mod tests {
         assert!(v.in_fence([6.0, 8.0, 5.0]));
         assert!(!v.in_fence([6.0, 8.1, 5.0]));
         cmd(&mut v, MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, ARM, 255);
-        v.handle(inbound(
-            MavMessage::SET_POSITION_TARGET_LOCAL_NED(SET_POSITION_TARGET_LOCAL_NED_DATA {
-                x: 20.0,
-                z: -2.0,
-                target_system: 1,
-                coordinate_frame: MavFrame::MAV_FRAME_LOCAL_NED,
-                type_mask: PositionTargetTypemask::from_bits_truncate(0b110111111000),
-                ..SET_POSITION_TARGET_LOCAL_NED_DATA::DEFAULT
-            }),
-            255,
-        ));
-        assert_eq!(
-            v.counters
-                .rejected_fence
-                .load(std::sync::atomic::Ordering::Relaxed),
-            1
-        );
+        v.handle(inbound(position_setpoint([20.0, 0.0, -2.0]), 255));
+        assert_eq!(count(&v.counters.rejected_fence), 1);
         assert!(!v.offboard_alive());
     }
 
@@ -221,8 +205,7 @@ mod tests {
         let mut v = vehicle();
         run(&mut v, 5.0);
         let idle = v.battery.consumed_mah;
-        cmd(&mut v, MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, ARM, 255);
-        cmd(&mut v, MavCmd::MAV_CMD_NAV_TAKEOFF, TAKEOFF_NAN, 255);
+        arm_and_take_off(&mut v);
         run(&mut v, 5.0);
         let flying = v.battery.consumed_mah - idle;
         println!("mAh in 5 s: disarmed {idle:.3}, flying {flying:.3}");

@@ -172,35 +172,18 @@ mod tests {
     use super::*;
 
     fn setpoint(v: &mut Vehicle, ned: [f32; 3]) {
-        v.handle(inbound(
-            MavMessage::SET_POSITION_TARGET_LOCAL_NED(SET_POSITION_TARGET_LOCAL_NED_DATA {
-                x: ned[0],
-                y: ned[1],
-                z: ned[2],
-                target_system: 1,
-                coordinate_frame: MavFrame::MAV_FRAME_LOCAL_NED,
-                type_mask: PositionTargetTypemask::from_bits_truncate(0b110111111000),
-                ..SET_POSITION_TARGET_LOCAL_NED_DATA::DEFAULT
-            }),
-            255,
-        ));
+        v.handle(inbound(position_setpoint(ned), 255));
     }
 
     #[test]
     fn offboard_flies_to_the_set_point_and_holds_when_the_stream_stops() {
         let mut v = vehicle();
-        cmd(&mut v, MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, ARM, 255);
-        cmd(&mut v, MavCmd::MAV_CMD_NAV_TAKEOFF, TAKEOFF_NAN, 255);
+        arm_and_take_off(&mut v);
         run(&mut v, 6.0);
         let goal = [1.0, -0.5, -3.0];
         setpoint(&mut v, goal);
         assert_eq!(
-            cmd(
-                &mut v,
-                MavCmd::MAV_CMD_DO_SET_MODE,
-                [1.0, 6.0, 0.0, 0.0, 0.0, 0.0, 0.0],
-                255
-            ),
+            cmd(&mut v, MavCmd::MAV_CMD_DO_SET_MODE, OFFBOARD, 255),
             Some(MavResult::MAV_RESULT_ACCEPTED)
         );
         for _ in 0..80 {

@@ -124,12 +124,7 @@ mod tests {
         assert_eq!(set(&mut v, "MPC_XY_VEL_MAX", f32::NAN), Some(2.0));
         assert_eq!(set(&mut v, "MPC_XY_VEL_MAX", 1e9), Some(2.0));
         assert_eq!(v.pf.limits.v_max_xy, 2.0);
-        assert_eq!(
-            v.counters
-                .rejected_values
-                .load(std::sync::atomic::Ordering::Relaxed),
-            2
-        );
+        assert_eq!(count(&v.counters.rejected_values), 2);
         // a list request answers every parameter once, with its index
         v.out.clear();
         v.handle(inbound(

@@ -104,55 +104,21 @@ mod tests {
         let mut v = vehicle();
         // not in the allow-list
         assert_eq!(
-            cmd(
-                &mut v,
-                MavCmd::MAV_CMD_COMPONENT_ARM_DISARM,
-                [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
-                42
-            ),
+            cmd(&mut v, MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, ARM, 42),
             Some(MavResult::MAV_RESULT_DENIED)
         );
         assert!(!v.armed);
-        assert_eq!(
-            v.counters
-                .refused_not_allowed
-                .load(std::sync::atomic::Ordering::Relaxed),
-            1
-        );
+        assert_eq!(count(&v.counters.refused_not_allowed), 1);
         // OFFBOARD without a set-point stream
         assert_eq!(
-            cmd(
-                &mut v,
-                MavCmd::MAV_CMD_DO_SET_MODE,
-                [1.0, 6.0, 0.0, 0.0, 0.0, 0.0, 0.0],
-                255
-            ),
+            cmd(&mut v, MavCmd::MAV_CMD_DO_SET_MODE, OFFBOARD, 255),
             Some(MavResult::MAV_RESULT_DENIED)
         );
         // a NaN set-point is rejected and does not make the stream live
-        v.handle(inbound(
-            MavMessage::SET_POSITION_TARGET_LOCAL_NED(SET_POSITION_TARGET_LOCAL_NED_DATA {
-                x: f32::NAN,
-                target_system: 1,
-                coordinate_frame: MavFrame::MAV_FRAME_LOCAL_NED,
-                type_mask: PositionTargetTypemask::from_bits_truncate(0b110111111000),
-                ..SET_POSITION_TARGET_LOCAL_NED_DATA::DEFAULT
-            }),
-            255,
-        ));
+        v.handle(inbound(position_setpoint([f32::NAN, 0.0, 0.0]), 255));
+        assert_eq!(count(&v.counters.rejected_values), 1);
         assert_eq!(
-            v.counters
-                .rejected_values
-                .load(std::sync::atomic::Ordering::Relaxed),
-            1
-        );
-        assert_eq!(
-            cmd(
-                &mut v,
-                MavCmd::MAV_CMD_DO_SET_MODE,
-                [1.0, 6.0, 0.0, 0.0, 0.0, 0.0, 0.0],
-                255
-            ),
+            cmd(&mut v, MavCmd::MAV_CMD_DO_SET_MODE, OFFBOARD, 255),
             Some(MavResult::MAV_RESULT_DENIED)
         );
     }

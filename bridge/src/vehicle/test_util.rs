@@ -5,7 +5,7 @@ use std::sync::Arc;
 use mavlink::dialects::common::*;
 use mavlink::Message;
 
-use super::{GcsLoss, OutMsg, Security, Vehicle, VehicleConfig};
+use super::{OutMsg, Vehicle};
 use crate::codec::{Counters, Decoded, Inbound};
 use crate::{build_closed_loop, BridgeConfig};
 
@@ -15,19 +15,11 @@ pub const ARM: [f32; 7] = [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
 pub const TAKEOFF_NAN: [f32; 7] = [0.0, 0.0, 0.0, f32::NAN, f32::NAN, f32::NAN, f32::NAN];
 
 pub fn vehicle() -> Vehicle {
+    // no signing key, GCS loss action off, two links
     let cfg = BridgeConfig::default();
-    let vcfg = VehicleConfig {
-        home: cfg.home,
-        security: Security {
-            signing: false,
-            allow: cfg.allow.clone(),
-        },
-        gcs_loss: GcsLoss::Off,
-        links: 2,
-    };
     Vehicle::new(
         build_closed_loop(&cfg).unwrap(),
-        vcfg,
+        cfg.vehicle_config(),
         Arc::new(Counters::default()),
     )
 }
@@ -90,4 +82,36 @@ pub fn run(v: &mut Vehicle, seconds: f64) {
         v.tick();
         v.out.clear();
     }
+}
+
+/// Arm and take off to MIS_TAKEOFF_ALT, both acknowledged ACCEPTED.
+pub fn arm_and_take_off(v: &mut Vehicle) {
+    for (c, p) in [
+        (MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, ARM),
+        (MavCmd::MAV_CMD_NAV_TAKEOFF, TAKEOFF_NAN),
+    ] {
+        assert_eq!(cmd(v, c, p, 255), Some(MavResult::MAV_RESULT_ACCEPTED));
+    }
+}
+
+/// SET_POSITION_TARGET_LOCAL_NED with the position used (velocity,
+/// acceleration and yaw ignored).
+pub fn position_setpoint(ned: [f32; 3]) -> MavMessage {
+    MavMessage::SET_POSITION_TARGET_LOCAL_NED(SET_POSITION_TARGET_LOCAL_NED_DATA {
+        x: ned[0],
+        y: ned[1],
+        z: ned[2],
+        target_system: 1,
+        coordinate_frame: MavFrame::MAV_FRAME_LOCAL_NED,
+        type_mask: PositionTargetTypemask::from_bits_truncate(0b110111111000),
+        ..SET_POSITION_TARGET_LOCAL_NED_DATA::DEFAULT
+    })
+}
+
+/// DO_SET_MODE params: OFFBOARD.
+pub const OFFBOARD: [f32; 7] = [1.0, 6.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+
+/// A counter's value.
+pub fn count(c: &std::sync::atomic::AtomicU64) -> u64 {
+    c.load(std::sync::atomic::Ordering::Relaxed)
 }
