@@ -3,13 +3,13 @@
 //! out ([`Vehicle::out`]). No sockets here: `lib.rs` moves the frames.
 //!
 //! This file holds the state, the dispatch of an incoming message to its
-//! sub-protocol (after [`security`] has let it through) and the control
+//! sub-protocol (after `security.rs` has let it through) and the control
 //! period with the per-mode targets. The sub-protocols:
-//! [`commands`] (COMMAND_LONG/INT, SET_MODE, arming, modes), [`offboard`]
-//! (SET_POSITION_TARGET_LOCAL_NED, SET_ATTITUDE_TARGET), [`mission`] (the
-//! mission protocol and mission flight), [`param_protocol`] (PARAM_* over the
-//! table in `crate::params`), [`telemetry`] (streams, REQUEST_MESSAGE,
-//! TIMESYNC, FTP) and [`failsafe`] (link loss, geofence, crash, auto-disarm,
+//! `commands.rs` (COMMAND_LONG/INT, SET_MODE, arming, modes), `offboard.rs`
+//! (SET_POSITION_TARGET_LOCAL_NED, SET_ATTITUDE_TARGET), `mission.rs` (the
+//! mission protocol and mission flight), `param_protocol.rs` (PARAM_* over the
+//! table in `crate::params`), `telemetry.rs` (streams, REQUEST_MESSAGE,
+//! TIMESYNC, FTP) and `failsafe.rs` (link loss, geofence, crash, auto-disarm,
 //! battery).
 
 use std::sync::Arc;
