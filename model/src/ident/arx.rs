@@ -221,7 +221,7 @@ pub fn arx_order_search(
                     loss: m.loss,
                     criterion: c,
                 });
-                if best.as_ref().map_or(true, |(bc, _)| c < *bc) {
+                if best.as_ref().is_none_or(|(bc, _)| c < *bc) {
                     best = Some((c, m));
                 }
             }

@@ -12,6 +12,7 @@ use rand_distr::{Distribution, Normal};
 /// fundamental 1/(n ts) spread evenly (on a log scale) over `[f_min, f_max]` Hz, random
 /// phases from `seed`, equal amplitudes, scaled so that the peak |u| equals `peak`,
 /// added to `offset`.
+#[allow(clippy::too_many_arguments)] // the design parameters of the signal, each named
 pub fn multisine(
     n: usize,
     ts: f64,
