@@ -4,7 +4,7 @@
 
 use anyhow::{anyhow, bail, Context, Result};
 use plotters::prelude::*;
-use rotorsim_model::ident::siso::{identify_siso, SisoConfig, SisoData, SisoReport};
+use rotorsim_model::ident::siso::{identify_siso, NarxReport, SisoConfig, SisoData, SisoReport};
 use rotorsim_model::ident::trms_paths::{
     experiment_records, identify_all, summarize, IdentSummary, TrmsIdentConfig,
 };
@@ -442,6 +442,21 @@ fn tvec(n: usize, ts: f64) -> Vec<f64> {
     (0..n).map(|k| k as f64 * ts).collect()
 }
 
+/// One "<method> (free run)" line per NARX model of `r`, its output picked by `y`, the
+/// colours counted from `first`.
+fn narx_free_runs(
+    r: &SisoReport,
+    t: &[f64],
+    y: fn(&NarxReport) -> &[f64],
+    first: usize,
+) -> Vec<Line> {
+    r.narx
+        .iter()
+        .enumerate()
+        .map(|(i, n)| line(&format!("{} (free run)", n.method), t, y(n), first + i))
+        .collect()
+}
+
 fn path_section(r: &SisoReport) -> String {
     let ts = r.ts;
     let s = &r.signals;
@@ -555,14 +570,7 @@ fn path_section(r: &SisoReport) -> String {
         ));
     }
     let mut ls = vec![line("measured", &te, &s.y_est, 0)];
-    for (i, n) in r.narx.iter().enumerate() {
-        ls.push(line(
-            &format!("{} (free run)", n.method),
-            &te,
-            &n.y_sim_est,
-            i + 1,
-        ));
-    }
+    ls.extend(narx_free_runs(r, &te, |n| &n.y_sim_est, 1));
     h.push_str(&chart(
         "System output vs NN output (estimation record)",
         "t [s]",
@@ -575,14 +583,7 @@ fn path_section(r: &SisoReport) -> String {
         line("measured", &tv, &s.y_val, 0),
         line("arx (free run)", &tv, &r.arx.y_sim_val, 1),
     ];
-    for (i, n) in r.narx.iter().enumerate() {
-        ls.push(line(
-            &format!("{} (free run)", n.method),
-            &tv,
-            &n.y_sim_val,
-            i + 2,
-        ));
-    }
+    ls.extend(narx_free_runs(r, &tv, |n| &n.y_sim_val, 2));
     for n in &r.narx {
         if let Some(e) = &n.ensemble {
             let k = ls.len();
