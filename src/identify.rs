@@ -214,7 +214,7 @@ fn read_csv_data(path: &Path, args: &IdentifyArgs) -> Result<SisoData> {
                 bail!("no --ts given and no 't'/'time' column to infer the sampling time from");
             }
             let ts = (t[t.len() - 1] - t[0]) / (t.len() - 1) as f64;
-            if !(ts > 0.0) {
+            if ts.is_nan() || ts <= 0.0 {
                 bail!("the time column is not increasing; give --ts");
             }
             ts
@@ -333,24 +333,8 @@ fn bounds(lines: &[Line]) -> (f64, f64, f64, f64) {
     (x0, x1, y0 - pad, y1 + pad)
 }
 
-/// A line chart as an SVG string; `logx` plots against log10(x).
-fn chart(
-    title: &str,
-    xl: &str,
-    yl: &str,
-    lines: &[Line],
-    extra: Option<
-        &dyn Fn(
-            &mut ChartContext<
-                SVGBackend,
-                Cartesian2d<
-                    plotters::coord::types::RangedCoordf64,
-                    plotters::coord::types::RangedCoordf64,
-                >,
-            >,
-        ),
-    >,
-) -> String {
+/// A line chart as an SVG string.
+fn chart(title: &str, xl: &str, yl: &str, lines: &[Line]) -> String {
     let mut svg = String::new();
     {
         let root = SVGBackend::with_string(&mut svg, (760, 300)).into_drawing_area();
@@ -376,9 +360,6 @@ fn chart(
                     PathElement::new(vec![(x, y), (x + 18, y)], col.stroke_width(2))
                 });
             }
-        }
-        if let Some(f) = extra {
-            f(&mut c);
         }
         let _ = c
             .configure_series_labels()
@@ -566,7 +547,6 @@ fn path_section(r: &SisoReport) -> String {
                 line("actual", &te, yt, 0),
                 line("corrupted", &te, &s.y_est, 1),
             ],
-            None,
         ));
     }
     let mut ls = vec![line("measured", &te, &s.y_est, 0)];
@@ -576,7 +556,6 @@ fn path_section(r: &SisoReport) -> String {
         "t [s]",
         &r.output_name,
         &ls,
-        None,
     ));
     let tv = tvec(s.y_val.len(), ts);
     let mut ls = vec![
@@ -600,7 +579,6 @@ fn path_section(r: &SisoReport) -> String {
         "t [s]",
         &r.output_name,
         &ls,
-        None,
     ));
     // Training performance.
     let mut ls = Vec::new();
@@ -629,7 +607,6 @@ fn path_section(r: &SisoReport) -> String {
         "epoch",
         "log10 MSE (scaled)",
         &ls,
-        None,
     ));
     // Step response.
     let ns = r.arx.step.len();
@@ -649,7 +626,6 @@ fn path_section(r: &SisoReport) -> String {
         "t [s]",
         &r.output_name,
         &ls,
-        None,
     ));
     // Bode.
     let w: Vec<f64> = r.arx.bode.iter().map(|b| b.w.log10()).collect();
@@ -660,14 +636,12 @@ fn path_section(r: &SisoReport) -> String {
         "log10 ω [rad/s]",
         "|H| [dB]",
         &[line("arx", &w, &mag, 0)],
-        None,
     ));
     h.push_str(&chart(
         "Frequency response: phase (ARX)",
         "log10 ω [rad/s]",
         "phase [deg]",
         &[line("arx", &w, &ph, 0)],
-        None,
     ));
     h.push_str(&pz_map(r));
     // Residual autocorrelation.
@@ -686,7 +660,6 @@ fn path_section(r: &SisoReport) -> String {
             line("+2.58/√N", &lags, &vec![band; lags.len()], 1),
             line("−2.58/√N", &lags, &vec![-band; lags.len()], 1),
         ],
-        None,
     ));
     h
 }
