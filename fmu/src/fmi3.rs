@@ -1,30 +1,13 @@
 //! The FMI 3.0 co-simulation entry points (complete function set; Model
 //! Exchange, Scheduled Execution, clocks and event mode log and return
-//! `fmi3Error`). Types from `fmi-sys`.
+//! `fmi3Error`). Types from `fmi-sys`. Each function only names its arguments
+//! and hands them to [`crate::glue`].
 #![allow(non_snake_case, clippy::missing_safety_doc, clippy::too_many_arguments)]
 
 use fmi_sys::fmi3::*;
 use rotorsim_model::cosim::Kind;
 
-use crate::glue::{self, guard, slice, slice_mut, Instance, Logger, Status};
-
-const ERROR: fmi3Status = fmi3Status_fmi3Error;
-
-fn code(s: Status) -> fmi3Status {
-    s as fmi3Status
-}
-
-macro_rules! with_instance {
-    ($c:expr, $func:expr, |$inst:ident| $body:expr) => {{
-        match unsafe { glue::instance($c) } {
-            None => ERROR,
-            Some(i) => guard(Some(i), $func, ERROR, |i| {
-                let $inst: &mut Instance = i.expect("instance");
-                code($body)
-            }),
-        }
-    }};
-}
+use crate::glue::{self, entry, no_variable_fns, put, unsupported_fns, Codec, Instance, Logger};
 
 #[no_mangle]
 pub extern "C" fn fmi3GetVersion() -> *const std::os::raw::c_char {
@@ -38,14 +21,15 @@ pub unsafe extern "C" fn fmi3SetDebugLogging(
     nCategories: usize,
     categories: *const fmi3String,
 ) -> fmi3Status {
-    with_instance!(
-        instance,
-        "fmi3SetDebugLogging",
-        |inst| match slice(categories, nCategories) {
-            Some(cats) => inst.set_debug_logging(loggingOn, cats),
-            None => inst.error("fmi3SetDebugLogging: categories is NULL"),
-        }
-    )
+    entry(instance, "fmi3SetDebugLogging", |inst| {
+        glue::set_debug_logging(
+            inst,
+            "fmi3SetDebugLogging",
+            loggingOn,
+            categories,
+            nCategories,
+        )
+    })
 }
 
 #[no_mangle]
@@ -63,40 +47,13 @@ pub unsafe extern "C" fn fmi3InstantiateCoSimulation(
     logMessage: fmi3LogMessageCallback,
     _intermediateUpdate: fmi3IntermediateUpdateCallback,
 ) -> fmi3Instance {
-    std::panic::catch_unwind(|| {
-        let logger = Logger::Fmi3 {
-            cb: logMessage,
-            env: instanceEnvironment,
-        };
-        if eventModeUsed {
-            let name = std::ffi::CString::new("rotorsim").unwrap_or_default();
-            glue::log_with(
-                &logger,
-                &name,
-                Status::Error,
-                "logStatusError",
-                "fmi3InstantiateCoSimulation: event mode is not supported (hasEventMode=false)",
-            );
-            return std::ptr::null_mut();
-        }
-        match Instance::new(instanceName, instantiationToken, logger, loggingOn) {
-            Some(b) => Box::into_raw(b) as fmi3Instance,
-            None => std::ptr::null_mut(),
-        }
-    })
-    .unwrap_or(std::ptr::null_mut())
-}
-
-fn refuse_instantiation(kind: &str, logger: Logger) -> fmi3Instance {
-    let name = std::ffi::CString::new("rotorsim").unwrap_or_default();
-    glue::log_with(
-        &logger,
-        &name,
-        Status::Error,
-        "logStatusError",
-        &format!("{kind} is not supported (co-simulation FMU)"),
-    );
-    std::ptr::null_mut()
+    let logger = Logger::Fmi3 {
+        cb: logMessage,
+        env: instanceEnvironment,
+    };
+    let refusal = eventModeUsed
+        .then_some("fmi3InstantiateCoSimulation: event mode is not supported (hasEventMode=false)");
+    glue::instantiate(instanceName, instantiationToken, logger, loggingOn, refusal)
 }
 
 #[no_mangle]
@@ -109,16 +66,19 @@ pub unsafe extern "C" fn fmi3InstantiateModelExchange(
     instanceEnvironment: fmi3InstanceEnvironment,
     logMessage: fmi3LogMessageCallback,
 ) -> fmi3Instance {
-    std::panic::catch_unwind(|| {
-        refuse_instantiation(
-            "fmi3InstantiateModelExchange: Model Exchange",
-            Logger::Fmi3 {
-                cb: logMessage,
-                env: instanceEnvironment,
-            },
-        )
-    })
-    .unwrap_or(std::ptr::null_mut())
+    let logger = Logger::Fmi3 {
+        cb: logMessage,
+        env: instanceEnvironment,
+    };
+    let refusal =
+        "fmi3InstantiateModelExchange: Model Exchange is not supported (co-simulation FMU)";
+    glue::instantiate(
+        std::ptr::null(),
+        std::ptr::null(),
+        logger,
+        false,
+        Some(refusal),
+    )
 }
 
 #[no_mangle]
@@ -134,23 +94,23 @@ pub unsafe extern "C" fn fmi3InstantiateScheduledExecution(
     _lockPreemption: fmi3LockPreemptionCallback,
     _unlockPreemption: fmi3UnlockPreemptionCallback,
 ) -> fmi3Instance {
-    std::panic::catch_unwind(|| {
-        refuse_instantiation(
-            "fmi3InstantiateScheduledExecution: Scheduled Execution",
-            Logger::Fmi3 {
-                cb: logMessage,
-                env: instanceEnvironment,
-            },
-        )
-    })
-    .unwrap_or(std::ptr::null_mut())
+    let logger = Logger::Fmi3 {
+        cb: logMessage,
+        env: instanceEnvironment,
+    };
+    let refusal = "fmi3InstantiateScheduledExecution: Scheduled Execution is not supported (co-simulation FMU)";
+    glue::instantiate(
+        std::ptr::null(),
+        std::ptr::null(),
+        logger,
+        false,
+        Some(refusal),
+    )
 }
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi3FreeInstance(instance: fmi3Instance) {
-    if !instance.is_null() {
-        let _ = std::panic::catch_unwind(|| drop(Box::from_raw(instance as *mut Instance)));
-    }
+    glue::free_instance(instance)
 }
 
 #[no_mangle]
@@ -162,120 +122,88 @@ pub unsafe extern "C" fn fmi3EnterInitializationMode(
     stopTimeDefined: fmi3Boolean,
     stopTime: fmi3Float64,
 ) -> fmi3Status {
-    with_instance!(instance, "fmi3EnterInitializationMode", |inst| inst
-        .enter_initialization(
-            "fmi3EnterInitializationMode",
-            startTime,
-            stopTimeDefined.then_some(stopTime)
-        ))
+    entry(instance, "fmi3EnterInitializationMode", |inst| {
+        let stop = stopTimeDefined.then_some(stopTime);
+        inst.enter_initialization("fmi3EnterInitializationMode", startTime, stop)
+    })
 }
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi3ExitInitializationMode(instance: fmi3Instance) -> fmi3Status {
-    with_instance!(instance, "fmi3ExitInitializationMode", |inst| inst
-        .exit_initialization("fmi3ExitInitializationMode"))
+    entry(instance, "fmi3ExitInitializationMode", |inst| {
+        inst.exit_initialization("fmi3ExitInitializationMode")
+    })
 }
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi3Terminate(instance: fmi3Instance) -> fmi3Status {
-    with_instance!(instance, "fmi3Terminate", |inst| inst
-        .terminate("fmi3Terminate"))
+    entry(instance, "fmi3Terminate", |inst| {
+        inst.terminate("fmi3Terminate")
+    })
 }
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi3Reset(instance: fmi3Instance) -> fmi3Status {
-    with_instance!(instance, "fmi3Reset", |inst| inst.reset())
+    entry(instance, "fmi3Reset", Instance::reset)
 }
 
-macro_rules! getter {
-    ($fname:ident, $t:ty, $kind:expr, $conv:expr, $time:expr) => {
+const FLOAT64: Codec<fmi3Float64> = Codec {
+    kind: Kind::Real,
+    time_vr0: true,
+    from_model: |v| v,
+    to_model: |v| v,
+};
+const INT32: Codec<fmi3Int32> = Codec {
+    kind: Kind::Integer,
+    time_vr0: false,
+    from_model: |v| v as fmi3Int32,
+    to_model: |v| v as f64,
+};
+const BOOLEAN: Codec<fmi3Boolean> = Codec {
+    kind: Kind::Boolean,
+    time_vr0: false,
+    from_model: |v| v != 0.0,
+    to_model: |v| if v { 1.0 } else { 0.0 },
+};
+
+/// fmi3GetXxx and fmi3SetXxx of one value type the models have variables of.
+macro_rules! get_set {
+    ($get:ident, $set:ident, $t:ty, $codec:expr) => {
         #[no_mangle]
-        pub unsafe extern "C" fn $fname(
+        pub unsafe extern "C" fn $get(
             instance: fmi3Instance,
             valueReferences: *const fmi3ValueReference,
             nValueReferences: usize,
             values: *mut $t,
             nValues: usize,
         ) -> fmi3Status {
-            with_instance!(instance, stringify!($fname), |inst| match (
-                slice(valueReferences, nValueReferences),
-                slice_mut(values, nValues)
-            ) {
-                (Some(vrs), Some(out)) =>
-                    inst.get(stringify!($fname), vrs, $kind, out, $conv, $time),
-                _ => inst.error(concat!(stringify!($fname), ": NULL argument")),
+            entry(instance, stringify!($get), |inst| {
+                let (vr, nvr) = (valueReferences, nValueReferences);
+                glue::get_values(inst, stringify!($get), &$codec, vr, nvr, values, nValues)
             })
         }
-    };
-}
 
-macro_rules! setter {
-    ($fname:ident, $t:ty, $kind:expr, $conv:expr) => {
         #[no_mangle]
-        pub unsafe extern "C" fn $fname(
+        pub unsafe extern "C" fn $set(
             instance: fmi3Instance,
             valueReferences: *const fmi3ValueReference,
             nValueReferences: usize,
             values: *const $t,
             nValues: usize,
         ) -> fmi3Status {
-            with_instance!(instance, stringify!($fname), |inst| match (
-                slice(valueReferences, nValueReferences),
-                slice(values, nValues)
-            ) {
-                (Some(vrs), Some(vals)) if vals.len() == vrs.len() =>
-                    inst.set(stringify!($fname), vrs, $kind, |k| $conv(vals[k])),
-                (Some(_), Some(_)) => inst.error(concat!(
-                    stringify!($fname),
-                    ": nValues differs from nValueReferences (the model has no arrays)"
-                )),
-                _ => inst.error(concat!(stringify!($fname), ": NULL argument")),
+            entry(instance, stringify!($set), |inst| {
+                let (vr, nvr) = (valueReferences, nValueReferences);
+                glue::set_values(inst, stringify!($set), &$codec, vr, nvr, values, nValues)
             })
         }
     };
 }
 
-/// Types the models have no variables of: any value reference is invalid.
-macro_rules! no_such_type {
-    ($( $fname:ident ( $($arg:ident : $t:ty),* ) ; )*) => { $(
-        #[no_mangle]
-        pub unsafe extern "C" fn $fname(instance: fmi3Instance, valueReferences: *const fmi3ValueReference, nValueReferences: usize $(, $arg: $t)*) -> fmi3Status {
-            $( let _ = $arg; )*
-            with_instance!(instance, stringify!($fname), |inst| match slice(valueReferences, nValueReferences) {
-                Some([]) => Status::Ok,
-                Some(vrs) => inst.error(&format!(concat!(stringify!($fname), ": invalid value reference {} (the model has no variables of this type)"), vrs[0])),
-                None => inst.error(concat!(stringify!($fname), ": NULL argument")),
-            })
-        }
-    )* };
-}
+get_set!(fmi3GetFloat64, fmi3SetFloat64, fmi3Float64, FLOAT64);
+get_set!(fmi3GetInt32, fmi3SetInt32, fmi3Int32, INT32);
+get_set!(fmi3GetBoolean, fmi3SetBoolean, fmi3Boolean, BOOLEAN);
 
-getter!(fmi3GetFloat64, fmi3Float64, Kind::Real, |v: f64| v, true);
-getter!(
-    fmi3GetInt32,
-    fmi3Int32,
-    Kind::Integer,
-    |v: f64| v as fmi3Int32,
-    false
-);
-getter!(
-    fmi3GetBoolean,
-    fmi3Boolean,
-    Kind::Boolean,
-    |v: f64| v != 0.0,
-    false
-);
-setter!(fmi3SetFloat64, fmi3Float64, Kind::Real, |v: f64| v);
-setter!(fmi3SetInt32, fmi3Int32, Kind::Integer, |v: fmi3Int32| v
-    as f64);
-setter!(
-    fmi3SetBoolean,
-    fmi3Boolean,
-    Kind::Boolean,
-    |v: fmi3Boolean| if v { 1.0 } else { 0.0 }
-);
-
-no_such_type! {
+no_variable_fns! { fmi3Instance, "the model has no variables of this type";
     fmi3GetFloat32(values: *mut fmi3Float32, nValues: usize);
     fmi3GetInt8(values: *mut fmi3Int8, nValues: usize);
     fmi3GetUInt8(values: *mut fmi3UInt8, nValues: usize);
@@ -308,31 +236,9 @@ no_such_type! {
     fmi3SetShiftFraction(counters: *const fmi3UInt64, resolutions: *const fmi3UInt64);
 }
 
-#[no_mangle]
-pub unsafe extern "C" fn fmi3GetNumberOfVariableDependencies(
-    instance: fmi3Instance,
-    _valueReference: fmi3ValueReference,
-    _nDependencies: *mut usize,
-) -> fmi3Status {
-    with_instance!(instance, "fmi3GetNumberOfVariableDependencies", |inst| {
-        inst
-        .error("fmi3GetNumberOfVariableDependencies: not supported (the model description lists no dependencies)")
-    })
-}
-
-#[no_mangle]
-pub unsafe extern "C" fn fmi3GetVariableDependencies(
-    instance: fmi3Instance,
-    _dependent: fmi3ValueReference,
-    _elementIndicesOfDependent: *mut usize,
-    _independents: *mut fmi3ValueReference,
-    _elementIndicesOfIndependents: *mut usize,
-    _dependencyKinds: *mut fmi3DependencyKind,
-    _nDependencies: usize,
-) -> fmi3Status {
-    with_instance!(instance, "fmi3GetVariableDependencies", |inst| inst.error(
-        "fmi3GetVariableDependencies: not supported (the model description lists no dependencies)"
-    ))
+unsupported_fns! { fmi3Instance, "not supported (the model description lists no dependencies)";
+    fmi3GetNumberOfVariableDependencies(_valueReference: fmi3ValueReference, _nDependencies: *mut usize);
+    fmi3GetVariableDependencies(_dependent: fmi3ValueReference, _elementIndicesOfDependent: *mut usize, _independents: *mut fmi3ValueReference, _elementIndicesOfIndependents: *mut usize, _dependencyKinds: *mut fmi3DependencyKind, _nDependencies: usize);
 }
 
 #[no_mangle]
@@ -340,16 +246,8 @@ pub unsafe extern "C" fn fmi3GetFMUState(
     instance: fmi3Instance,
     FMUState: *mut fmi3FMUState,
 ) -> fmi3Status {
-    with_instance!(instance, "fmi3GetFMUState", |inst| {
-        if FMUState.is_null() {
-            inst.error("fmi3GetFMUState: NULL argument")
-        } else {
-            if !(*FMUState).is_null() {
-                drop(Box::from_raw(*FMUState as *mut glue::Snapshot));
-            }
-            *FMUState = Box::into_raw(inst.snapshot()) as fmi3FMUState;
-            Status::Ok
-        }
+    entry(instance, "fmi3GetFMUState", |inst| {
+        glue::get_state(inst, "fmi3GetFMUState", FMUState)
     })
 }
 
@@ -358,17 +256,9 @@ pub unsafe extern "C" fn fmi3SetFMUState(
     instance: fmi3Instance,
     FMUState: fmi3FMUState,
 ) -> fmi3Status {
-    with_instance!(
-        instance,
-        "fmi3SetFMUState",
-        |inst| match (FMUState as *const glue::Snapshot).as_ref() {
-            Some(s) => {
-                inst.restore(s);
-                Status::Ok
-            }
-            None => inst.error("fmi3SetFMUState: NULL FMU state"),
-        }
-    )
+    entry(instance, "fmi3SetFMUState", |inst| {
+        glue::set_state(inst, "fmi3SetFMUState", FMUState)
+    })
 }
 
 #[no_mangle]
@@ -376,13 +266,7 @@ pub unsafe extern "C" fn fmi3FreeFMUState(
     instance: fmi3Instance,
     FMUState: *mut fmi3FMUState,
 ) -> fmi3Status {
-    with_instance!(instance, "fmi3FreeFMUState", |_inst| {
-        if !FMUState.is_null() && !(*FMUState).is_null() {
-            drop(Box::from_raw(*FMUState as *mut glue::Snapshot));
-            *FMUState = std::ptr::null_mut();
-        }
-        Status::Ok
-    })
+    entry(instance, "fmi3FreeFMUState", |_| glue::free_state(FMUState))
 }
 
 #[no_mangle]
@@ -391,15 +275,8 @@ pub unsafe extern "C" fn fmi3SerializedFMUStateSize(
     FMUState: fmi3FMUState,
     size: *mut usize,
 ) -> fmi3Status {
-    with_instance!(instance, "fmi3SerializedFMUStateSize", |inst| match (
-        (FMUState as *const glue::Snapshot).as_ref(),
-        size.as_mut()
-    ) {
-        (Some(s), Some(n)) => {
-            *n = Instance::serialize(s).len();
-            Status::Ok
-        }
-        _ => inst.error("fmi3SerializedFMUStateSize: NULL argument"),
+    entry(instance, "fmi3SerializedFMUStateSize", |inst| {
+        glue::state_size(inst, "fmi3SerializedFMUStateSize", FMUState, size)
     })
 }
 
@@ -410,23 +287,14 @@ pub unsafe extern "C" fn fmi3SerializeFMUState(
     serializedState: *mut fmi3Byte,
     size: usize,
 ) -> fmi3Status {
-    with_instance!(instance, "fmi3SerializeFMUState", |inst| match (
-        (FMUState as *const glue::Snapshot).as_ref(),
-        slice_mut(serializedState, size)
-    ) {
-        (Some(s), Some(out)) => {
-            let bytes = Instance::serialize(s);
-            if bytes.len() != size {
-                inst.error(&format!(
-                    "fmi3SerializeFMUState: size {size}, but the state needs {} bytes",
-                    bytes.len()
-                ))
-            } else {
-                out.copy_from_slice(&bytes);
-                Status::Ok
-            }
-        }
-        _ => inst.error("fmi3SerializeFMUState: NULL argument"),
+    entry(instance, "fmi3SerializeFMUState", |inst| {
+        glue::serialize_state(
+            inst,
+            "fmi3SerializeFMUState",
+            FMUState,
+            serializedState,
+            size,
+        )
     })
 }
 
@@ -437,57 +305,19 @@ pub unsafe extern "C" fn fmi3DeserializeFMUState(
     size: usize,
     FMUState: *mut fmi3FMUState,
 ) -> fmi3Status {
-    with_instance!(instance, "fmi3DeserializeFMUState", |inst| match (
-        slice(serializedState, size),
-        FMUState.as_mut()
-    ) {
-        (Some(bytes), Some(out)) => match inst.deserialize(bytes) {
-            Ok(s) => {
-                if !out.is_null() {
-                    drop(Box::from_raw(*out as *mut glue::Snapshot));
-                }
-                *out = Box::into_raw(s) as fmi3FMUState;
-                Status::Ok
-            }
-            Err(e) => inst.error(&format!("fmi3DeserializeFMUState: {e}")),
-        },
-        _ => inst.error("fmi3DeserializeFMUState: NULL argument"),
+    entry(instance, "fmi3DeserializeFMUState", |inst| {
+        let func = "fmi3DeserializeFMUState";
+        glue::deserialize_state(inst, func, serializedState, size, FMUState)
     })
 }
 
-macro_rules! derivative_unsupported {
-    ($($fname:ident),*) => { $(
-        #[no_mangle]
-        pub unsafe extern "C" fn $fname(
-            instance: fmi3Instance,
-            _unknowns: *const fmi3ValueReference,
-            _nUnknowns: usize,
-            _knowns: *const fmi3ValueReference,
-            _nKnowns: usize,
-            _seed: *const fmi3Float64,
-            _nSeed: usize,
-            _sensitivity: *mut fmi3Float64,
-            _nSensitivity: usize,
-        ) -> fmi3Status {
-            with_instance!(instance, stringify!($fname), |inst| inst.error(concat!(stringify!($fname), ": not supported (providesDirectionalDerivatives=false, providesAdjointDerivatives=false)")))
-        }
-    )* };
+unsupported_fns! { fmi3Instance, "not supported (providesDirectionalDerivatives=false, providesAdjointDerivatives=false)";
+    fmi3GetDirectionalDerivative(_unknowns: *const fmi3ValueReference, _nUnknowns: usize, _knowns: *const fmi3ValueReference, _nKnowns: usize, _seed: *const fmi3Float64, _nSeed: usize, _sensitivity: *mut fmi3Float64, _nSensitivity: usize);
+    fmi3GetAdjointDerivative(_unknowns: *const fmi3ValueReference, _nUnknowns: usize, _knowns: *const fmi3ValueReference, _nKnowns: usize, _seed: *const fmi3Float64, _nSeed: usize, _sensitivity: *mut fmi3Float64, _nSensitivity: usize);
 }
 
-derivative_unsupported!(fmi3GetDirectionalDerivative, fmi3GetAdjointDerivative);
-
-#[no_mangle]
-pub unsafe extern "C" fn fmi3GetOutputDerivatives(
-    instance: fmi3Instance,
-    _valueReferences: *const fmi3ValueReference,
-    _nValueReferences: usize,
-    _orders: *const fmi3Int32,
-    _values: *mut fmi3Float64,
-    _nValues: usize,
-) -> fmi3Status {
-    with_instance!(instance, "fmi3GetOutputDerivatives", |inst| inst.error(
-        "fmi3GetOutputDerivatives: not supported (maxOutputDerivativeOrder=0)"
-    ))
+unsupported_fns! { fmi3Instance, "not supported (maxOutputDerivativeOrder=0)";
+    fmi3GetOutputDerivatives(_valueReferences: *const fmi3ValueReference, _nValueReferences: usize, _orders: *const fmi3Int32, _values: *mut fmi3Float64, _nValues: usize);
 }
 
 #[no_mangle]
@@ -501,46 +331,19 @@ pub unsafe extern "C" fn fmi3DoStep(
     earlyReturn: *mut fmi3Boolean,
     lastSuccessfulTime: *mut fmi3Float64,
 ) -> fmi3Status {
-    with_instance!(instance, "fmi3DoStep", |inst| {
-        let s = inst.do_step(
-            "fmi3DoStep",
-            currentCommunicationPoint,
-            communicationStepSize,
-        );
-        let (terminate, status) = match s {
-            // The model ended the simulation: FMI 3.0 reports it through
-            // terminateSimulation (and lastSuccessfulTime), with fmi3OK.
-            Status::Discard => (true, Status::Ok),
-            other => (false, other),
-        };
-        if let Some(p) = eventHandlingNeeded.as_mut() {
-            *p = false;
-        }
-        if let Some(p) = terminateSimulation.as_mut() {
-            *p = terminate;
-        }
-        if let Some(p) = earlyReturn.as_mut() {
-            *p = false;
-        }
-        if let Some(p) = lastSuccessfulTime.as_mut() {
-            *p = inst.last_successful_time;
-        }
+    entry(instance, "fmi3DoStep", |inst| {
+        let (t, h) = (currentCommunicationPoint, communicationStepSize);
+        let (status, terminate) = inst.do_step_fmi3("fmi3DoStep", t, h);
+        put(eventHandlingNeeded, false);
+        put(terminateSimulation, terminate);
+        put(earlyReturn, false);
+        put(lastSuccessfulTime, inst.last_successful_time);
         status
     })
 }
 
-/// Functions of interface types or modes the FMUs do not declare.
-macro_rules! unsupported {
-    ($( $fname:ident ( $($arg:ident : $t:ty),* ) ; )*) => { $(
-        #[no_mangle]
-        pub unsafe extern "C" fn $fname(instance: fmi3Instance $(, $arg: $t)*) -> fmi3Status {
-            $( let _ = $arg; )*
-            with_instance!(instance, stringify!($fname), |inst| inst.error(concat!(stringify!($fname), ": not supported (co-simulation without event mode, clocks or Model Exchange)")))
-        }
-    )* };
-}
-
-unsupported! {
+// Functions of interface types or modes the FMUs do not declare.
+unsupported_fns! { fmi3Instance, "not supported (co-simulation without event mode, clocks or Model Exchange)";
     fmi3EnterEventMode();
     fmi3EnterConfigurationMode();
     fmi3ExitConfigurationMode();

@@ -1,10 +1,24 @@
 //! The generic FMI glue: one instance type, one state machine, one logger, used
 //! by both the FMI 2.0 and the FMI 3.0 entry points. It drives any
 //! [`CosimModel`] and knows nothing about quadrotors.
+//!
+//! * this file: the instance, its state machine (the union of the FMI 2.0 and
+//!   3.0 co-simulation state machines), logging, get/set by value reference,
+//!   the experiment times and `doStep`;
+//! * [`entry`]: the C side shared by every entry point of both versions (panic
+//!   guard, pointer checks, instantiation, value-reference loops, unsupported
+//!   functions);
+//! * [`state`]: FMU state snapshots and their serialisation.
 
 use std::ffi::{c_void, CStr, CString};
 
 use rotorsim_model::cosim::{Causality, CosimModel, Kind, StepResult, Variability, MODELS};
+
+mod entry;
+mod state;
+
+pub use entry::*;
+pub use state::*;
 
 /// FMI status, common to both versions (same numeric codes).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
@@ -59,16 +73,6 @@ pub enum Logger {
         cb: fmi_sys::fmi3::fmi3LogMessageCallback,
         env: *mut c_void,
     },
-}
-
-/// A saved FMU state (FMI get/set/serialize FMU state).
-pub struct Snapshot {
-    model: Box<dyn CosimModel>,
-    mode: Mode,
-    start_time: f64,
-    stop_time: Option<f64>,
-    terminated_by_model: bool,
-    last_successful_time: f64,
 }
 
 /// One FMU instance. Everything an instance needs lives here: no global state.
@@ -334,6 +338,26 @@ impl Instance {
         Status::Ok
     }
 
+    /// fmi2SetupExperiment (FMI 2.0 §2.1.6): the experiment's start and stop
+    /// times, checked again when initialisation is entered.
+    pub fn setup_experiment(
+        &mut self,
+        func: &str,
+        start: f64,
+        stop_defined: bool,
+        stop: f64,
+    ) -> Status {
+        if let Err(s) = self.allowed(func, &[Mode::Instantiated]) {
+            return s;
+        }
+        if !start.is_finite() || (stop_defined && !(stop >= start)) {
+            return self.error(&format!("{func}: invalid start {start} / stop {stop}"));
+        }
+        self.start_time = start;
+        self.stop_time = stop_defined.then_some(stop);
+        Status::Ok
+    }
+
     pub fn enter_initialization(&mut self, func: &str, start: f64, stop: Option<f64>) -> Status {
         if let Err(s) = self.allowed(func, &[Mode::Instantiated]) {
             return s;
@@ -422,6 +446,16 @@ impl Instance {
         }
     }
 
+    /// fmi3DoStep (FMI 3.0 §4, co-simulation): the model ending the run is
+    /// reported through `terminateSimulation` (the `bool`) with `fmi3OK`, not as
+    /// `Discard` as in FMI 2.0.
+    pub fn do_step_fmi3(&mut self, func: &str, t: f64, h: f64) -> (Status, bool) {
+        match self.do_step(func, t, h) {
+            Status::Discard => (Status::Ok, true),
+            other => (other, false),
+        }
+    }
+
     pub fn terminate(&mut self, func: &str) -> Status {
         if let Err(s) = self.allowed(func, &[Mode::Initialization, Mode::Step]) {
             return s;
@@ -440,142 +474,6 @@ impl Instance {
         self.last_successful_time = 0.0;
         self.log(Status::Ok, "logEvents", "reset");
         Status::Ok
-    }
-
-    pub fn snapshot(&self) -> Box<Snapshot> {
-        Box::new(Snapshot {
-            model: self.model.boxed_clone(),
-            mode: self.mode,
-            start_time: self.start_time,
-            stop_time: self.stop_time,
-            terminated_by_model: self.terminated_by_model,
-            last_successful_time: self.last_successful_time,
-        })
-    }
-
-    pub fn restore(&mut self, s: &Snapshot) {
-        self.model = s.model.boxed_clone();
-        self.mode = s.mode;
-        self.start_time = s.start_time;
-        self.stop_time = s.stop_time;
-        self.terminated_by_model = s.terminated_by_model;
-        self.last_successful_time = s.last_successful_time;
-    }
-
-    /// Serialized snapshot: a small glue header, then the model's bytes.
-    pub fn serialize(s: &Snapshot) -> Vec<u8> {
-        let header = (
-            s.mode as u8,
-            s.start_time,
-            s.stop_time,
-            s.terminated_by_model,
-            s.last_successful_time,
-            s.model.info().token(),
-        );
-        bincode::serialize(&(header, s.model.save())).expect("snapshot serialises")
-    }
-
-    pub fn deserialize(&self, bytes: &[u8]) -> Result<Box<Snapshot>, String> {
-        type Header = (u8, f64, Option<f64>, bool, f64, String);
-        let (
-            (mode, start_time, stop_time, terminated_by_model, last_successful_time, token),
-            model_bytes,
-        ): (Header, Vec<u8>) =
-            bincode::deserialize(bytes).map_err(|e| format!("bad serialized FMU state: {e}"))?;
-        if token != self.model.info().token() {
-            return Err("the serialized FMU state belongs to another model".into());
-        }
-        let mode = [
-            Mode::Instantiated,
-            Mode::Initialization,
-            Mode::Step,
-            Mode::Terminated,
-            Mode::Error,
-        ]
-        .get(mode as usize)
-        .copied()
-        .ok_or("bad serialized FMU state: mode")?;
-        let mut model = self.model.boxed_clone();
-        model.load(&model_bytes)?;
-        Ok(Box::new(Snapshot {
-            model,
-            mode,
-            start_time,
-            stop_time,
-            terminated_by_model,
-            last_successful_time,
-        }))
-    }
-}
-
-/// Run an entry point body, turning a panic into an error status: no panic
-/// crosses the C ABI.
-pub fn guard<R>(
-    inst: Option<&mut Instance>,
-    func: &str,
-    fail: R,
-    body: impl FnOnce(Option<&mut Instance>) -> R,
-) -> R {
-    let ptr = inst.map(|i| i as *mut Instance);
-    let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-        // SAFETY: the pointer came from a live &mut just above.
-        body(ptr.map(|p| unsafe { &mut *p }))
-    }));
-    match r {
-        Ok(v) => v,
-        Err(payload) => {
-            let what = payload
-                .downcast_ref::<String>()
-                .cloned()
-                .or_else(|| payload.downcast_ref::<&str>().map(|s| s.to_string()))
-                .unwrap_or_else(|| "unknown panic".into());
-            if let Some(p) = ptr {
-                // SAFETY: as above; the body has returned (unwound).
-                let inst = unsafe { &mut *p };
-                inst.mode = Mode::Error;
-                inst.log(
-                    Status::Fatal,
-                    "logStatusFatal",
-                    &format!("{func}: internal error: {what}"),
-                );
-            }
-            fail
-        }
-    }
-}
-
-/// Borrow the instance behind an FMI component pointer.
-///
-/// # Safety
-/// `c` must be null or a pointer returned by this library's instantiate and not
-/// yet freed.
-pub unsafe fn instance<'a>(c: *mut c_void) -> Option<&'a mut Instance> {
-    (c as *mut Instance).as_mut()
-}
-
-/// A slice from an FMI (pointer, length) pair; null with length 0 is empty.
-///
-/// # Safety
-/// `p` must point to `n` valid elements when `n > 0`.
-pub unsafe fn slice<'a, T>(p: *const T, n: usize) -> Option<&'a [T]> {
-    if n == 0 {
-        Some(&[])
-    } else if p.is_null() {
-        None
-    } else {
-        Some(std::slice::from_raw_parts(p, n))
-    }
-}
-
-/// # Safety
-/// As [`slice`], mutable.
-pub unsafe fn slice_mut<'a, T>(p: *mut T, n: usize) -> Option<&'a mut [T]> {
-    if n == 0 {
-        Some(&mut [])
-    } else if p.is_null() {
-        None
-    } else {
-        Some(std::slice::from_raw_parts_mut(p, n))
     }
 }
 
