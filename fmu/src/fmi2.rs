@@ -4,9 +4,8 @@
 #![allow(non_snake_case, clippy::missing_safety_doc)]
 
 use fmi_sys::fmi2::*;
-use rotorsim_model::cosim::Kind;
 
-use crate::glue::{self, entry, no_variable_fns, unsupported_fns, Codec, Instance, Logger};
+use crate::glue::{self, entry, no_variable_fns, unsupported_fns, Instance, Logger};
 
 #[no_mangle]
 pub extern "C" fn fmi2GetTypesPlatform() -> *const std::os::raw::c_char {
@@ -110,25 +109,6 @@ pub unsafe extern "C" fn fmi2Reset(c: fmi2Component) -> fmi2Status {
     entry(c, "fmi2Reset", Instance::reset)
 }
 
-const REAL: Codec<fmi2Real> = Codec {
-    kind: Kind::Real,
-    time_vr0: false,
-    from_model: |v| v,
-    to_model: |v| v,
-};
-const INTEGER: Codec<fmi2Integer> = Codec {
-    kind: Kind::Integer,
-    time_vr0: false,
-    from_model: |v| v as fmi2Integer,
-    to_model: |v| v as f64,
-};
-const BOOLEAN: Codec<fmi2Boolean> = Codec {
-    kind: Kind::Boolean,
-    time_vr0: false,
-    from_model: |v| (v != 0.0) as fmi2Boolean,
-    to_model: |v| if v != 0 { 1.0 } else { 0.0 },
-};
-
 /// fmi2GetXxx and fmi2SetXxx of one value type (FMI 2.0 §2.1.7).
 macro_rules! get_set {
     ($get:ident, $set:ident, $t:ty, $codec:expr) => {
@@ -158,9 +138,14 @@ macro_rules! get_set {
     };
 }
 
-get_set!(fmi2GetReal, fmi2SetReal, fmi2Real, REAL);
-get_set!(fmi2GetInteger, fmi2SetInteger, fmi2Integer, INTEGER);
-get_set!(fmi2GetBoolean, fmi2SetBoolean, fmi2Boolean, BOOLEAN);
+get_set!(fmi2GetReal, fmi2SetReal, fmi2Real, glue::REAL);
+get_set!(fmi2GetInteger, fmi2SetInteger, fmi2Integer, glue::INTEGER);
+get_set!(
+    fmi2GetBoolean,
+    fmi2SetBoolean,
+    fmi2Boolean,
+    glue::BOOLEAN_INT
+);
 
 no_variable_fns! { fmi2Component, "the model has no String variables";
     fmi2GetString(_value: *mut fmi2String);

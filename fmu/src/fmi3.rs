@@ -5,9 +5,8 @@
 #![allow(non_snake_case, clippy::missing_safety_doc, clippy::too_many_arguments)]
 
 use fmi_sys::fmi3::*;
-use rotorsim_model::cosim::Kind;
 
-use crate::glue::{self, entry, no_variable_fns, put, unsupported_fns, Codec, Instance, Logger};
+use crate::glue::{self, entry, no_variable_fns, put, unsupported_fns, Instance, Logger};
 
 #[no_mangle]
 pub extern "C" fn fmi3GetVersion() -> *const std::os::raw::c_char {
@@ -32,6 +31,10 @@ pub unsafe extern "C" fn fmi3SetDebugLogging(
     })
 }
 
+fn logger(cb: fmi3LogMessageCallback, env: fmi3InstanceEnvironment) -> Logger {
+    Logger::Fmi3 { cb, env }
+}
+
 #[no_mangle]
 pub unsafe extern "C" fn fmi3InstantiateCoSimulation(
     instanceName: fmi3String,
@@ -47,10 +50,7 @@ pub unsafe extern "C" fn fmi3InstantiateCoSimulation(
     logMessage: fmi3LogMessageCallback,
     _intermediateUpdate: fmi3IntermediateUpdateCallback,
 ) -> fmi3Instance {
-    let logger = Logger::Fmi3 {
-        cb: logMessage,
-        env: instanceEnvironment,
-    };
+    let logger = logger(logMessage, instanceEnvironment);
     let refusal = eventModeUsed
         .then_some("fmi3InstantiateCoSimulation: event mode is not supported (hasEventMode=false)");
     glue::instantiate(instanceName, instantiationToken, logger, loggingOn, refusal)
@@ -66,19 +66,8 @@ pub unsafe extern "C" fn fmi3InstantiateModelExchange(
     instanceEnvironment: fmi3InstanceEnvironment,
     logMessage: fmi3LogMessageCallback,
 ) -> fmi3Instance {
-    let logger = Logger::Fmi3 {
-        cb: logMessage,
-        env: instanceEnvironment,
-    };
-    let refusal =
-        "fmi3InstantiateModelExchange: Model Exchange is not supported (co-simulation FMU)";
-    glue::instantiate(
-        std::ptr::null(),
-        std::ptr::null(),
-        logger,
-        false,
-        Some(refusal),
-    )
+    let msg = "fmi3InstantiateModelExchange: Model Exchange is not supported (co-simulation FMU)";
+    glue::refuse_instantiation(logger(logMessage, instanceEnvironment), msg)
 }
 
 #[no_mangle]
@@ -94,23 +83,8 @@ pub unsafe extern "C" fn fmi3InstantiateScheduledExecution(
     _lockPreemption: fmi3LockPreemptionCallback,
     _unlockPreemption: fmi3UnlockPreemptionCallback,
 ) -> fmi3Instance {
-    let logger = Logger::Fmi3 {
-        cb: logMessage,
-        env: instanceEnvironment,
-    };
-    let refusal = "fmi3InstantiateScheduledExecution: Scheduled Execution is not supported (co-simulation FMU)";
-    glue::instantiate(
-        std::ptr::null(),
-        std::ptr::null(),
-        logger,
-        false,
-        Some(refusal),
-    )
-}
-
-#[no_mangle]
-pub unsafe extern "C" fn fmi3FreeInstance(instance: fmi3Instance) {
-    glue::free_instance(instance)
+    let msg = "fmi3InstantiateScheduledExecution: Scheduled Execution is not supported (co-simulation FMU)";
+    glue::refuse_instantiation(logger(logMessage, instanceEnvironment), msg)
 }
 
 #[no_mangle]
@@ -147,25 +121,6 @@ pub unsafe extern "C" fn fmi3Reset(instance: fmi3Instance) -> fmi3Status {
     entry(instance, "fmi3Reset", Instance::reset)
 }
 
-const FLOAT64: Codec<fmi3Float64> = Codec {
-    kind: Kind::Real,
-    time_vr0: true,
-    from_model: |v| v,
-    to_model: |v| v,
-};
-const INT32: Codec<fmi3Int32> = Codec {
-    kind: Kind::Integer,
-    time_vr0: false,
-    from_model: |v| v as fmi3Int32,
-    to_model: |v| v as f64,
-};
-const BOOLEAN: Codec<fmi3Boolean> = Codec {
-    kind: Kind::Boolean,
-    time_vr0: false,
-    from_model: |v| v != 0.0,
-    to_model: |v| if v { 1.0 } else { 0.0 },
-};
-
 /// fmi3GetXxx and fmi3SetXxx of one value type the models have variables of.
 macro_rules! get_set {
     ($get:ident, $set:ident, $t:ty, $codec:expr) => {
@@ -199,9 +154,14 @@ macro_rules! get_set {
     };
 }
 
-get_set!(fmi3GetFloat64, fmi3SetFloat64, fmi3Float64, FLOAT64);
-get_set!(fmi3GetInt32, fmi3SetInt32, fmi3Int32, INT32);
-get_set!(fmi3GetBoolean, fmi3SetBoolean, fmi3Boolean, BOOLEAN);
+get_set!(
+    fmi3GetFloat64,
+    fmi3SetFloat64,
+    fmi3Float64,
+    glue::REAL_OR_TIME
+);
+get_set!(fmi3GetInt32, fmi3SetInt32, fmi3Int32, glue::INTEGER);
+get_set!(fmi3GetBoolean, fmi3SetBoolean, fmi3Boolean, glue::BOOLEAN);
 
 no_variable_fns! { fmi3Instance, "the model has no variables of this type";
     fmi3GetFloat32(values: *mut fmi3Float32, nValues: usize);

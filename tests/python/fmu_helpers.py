@@ -12,8 +12,17 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[2]
 TARGET = Path(os.environ.get("CARGO_TARGET_DIR", ROOT / "target"))
 FMU_DIR = TARGET / "fmu"
-MODELS = ["Quadrotor", "QuadrotorPlant", "DualNnSmc"]
 VERSIONS = ["fmi2", "fmi3"]
+
+
+def fmu_models() -> list:
+    """The packaged models, from `fmu-tool list` (the only list of them)."""
+    exe = TARGET / "release" / "fmu-tool"
+    r = subprocess.run([str(exe), "list"], check=True, capture_output=True, text=True)
+    return r.stdout.split()
+
+
+MODELS = fmu_models()
 
 
 def fmu(version: str, model: str) -> str:

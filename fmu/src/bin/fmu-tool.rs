@@ -1,5 +1,11 @@
 //! Helper of the FMU pipeline (used by `scripts/package-fmus.sh` and the tests).
 //!
+//! * `fmu-tool list [--json]`: the models this binary builds FMUs of, one name
+//!   a line (`--json`: an array of `{name, description, default_step,
+//!   default_stop}`), straight from `rotorsim_model::cosim::MODELS`. This is
+//!   the only list of models: packaging, the Python tests and the docs read it.
+//! * `fmu-tool index <Model> <fmi2|fmi3> <out.html>`: the archive's
+//!   `documentation/index.html`, from the model's variable table.
 //! * `fmu-tool inputs <scenario> <out.csv>`: the `Quadrotor` FMU's input signals
 //!   (reference with derivatives, disturbances, parameter-change scale factors)
 //!   for a built-in scenario, one row per control period, exactly as
@@ -100,15 +106,135 @@ fn reference(model: &str, out: &str) -> Result<(), String> {
     std::fs::write(out, text).map_err(|e| format!("{out}: {e}"))
 }
 
+/// A JSON string literal.
+fn json_str(s: &str) -> String {
+    let mut out = String::from('"');
+    for c in s.chars() {
+        match c {
+            '"' => out.push_str("\\\""),
+            '\\' => out.push_str("\\\\"),
+            '\n' => out.push_str("\\n"),
+            c if (c as u32) < 0x20 => {
+                let _ = write!(out, "\\u{:04x}", c as u32);
+            }
+            c => out.push(c),
+        }
+    }
+    out.push('"');
+    out
+}
+
+fn list(json: bool) -> Result<(), String> {
+    if !json {
+        for m in cosim::MODELS {
+            println!("{}", m.name);
+        }
+        return Ok(());
+    }
+    let rows: Vec<String> = cosim::MODELS
+        .iter()
+        .map(|m| {
+            let info = (m.info)();
+            format!(
+                "  {{\"name\": {}, \"description\": {}, \"default_step\": {}, \"default_stop\": {}}}",
+                json_str(m.name),
+                json_str(info.description),
+                info.default_step,
+                info.default_stop
+            )
+        })
+        .collect();
+    println!("[\n{}\n]", rows.join(",\n"));
+    Ok(())
+}
+
+/// HTML-escape a text.
+fn html(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+}
+
+/// The names of the variables of one causality, as an HTML list of codes.
+fn names(info: &cosim::ModelInfo, causality: Causality) -> String {
+    let v: Vec<String> = info
+        .vars
+        .iter()
+        .filter(|v| v.causality == causality)
+        .map(|v| format!("<code>{}</code>", html(&v.name)))
+        .collect();
+    format!("{} ({})", v.len(), v.join(", "))
+}
+
+fn index(model: &str, version: &str, out: &str) -> Result<(), String> {
+    let entry = cosim::model(model).ok_or_else(|| format!("unknown model `{model}`"))?;
+    let fv = match version {
+        "fmi2" => "2.0",
+        "fmi3" => "3.0",
+        _ => return Err(format!("unknown FMI version `{version}` (fmi2 or fmi3)")),
+    };
+    let info = (entry.info)();
+    let start = |name: &str| info.index_of(name).map(|i| info.vars[i].start);
+    // The step rule follows the model's step parameters.
+    let step = if let Some(dt) = start("control_dt") {
+        format!(
+            "Communication step: a multiple of the parameter <code>control_dt</code> (default {dt} s). \
+             Inputs are held over each step (zero-order hold). After a step ending at t the state outputs \
+             are the state at t; control outputs are those of the last control period (computed at its start)."
+        )
+    } else if let Some(dt) = start("integration_dt") {
+        format!(
+            "Communication step: any positive h, integrated as ceil(h / <code>integration_dt</code>) equal RK4 \
+             steps (default integration_dt {dt} s). Inputs are held over each step (zero-order hold); after a \
+             step ending at t the outputs are the state at t."
+        )
+    } else {
+        "Communication step: any positive h. Inputs are held over each step (zero-order hold)."
+            .to_string()
+    };
+    let text = format!(
+        "<!DOCTYPE html>
+<html><head><meta charset=\"utf-8\"><title>{model} (FMI {fv} co-simulation)</title></head>
+<body>
+<h1>{model}</h1>
+<p>rotorsim FMI {fv} co-simulation FMU. {desc}.</p>
+<p>Inputs: {inputs}.</p>
+<p>Outputs: {outputs}.</p>
+<p>Parameters: {params} (names, units, ranges and descriptions in <code>modelDescription.xml</code>).</p>
+<p>{step}
+A ground impact or a non-finite state ends the run (FMI 2.0: fmi2Discard, fmi2Terminated, fmi2LastSuccessfulTime;
+FMI 3.0: terminateSimulation). FMU state get/set/serialize is supported.</p>
+<p><code>reference.csv</code>: outputs of the default experiment ({stop} s) with the start values (every 10 default steps: {every} s).
+More: docs/fmu.md in the rotorsim repository.</p>
+</body></html>
+",
+        desc = html(info.description),
+        inputs = names(&info, Causality::Input),
+        outputs = names(&info, Causality::Output),
+        params = info
+            .vars
+            .iter()
+            .filter(|v| v.causality == Causality::Parameter)
+            .count(),
+        stop = info.default_stop,
+        every = 10.0 * info.default_step,
+    );
+    std::fs::write(out, text).map_err(|e| format!("{out}: {e}"))
+}
+
+const USAGE: &str =
+    "usage: fmu-tool list [--json] | fmu-tool index <Model> <fmi2|fmi3> <out.html> \
+    | fmu-tool inputs <scenario> <out.csv> | fmu-tool reference <Model> <out.csv>";
+
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().collect();
     let r = match args.get(1..).unwrap_or_default() {
+        [cmd] if cmd == "list" => list(false),
+        [cmd, flag] if cmd == "list" && flag == "--json" => list(true),
+        [cmd, m, v, out] if cmd == "index" => index(m, v, out),
         [cmd, a, b] if cmd == "inputs" => inputs(a, b),
         [cmd, a, b] if cmd == "reference" => reference(a, b),
-        _ => Err(
-            "usage: fmu-tool inputs <scenario> <out.csv> | fmu-tool reference <Model> <out.csv>"
-                .into(),
-        ),
+        _ => Err(USAGE.into()),
     };
     match r {
         Ok(()) => ExitCode::SUCCESS,

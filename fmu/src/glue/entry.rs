@@ -109,6 +109,12 @@ pub unsafe fn unsupported(c: *mut c_void, func: &str, msg: &str) -> c_uint {
     entry(c, func, |inst| inst.error(msg))
 }
 
+/// Log `msg` and return NULL: an instantiation function of an interface
+/// type the FMUs do not provide.
+pub fn refuse_instantiation(logger: Logger, msg: &str) -> *mut c_void {
+    instantiate(std::ptr::null(), std::ptr::null(), logger, false, Some(msg))
+}
+
 /// Create an instance (fmi2Instantiate, fmi3InstantiateCoSimulation), or log
 /// `refusal` and return NULL. NULL as well for an unknown token or a panic.
 pub fn instantiate(
@@ -167,6 +173,40 @@ pub struct Codec<T> {
     pub from_model: fn(f64) -> T,
     pub to_model: fn(T) -> f64,
 }
+
+/// `fmi2Real`, `fmi3Float64`.
+pub const REAL: Codec<f64> = Codec {
+    kind: Kind::Real,
+    time_vr0: false,
+    from_model: |v| v,
+    to_model: |v| v,
+};
+/// `fmi3Float64` of FMI 3.0, where value reference 0 is `time`.
+pub const REAL_OR_TIME: Codec<f64> = Codec {
+    time_vr0: true,
+    ..REAL
+};
+/// `fmi2Integer`, `fmi3Int32`.
+pub const INTEGER: Codec<i32> = Codec {
+    kind: Kind::Integer,
+    time_vr0: false,
+    from_model: |v| v as i32,
+    to_model: |v| v as f64,
+};
+/// `fmi2Boolean` (a C `int`).
+pub const BOOLEAN_INT: Codec<std::ffi::c_int> = Codec {
+    kind: Kind::Boolean,
+    time_vr0: false,
+    from_model: |v| (v != 0.0) as std::ffi::c_int,
+    to_model: |v| if v != 0 { 1.0 } else { 0.0 },
+};
+/// `fmi3Boolean` (a C `bool`).
+pub const BOOLEAN: Codec<bool> = Codec {
+    kind: Kind::Boolean,
+    time_vr0: false,
+    from_model: |v| v != 0.0,
+    to_model: |v| if v { 1.0 } else { 0.0 },
+};
 
 /// fmi2Get{Real,Integer,Boolean} / fmi3Get{Float64,Int32,Boolean}: `nvalues`
 /// values for `nvr` value references (FMI 2.0 passes `nvr` for both).
