@@ -88,6 +88,11 @@ pub unsafe extern "C" fn fmi3InstantiateScheduledExecution(
 }
 
 #[no_mangle]
+pub unsafe extern "C" fn fmi3FreeInstance(instance: fmi3Instance) {
+    glue::free_instance(instance)
+}
+
+#[no_mangle]
 pub unsafe extern "C" fn fmi3EnterInitializationMode(
     instance: fmi3Instance,
     _toleranceDefined: fmi3Boolean,

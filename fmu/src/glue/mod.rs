@@ -350,7 +350,7 @@ impl Instance {
         if let Err(s) = self.allowed(func, &[Mode::Instantiated]) {
             return s;
         }
-        if !start.is_finite() || (stop_defined && !(stop >= start)) {
+        if !start.is_finite() || (stop_defined && (stop.is_nan() || stop < start)) {
             return self.error(&format!("{func}: invalid start {start} / stop {stop}"));
         }
         self.start_time = start;
@@ -362,7 +362,7 @@ impl Instance {
         if let Err(s) = self.allowed(func, &[Mode::Instantiated]) {
             return s;
         }
-        if !start.is_finite() || stop.is_some_and(|t| !(t >= start)) {
+        if !start.is_finite() || stop.is_some_and(|t| t.is_nan() || t < start) {
             return self.error(&format!(
                 "{func}: invalid experiment start {start} / stop {stop:?}"
             ));
@@ -404,7 +404,7 @@ impl Instance {
                 self.last_successful_time
             ));
         }
-        if !(h > 0.0) || !h.is_finite() {
+        if h <= 0.0 || !h.is_finite() {
             return self.error(&format!(
                 "{func}: communication step size must be > 0, got {h}"
             ));
