@@ -94,13 +94,17 @@ fn reference(model: &str, out: &str) -> Result<(), String> {
         text.push('\n');
     };
     row(m.as_ref(), 0.0, &mut text);
-    // one row per 10 ms keeps the archives small
+    // Steps on the grid a host such as fmpy uses: t_k = k * default_step, each
+    // step t_k - t_(k-1) (not always default_step to the last bit; a model that
+    // integrates any h, like the TRMS, sees the difference). One row every 10
+    // steps keeps the archives small.
+    let grid = |k: u64| k as f64 * info.default_step;
     for k in 1..=n {
-        if let cosim::StepResult::Terminated { reason, .. } = m.step(info.default_step)? {
+        if let cosim::StepResult::Terminated { reason, .. } = m.step(grid(k) - grid(k - 1))? {
             return Err(format!("{model}: default experiment terminated: {reason}"));
         }
         if k % 10 == 0 {
-            row(m.as_ref(), k as f64 * info.default_step, &mut text);
+            row(m.as_ref(), grid(k), &mut text);
         }
     }
     std::fs::write(out, text).map_err(|e| format!("{out}: {e}"))
