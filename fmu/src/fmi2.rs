@@ -5,7 +5,7 @@
 
 use fmi_sys::fmi2::*;
 
-use crate::glue::{self, entry, no_variable_fns, unsupported_fns, Instance, Logger};
+use crate::glue::{self, entry, fmu_state_fns, no_variable_fns, unsupported_fns, Instance, Logger};
 
 #[no_mangle]
 pub extern "C" fn fmi2GetTypesPlatform() -> *const std::os::raw::c_char {
@@ -152,66 +152,9 @@ no_variable_fns! { fmi2Component, "the model has no String variables";
     fmi2SetString(_value: *const fmi2String);
 }
 
-#[no_mangle]
-pub unsafe extern "C" fn fmi2GetFMUstate(
-    c: fmi2Component,
-    FMUstate: *mut fmi2FMUstate,
-) -> fmi2Status {
-    entry(c, "fmi2GetFMUstate", |inst| {
-        glue::get_state(inst, "fmi2GetFMUstate", FMUstate)
-    })
-}
-
-#[no_mangle]
-pub unsafe extern "C" fn fmi2SetFMUstate(c: fmi2Component, FMUstate: fmi2FMUstate) -> fmi2Status {
-    entry(c, "fmi2SetFMUstate", |inst| {
-        glue::set_state(inst, "fmi2SetFMUstate", FMUstate)
-    })
-}
-
-#[no_mangle]
-pub unsafe extern "C" fn fmi2FreeFMUstate(
-    c: fmi2Component,
-    FMUstate: *mut fmi2FMUstate,
-) -> fmi2Status {
-    entry(c, "fmi2FreeFMUstate", |_| glue::free_state(FMUstate))
-}
-
-#[no_mangle]
-pub unsafe extern "C" fn fmi2SerializedFMUstateSize(
-    c: fmi2Component,
-    FMUstate: fmi2FMUstate,
-    size: *mut usize,
-) -> fmi2Status {
-    entry(c, "fmi2SerializedFMUstateSize", |inst| {
-        glue::state_size(inst, "fmi2SerializedFMUstateSize", FMUstate, size)
-    })
-}
-
-#[no_mangle]
-pub unsafe extern "C" fn fmi2SerializeFMUstate(
-    c: fmi2Component,
-    FMUstate: fmi2FMUstate,
-    serializedState: *mut fmi2Byte,
-    size: usize,
-) -> fmi2Status {
-    entry(c, "fmi2SerializeFMUstate", |inst| {
-        let out = serializedState as *mut u8;
-        glue::serialize_state(inst, "fmi2SerializeFMUstate", FMUstate, out, size)
-    })
-}
-
-#[no_mangle]
-pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
-    c: fmi2Component,
-    serializedState: *const fmi2Byte,
-    size: usize,
-    FMUstate: *mut fmi2FMUstate,
-) -> fmi2Status {
-    entry(c, "fmi2DeSerializeFMUstate", |inst| {
-        let bytes = serializedState as *const u8;
-        glue::deserialize_state(inst, "fmi2DeSerializeFMUstate", bytes, size, FMUstate)
-    })
+fmu_state_fns! { fmi2Component, fmi2FMUstate, fmi2Byte;
+    fmi2GetFMUstate, fmi2SetFMUstate, fmi2FreeFMUstate,
+    fmi2SerializedFMUstateSize, fmi2SerializeFMUstate, fmi2DeSerializeFMUstate
 }
 
 #[no_mangle]

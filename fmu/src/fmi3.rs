@@ -6,7 +6,9 @@
 
 use fmi_sys::fmi3::*;
 
-use crate::glue::{self, entry, no_variable_fns, put, unsupported_fns, Instance, Logger};
+use crate::glue::{
+    self, entry, fmu_state_fns, no_variable_fns, put, unsupported_fns, Instance, Logger,
+};
 
 #[no_mangle]
 pub extern "C" fn fmi3GetVersion() -> *const std::os::raw::c_char {
@@ -206,74 +208,9 @@ unsupported_fns! { fmi3Instance, "not supported (the model description lists no 
     fmi3GetVariableDependencies(_dependent: fmi3ValueReference, _elementIndicesOfDependent: *mut usize, _independents: *mut fmi3ValueReference, _elementIndicesOfIndependents: *mut usize, _dependencyKinds: *mut fmi3DependencyKind, _nDependencies: usize);
 }
 
-#[no_mangle]
-pub unsafe extern "C" fn fmi3GetFMUState(
-    instance: fmi3Instance,
-    FMUState: *mut fmi3FMUState,
-) -> fmi3Status {
-    entry(instance, "fmi3GetFMUState", |inst| {
-        glue::get_state(inst, "fmi3GetFMUState", FMUState)
-    })
-}
-
-#[no_mangle]
-pub unsafe extern "C" fn fmi3SetFMUState(
-    instance: fmi3Instance,
-    FMUState: fmi3FMUState,
-) -> fmi3Status {
-    entry(instance, "fmi3SetFMUState", |inst| {
-        glue::set_state(inst, "fmi3SetFMUState", FMUState)
-    })
-}
-
-#[no_mangle]
-pub unsafe extern "C" fn fmi3FreeFMUState(
-    instance: fmi3Instance,
-    FMUState: *mut fmi3FMUState,
-) -> fmi3Status {
-    entry(instance, "fmi3FreeFMUState", |_| glue::free_state(FMUState))
-}
-
-#[no_mangle]
-pub unsafe extern "C" fn fmi3SerializedFMUStateSize(
-    instance: fmi3Instance,
-    FMUState: fmi3FMUState,
-    size: *mut usize,
-) -> fmi3Status {
-    entry(instance, "fmi3SerializedFMUStateSize", |inst| {
-        glue::state_size(inst, "fmi3SerializedFMUStateSize", FMUState, size)
-    })
-}
-
-#[no_mangle]
-pub unsafe extern "C" fn fmi3SerializeFMUState(
-    instance: fmi3Instance,
-    FMUState: fmi3FMUState,
-    serializedState: *mut fmi3Byte,
-    size: usize,
-) -> fmi3Status {
-    entry(instance, "fmi3SerializeFMUState", |inst| {
-        glue::serialize_state(
-            inst,
-            "fmi3SerializeFMUState",
-            FMUState,
-            serializedState,
-            size,
-        )
-    })
-}
-
-#[no_mangle]
-pub unsafe extern "C" fn fmi3DeserializeFMUState(
-    instance: fmi3Instance,
-    serializedState: *const fmi3Byte,
-    size: usize,
-    FMUState: *mut fmi3FMUState,
-) -> fmi3Status {
-    entry(instance, "fmi3DeserializeFMUState", |inst| {
-        let func = "fmi3DeserializeFMUState";
-        glue::deserialize_state(inst, func, serializedState, size, FMUState)
-    })
+fmu_state_fns! { fmi3Instance, fmi3FMUState, fmi3Byte;
+    fmi3GetFMUState, fmi3SetFMUState, fmi3FreeFMUState,
+    fmi3SerializedFMUStateSize, fmi3SerializeFMUState, fmi3DeserializeFMUState
 }
 
 unsupported_fns! { fmi3Instance, "not supported (providesDirectionalDerivatives=false, providesAdjointDerivatives=false)";

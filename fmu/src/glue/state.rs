@@ -219,3 +219,77 @@ pub unsafe fn deserialize_state(
         _ => inst.error(&format!("{func}: NULL argument")),
     }
 }
+
+/// The six FMU-state entry points of one FMI version (FMI 2.0 §2.1.8 and
+/// their FMI 3.0 namesakes have the same signatures up to the type names):
+/// `$handle` is the instance type, `$state` the FMU-state type, `$byte` the
+/// byte type of the serialised form.
+macro_rules! fmu_state_fns {
+    ($handle:ty, $state:ty, $byte:ty;
+     $get:ident, $set:ident, $free:ident, $size:ident, $ser:ident, $de:ident) => {
+        #[no_mangle]
+        pub unsafe extern "C" fn $get(
+            instance: $handle,
+            FMUState: *mut $state,
+        ) -> ::std::ffi::c_uint {
+            $crate::glue::entry(instance, stringify!($get), |inst| {
+                $crate::glue::get_state(inst, stringify!($get), FMUState)
+            })
+        }
+
+        #[no_mangle]
+        pub unsafe extern "C" fn $set(instance: $handle, FMUState: $state) -> ::std::ffi::c_uint {
+            $crate::glue::entry(instance, stringify!($set), |inst| {
+                $crate::glue::set_state(inst, stringify!($set), FMUState)
+            })
+        }
+
+        #[no_mangle]
+        pub unsafe extern "C" fn $free(
+            instance: $handle,
+            FMUState: *mut $state,
+        ) -> ::std::ffi::c_uint {
+            $crate::glue::entry(instance, stringify!($free), |_| {
+                $crate::glue::free_state(FMUState)
+            })
+        }
+
+        #[no_mangle]
+        pub unsafe extern "C" fn $size(
+            instance: $handle,
+            FMUState: $state,
+            size: *mut usize,
+        ) -> ::std::ffi::c_uint {
+            $crate::glue::entry(instance, stringify!($size), |inst| {
+                $crate::glue::state_size(inst, stringify!($size), FMUState, size)
+            })
+        }
+
+        #[no_mangle]
+        pub unsafe extern "C" fn $ser(
+            instance: $handle,
+            FMUState: $state,
+            serializedState: *mut $byte,
+            size: usize,
+        ) -> ::std::ffi::c_uint {
+            $crate::glue::entry(instance, stringify!($ser), |inst| {
+                let out = serializedState as *mut u8;
+                $crate::glue::serialize_state(inst, stringify!($ser), FMUState, out, size)
+            })
+        }
+
+        #[no_mangle]
+        pub unsafe extern "C" fn $de(
+            instance: $handle,
+            serializedState: *const $byte,
+            size: usize,
+            FMUState: *mut $state,
+        ) -> ::std::ffi::c_uint {
+            $crate::glue::entry(instance, stringify!($de), |inst| {
+                let bytes = serializedState as *const u8;
+                $crate::glue::deserialize_state(inst, stringify!($de), bytes, size, FMUState)
+            })
+        }
+    };
+}
+pub(crate) use fmu_state_fns;
