@@ -5,7 +5,9 @@
 
 use fmi_sys::fmi2::*;
 
-use crate::glue::{self, entry, fmu_state_fns, no_variable_fns, unsupported_fns, Instance, Logger};
+use crate::glue::{
+    self, entry, fmu_state_fns, instance_fns, no_variable_fns, unsupported_fns, Instance, Logger,
+};
 
 #[no_mangle]
 pub extern "C" fn fmi2GetTypesPlatform() -> *const std::os::raw::c_char {
@@ -92,21 +94,14 @@ pub unsafe extern "C" fn fmi2EnterInitializationMode(c: fmi2Component) -> fmi2St
     })
 }
 
-#[no_mangle]
-pub unsafe extern "C" fn fmi2ExitInitializationMode(c: fmi2Component) -> fmi2Status {
-    entry(c, "fmi2ExitInitializationMode", |inst| {
-        inst.exit_initialization("fmi2ExitInitializationMode")
-    })
+instance_fns! { fmi2Component;
+    fmi2ExitInitializationMode => exit_initialization;
+    fmi2Terminate => terminate;
 }
 
 #[no_mangle]
-pub unsafe extern "C" fn fmi2Terminate(c: fmi2Component) -> fmi2Status {
-    entry(c, "fmi2Terminate", |inst| inst.terminate("fmi2Terminate"))
-}
-
-#[no_mangle]
-pub unsafe extern "C" fn fmi2Reset(c: fmi2Component) -> fmi2Status {
-    entry(c, "fmi2Reset", Instance::reset)
+pub unsafe extern "C" fn fmi2Reset(instance: fmi2Component) -> fmi2Status {
+    entry(instance, "fmi2Reset", Instance::reset)
 }
 
 /// fmi2GetXxx and fmi2SetXxx of one value type (FMI 2.0 §2.1.7).

@@ -7,7 +7,8 @@
 use fmi_sys::fmi3::*;
 
 use crate::glue::{
-    self, entry, fmu_state_fns, no_variable_fns, put, unsupported_fns, Instance, Logger,
+    self, entry, fmu_state_fns, instance_fns, no_variable_fns, put, unsupported_fns, Instance,
+    Logger,
 };
 
 #[no_mangle]
@@ -109,18 +110,9 @@ pub unsafe extern "C" fn fmi3EnterInitializationMode(
     })
 }
 
-#[no_mangle]
-pub unsafe extern "C" fn fmi3ExitInitializationMode(instance: fmi3Instance) -> fmi3Status {
-    entry(instance, "fmi3ExitInitializationMode", |inst| {
-        inst.exit_initialization("fmi3ExitInitializationMode")
-    })
-}
-
-#[no_mangle]
-pub unsafe extern "C" fn fmi3Terminate(instance: fmi3Instance) -> fmi3Status {
-    entry(instance, "fmi3Terminate", |inst| {
-        inst.terminate("fmi3Terminate")
-    })
+instance_fns! { fmi3Instance;
+    fmi3ExitInitializationMode => exit_initialization;
+    fmi3Terminate => terminate;
 }
 
 #[no_mangle]

@@ -342,3 +342,17 @@ macro_rules! no_variable_fns {
     )* };
 }
 pub(crate) use no_variable_fns;
+
+/// Entry points that take only the instance and call one [`Instance`]
+/// method with the function's name (for the log): `fname => method`.
+macro_rules! instance_fns {
+    ($handle:ty; $( $fname:ident => $method:ident ; )*) => { $(
+        #[no_mangle]
+        pub unsafe extern "C" fn $fname(instance: $handle) -> ::std::ffi::c_uint {
+            $crate::glue::entry(instance, stringify!($fname), |inst| {
+                inst.$method(stringify!($fname))
+            })
+        }
+    )* };
+}
+pub(crate) use instance_fns;
