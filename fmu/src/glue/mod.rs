@@ -41,26 +41,8 @@ pub enum Mode {
     Error,
 }
 
-pub const LOG_CATEGORIES: &[(&str, &str)] = &[
-    (
-        "logEvents",
-        "Instantiation, initialisation, termination and reset",
-    ),
-    ("logStatusWarning", "Calls that return fmiWarning"),
-    (
-        "logStatusDiscard",
-        "Calls that return fmiDiscard (model terminated)",
-    ),
-    (
-        "logStatusError",
-        "Calls that return fmiError (always logged)",
-    ),
-    (
-        "logStatusFatal",
-        "Calls that return fmiFatal (always logged)",
-    ),
-    ("logAll", "Every category"),
-];
+/// The log categories, declared once with the model tables.
+pub use rotorsim_model::cosim::LOG_CATEGORIES;
 
 /// The host's logger, as it was passed at instantiation.
 #[derive(Clone, Copy)]
