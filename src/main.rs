@@ -2,9 +2,11 @@
 
 mod bridge_cmd;
 mod compare;
+mod decimate;
 mod identify;
 mod report;
 mod simulate;
+mod trace_writer;
 
 use clap::{Parser, Subcommand};
 

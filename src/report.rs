@@ -1,11 +1,20 @@
 //! Self-contained HTML reports with inline SVG plots (plotters).
 
 use plotters::prelude::*;
-use rotorsim_model::metrics::{Metrics, Trace};
-use rotorsim_model::scenario::{RunResult, Scenario};
+use rotorsim_model::metrics::Metrics;
+use rotorsim_model::scenario::Scenario;
+
+use crate::decimate::Decimator;
 
 /// Most points drawn per series; longer series are decimated evenly.
 const MAX_POINTS: usize = 2500;
+
+/// Buckets per plotted series of the `simulate` report (at most two points
+/// each: a bucket's minimum and maximum).
+pub const PLOT_BUCKETS: usize = 1000;
+
+/// The (x, y) paths that the `simulate` report draws against each other.
+pub const PLOT_PATHS: [(&str, &str); 2] = [("x", "y"), ("x_ref", "y_ref")];
 
 const PALETTE: [RGBColor; 8] = [
     RGBColor(31, 119, 180),
@@ -111,21 +120,25 @@ pub fn line_chart(title: &str, x_label: &str, y_label: &str, series: &[Series]) 
     svg
 }
 
-/// A chart of the given trace columns against time; skipped columns are absent.
-fn trace_chart(trace: &Trace, title: &str, y_label: &str, cols: &[(&str, bool)]) -> Option<String> {
-    let t = trace.column("t")?;
-    let data: Vec<(String, Vec<f64>, bool)> = cols
+/// A chart of the given columns against time; absent columns are skipped.
+fn trace_chart(
+    plots: &Decimator,
+    title: &str,
+    y_label: &str,
+    cols: &[(&str, bool)],
+) -> Option<String> {
+    let data: Vec<(String, (Vec<f64>, Vec<f64>), bool)> = cols
         .iter()
-        .filter_map(|(c, dashed)| trace.column(c).map(|v| (c.to_string(), v, *dashed)))
+        .filter_map(|(c, dashed)| plots.series(c).map(|v| (c.to_string(), v, *dashed)))
         .collect();
     if data.is_empty() {
         return None;
     }
     let series: Vec<Series> = data
         .iter()
-        .map(|(l, y, d)| Series {
+        .map(|(l, (t, y), d)| Series {
             label: l.clone(),
-            x: &t,
+            x: t,
             y,
             dashed: *d,
         })
@@ -133,9 +146,9 @@ fn trace_chart(trace: &Trace, title: &str, y_label: &str, cols: &[(&str, bool)])
     Some(line_chart(title, "t [s]", y_label, &series))
 }
 
-fn matching<'a>(trace: &'a Trace, prefix: &str) -> Vec<&'a str> {
-    trace
-        .columns
+fn matching<'a>(plots: &'a Decimator, prefix: &str) -> Vec<&'a str> {
+    plots
+        .columns()
         .iter()
         .filter(|c| c.starts_with(prefix))
         .map(|c| c.as_str())
@@ -177,16 +190,22 @@ pub fn metrics_table(m: &Metrics) -> String {
     h + "</table>\n"
 }
 
-/// The `simulate` report, in the spirit of seed 000 Fig. 5.
-pub fn simulation_report(s: &Scenario, r: &RunResult, m: Option<&Metrics>, status: &str) -> String {
-    let tr = &r.trace;
+/// The `simulate` report, in the spirit of seed 000 Fig. 5, drawn from the
+/// run's decimated series (`steps` control steps ran).
+pub fn simulation_report(
+    s: &Scenario,
+    steps: u64,
+    tr: &Decimator,
+    m: Option<&Metrics>,
+    status: &str,
+) -> String {
     let mut body = format!(
         "<p>Scenario <code>{}</code>: {}<br>Controller <code>{}</code>. Status: <b>{}</b>. {} control steps at {} s, RK4 sub-step ≤ {} s.</p>\n",
         escape(&s.name),
         escape(&s.description),
         escape(&s.controller.name),
         escape(status),
-        r.steps,
+        steps,
         s.sim.control_dt,
         s.sim.integration_dt
     );
@@ -213,12 +232,7 @@ pub fn simulation_report(s: &Scenario, r: &RunResult, m: Option<&Metrics>, statu
             ),
         ));
     }
-    if let (Some(x), Some(y), Some(xr), Some(yr)) = (
-        tr.column("x"),
-        tr.column("y"),
-        tr.column("x_ref"),
-        tr.column("y_ref"),
-    ) {
+    if let (Some((x, y)), Some((xr, yr))) = (tr.path("x", "y"), tr.path("x_ref", "y_ref")) {
         let series = [
             Series {
                 label: "path".into(),
@@ -300,7 +314,7 @@ pub fn simulation_report(s: &Scenario, r: &RunResult, m: Option<&Metrics>, statu
             body += &format!("<h2>{}</h2>\n{svg}\n", escape(&title));
         }
     }
-    body += "<p>Reading the report: solid lines are the vehicle, dashed lines the references. The metrics window excludes the take-off transient. Signals are logged at the start of each control period (ZOH).</p>\n";
+    body += &format!("<p>Reading the report: solid lines are the vehicle, dashed lines the references. The metrics window excludes the take-off transient. Signals are logged at the start of each control period (ZOH). Each plot shows {} logged rows reduced to at most {} buckets per line, keeping each bucket's minimum and maximum, so spikes stay visible; trace.csv has every row.</p>\n", tr.rows(), PLOT_BUCKETS);
     page(
         &format!("rotorsim — {} with {}", s.name, s.controller.name),
         &body,

@@ -1,16 +1,29 @@
 //! `rotorsim simulate`: one scenario through the stepper, with CSV, metrics JSON,
-//! an HTML report and a printed summary.
+//! an HTML report and a printed summary. Rows stream to the CSV writer, the
+//! online metrics and the report's decimator as they are produced, so memory
+//! does not grow with the duration; Ctrl-C, a crash or a panic stops the loop
+//! and still leaves a flushed trace and a metrics.json saying why.
 
 use std::io::IsTerminal;
+use std::ops::ControlFlow;
+use std::panic::AssertUnwindSafe;
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::Arc;
 use std::time::Instant;
 
 use anyhow::{Context, Result};
 use clap::Args;
-use rotorsim_model::metrics::{self, Metrics, Trace};
-use rotorsim_model::scenario::{self, RunResult, Scenario};
+use rotorsim_model::metrics::Metrics;
+use rotorsim_model::online_metrics::OnlineMetrics;
+use rotorsim_model::scenario::{self, Scenario, ScenarioSim};
+use rotorsim_model::sink::RowSink;
 use rotorsim_model::StepStatus;
 use serde::Serialize;
+
+use crate::decimate::Decimator;
+use crate::report;
+use crate::trace_writer::CsvSink;
 
 #[derive(Args, Debug)]
 pub struct SimulateArgs {
@@ -75,6 +88,12 @@ pub struct Summary<'a> {
     pub scenario: &'a str,
     pub controller: &'a str,
     pub status: String,
+    /// Why the run ended before its duration (absent for a completed run).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub stopped_reason: Option<String>,
+    /// Time of the last row in trace.csv (absent for a completed run).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub last_row_t: Option<f64>,
     pub t_end: f64,
     pub steps: u64,
     pub wall_seconds: f64,
@@ -92,50 +111,62 @@ pub fn status_text(s: &StepStatus, t: f64) -> String {
     }
 }
 
-/// Run a scenario with an optional progress bar; returns the result and wall time.
-pub fn run_scenario(s: &Scenario, show_progress: bool) -> Result<(RunResult, f64)> {
-    let mut sim = s.build().map_err(|e| anyhow::anyhow!("{e}"))?;
-    let total = sim.total_steps;
-    let bar = if show_progress && std::io::stderr().is_terminal() && total >= 20_000 {
-        let b = indicatif::ProgressBar::new(total);
-        b.set_style(
-            indicatif::ProgressStyle::with_template(
-                "{bar:40} {percent:>3}% sim {msg} [{elapsed_precise}]",
-            )
-            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-        );
-        Some(b)
-    } else {
-        None
-    };
-    let start = Instant::now();
-    let result = sim.run(s.sim.log_every, |k| {
-        if let Some(b) = &bar {
-            b.set_position(k);
-            b.set_message(format!("{:.1} s", k as f64 * s.sim.control_dt));
-        }
-    });
-    let wall = start.elapsed().as_secs_f64();
-    if let Some(b) = bar {
-        b.finish_and_clear();
-    }
-    Ok((result, wall))
+/// Exit code of a run stopped by SIGINT (Ctrl-C): 128 + 2, the shell convention.
+pub const EXIT_INTERRUPTED: i32 = 130;
+/// Exit code of a run stopped by SIGTERM: 128 + 15.
+pub const EXIT_TERMINATED: i32 = 143;
+/// Exit code of a run that panicked (Rust's own panic code); the files are written.
+pub const EXIT_PANICKED: i32 = 101;
+
+/// How a streamed run ended.
+#[derive(Debug)]
+pub enum Ending {
+    /// The whole duration ran.
+    Completed,
+    /// The vehicle crashed or the state diverged.
+    Vehicle(StepStatus),
+    /// The progress callback or a sink asked to stop.
+    Stopped,
+    /// The run panicked; the panic message.
+    Panicked(String),
 }
 
-pub fn write_csv(path: &Path, trace: &Trace) -> Result<()> {
-    let mut w =
-        csv::Writer::from_path(path).with_context(|| format!("creating {}", path.display()))?;
-    w.write_record(&trace.columns)?;
-    // Rust's `{}` for f64 is the shortest text that round-trips exactly.
-    let mut rec = csv::StringRecord::new();
-    for i in 0..trace.nrows() {
-        rec.clear();
-        for v in trace.row(i) {
-            rec.push_field(&v.to_string());
-        }
-        w.write_record(&rec)?;
+/// The run loop with a panic guard: a panic inside it (controller, plant or a
+/// sink) ends the run like a crash, leaving the sinks with every row pushed so far.
+pub fn run_guarded<S: RowSink>(
+    sim: &mut ScenarioSim,
+    log_every: u32,
+    sink: &mut S,
+    progress: impl FnMut(u64) -> ControlFlow<()>,
+) -> Ending {
+    let run =
+        std::panic::catch_unwind(AssertUnwindSafe(|| sim.run_with(log_every, sink, progress)));
+    match run {
+        Ok(end) if !end.status.is_ok() => Ending::Vehicle(end.status),
+        Ok(end) if end.stopped => Ending::Stopped,
+        Ok(_) => Ending::Completed,
+        Err(payload) => Ending::Panicked(
+            payload
+                .downcast_ref::<&str>()
+                .map(|s| s.to_string())
+                .or_else(|| payload.downcast_ref::<String>().cloned())
+                .unwrap_or_else(|| "unknown panic payload".into()),
+        ),
     }
-    w.flush()?;
+}
+
+/// SIGINT and SIGTERM set `stop` (and `which` to the signal number); a second
+/// signal while `stop` is set exits at once with 128 + the signal.
+fn install_signal_flags(stop: &Arc<AtomicBool>, which: &Arc<AtomicUsize>) -> Result<()> {
+    use signal_hook::consts::{SIGINT, SIGTERM};
+    use signal_hook::flag;
+    for sig in [SIGINT, SIGTERM] {
+        flag::register_conditional_shutdown(sig, 128 + sig, Arc::clone(stop))
+            .context("installing the signal handler")?;
+        flag::register(sig, Arc::clone(stop)).context("installing the signal handler")?;
+        flag::register_usize(sig, Arc::clone(which), sig as usize)
+            .context("installing the signal handler")?;
+    }
     Ok(())
 }
 
@@ -151,37 +182,139 @@ pub fn run(args: &SimulateArgs) -> Result<i32> {
         .clone()
         .unwrap_or_else(|| PathBuf::from("out").join(&s.name));
     std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
-    let (result, wall) = run_scenario(&s, true)?;
-    let m = metrics::compute(&result.trace, s.sim.metrics_start);
-    let simulated = result.t_end;
+    std::fs::write(out.join("scenario.toml"), s.to_toml())?;
+    let mut sim = s.build().map_err(|e| anyhow::anyhow!("{e}"))?;
+    let columns = sim.closed_loop.columns();
+    let mut csv = CsvSink::create(&out.join("trace.csv"), &columns)?;
+    let mut online = OnlineMetrics::new(&columns, s.sim.metrics_start);
+    let mut plots = Decimator::new(&columns, report::PLOT_BUCKETS, &report::PLOT_PATHS);
+    let t_col = columns.iter().position(|c| c == "t");
+    let mut last_t = LastTime {
+        col: t_col,
+        t: None,
+    };
+
+    let stop = Arc::new(AtomicBool::new(false));
+    let which = Arc::new(AtomicUsize::new(0));
+    install_signal_flags(&stop, &which)?;
+
+    let total = sim.total_steps;
+    let bar = if std::io::stderr().is_terminal() && total >= 20_000 {
+        let b = indicatif::ProgressBar::new(total);
+        b.set_style(
+            indicatif::ProgressStyle::with_template(
+                "{bar:40} {percent:>3}% sim {msg} [{elapsed_precise}]",
+            )
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        );
+        Some(b)
+    } else {
+        None
+    };
+    let start = Instant::now();
+    let ending = run_guarded(
+        &mut sim,
+        s.sim.log_every,
+        &mut (&mut csv, &mut online, (&mut plots, &mut last_t)),
+        |k| {
+            if let Some(b) = &bar {
+                b.set_position(k);
+                b.set_message(format!("{:.1} s", k as f64 * s.sim.control_dt));
+            }
+            if stop.load(Ordering::Relaxed) {
+                ControlFlow::Break(())
+            } else {
+                ControlFlow::Continue(())
+            }
+        },
+    );
+    let wall = start.elapsed().as_secs_f64();
+    if let Some(b) = bar {
+        b.finish_and_clear();
+    }
+    let t_end = sim.closed_loop.time();
+    let steps = sim.closed_loop.steps;
+    let rows = csv.rows();
+    let csv_result = csv.finish();
+    let (status, reason, code) = match &ending {
+        Ending::Completed => ("ok".to_string(), None, 0),
+        Ending::Vehicle(st) => {
+            let why = match st {
+                StepStatus::Crashed { .. } => "vehicle crashed",
+                _ => "state diverged",
+            };
+            (status_text(st, t_end), Some(why.to_string()), 2)
+        }
+        Ending::Stopped => match which.load(Ordering::Relaxed) as i32 {
+            signal_hook::consts::SIGINT => (
+                "interrupted".to_string(),
+                Some("SIGINT (Ctrl-C)".to_string()),
+                EXIT_INTERRUPTED,
+            ),
+            signal_hook::consts::SIGTERM => (
+                "interrupted".to_string(),
+                Some("SIGTERM".to_string()),
+                EXIT_TERMINATED,
+            ),
+            _ => (
+                "failed".to_string(),
+                Some(match &csv_result {
+                    Err(e) => format!("{e:#}"),
+                    Ok(_) => "stopped".to_string(),
+                }),
+                1,
+            ),
+        },
+        Ending::Panicked(msg) => (
+            "panicked".to_string(),
+            Some(format!("panic: {msg}")),
+            EXIT_PANICKED,
+        ),
+    };
+    let m = online.finish();
+    let completed = matches!(ending, Ending::Completed);
     let summary = Summary {
         scenario: &s.name,
         controller: &s.controller.name,
-        status: status_text(&result.status, result.t_end),
-        t_end: result.t_end,
-        steps: result.steps,
+        status,
+        stopped_reason: reason,
+        last_row_t: if completed { None } else { last_t.t },
+        t_end,
+        steps,
         wall_seconds: wall,
-        sim_seconds_per_wall_second: simulated / wall.max(1e-9),
+        sim_seconds_per_wall_second: t_end / wall.max(1e-9),
         metrics: m.as_ref(),
     };
-    write_csv(&out.join("trace.csv"), &result.trace)?;
     std::fs::write(
         out.join("metrics.json"),
         serde_json::to_string_pretty(&summary)?,
     )?;
-    std::fs::write(out.join("scenario.toml"), s.to_toml())?;
-    let html = crate::report::simulation_report(&s, &result, m.as_ref(), &summary.status);
+    let html = report::simulation_report(&s, steps, &plots, m.as_ref(), &summary.status);
     std::fs::write(out.join("report.html"), html)?;
+    csv_result?;
     if args.json {
         println!("{}", serde_json::to_string_pretty(&summary)?);
     } else {
         print_table(&summary);
         println!(
-            "wrote {}/{{trace.csv, metrics.json, report.html, scenario.toml}}",
+            "wrote {}/{{trace.csv ({rows} rows), metrics.json, report.html, scenario.toml}}",
             out.display()
         );
     }
-    Ok(if result.status.is_ok() { 0 } else { 2 })
+    Ok(code)
+}
+
+/// Remembers the time of the last row pushed (the last row of trace.csv).
+struct LastTime {
+    col: Option<usize>,
+    t: Option<f64>,
+}
+
+impl RowSink for LastTime {
+    fn push(&mut self, row: &[f64]) -> ControlFlow<()> {
+        self.t = self.col.map(|c| row[c]);
+        ControlFlow::Continue(())
+    }
 }
 
 fn print_table(s: &Summary) {
@@ -189,6 +322,15 @@ fn print_table(s: &Summary) {
         "scenario {}  controller {}  status {}",
         s.scenario, s.controller, s.status
     );
+    if let Some(why) = &s.stopped_reason {
+        println!(
+            "stopped at t = {:.3} s: {why}; trace.csv ends at t = {}",
+            s.t_end,
+            s.last_row_t
+                .map(|t| format!("{t} s"))
+                .unwrap_or_else(|| "- (no rows)".into())
+        );
+    }
     println!(
         "{} steps, {:.2} s wall, {:.0} simulated s per wall s",
         s.steps, s.wall_seconds, s.sim_seconds_per_wall_second

@@ -1,4 +1,5 @@
 //! Metrics of SPEC §7, computed from a recorded trace over a time window.
+//! `online_metrics` computes the same numbers row by row while a run streams.
 
 use serde::{Deserialize, Serialize};
 
@@ -90,7 +91,7 @@ pub struct Metrics {
 }
 
 /// (state column, reference column, unit, band floor) per tracked axis.
-const AXES: [(&str, &str, &str); 6] = [
+pub(crate) const AXES: [(&str, &str, &str); 6] = [
     ("x", "x_ref", "m"),
     ("y", "y_ref", "m"),
     ("z", "z_ref", "m"),
@@ -99,7 +100,7 @@ const AXES: [(&str, &str, &str); 6] = [
     ("psi", "psi_ref", "rad"),
 ];
 
-const CONTROLS: [&str; 4] = ["U1", "U2", "U3", "U4"];
+pub(crate) const CONTROLS: [&str; 4] = ["U1", "U2", "U3", "U4"];
 
 /// Settling band: 2 % of the reference's range on that axis, at least 2 % of one
 /// unit (1 m or 1 rad) so that a constant reference still has a band.

@@ -1,6 +1,8 @@
 //! Scenario configuration (TOML), the built-in presets, and the scenario runner
 //! that feeds the one stepper from a reference, disturbances and events.
 
+use std::ops::ControlFlow;
+
 use serde::{Deserialize, Serialize};
 
 use crate::controller::{self, ControllerConfig, ControllerContext, Setpoint};
@@ -9,6 +11,7 @@ use crate::integrator::substeps;
 use crate::params::{ParamError, ParamTable};
 use crate::quadrotor::QuadParams;
 use crate::reference::Reference;
+use crate::sink::RowSink;
 use crate::stepper::{ClosedLoop, QuadPlant, StepStatus};
 
 /// A parameter change at time `t`: plant mass, inertias and drag coefficients are
@@ -573,32 +576,69 @@ pub struct RunResult {
 
 impl ScenarioSim {
     /// Run to the end (or the first non-Ok status), logging every `log_every`-th
-    /// step. `progress` is called every 1000 steps with the step count.
+    /// step into an in-memory trace. `progress` is called every 1000 steps with
+    /// the step count.
     pub fn run(&mut self, log_every: u32, mut progress: impl FnMut(u64)) -> RunResult {
         let mut trace = crate::metrics::Trace::new(self.closed_loop.columns());
-        let mut row = Vec::with_capacity(trace.ncols());
+        let end = self.run_with(log_every, &mut trace, |k| {
+            progress(k);
+            ControlFlow::Continue(())
+        });
+        RunResult {
+            trace,
+            status: end.status,
+            t_end: end.t_end,
+            steps: end.steps,
+            saturated_steps: end.saturated_steps,
+        }
+    }
+
+    /// The run loop: every `log_every`-th step (and the step that ends the run
+    /// with a non-Ok status) is handed to `sink` as it is produced. `progress`
+    /// is called every 1000 steps with the step count; a `Break` from it or
+    /// from the sink stops the run after the current step (`RunEnd::stopped`).
+    pub fn run_with<S: RowSink + ?Sized>(
+        &mut self,
+        log_every: u32,
+        sink: &mut S,
+        mut progress: impl FnMut(u64) -> ControlFlow<()>,
+    ) -> RunEnd {
+        let mut row = Vec::with_capacity(self.closed_loop.columns().len());
         let every = log_every.max(1) as u64;
         let mut status = StepStatus::Ok;
+        let mut stopped = false;
         while !self.done() {
             let k = self.closed_loop.steps;
             status = self.step();
             if k % every == 0 || !status.is_ok() {
                 self.closed_loop.record(&mut row);
-                trace.push(&row);
+                stopped |= sink.push(&row).is_break();
             }
             if k % 1000 == 0 {
-                progress(k);
+                stopped |= progress(k).is_break();
             }
-            if !status.is_ok() {
+            if !status.is_ok() || stopped {
                 break;
             }
         }
-        RunResult {
-            trace,
+        RunEnd {
             status,
+            stopped: stopped && !self.done(),
             t_end: self.closed_loop.time(),
             steps: self.closed_loop.steps,
             saturated_steps: self.closed_loop.saturated_steps,
         }
     }
+}
+
+/// How a streamed run ended (the rows went to the sink).
+#[derive(Clone, Debug)]
+pub struct RunEnd {
+    pub status: StepStatus,
+    /// The sink or the progress callback stopped the run before its end.
+    pub stopped: bool,
+    /// Time at which the run stopped (duration, crash time or stop time).
+    pub t_end: f64,
+    pub steps: u64,
+    pub saturated_steps: u64,
 }
