@@ -368,3 +368,29 @@ fn print_table(s: &Summary) {
         );
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rotorsim_model::metrics::Trace;
+
+    #[test]
+    fn a_panic_in_the_run_keeps_the_rows_and_its_message() {
+        let s = scenario::preset("hover").unwrap();
+        let mut sim = s.build().unwrap();
+        let mut trace = Trace::new(sim.closed_loop.columns());
+        let ending = run_guarded(&mut sim, 1, &mut trace, |k| {
+            if k == 3000 {
+                panic!("injected at step {k}");
+            }
+            ControlFlow::Continue(())
+        });
+        match ending {
+            Ending::Panicked(msg) => assert_eq!(msg, "injected at step 3000"),
+            e => panic!("expected a panic, got {e:?}"),
+        }
+        // steps 0..=3000 were logged before the panic
+        assert_eq!(trace.nrows(), 3001);
+        assert_eq!(sim.closed_loop.steps, 3001);
+    }
+}
