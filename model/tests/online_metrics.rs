@@ -20,7 +20,11 @@ fn online_and_batch(s: &Scenario, window_start: f64, stop_at: Option<u64>) -> (S
             ControlFlow::Continue(())
         }
     });
-    assert_eq!(end.stopped, stop_at.is_some());
+    if end.status.is_ok() {
+        assert_eq!(end.stopped, stop_at.is_some());
+    } else {
+        assert!(!end.stopped, "a crash is not a stop");
+    }
     assert_eq!(online.rows(), trace.nrows() as u64);
     (
         format!("{:?}", online.finish()),
