@@ -200,3 +200,30 @@ fn sigint_leaves_a_complete_trace_and_says_so() {
     let printed: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(printed["status"], "interrupted");
 }
+
+/// A trace that cannot be written stops the run at once; metrics.json says why
+/// and the exit code is 1.
+#[test]
+fn a_failing_trace_write_stops_the_run_and_is_reported() {
+    if !Path::new("/dev/full").exists() {
+        eprintln!("no /dev/full; skipped");
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    std::os::unix::fs::symlink("/dev/full", dir.path().join("trace.csv")).unwrap();
+    let o = rotorsim()
+        .args(["simulate", "--scenario", "hover", "--out"])
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("trace.csv"), "{err}");
+    let m = read_json(&dir.path().join("metrics.json"));
+    assert_eq!(m["status"], "failed");
+    assert!(
+        m["stopped_reason"].as_str().unwrap().contains("trace.csv"),
+        "{m}"
+    );
+    assert!(m["steps"].as_u64().unwrap() < 20_000, "stopped early");
+}
