@@ -127,7 +127,8 @@ fn trace_chart(
     y_label: &str,
     cols: &[(&str, bool)],
 ) -> Option<String> {
-    let data: Vec<(String, (Vec<f64>, Vec<f64>), bool)> = cols
+    type Line = (String, (Vec<f64>, Vec<f64>), bool);
+    let data: Vec<Line> = cols
         .iter()
         .filter_map(|(c, dashed)| plots.series(c).map(|v| (c.to_string(), v, *dashed)))
         .collect();

@@ -21,6 +21,7 @@ fn config(dir: &Path, name: &str, text: &str) -> String {
 
 /// Run the binary to the end and return its exit code and peak resident set
 /// size in kB, read from the kernel's accounting of that child (wait4).
+#[allow(clippy::zombie_processes)] // reaped by wait4, not by Child::wait
 fn run_with_peak_rss(args: &[&str]) -> (i32, i64) {
     let child = rotorsim()
         .args(args)

@@ -610,11 +610,11 @@ impl ScenarioSim {
         while !self.done() {
             let k = self.closed_loop.steps;
             status = self.step();
-            if k % every == 0 || !status.is_ok() {
+            if k.is_multiple_of(every) || !status.is_ok() {
                 self.closed_loop.record(&mut row);
                 stopped |= sink.push(&row).is_break();
             }
-            if k % 1000 == 0 {
+            if k.is_multiple_of(1000) {
                 stopped |= progress(k).is_break();
             }
             if !status.is_ok() || stopped {
