@@ -7,7 +7,7 @@ mod runner;
 
 pub use presets::seed000::seed000_reference;
 pub use presets::{preset, preset_names, Claim, Preset, PRESETS};
-pub use runner::{RunResult, ScenarioSim};
+pub use runner::{RunEnd, RunResult, ScenarioSim};
 
 use serde::{Deserialize, Serialize};
 
