@@ -332,7 +332,7 @@ fn html_report(rows: &[Row], scenarios: &[rotorsim_model::Scenario]) -> String {
         body += "</table>\n";
         for a in focus_axes(first.focus) {
             let rname = format!("{a}_ref");
-            let cols: Vec<(String, Vec<f64>, Vec<f64>, Vec<f64>)> = sr
+            let cols: Vec<PlotColumn> = sr
                 .iter()
                 .filter_map(|r| {
                     let p = r.plot.as_ref()?;
@@ -487,6 +487,9 @@ lost in extraction), so a verdict is about this reproduction, not about the pape
     d += tables;
     d
 }
+
+/// One controller's columns of an overlay plot (name and its series).
+type PlotColumn = (String, Vec<f64>, Vec<f64>, Vec<f64>);
 
 /// Gain table (name, default value, unit, description) of a registry entry,
 /// from the entry's own variable table.

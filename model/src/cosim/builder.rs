@@ -162,7 +162,7 @@ pub(super) fn status_result(status: StepStatus, t_start: f64, t_end: f64) -> Opt
 /// Number of control periods in a communication step of `h`.
 pub(super) fn periods(h: f64, dt: f64) -> Result<u64, String> {
     let n = (h / dt).round();
-    if !(h > 0.0) || n < 1.0 || (n * dt - h).abs() > 1e-6 * dt {
+    if h.is_nan() || h <= 0.0 || n < 1.0 || (n * dt - h).abs() > 1e-6 * dt {
         return Err(format!(
             "communication step {h} s is not a positive multiple of control_dt = {dt} s"
         ));

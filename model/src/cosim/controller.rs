@@ -68,10 +68,14 @@ pub(super) struct CtrlSim {
     pub(super) mix: MixOutput,
 }
 
+/// A saved controller run: controller bytes, time, steps, prefilter, last
+/// request and mixer output.
+type CtrlSimSaved = (Vec<u8>, f64, u64, Prefilter, [f64; 4], MixOutput);
+
 #[derive(Serialize, Deserialize)]
 pub(super) struct CtrlSaved {
     pub(super) values: Vec<f64>,
-    pub(super) sim: Option<(Vec<u8>, f64, u64, Prefilter, [f64; 4], MixOutput)>,
+    pub(super) sim: Option<CtrlSimSaved>,
 }
 
 /// The controller behind the `DualNnSmc` FMU.

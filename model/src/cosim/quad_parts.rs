@@ -6,10 +6,12 @@ use serde::{Deserialize, Serialize};
 
 use super::builder::{Builder, INF};
 use super::{Causality, Kind};
-use crate::controller::{self, Controller, ControllerConfig, ControllerContext, Setpoint};
+use crate::controller::{
+    self, CommonSettings, Controller, ControllerConfig, ControllerContext, Setpoint,
+};
 use crate::params::ParamTable;
 use crate::quadrotor::{MixOutput, QuadParams, DISTURBANCE_VARS, STATE_VARS};
-use crate::scenario::SimSettings;
+use crate::scenario::{SimSettings, CONTROL_DT};
 use crate::stepper::{CONTROL_VARS, REFERENCE_VARS, SETPOINT_VARS};
 use crate::virtual_control::CommandFilter;
 
@@ -159,40 +161,30 @@ pub(super) fn ctrl_params(b: &mut Builder) -> CtrlLayout {
         "Seed of the controller's random initialisation (network weights)",
     );
     let control_dt = b.param(
-        "control_dt",
-        "s",
+        CONTROL_DT.name,
+        CONTROL_DT.unit,
         Kind::Real,
         sim.control_dt,
-        (1e-6, 1.0),
-        "Control period; the communication step must be a multiple of it",
+        (CONTROL_DT.min, CONTROL_DT.max),
+        &format!(
+            "{}; the communication step must be a multiple of it",
+            CONTROL_DT.description
+        ),
     );
-    let tilt_max = b.param(
-        "tilt_max",
-        "rad",
-        Kind::Real,
-        cfg.tilt_max,
-        (0.01, 1.5),
-        "Tilt limit on the roll/pitch references (SPEC §2 guard)",
-    );
-    let attitude_filter_omega = b.param(
-        "attitude_filter_omega",
-        "rad/s",
-        Kind::Real,
-        cfg.attitude_filter_omega,
-        (0.1, 1e4),
-        "Natural frequency of the attitude-reference command filter (SPEC §3)",
-    );
+    // tilt_max, attitude_filter_omega: the settings every cascaded controller shares
+    let tilt_max = b.params("", CommonSettings::VARS);
+    let attitude_filter_omega = tilt_max + 1;
     let mut gains = Vec::new();
     for (e, c) in controller::REGISTRY.iter().zip(default_controllers()) {
         let specs = c.gain_vars();
         let first = b.params(&prefix(e.name), specs);
-        for i in 0..specs.len() {
+        for (i, spec) in specs.iter().enumerate() {
             // start values of the tables are the defaults the controller was built with
             if let Some(g) = c.gain(i) {
                 b.vars[first + i].start = g;
             }
             b.vars[first + i].description =
-                format!("{} ({}): {}", e.name, e.summary, specs[i].description);
+                format!("{} ({}): {}", e.name, e.summary, spec.description);
         }
         gains.push((first, specs.len()));
     }
