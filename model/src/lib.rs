@@ -20,6 +20,7 @@ pub mod quantizer;
 pub mod reference;
 pub mod scenario;
 pub mod stepper;
+pub mod subnormal;
 pub mod trms;
 pub mod virtual_control;
 

@@ -1,6 +1,7 @@
 //! Virtual control and attitude-reference extraction (seed 000 eq. 3–4, SPEC §2),
 //! and the command filter that gives the attitude references their derivatives.
 
+use crate::subnormal::flush_tiny;
 use serde::{Deserialize, Serialize};
 
 /// Result of [`attitude_from_virtual`].
@@ -110,8 +111,10 @@ impl CommandFilter {
         let ex = (-w * h).exp();
         let e_next = ex * ((1.0 + w * h) * e + h * self.y_dot);
         let v_next = ex * (-w * w * h * e + (1.0 - w * h) * self.y_dot);
-        self.y = r + e_next;
-        self.y_dot = v_next;
+        // on a constant input the pair decays geometrically (SPEC §3 choice 3): flush so
+        // that it settles on r instead of sticking in the subnormal range (crate::subnormal)
+        self.y = r + flush_tiny(e_next);
+        self.y_dot = flush_tiny(v_next);
         out
     }
 

@@ -14,6 +14,7 @@ use super::{
     wrap_angle, CommonSettings, ControlInput, Controller, ControllerConfig, ControllerContext,
 };
 use crate::params::VarSpec;
+use crate::subnormal::flush_tiny;
 use crate::virtual_control::attitude_from_virtual;
 use crate::{controller_common, param_table};
 
@@ -331,13 +332,15 @@ fn subsystem_step(
     for h in 0..HIDDEN {
         for j in 0..3 {
             let w = net.w[h][j];
-            net.w[h][j] = w + dt * ng.fw * (sigma[h] * s[j] - ng.kappa * norm_s * w);
+            // seed 000 eq. 18 leaks a column whose surface stays at 0: flush (crate::subnormal)
+            net.w[h][j] = flush_tiny(w + dt * ng.fw * (sigma[h] * s[j] - ng.kappa * norm_s * w));
         }
     }
     for (i, c) in chi.iter().enumerate() {
         for h in 0..HIDDEN {
             let v = net.v[i][h];
-            net.v[i][h] = v + dt * ng.fv * (c * back[h] - ng.kappa * norm_s * v);
+            // seed 000 eq. 18 leaks a row whose input stays at 0: flush (crate::subnormal)
+            net.v[i][h] = flush_tiny(v + dt * ng.fv * (c * back[h] - ng.kappa * norm_s * v));
         }
     }
     // eq. 24–25: k̂̇ = F_k s T, λ̂1̇ = a (k̂ s T' ė − κΓ |s| λ̂1); λ2 follows eq. 26
@@ -350,6 +353,7 @@ fn subsystem_step(
         c.k_hat += dt * g.fk * s[i] * tz[i];
         c.lambda1 +=
             dt * g.fgamma * (k_hat * s[i] * dt_prime * ed - g.kappa_gamma * s[i].abs() * c.lambda1);
+        c.lambda1 = flush_tiny(c.lambda1); // seed 000 eq. 25 leaks λ̂1 too: flush (crate::subnormal)
     }
     u
 }

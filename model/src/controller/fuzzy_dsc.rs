@@ -114,7 +114,8 @@ impl DscChannel {
         let y: f64 = psi.iter().zip(&self.theta).map(|(a, b)| a * b).sum();
         let u = -k2 * s2 - s1 + z_dot - y;
         for (t, p) in self.theta.iter_mut().zip(psi.iter()) {
-            *t += dt * r * (p * s2 - sigma * *t);
+            // seed 002 σ-modification (SPEC §5) leaks ϑ̂ when ψ S stays at 0: flush (crate::subnormal)
+            *t = crate::subnormal::flush_tiny(*t + dt * r * (p * s2 - sigma * *t));
         }
         // exact update of the first-order filter over the step
         self.z = alpha + (self.z - alpha) * (-dt / tau).exp();
