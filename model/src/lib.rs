@@ -20,6 +20,7 @@ pub mod reference;
 pub mod scenario;
 pub mod sink;
 pub mod stepper;
+pub mod subnormal;
 pub mod trms;
 pub mod virtual_control;
 
