@@ -23,9 +23,13 @@ if [ ! -x .venv/bin/python ] || ! .venv/bin/python -c "import fmpy, libcosimpy, 
 fi
 export PATH="$PWD/.venv/bin:$PATH"
 
-# 3. Rust: build everything in release, then every Rust test.
+# 3. Rust: formatting and lints first (any warning fails), then build everything
+#    in release and run every Rust test; then the behaviour fingerprint.
+cargo fmt --all --check
+cargo clippy --release --workspace --all-targets -- -D warnings
 cargo build --release --workspace --all-targets
 cargo test --release --workspace
+scripts/behaviour-hashes.sh
 
 # 4. Packaging steps the Python tests use (FMUs into target/fmu/).
 # FMU-PACKAGE-HOOK
@@ -35,4 +39,8 @@ cargo test --release --workspace
 if ls tests/python/test_*.py >/dev/null 2>&1; then
   .venv/bin/python -m pytest -q tests/python
 fi
+# 6. A controller is one file plus one registry line: the feature-gated test
+#    controller is found by every front end. Last, because it rebuilds the
+#    binaries with the extra controller; a later plain build rebuilds them without.
+cargo test --release --features dummy-controller --test dummy_controller
 echo "all tests passed"

@@ -1,4 +1,4 @@
-//! `rotorsim identify` end to end (issue 6 item 6): the TRMS mode with `--json`, the
+//! `rotorsim identify` end to end: the TRMS mode with `--json`, the
 //! report files, and the `--csv FILE --input COL --output COL` mode on rotorsim's own
 //! quadrotor logs, with its errors.
 

@@ -1,4 +1,4 @@
-//! Every issue-5 controller holds a hover and stays stable (no NaN, no
+//! Every seed-001/002 controller holds a hover and stays stable (no NaN, no
 //! divergence, no crash) on its own paper's scenarios; the test fails otherwise.
 
 use rotorsim_model::compare::{claim_scenarios, run_one};

@@ -1,4 +1,4 @@
-//! Unit checks of the pieces of the seed-001/002 controllers (issue 5).
+//! Unit checks of the pieces of the seed-001/002 controllers.
 
 use nalgebra::DMatrix;
 use rotorsim_model::controller::lqr::{bryson, hover_linearisation, LqrGains};

@@ -1,4 +1,4 @@
-"""The `Trms` FMU (issue 6 item 7), FMI 2.0 and 3.0: `fmpy validate`, a fmpy simulation,
+"""The `Trms` FMU, FMI 2.0 and 3.0: `fmpy validate`, a fmpy simulation,
 and the comparison with the native simulation: the noise-free TRMS identification
 experiments that `rotorsim identify --records` writes (plant started at the operating
 point u1 = 0.5 V, u2 = 0 V, multisine input, Ts = 0.1 s, 10 RK4 sub-steps), and the
