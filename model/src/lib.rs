@@ -6,11 +6,13 @@
 
 pub mod params;
 
+pub mod campaign;
 pub mod compare;
 pub mod controller;
 pub mod cosim;
 pub mod cosim_trms;
 pub mod disturbance;
+pub mod dryden;
 pub mod ident;
 pub mod integrator;
 pub mod metrics;

@@ -478,6 +478,7 @@ impl Scenario {
             base_params: self.plant.clone(),
             reference: self.reference.clone(),
             disturbance: self.disturbance.clone(),
+            disturbance_state: self.disturbance.state(&self.plant),
             events,
             next_event: 0,
             total_steps: self.sim.total_steps(),
@@ -492,6 +493,7 @@ pub struct ScenarioSim {
     base_params: QuadParams,
     pub reference: Reference,
     pub disturbance: Disturbance,
+    disturbance_state: crate::disturbance::DisturbanceState,
     events: Vec<ParamChange>,
     next_event: usize,
     pub total_steps: u64,
@@ -519,7 +521,14 @@ impl ScenarioSim {
             self.next_event += 1;
         }
         let sp = self.reference.sample(t);
-        let d = self.disturbance.at(t);
+        let x = &self.closed_loop.plant.x;
+        let v = [x[6], x[7], x[8]];
+        let d = self.disturbance.sample(
+            &mut self.disturbance_state,
+            t,
+            self.closed_loop.control_dt,
+            &v,
+        );
         self.closed_loop.step(&sp, &d)
     }
 }
