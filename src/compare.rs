@@ -107,8 +107,13 @@ pub fn run(args: &CompareArgs) -> Result<i32> {
         if let Some(dir) = path.parent() {
             std::fs::create_dir_all(dir).ok();
         }
-        std::fs::write(path, results_doc(&rows, &scenarios, &controllers, &md))
-            .with_context(|| format!("writing {}", path.display()))?;
+        // keep the `rotorsim sweep --results` sections across regeneration
+        let kept = crate::sweep::results_section_of(path);
+        std::fs::write(
+            path,
+            results_doc(&rows, &scenarios, &controllers, &md) + &kept,
+        )
+        .with_context(|| format!("writing {}", path.display()))?;
         eprintln!("wrote {}", path.display());
     }
     let unstable = rows.iter().filter(|r| !r.stable()).count();

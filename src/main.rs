@@ -5,6 +5,7 @@ mod compare;
 mod identify;
 mod report;
 mod simulate;
+mod sweep;
 
 use clap::{Parser, Subcommand};
 
@@ -36,6 +37,8 @@ enum Command {
     },
     /// List the controller registry.
     Controllers,
+    /// Monte Carlo campaign: samples × controllers on every core (see docs/sweep.md).
+    Sweep(sweep::SweepArgs),
     /// Run the MAVLink bridge: a PX4-compatible simulated quadrotor (see docs/bridge.md).
     Bridge(bridge_cmd::BridgeArgs),
 }
@@ -47,6 +50,7 @@ fn main() {
         Command::Compare(args) => compare::run(&args),
         Command::Identify(args) => identify::run(&args).map(|_| 0),
         Command::Bridge(args) => bridge_cmd::run(&args),
+        Command::Sweep(args) => sweep::run(&args),
         Command::Scenarios { show: Some(name) } => match rotorsim_model::scenario::preset(&name) {
             Some(s) => {
                 println!("preset = \"{name}\"\n{}", s.to_toml());

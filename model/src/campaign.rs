@@ -492,12 +492,14 @@ impl Campaign {
                     "max_error" => pass.max_error = val,
                     "max_saturation" if val <= 1.0 => pass.max_saturation = val,
                     "max_saturation" => return err(field, format!("must be in [0, 1], got {val}")),
-                    other => return err(
-                        field,
-                        format!(
+                    other => {
+                        return err(
+                            field,
+                            format!(
                             "unknown key `{other}`; expected max_rmse, max_error, max_saturation"
                         ),
-                    ),
+                        )
+                    }
                 }
             }
         }

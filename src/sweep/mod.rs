@@ -1,0 +1,232 @@
+//! `rotorsim sweep`: Monte Carlo campaigns (docs/sweep.md).
+//!
+//! The campaign file and the sampling are in `rotorsim_model::campaign` (pure);
+//! this front end resolves the base, runs samples × controllers on a rayon pool,
+//! appends `samples.csv` row by row, resumes, replays and exports one sample,
+//! and writes `summary.json` and `report.html`.
+
+mod report;
+mod runner;
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{bail, Context, Result};
+use clap::Args;
+use rotorsim_model::campaign::{Campaign, Sampler};
+use rotorsim_model::scenario::{self, Scenario};
+
+pub use report::results_section_of;
+
+/// Built-in campaigns: (name, file text).
+pub const BUILTIN: &[(&str, &str)] = &[
+    (
+        "robustness",
+        include_str!("../../campaigns/robustness.toml"),
+    ),
+    (
+        "seed000-uncertainty",
+        include_str!("../../campaigns/seed000-uncertainty.toml"),
+    ),
+];
+
+#[derive(Args, Debug)]
+pub struct SweepArgs {
+    /// A built-in campaign (see --list) or a campaign TOML file.
+    #[arg(long, required_unless_present = "list")]
+    pub campaign: Option<String>,
+    /// List the built-in campaigns.
+    #[arg(long)]
+    pub list: bool,
+    /// Number of samples (overrides the campaign's `samples`).
+    #[arg(long)]
+    pub samples: Option<i64>,
+    /// Worker threads (default: every core).
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// Output directory (default `out/sweep-<campaign name>`).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Continue an interrupted campaign in --out: completed (sample, controller)
+    /// pairs of samples.csv are kept and skipped.
+    #[arg(long)]
+    pub resume: bool,
+    /// Re-run sample K with its full trace and report (into <out>/replay-K-<controller>).
+    #[arg(long, value_name = "K", conflicts_with = "export")]
+    pub replay: Option<u64>,
+    /// Print sample K as a scenario TOML (for `simulate --config`).
+    #[arg(long, value_name = "K")]
+    pub export: Option<u64>,
+    /// With --replay / --export: only this controller (default: every campaign controller
+    /// for --replay, the first for --export).
+    #[arg(long)]
+    pub controller: Option<String>,
+    /// Also write the robustness section of this results file (e.g. docs/results.md).
+    #[arg(long)]
+    pub results: Option<PathBuf>,
+    /// No progress bar.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+/// A campaign with its resolved base and the text that defines it.
+pub struct Loaded {
+    pub campaign: Campaign,
+    pub sampler: Sampler,
+    /// What `--campaign` was (a built-in name or a path), for the replay commands.
+    pub source: String,
+}
+
+fn load(args: &SweepArgs) -> Result<Loaded> {
+    let src = args.campaign.clone().unwrap_or_default();
+    let (text, dir) = match BUILTIN.iter().find(|(n, _)| *n == src) {
+        Some((_, t)) => (t.to_string(), None),
+        None => {
+            let p = Path::new(&src);
+            if !p.exists() {
+                bail!(
+                    "unknown campaign `{src}`: not a built-in ({}) and no such file",
+                    BUILTIN.iter().map(|b| b.0).collect::<Vec<_>>().join(", ")
+                );
+            }
+            let t = std::fs::read_to_string(p).with_context(|| format!("reading {src}"))?;
+            (t, p.parent().map(Path::to_path_buf))
+        }
+    };
+    let mut c = Campaign::from_toml(&text).map_err(|e| anyhow::anyhow!("{src}: {e}"))?;
+    if let Some(n) = args.samples {
+        c = c
+            .with_samples(n)
+            .map_err(|e| anyhow::anyhow!("--samples: {e}"))?;
+    }
+    let base = resolve_base(&c.base, dir.as_deref())
+        .map_err(|e| anyhow::anyhow!("{src}: campaign field `base`: {e}"))?;
+    let sampler = c
+        .prepare(&base)
+        .map_err(|e| anyhow::anyhow!("{src}: {e}"))?;
+    Ok(Loaded {
+        campaign: c,
+        sampler,
+        source: src,
+    })
+}
+
+/// A preset name, or a scenario file (relative to the campaign file).
+fn resolve_base(base: &str, dir: Option<&Path>) -> Result<Scenario> {
+    if let Some(s) = scenario::preset(base) {
+        return Ok(s);
+    }
+    let p = match dir {
+        Some(d) if Path::new(base).is_relative() => d.join(base),
+        _ => PathBuf::from(base),
+    };
+    if !p.exists() {
+        bail!(
+            "`{base}` is neither a preset ({}) nor a file",
+            scenario::preset_names().collect::<Vec<_>>().join(", ")
+        );
+    }
+    let text = std::fs::read_to_string(&p).with_context(|| format!("reading {}", p.display()))?;
+    Scenario::from_toml(&text).map_err(|e| anyhow::anyhow!("{}: {e}", p.display()))
+}
+
+pub fn run(args: &SweepArgs) -> Result<i32> {
+    if args.list {
+        for (name, text) in BUILTIN {
+            let c = Campaign::from_toml(text).map_err(|e| anyhow::anyhow!("{name}: {e}"))?;
+            println!(
+                "{name:<20} {} samples × {} controllers: {}",
+                c.samples,
+                c.controllers.len(),
+                c.description
+            );
+        }
+        return Ok(0);
+    }
+    let l = load(args)?;
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("out").join(format!("sweep-{}", l.campaign.name)));
+    let controllers = match &args.controller {
+        Some(c) if !l.campaign.controllers.contains(c) => bail!(
+            "--controller `{c}` is not in the campaign's controllers ({})",
+            l.campaign.controllers.join(", ")
+        ),
+        Some(c) => vec![c.clone()],
+        None => l.campaign.controllers.clone(),
+    };
+    if let Some(k) = args.export {
+        check_index(k, &l.campaign)?;
+        let mut s = l
+            .sampler
+            .sample(k)
+            .map_err(|e| anyhow::anyhow!("sample {k}: {e}"))?
+            .scenario;
+        s.controller.name = controllers[0].clone();
+        print!("{}", export_toml(&s));
+        return Ok(0);
+    }
+    if let Some(k) = args.replay {
+        check_index(k, &l.campaign)?;
+        return runner::replay(&l, k, &controllers, &out);
+    }
+    let code = runner::campaign(&l, args, &out)?;
+    if code != 0 {
+        return Ok(code);
+    }
+    let rows = runner::read_rows(&out.join("samples.csv"))?;
+    let summary = report::summarize(&l, &rows);
+    std::fs::write(
+        out.join("summary.json"),
+        serde_json::to_string_pretty(&summary)?,
+    )?;
+    std::fs::write(out.join("report.html"), report::html(&l, &rows, &summary))?;
+    report::print(&summary);
+    if let Some(path) = &args.results {
+        report::write_results_section(path, &l, &summary)?;
+        eprintln!("wrote the robustness section of {}", path.display());
+    }
+    eprintln!(
+        "wrote {}/{{samples.csv, summary.json, report.html}}",
+        out.display()
+    );
+    Ok(0)
+}
+
+fn check_index(k: u64, c: &Campaign) -> Result<()> {
+    if k >= c.samples {
+        bail!(
+            "sample {k} is out of range: the campaign has {} samples (0..{})",
+            c.samples,
+            c.samples
+        );
+    }
+    Ok(())
+}
+
+/// A complete scenario file: every table given, so nothing comes from the preset.
+pub fn export_toml(s: &Scenario) -> String {
+    format!("preset = \"seed000\"\n{}", s.to_toml())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn builtins_parse_and_sample() {
+        for (name, text) in BUILTIN {
+            let c = Campaign::from_toml(text).unwrap();
+            let base = resolve_base(&c.base, None).unwrap();
+            let s = c.prepare(&base).unwrap();
+            for k in 0..20 {
+                let x = s.sample(k).unwrap().scenario;
+                let back = Scenario::from_toml(&export_toml(&x)).unwrap();
+                assert_eq!(back.plant, x.plant, "{name} {k}");
+                assert_eq!(back.disturbance, x.disturbance, "{name} {k}");
+                assert_eq!(back.reference, x.reference, "{name} {k}");
+                assert_eq!(back.sim, x.sim, "{name} {k}");
+            }
+        }
+    }
+}

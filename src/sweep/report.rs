@@ -1,0 +1,543 @@
+//! summary.json, report.html and the robustness section of docs/results.md.
+
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::path::Path;
+
+use anyhow::Result;
+use plotters::prelude::*;
+use rotorsim_model::campaign::{quantile, wilson};
+use serde::Serialize;
+
+use super::runner::Rows;
+use super::Loaded;
+use crate::report::{line_chart, page, Series};
+
+#[derive(Serialize)]
+pub struct Quantiles {
+    pub p50: f64,
+    pub p90: f64,
+    pub p99: f64,
+    pub max: f64,
+}
+
+#[derive(Serialize)]
+pub struct Worst {
+    pub sample: u64,
+    pub status: String,
+    pub position_rmse: Option<f64>,
+    pub replay: String,
+}
+
+#[derive(Serialize)]
+pub struct ControllerSummary {
+    pub controller: String,
+    pub runs: u64,
+    pub passes: u64,
+    pub success_rate: f64,
+    /// Wilson score 95 % interval of the success rate.
+    pub wilson95: [f64; 2],
+    /// Runs per status ("ok", "crashed", "diverged", "non-finite", "error: …").
+    pub statuses: BTreeMap<String, u64>,
+    /// Position RMSE [m] over the runs that completed (status "ok").
+    pub completed: u64,
+    pub position_rmse: Option<Quantiles>,
+    pub position_max: Option<Quantiles>,
+    pub worst: Vec<Worst>,
+}
+
+#[derive(Serialize)]
+pub struct PassSummary {
+    pub max_rmse: Option<f64>,
+    pub max_error: Option<f64>,
+    pub max_saturation: f64,
+}
+
+#[derive(Serialize)]
+pub struct Summary {
+    pub campaign: String,
+    pub description: String,
+    pub base: String,
+    pub samples: u64,
+    pub seed: u64,
+    pub pass: PassSummary,
+    pub varied: Vec<String>,
+    pub controllers: Vec<ControllerSummary>,
+}
+
+fn num(s: &str) -> Option<f64> {
+    s.parse::<f64>().ok().filter(|v| v.is_finite())
+}
+
+fn quantiles(mut v: Vec<f64>) -> Option<Quantiles> {
+    if v.is_empty() {
+        return None;
+    }
+    v.sort_by(f64::total_cmp);
+    Some(Quantiles {
+        p50: quantile(&v, 0.5),
+        p90: quantile(&v, 0.9),
+        p99: quantile(&v, 0.99),
+        max: v[v.len() - 1],
+    })
+}
+
+/// The command that replays sample `k` with controller `c`.
+pub fn replay_command(l: &Loaded, k: u64, c: &str) -> String {
+    format!(
+        "rotorsim sweep --campaign {} --samples {} --replay {k} --controller {c}",
+        l.source, l.campaign.samples
+    )
+}
+
+struct Cols {
+    sample: usize,
+    controller: usize,
+    status: usize,
+    pass: usize,
+    rmse: usize,
+    max: usize,
+}
+
+fn cols(rows: &Rows) -> Cols {
+    let c = |n: &str| rows.col(n).unwrap_or(0);
+    Cols {
+        sample: c("sample"),
+        controller: c("controller"),
+        status: c("status"),
+        pass: c("pass"),
+        rmse: c("position_rmse"),
+        max: c("position_max"),
+    }
+}
+
+pub fn summarize(l: &Loaded, rows: &Rows) -> Summary {
+    let c = cols(rows);
+    let p = &l.campaign.pass;
+    let fin = |v: f64| v.is_finite().then_some(v);
+    let controllers = l
+        .campaign
+        .controllers
+        .iter()
+        .map(|name| {
+            let mine: Vec<&Vec<String>> = rows
+                .records
+                .iter()
+                .filter(|r| r[c.controller] == *name)
+                .collect();
+            let runs = mine.len() as u64;
+            let passes = mine.iter().filter(|r| r[c.pass] == "true").count() as u64;
+            let mut statuses = BTreeMap::new();
+            for r in &mine {
+                *statuses.entry(r[c.status].clone()).or_insert(0) += 1;
+            }
+            let ok: Vec<&&Vec<String>> = mine.iter().filter(|r| r[c.status] == "ok").collect();
+            let rmse: Vec<f64> = ok.iter().filter_map(|r| num(&r[c.rmse])).collect();
+            let pmax: Vec<f64> = ok.iter().filter_map(|r| num(&r[c.max])).collect();
+            // worst: failed runs first (earliest failure), then the largest RMSE
+            let mut order: Vec<&&Vec<String>> = mine.iter().collect();
+            order.sort_by(|a, b| {
+                let key = |r: &Vec<String>| {
+                    (
+                        r[c.pass] == "true",
+                        -num(&r[c.rmse]).unwrap_or(f64::INFINITY),
+                    )
+                };
+                let (ka, kb) = (key(a), key(b));
+                ka.0.cmp(&kb.0).then(ka.1.total_cmp(&kb.1))
+            });
+            let worst = order
+                .iter()
+                .take(10)
+                .map(|r| {
+                    let k: u64 = r[c.sample].parse().unwrap_or(0);
+                    Worst {
+                        sample: k,
+                        status: r[c.status].clone(),
+                        position_rmse: num(&r[c.rmse]),
+                        replay: replay_command(l, k, name),
+                    }
+                })
+                .collect();
+            let (lo, hi) = wilson(passes, runs);
+            ControllerSummary {
+                controller: name.clone(),
+                runs,
+                passes,
+                success_rate: if runs > 0 {
+                    passes as f64 / runs as f64
+                } else {
+                    0.0
+                },
+                wilson95: [lo, hi],
+                statuses,
+                completed: ok.len() as u64,
+                position_rmse: quantiles(rmse),
+                position_max: quantiles(pmax),
+                worst,
+            }
+        })
+        .collect();
+    Summary {
+        campaign: l.campaign.name.clone(),
+        description: l.campaign.description.clone(),
+        base: l.campaign.base.clone(),
+        samples: l.campaign.samples,
+        seed: l.campaign.seed,
+        pass: PassSummary {
+            max_rmse: fin(p.max_rmse),
+            max_error: fin(p.max_error),
+            max_saturation: p.max_saturation,
+        },
+        varied: l.sampler.columns(),
+        controllers,
+    }
+}
+
+fn cm(v: Option<f64>) -> String {
+    v.map(|v| format!("{:.1}", 100.0 * v))
+        .unwrap_or_else(|| "–".into())
+}
+
+fn failures(c: &ControllerSummary) -> String {
+    let bad: Vec<String> = c
+        .statuses
+        .iter()
+        .filter(|(s, _)| s.as_str() != "ok")
+        .map(|(s, n)| format!("{n} {s}"))
+        .collect();
+    if bad.is_empty() {
+        "none".into()
+    } else {
+        bad.join(", ")
+    }
+}
+
+pub fn print(s: &Summary) {
+    println!(
+        "campaign {}: {} samples, seed {}",
+        s.campaign, s.samples, s.seed
+    );
+    println!(
+        "{:<18} {:>7} {:>17} {:>9} {:>9} {:>9} {:>9}  failures",
+        "controller", "success", "Wilson 95 %", "p50 cm", "p90 cm", "p99 cm", "max cm"
+    );
+    for c in &s.controllers {
+        let q = c.position_rmse.as_ref();
+        println!(
+            "{:<18} {:>6.1}% {:>7.1}–{:<5.1} % {:>9} {:>9} {:>9} {:>9}  {}",
+            c.controller,
+            100.0 * c.success_rate,
+            100.0 * c.wilson95[0],
+            100.0 * c.wilson95[1],
+            cm(q.map(|q| q.p50)),
+            cm(q.map(|q| q.p90)),
+            cm(q.map(|q| q.p99)),
+            cm(q.map(|q| q.max)),
+            failures(c)
+        );
+    }
+}
+
+fn esc(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+}
+
+/// A small scatter: completed runs in blue, failed ones as red crosses on top.
+fn scatter(
+    title: &str,
+    x_label: &str,
+    ok: &[(f64, f64)],
+    failed: &[f64],
+    cats: &[String],
+) -> String {
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (380, 230)).into_drawing_area();
+        let _ = root.fill(&WHITE);
+        let xs = ok.iter().map(|p| p.0).chain(failed.iter().copied());
+        let (mut x0, mut x1) = xs.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
+            (a.min(x), b.max(x))
+        });
+        if !(x0.is_finite() && x1.is_finite()) {
+            return String::new();
+        }
+        if x1 <= x0 {
+            x0 -= 0.5;
+            x1 += 0.5;
+        }
+        let pad = 0.03 * (x1 - x0);
+        let (mut y0, mut y1) = ok
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
+                (a.min(p.1), b.max(p.1))
+            });
+        if !(y0.is_finite() && y1.is_finite()) {
+            y0 = -3.0;
+            y1 = 0.0;
+        }
+        if y1 - y0 < 0.2 {
+            y0 -= 0.1;
+            y1 += 0.1;
+        }
+        let fail_y = y1 + 0.1 * (y1 - y0);
+        let chart = ChartBuilder::on(&root)
+            .caption(title, ("sans-serif", 13))
+            .margin(6)
+            .x_label_area_size(28)
+            .y_label_area_size(44)
+            .build_cartesian_2d((x0 - pad)..(x1 + pad), y0..(fail_y + 0.05 * (y1 - y0)));
+        let Ok(mut chart) = chart else {
+            return String::new();
+        };
+        let cat_fmt = |v: &f64| {
+            let i = v.round();
+            if cats.is_empty() {
+                format!("{v:.3}")
+            } else if (v - i).abs() < 1e-6 && i >= 0.0 && (i as usize) < cats.len() {
+                cats[i as usize].clone()
+            } else {
+                String::new()
+            }
+        };
+        let _ = chart
+            .configure_mesh()
+            .x_desc(x_label)
+            .y_desc("log10 RMSE [m]")
+            .x_label_formatter(&cat_fmt)
+            .x_labels(if cats.is_empty() {
+                5
+            } else {
+                cats.len() * 2 + 1
+            })
+            .y_labels(5)
+            .light_line_style(RGBColor(240, 240, 240))
+            .label_style(("sans-serif", 10))
+            .draw();
+        let _ = chart.draw_series(
+            ok.iter()
+                .map(|&(x, y)| Circle::new((x, y), 2, RGBColor(31, 119, 180).filled())),
+        );
+        let _ = chart.draw_series(
+            failed
+                .iter()
+                .map(|&x| Cross::new((x, fail_y), 3, RGBColor(214, 39, 40))),
+        );
+    }
+    svg
+}
+
+pub fn html(l: &Loaded, rows: &Rows, s: &Summary) -> String {
+    let c = cols(rows);
+    let mut b = String::new();
+    let _ = writeln!(
+        b,
+        "<p>{}</p><p>Base <code>{}</code>, {} samples, seed {}, controllers: {}. A flight passes when it completes (no crash, no divergence, finite) with position RMSE ≤ {} m, maximum error ≤ {} m and the mixer saturated at most {:.0} % of the metrics window.</p>",
+        esc(&s.description),
+        esc(&s.base),
+        s.samples,
+        s.seed,
+        esc(&l.campaign.controllers.join(", ")),
+        s.pass.max_rmse.map(|v| v.to_string()).unwrap_or_else(|| "∞".into()),
+        s.pass.max_error.map(|v| v.to_string()).unwrap_or_else(|| "∞".into()),
+        100.0 * s.pass.max_saturation
+    );
+    b += "<h2>Success and error per controller</h2>\n<table><tr><th>controller</th><th>runs</th><th>success</th><th>Wilson 95 %</th><th>failures</th><th>RMSE p50 [cm]</th><th>p90</th><th>p99</th><th>max</th></tr>\n";
+    for cs in &s.controllers {
+        let q = cs.position_rmse.as_ref();
+        let _ = writeln!(
+            b,
+            "<tr><td style=\"text-align:left\">{}</td><td>{}</td><td>{:.1} %</td><td>{:.1}–{:.1} %</td><td style=\"text-align:left\">{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
+            esc(&cs.controller),
+            cs.runs,
+            100.0 * cs.success_rate,
+            100.0 * cs.wilson95[0],
+            100.0 * cs.wilson95[1],
+            esc(&failures(cs)),
+            cm(q.map(|q| q.p50)),
+            cm(q.map(|q| q.p90)),
+            cm(q.map(|q| q.p99)),
+            cm(q.map(|q| q.max)),
+        );
+    }
+    b += "</table>\n<p>RMSE quantiles are over the completed runs (status ok).</p>\n";
+    // ECDF of the RMSE, as a share of all runs: a controller that fails never reaches 1
+    let mut ecdf: Vec<(String, Vec<f64>, Vec<f64>)> = Vec::new();
+    for cs in &s.controllers {
+        let mut v: Vec<f64> = rows
+            .records
+            .iter()
+            .filter(|r| r[c.controller] == cs.controller && r[c.status] == "ok")
+            .filter_map(|r| num(&r[c.rmse]))
+            .filter(|v| *v > 0.0)
+            .map(f64::log10)
+            .collect();
+        v.sort_by(f64::total_cmp);
+        let n = cs.runs.max(1) as f64;
+        let y: Vec<f64> = (1..=v.len()).map(|i| i as f64 / n).collect();
+        ecdf.push((cs.controller.clone(), v, y));
+    }
+    let series: Vec<Series> = ecdf
+        .iter()
+        .map(|(name, x, y)| Series {
+            label: name.clone(),
+            x,
+            y,
+            dashed: false,
+        })
+        .collect();
+    b += "<h2>ECDF of the position RMSE</h2>\n";
+    b += &line_chart(
+        "share of all runs with RMSE below x (completed runs only)",
+        "log10 position RMSE [m]",
+        "share of runs",
+        &series,
+    );
+    let varied = l.sampler.columns();
+    for cs in &s.controllers {
+        let _ = writeln!(b, "<h2>{}</h2>", esc(&cs.controller));
+        b += "<p>Position RMSE against each varied quantity; red crosses are runs that did not complete.</p>\n<div style=\"display:flex;flex-wrap:wrap\">\n";
+        let mine: Vec<&Vec<String>> = rows
+            .records
+            .iter()
+            .filter(|r| r[c.controller] == cs.controller)
+            .collect();
+        for name in &varied {
+            let Some(j) = rows.col(name) else { continue };
+            // categorical columns (reference.family, string choices) get an index
+            let mut cats: Vec<String> = Vec::new();
+            if mine.iter().any(|r| num(&r[j]).is_none()) {
+                cats = mine.iter().map(|r| r[j].clone()).collect();
+                cats.sort();
+                cats.dedup();
+            }
+            let x_of = |r: &Vec<String>| {
+                if cats.is_empty() {
+                    num(&r[j])
+                } else {
+                    cats.iter().position(|v| *v == r[j]).map(|i| i as f64)
+                }
+            };
+            let mut ok = Vec::new();
+            let mut failed = Vec::new();
+            for r in &mine {
+                let Some(x) = x_of(r) else { continue };
+                match (r[c.status] == "ok", num(&r[c.rmse])) {
+                    (true, Some(e)) if e > 0.0 => ok.push((x, e.log10())),
+                    _ => failed.push(x),
+                }
+            }
+            b += &scatter(name, name, &ok, &failed, &cats);
+        }
+        b += "</div>\n<h3>Worst samples</h3>\n<table><tr><th>sample</th><th>status</th><th>RMSE [cm]</th><th style=\"text-align:left\">replay</th></tr>\n";
+        for w in &cs.worst {
+            let _ = writeln!(
+                b,
+                "<tr><td>{}</td><td>{}</td><td>{}</td><td style=\"text-align:left\"><code>{}</code></td></tr>",
+                w.sample,
+                esc(&w.status),
+                cm(w.position_rmse),
+                esc(&w.replay)
+            );
+        }
+        b += "</table>\n";
+    }
+    page(&format!("rotorsim sweep: {}", s.campaign), &b)
+}
+
+fn markers(campaign: &str) -> (String, String) {
+    (
+        format!("<!-- sweep:{campaign}:begin -->"),
+        format!("<!-- sweep:{campaign}:end -->"),
+    )
+}
+
+/// Every sweep section of an existing results file (markers included), so that
+/// `rotorsim compare --results` keeps them when it regenerates the file.
+pub fn results_section_of(path: &Path) -> String {
+    let text = std::fs::read_to_string(path).unwrap_or_default();
+    let mut out = String::new();
+    let mut rest = text.as_str();
+    while let Some(i) = rest.find("<!-- sweep:") {
+        let tail = &rest[i..];
+        let Some(name_end) = tail.find(":begin -->") else {
+            break;
+        };
+        let name = &tail["<!-- sweep:".len()..name_end];
+        let (_, end) = markers(name);
+        let Some(j) = tail.find(&end) else { break };
+        out += &tail[..j + end.len()];
+        out += "\n";
+        rest = &tail[j + end.len()..];
+    }
+    if out.is_empty() {
+        out
+    } else {
+        format!("\n{out}")
+    }
+}
+
+/// Write (or replace) this campaign's section of the results file.
+pub fn write_results_section(path: &Path, l: &Loaded, s: &Summary) -> Result<()> {
+    let (begin, end) = markers(&s.campaign);
+    let mut sec = String::new();
+    let _ = writeln!(sec, "{begin}");
+    let _ = writeln!(
+        sec,
+        "## Monte Carlo campaign `{}` (generated)\n",
+        s.campaign
+    );
+    let _ = writeln!(
+        sec,
+        "Generated by `cargo run --release -- sweep --campaign {} --samples {} --results {}`; \
+`rotorsim compare --results` keeps this section. {} Base `{}`, seed {}, {} samples per controller. \
+A flight passes when it completes (no crash, no divergence) with position RMSE ≤ {} m, maximum error ≤ {} m \
+and the mixer saturated at most {:.0} % of the metrics window. RMSE quantiles are over the completed flights.\n",
+        l.source,
+        s.samples,
+        path.display(),
+        s.description,
+        s.base,
+        s.seed,
+        s.samples,
+        s.pass.max_rmse.map(|v| v.to_string()).unwrap_or_else(|| "∞".into()),
+        s.pass.max_error.map(|v| v.to_string()).unwrap_or_else(|| "∞".into()),
+        100.0 * s.pass.max_saturation
+    );
+    sec += "| controller | success | Wilson 95 % | RMSE p50 | RMSE p90 | failures |\n|---|---:|---:|---:|---:|---|\n";
+    for c in &s.controllers {
+        let q = c.position_rmse.as_ref();
+        let _ = writeln!(
+            sec,
+            "| {} | {:.1} % | {:.1}–{:.1} % | {} cm | {} cm | {} |",
+            c.controller,
+            100.0 * c.success_rate,
+            100.0 * c.wilson95[0],
+            100.0 * c.wilson95[1],
+            cm(q.map(|q| q.p50)),
+            cm(q.map(|q| q.p90)),
+            failures(c)
+        );
+    }
+    let _ = writeln!(sec, "{end}");
+    let text = std::fs::read_to_string(path).unwrap_or_default();
+    let new = match (text.find(&begin), text.find(&end)) {
+        (Some(i), Some(j)) if j > i => {
+            let mut t = text[..i].to_string();
+            t += sec.trim_end();
+            t += &text[j + end.len()..];
+            t
+        }
+        _ => {
+            let mut t = text;
+            if !t.is_empty() && !t.ends_with("\n\n") {
+                t += if t.ends_with('\n') { "\n" } else { "\n\n" };
+            }
+            t + &sec
+        }
+    };
+    std::fs::write(path, new)?;
+    Ok(())
+}
