@@ -1,0 +1,314 @@
+//! `rotorsim sweep`: thread-count independence, SIGINT + --resume, --replay,
+//! --export, the errors that name the field, and the built-in campaigns.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+const BIN: &str = env!("CARGO_BIN_EXE_rotorsim");
+
+/// A small campaign: every kind of draw, a Dryden field, two controllers.
+const SMALL: &str = r#"
+name = "small"
+base = "hover"
+controllers = ["pd", "dual-nn-smc"]
+samples = 12
+seed = 5
+[set]
+"sim.duration" = 4.0
+"sim.metrics_start" = 1.0
+"sim.log_every" = 10
+"disturbance" = { kind = "sum", parts = [
+  { kind = "wind", accel = 0.0 },
+  { kind = "dryden", w20 = 10.0, coupling = 0.3 },
+] }
+[vary]
+"plant.mass" = { uniform = [0.8, 1.2], relative = true }
+"plant.ixx, plant.iyy" = { normal = [1.0, 0.05], relative = true }
+"plant.kftx" = { lognormal = [0.0, 0.3], relative = true }
+"plant.motor_tau" = { loguniform = [0.001, 0.03] }
+"disturbance.parts[0].accel" = { choice = [0.0, 0.5, 1.0] }
+"disturbance.parts[1].w20" = { uniform = [7.72, 15.43] }
+[reference]
+families = ["circle", "figure8", "helix", "waypoints"]
+speed = [0.3, 1.0]
+radius = [0.5, 1.0]
+yaw = [-0.5, 0.5]
+[pass]
+max_rmse = 0.5
+"#;
+
+fn write_campaign(dir: &Path, name: &str, text: &str) -> PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+fn sweep(args: &[&str]) -> Output {
+    Command::new(BIN)
+        .arg("sweep")
+        .args(args)
+        .arg("--quiet")
+        .output()
+        .expect("runs")
+}
+
+fn ok(o: &Output) -> String {
+    assert!(
+        o.status.success(),
+        "exit {:?}\n{}",
+        o.status.code(),
+        String::from_utf8_lossy(&o.stderr)
+    );
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+fn want_with_header(header: &str, row: &str) -> String {
+    format!("{header}\n{row}\n")
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+#[test]
+fn one_and_two_threads_give_identical_files_and_replay_matches() {
+    let d = tempfile::tempdir().unwrap();
+    let c = write_campaign(d.path(), "small.toml", SMALL);
+    let (a, b) = (d.path().join("a"), d.path().join("b"));
+    ok(&sweep(&[
+        "--campaign",
+        s(&c),
+        "--threads",
+        "1",
+        "--out",
+        s(&a),
+    ]));
+    ok(&sweep(&[
+        "--campaign",
+        s(&c),
+        "--threads",
+        "2",
+        "--out",
+        s(&b),
+    ]));
+    let x = std::fs::read(a.join("samples.csv")).unwrap();
+    let y = std::fs::read(b.join("samples.csv")).unwrap();
+    assert_eq!(x, y, "samples.csv differs between 1 and 2 threads");
+    assert_eq!(
+        std::fs::read(a.join("summary.json")).unwrap(),
+        std::fs::read(b.join("summary.json")).unwrap()
+    );
+    let text = String::from_utf8(x).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines.len(), 1 + 12 * 2);
+    let html = std::fs::read_to_string(a.join("report.html")).unwrap();
+    assert!(html.contains("Wilson") && html.contains("--replay"));
+    let summary: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(a.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["controllers"].as_array().unwrap().len(), 2);
+
+    // --replay K reproduces row K's metrics exactly
+    let k = 7;
+    let want = lines
+        .iter()
+        .find(|l| l.starts_with(&format!("{k},dual-nn-smc,")))
+        .unwrap();
+    let r = d.path().join("r");
+    ok(&sweep(&[
+        "--campaign",
+        s(&c),
+        "--replay",
+        &k.to_string(),
+        "--controller",
+        "dual-nn-smc",
+        "--out",
+        s(&r),
+    ]));
+    let dir = r.join(format!("replay-{k}-dual-nn-smc"));
+    let row = std::fs::read_to_string(dir.join("row.csv")).unwrap();
+    assert_eq!(row.lines().nth(1).unwrap(), *want);
+    let two = want_with_header(lines[0], want);
+    let mut rd = csv::Reader::from_reader(two.as_bytes());
+    let rmse_col = rd
+        .headers()
+        .unwrap()
+        .iter()
+        .position(|h| h == "position_rmse")
+        .unwrap();
+    let rec = rd.records().next().unwrap().unwrap();
+    let m: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.join("metrics.json")).unwrap()).unwrap();
+    let csv_rmse: f64 = rec[rmse_col].parse().unwrap();
+    assert_eq!(
+        m["metrics"]["position_rmse"].as_f64().unwrap(),
+        csv_rmse,
+        "trace metrics differ from the row"
+    );
+    assert!(dir.join("trace.csv").exists() && dir.join("report.html").exists());
+
+    // --export K is a scenario that `simulate --config` accepts
+    let t = ok(&sweep(&["--campaign", s(&c), "--export", "3"]));
+    let f = write_campaign(d.path(), "s3.toml", &t);
+    let o = Command::new(BIN)
+        .args(["simulate", "--json", "--config", s(&f), "--out"])
+        .arg(d.path().join("sim"))
+        .output()
+        .unwrap();
+    assert!(matches!(o.status.code(), Some(0) | Some(2)), "{o:?}");
+}
+
+#[test]
+fn sigint_then_resume_equals_an_uninterrupted_run() {
+    let d = tempfile::tempdir().unwrap();
+    let text = SMALL
+        .replace("samples = 12", "samples = 600")
+        .replace("[\"pd\", \"dual-nn-smc\"]", "[\"pd\"]");
+    let c = write_campaign(d.path(), "long.toml", &text);
+    let (full, cut) = (d.path().join("full"), d.path().join("cut"));
+    ok(&sweep(&[
+        "--campaign",
+        s(&c),
+        "--threads",
+        "2",
+        "--out",
+        s(&full),
+    ]));
+
+    let child = Command::new(BIN)
+        .args([
+            "sweep",
+            "--quiet",
+            "--threads",
+            "1",
+            "--campaign",
+            s(&c),
+            "--out",
+        ])
+        .arg(&cut)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let csv = cut.join("samples.csv");
+    let t0 = Instant::now();
+    loop {
+        let n = std::fs::read_to_string(&csv)
+            .map(|t| t.lines().count())
+            .unwrap_or(0);
+        if n > 20 {
+            break;
+        }
+        assert!(t0.elapsed() < Duration::from_secs(60), "no progress");
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    let st = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(st.success());
+    let out = child.wait_with_output().unwrap();
+    assert_eq!(
+        out.status.code(),
+        Some(130),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let partial = std::fs::read_to_string(&csv).unwrap().lines().count();
+    assert!(partial > 20 && partial < 601, "{partial} rows");
+    // the same command without --resume refuses to overwrite
+    let again = sweep(&["--campaign", s(&c), "--out", s(&cut)]);
+    assert!(!again.status.success());
+    assert!(String::from_utf8_lossy(&again.stderr).contains("--resume"));
+    ok(&sweep(&[
+        "--campaign",
+        s(&c),
+        "--threads",
+        "2",
+        "--out",
+        s(&cut),
+        "--resume",
+    ]));
+    assert_eq!(
+        std::fs::read(full.join("samples.csv")).unwrap(),
+        std::fs::read(&csv).unwrap(),
+        "resumed file differs from the uninterrupted one"
+    );
+}
+
+#[test]
+fn bad_input_names_the_field() {
+    let d = tempfile::tempdir().unwrap();
+    let cases: &[(&str, &str, &str)] = &[
+        (
+            "\"plant.mass\" = { uniform",
+            "\"plant.mas\" = { uniform",
+            "plant.mas",
+        ),
+        (
+            "[0.8, 1.2], relative",
+            "[1.2, 0.8], relative",
+            "inverted range",
+        ),
+        ("[1.0, 0.05]", "[1.0, -0.05]", "negative standard deviation"),
+        ("samples = 12", "samples = 0", "samples"),
+        (
+            "[\"pd\", \"dual-nn-smc\"]",
+            "[\"pd\", \"nope\"]",
+            "unknown controller `nope`",
+        ),
+    ];
+    for (i, (from, to, expect)) in cases.iter().enumerate() {
+        assert!(SMALL.contains(from), "{from}");
+        let c = write_campaign(d.path(), &format!("bad{i}.toml"), &SMALL.replace(from, to));
+        let o = sweep(&["--campaign", s(&c), "--out", s(&d.path().join("o"))]);
+        assert_eq!(o.status.code(), Some(1));
+        let e = String::from_utf8_lossy(&o.stderr);
+        assert!(e.contains(expect), "case {i}: {e}");
+        assert!(e.contains("field"), "case {i}: {e}");
+    }
+    let c = write_campaign(d.path(), "ok.toml", SMALL);
+    let o = sweep(&["--campaign", s(&c), "--samples", "0"]);
+    assert!(String::from_utf8_lossy(&o.stderr).contains("samples"));
+    let o = sweep(&["--campaign", "no-such-campaign"]);
+    assert!(String::from_utf8_lossy(&o.stderr).contains("robustness"));
+}
+
+/// The built-in campaigns run over every registry controller (a short slice
+/// here; the 200-sample timing is in the README).
+#[test]
+fn builtin_robustness_runs_every_controller() {
+    let d = tempfile::tempdir().unwrap();
+    let list = ok(&sweep(&["--list"]));
+    assert!(list.contains("robustness") && list.contains("seed000-uncertainty"));
+    let out = d.path().join("rob");
+    ok(&sweep(&[
+        "--campaign",
+        "robustness",
+        "--samples",
+        "6",
+        "--out",
+        s(&out),
+    ]));
+    let summary: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
+    let ctrls = Command::new(BIN).arg("controllers").output().unwrap();
+    let n = String::from_utf8_lossy(&ctrls.stdout).lines().count();
+    assert_eq!(summary["controllers"].as_array().unwrap().len(), n);
+    let results = d.path().join("results.md");
+    std::fs::write(&results, "# doc\n").unwrap();
+    ok(&sweep(&[
+        "--campaign",
+        "robustness",
+        "--samples",
+        "6",
+        "--out",
+        s(&out),
+        "--resume",
+        "--results",
+        s(&results),
+    ]));
+    let r = std::fs::read_to_string(&results).unwrap();
+    assert!(r.starts_with("# doc\n") && r.contains("<!-- sweep:robustness:end -->"));
+    assert!(r.contains("| dual-nn-smc |"));
+}
