@@ -295,6 +295,7 @@ pub fn campaign(l: &Loaded, args: &SweepArgs, out: &Path) -> Result<i32> {
     let pool = pool.build()?;
     let threads = pool.current_num_threads();
     let start = Instant::now();
+    let cpu0 = cpu_seconds();
     let failure: Mutex<Option<anyhow::Error>> = Mutex::new(None);
     pool.install(|| {
         jobs.par_iter().with_max_len(1).for_each(|&(k, c)| {
@@ -330,10 +331,12 @@ pub fn campaign(l: &Loaded, args: &SweepArgs, out: &Path) -> Result<i32> {
         return Err(e);
     }
     let ran = s.done - done.len() as u64;
+    let cpu = cpu_seconds() - cpu0;
     eprintln!(
-        "{ran} runs, {} vehicle-steps in {wall:.2} s on {threads} threads: {:.2} M vehicle-steps/s",
+        "{ran} runs, {} vehicle-steps in {wall:.2} s on {threads} threads: {:.2} M vehicle-steps/s ({:.2} M per CPU-second, {cpu:.2} CPU-s)",
         s.steps,
-        s.steps as f64 / wall.max(1e-9) / 1e6
+        s.steps as f64 / wall.max(1e-9) / 1e6,
+        s.steps as f64 / cpu.max(1e-9) / 1e6
     );
     let _ = std::io::stderr().flush();
     if stop.load(Ordering::SeqCst) && s.done < total {
@@ -359,6 +362,17 @@ pub fn campaign(l: &Loaded, args: &SweepArgs, out: &Path) -> Result<i32> {
     rows.records.dedup_by(|a, b| a[0] == b[0] && a[1] == b[1]);
     write_all(&csv_path, &rows)?;
     Ok(0)
+}
+
+/// User + system CPU time of this process [s] (to report throughput on a shared machine).
+fn cpu_seconds() -> f64 {
+    // SAFETY: getrusage only writes the struct it is given.
+    let mut u: libc::rusage = unsafe { std::mem::zeroed() };
+    if unsafe { libc::getrusage(libc::RUSAGE_SELF, &mut u) } != 0 {
+        return f64::NAN;
+    }
+    let t = |v: libc::timeval| v.tv_sec as f64 + v.tv_usec as f64 * 1e-6;
+    t(u.ru_utime) + t(u.ru_stime)
 }
 
 /// `--replay K`: the sample's row (as the sweep computes it) and, per controller,
