@@ -205,6 +205,10 @@ fn failures(c: &ControllerSummary) -> String {
         .iter()
         .filter(|(s, _)| s.as_str() != "ok")
         .map(|(s, n)| format!("{n} {s}"))
+        .chain(
+            (c.completed > c.passes)
+                .then(|| format!("{} completed outside the limits", c.completed - c.passes)),
+        )
         .collect();
     if bad.is_empty() {
         "none".into()
