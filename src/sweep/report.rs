@@ -545,3 +545,22 @@ and the mixer saturated at most {:.0} % of the metrics window. RMSE quantiles ar
     std::fs::write(path, new)?;
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sections_survive_regeneration() {
+        let d = tempfile::tempdir().unwrap();
+        let p = d.path().join("r.md");
+        assert_eq!(results_section_of(&p), "");
+        let sec = "<!-- sweep:a:begin -->\n## A\n| x |\n<!-- sweep:a:end -->";
+        std::fs::write(&p, format!("# old\n\ntext\n\n{sec}\n")).unwrap();
+        let kept = results_section_of(&p);
+        assert_eq!(kept, format!("\n{sec}\n"));
+        // what `compare --results` writes: a new document plus the kept sections
+        std::fs::write(&p, format!("# new\n{kept}")).unwrap();
+        assert_eq!(results_section_of(&p), kept);
+    }
+}

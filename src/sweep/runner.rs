@@ -114,10 +114,13 @@ pub fn run_pair(l: &Loaded, k: u64, controller: &str) -> (Vec<String>, u64, bool
         }
         Err(e) => {
             let mut r = vec![k.to_string(), controller.to_string()];
-            r.extend(std::iter::repeat(String::new()).take(ncols));
+            r.extend(std::iter::repeat_n(String::new(), ncols));
             r.push(format!("error: {e}"));
             r.push("false".into());
-            r.extend(std::iter::repeat(String::new()).take(metric_columns().len() - 2));
+            r.extend(std::iter::repeat_n(
+                String::new(),
+                metric_columns().len() - 2,
+            ));
             (r, 0, false)
         }
     }
