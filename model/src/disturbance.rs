@@ -259,3 +259,65 @@ impl Disturbance {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::quadrotor::QuadParams;
+
+    fn sum() -> Disturbance {
+        Disturbance::Sum {
+            parts: vec![
+                Disturbance::Seed000 { scale: 2.0 },
+                Disturbance::Wind {
+                    accel: 1.5,
+                    direction: std::f64::consts::FRAC_PI_2,
+                },
+                Disturbance::Dryden {
+                    w20: 10.0,
+                    altitude: 2.0,
+                    direction: 0.0,
+                    min_airspeed: 1.0,
+                    coupling: Some(0.3),
+                    seed: 4,
+                },
+            ],
+        }
+    }
+
+    #[test]
+    fn sum_adds_its_parts_and_gusts_are_seeded() {
+        let d = sum();
+        let t = 1.3;
+        let s = Disturbance::Seed000 { scale: 2.0 }.at(t);
+        let a = d.at(t);
+        assert!((a[0] - s[0]).abs() < 1e-12);
+        assert!((a[1] - s[1] - 1.5).abs() < 1e-12);
+        assert_eq!(a[3], s[3]);
+        let p = QuadParams::default();
+        let (mut x, mut y) = (d.state(&p), d.state(&p));
+        let v = [0.5, 0.0, 0.0];
+        let mut differs = false;
+        for k in 0..100 {
+            let t = k as f64 * 0.01;
+            let (dx, dy) = (d.sample(&mut x, t, 0.01, &v), d.sample(&mut y, t, 0.01, &v));
+            assert_eq!(dx, dy);
+            differs |= dx != d.at(t);
+        }
+        assert!(differs, "the gusts add something");
+        let text = toml::to_string(&sum()).unwrap();
+        assert_eq!(toml::from_str::<Disturbance>(&text).unwrap(), sum());
+    }
+
+    #[test]
+    fn nested_errors_name_the_part() {
+        let mut d = sum();
+        if let Disturbance::Sum { parts } = &mut d {
+            if let Disturbance::Dryden { altitude, .. } = &mut parts[2] {
+                *altitude = 1000.0;
+            }
+        }
+        let e = d.validate().unwrap_err();
+        assert_eq!(e.field, "disturbance.parts[2].altitude");
+    }
+}
