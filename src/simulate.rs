@@ -181,6 +181,29 @@ pub fn run(args: &SimulateArgs) -> Result<i32> {
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("out").join(&s.name));
+    write_run(&s, &out, |summary, rows| {
+        if args.json {
+            println!("{}", serde_json::to_string_pretty(summary)?);
+        } else {
+            print_table(summary);
+            println!(
+                "wrote {}/{{trace.csv ({rows} rows), metrics.json, report.html, scenario.toml}}",
+                out.display()
+            );
+        }
+        Ok(())
+    })
+}
+
+/// Run `s` and write its files into `out` as they are produced: scenario.toml,
+/// trace.csv (streamed), metrics.json and report.html, also when the run stops
+/// early (crash, signal, panic, write error). `done` sees the summary and the
+/// number of trace rows; the result is the exit code.
+pub fn write_run(
+    s: &Scenario,
+    out: &Path,
+    done: impl FnOnce(&Summary, u64) -> Result<()>,
+) -> Result<i32> {
     std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
     std::fs::write(out.join("scenario.toml"), s.to_toml())?;
     let mut sim = s.build().map_err(|e| anyhow::anyhow!("{e}"))?;
@@ -289,18 +312,10 @@ pub fn run(args: &SimulateArgs) -> Result<i32> {
         out.join("metrics.json"),
         serde_json::to_string_pretty(&summary)?,
     )?;
-    let html = report::simulation_report(&s, steps, &plots, m.as_ref(), &summary.status);
+    let html = report::simulation_report(s, steps, &plots, m.as_ref(), &summary.status);
     std::fs::write(out.join("report.html"), html)?;
     csv_result?;
-    if args.json {
-        println!("{}", serde_json::to_string_pretty(&summary)?);
-    } else {
-        print_table(&summary);
-        println!(
-            "wrote {}/{{trace.csv ({rows} rows), metrics.json, report.html, scenario.toml}}",
-            out.display()
-        );
-    }
+    done(&summary, rows)?;
     Ok(code)
 }
 
