@@ -8,16 +8,10 @@
 //! by seed 000 eq. 3–4; f_nom is the nominal drag. Rotation: b = 1/I and f_nom the
 //! nominal gyroscopic coupling and drag of SPEC §1 eq. 1 (rotor term omitted).
 
-use serde::{Deserialize, Serialize};
+use super::prelude::*;
 
 use super::parts::position_loop::{sat, AttitudeShaper};
-use super::{
-    wrap_angle, CommonSettings, ControlInput, Controller, ControllerConfig, ControllerContext,
-};
-use crate::params::VarSpec;
-use crate::quadrotor::QuadParams;
 use crate::virtual_control::attitude_from_virtual;
-use crate::param_table;
 
 pub const NAME: &str = "backstepping-smc";
 pub const SUMMARY: &str = "Backstepping sliding-mode control with nominal-model compensation";
@@ -174,17 +168,5 @@ impl Controller for BacksteppingSmc {
         [thrust_override.unwrap_or(thrust), tau[0], tau[1], tau[2]]
     }
 
-    fn attitude_reference(&self) -> [f64; 3] {
-        self.attitude.last()
-    }
-
-    fn signal_vars(&self) -> &'static [VarSpec] {
-        SIGNALS
-    }
-
-    fn signals(&self) -> &[f64] {
-        &self.signals
-    }
-
-    controller_common!(BacksteppingSmcGains);
+    controller_common!(signals, BacksteppingSmcGains);
 }

@@ -7,17 +7,11 @@
 //!   β̇ = −η_β s h,  ȧ_j = −η_h s β_j ∂h_j/∂a_j,  ḃ_j = −η_h s β_j ∂h_j/∂b_j.
 //!   u = (1/b)(−f̂ + ÿ_ref + λ ė + η sat(s/Φ)),  s = ė + λ e.
 
-use serde::{Deserialize, Serialize};
+use super::prelude::*;
 
 use super::elm_smc::{draw_hidden, network_input, HIDDEN};
 use super::parts::position_loop::{sat, seed001_outer, AttitudeShaper};
 use super::parts::rbf::RbfLayer;
-use super::{
-    wrap_angle, CommonSettings, ControlInput, Controller, ControllerConfig, ControllerContext,
-};
-use crate::params::VarSpec;
-use crate::quadrotor::QuadParams;
-use crate::param_table;
 
 pub const NAME: &str = "bp-nn-smc";
 pub const SUMMARY: &str = "SMC with a back-propagation-trained RBF network (same size and initial parameters as the ELM)";
@@ -163,17 +157,5 @@ impl Controller for BpNnSmc {
         ]
     }
 
-    fn attitude_reference(&self) -> [f64; 3] {
-        self.attitude.last()
-    }
-
-    fn signal_vars(&self) -> &'static [VarSpec] {
-        SIGNALS
-    }
-
-    fn signals(&self) -> &[f64] {
-        &self.signals
-    }
-
-    controller_common!(BpNnSmcGains);
+    controller_common!(signals, BpNnSmcGains);
 }

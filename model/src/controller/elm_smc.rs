@@ -10,18 +10,13 @@
 //! with e = [y_ref − y, ẏ_ref − ẏ]; with this sign of e the law reads +η sat and
 //! −γ h s (V = ½eᵀPe + β̃ᵀβ̃/(2γ) gives V̇ = −½eᵀQe − s(ε + η sat) ≤ 0).
 
+use super::prelude::*;
+
 use nalgebra::DMatrix;
-use serde::{Deserialize, Serialize};
 
 use super::parts::lyapunov::{companion2, solve_lyapunov};
 use super::parts::position_loop::{sat, seed001_outer, AttitudeShaper};
 use super::parts::rbf::RbfLayer;
-use super::{
-    wrap_angle, CommonSettings, ControlInput, Controller, ControllerConfig, ControllerContext,
-};
-use crate::params::VarSpec;
-use crate::quadrotor::QuadParams;
-use crate::param_table;
 
 pub const NAME: &str = "elm-smc";
 pub const SUMMARY: &str = "ELM-assisted SMC: PD position, backstepping altitude, RBF-ELM attitude with Lyapunov-adapted output weights";
@@ -244,17 +239,5 @@ impl Controller for ElmSmc {
         ]
     }
 
-    fn attitude_reference(&self) -> [f64; 3] {
-        self.attitude.last()
-    }
-
-    fn signal_vars(&self) -> &'static [VarSpec] {
-        SIGNALS
-    }
-
-    fn signals(&self) -> &[f64] {
-        &self.signals
-    }
-
-    controller_common!(ElmSmcGains);
+    controller_common!(signals, ElmSmcGains);
 }

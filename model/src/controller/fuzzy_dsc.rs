@@ -15,16 +15,9 @@
 //! Ours (the seed's values were lost): gains by the shared pole rule, 5 Gaussian
 //! sets per input with centres −2..2 and unit spread (μ = e^(−(ξ−c)²/2), seed 002 §II-C).
 
-use serde::{Deserialize, Serialize};
+use super::prelude::*;
 
 use super::parts::observer::HighGainObserver;
-use super::parts::position_loop::AttitudeShaper;
-use super::{
-    wrap_angle, CommonSettings, ControlInput, Controller, ControllerConfig, ControllerContext,
-};
-use crate::params::VarSpec;
-use crate::quadrotor::QuadParams;
-use crate::param_table;
 
 pub const NAME: &str = "fuzzy-dsc";
 pub const SUMMARY: &str = "Adaptive fuzzy dynamic surface control with a high-gain velocity observer";
@@ -301,17 +294,5 @@ impl Controller for FuzzyDsc {
         ]
     }
 
-    fn attitude_reference(&self) -> [f64; 3] {
-        self.attitude.last()
-    }
-
-    fn signal_vars(&self) -> &'static [VarSpec] {
-        SIGNALS
-    }
-
-    fn signals(&self) -> &[f64] {
-        &self.signals
-    }
-
-    controller_common!(FuzzyDscGains);
+    controller_common!(signals, FuzzyDscGains);
 }

@@ -11,17 +11,11 @@
 //! horizontal errors expressed in the heading frame, x_ref holding the
 //! small-angle attitude that produces the reference acceleration.
 
-use nalgebra::{DMatrix, DVector};
-use serde::{Deserialize, Serialize};
+use super::prelude::*;
 
-use super::parts::position_loop::AttitudeShaper;
+use nalgebra::{DMatrix, DVector};
+
 use super::parts::riccati::lqr_gain;
-use super::{
-    wrap_angle, CommonSettings, ControlInput, Controller, ControllerConfig, ControllerContext,
-};
-use crate::params::VarSpec;
-use crate::quadrotor::QuadParams;
-use crate::param_table;
 
 pub const NAME: &str = "lqr";
 pub const SUMMARY: &str = "LQR on the hover linearisation (CARE solved at build time)";
@@ -189,19 +183,7 @@ impl Controller for Lqr {
         [thrust_override.unwrap_or(thrust), tau[0], tau[1], tau[2]]
     }
 
-    fn attitude_reference(&self) -> [f64; 3] {
-        self.attitude.last()
-    }
-
-    fn signal_vars(&self) -> &'static [VarSpec] {
-        SIGNALS
-    }
-
-    fn signals(&self) -> &[f64] {
-        &self.signals
-    }
-
-    controller_common!(LqrGains);
+    controller_common!(signals, LqrGains);
 }
 
 /// Closed-loop eigenvalues (re, im) of A − BK for the nominal hover

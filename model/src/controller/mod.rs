@@ -145,10 +145,37 @@ pub fn wrap_angle(a: f64) -> f64 {
     w
 }
 
+/// What every controller file imports (`use super::prelude::*;`).
+pub mod prelude {
+    pub use super::parts::position_loop::AttitudeShaper;
+    pub use super::{
+        wrap_angle, CommonSettings, ControlInput, Controller, ControllerConfig, ControllerContext,
+    };
+    pub use crate::param_table;
+    pub use crate::params::VarSpec;
+    pub use crate::quadrotor::QuadParams;
+    pub use serde::{Deserialize, Serialize};
+}
+
 /// The state save/restore and gain plumbing every controller shares: bincode of
 /// the whole (serde) controller struct, and the gain table of its `gains` field.
+/// `controller_common!(signals, Gains)` also gives the attitude reference of an
+/// `attitude: AttitudeShaper` field and the signals of a `signals` field described
+/// by a `SIGNALS` table.
 #[macro_export]
 macro_rules! controller_common {
+    (signals, $gains:ty) => {
+        fn attitude_reference(&self) -> [f64; 3] {
+            self.attitude.last()
+        }
+        fn signal_vars(&self) -> &'static [$crate::params::VarSpec] {
+            SIGNALS
+        }
+        fn signals(&self) -> &[f64] {
+            &self.signals
+        }
+        $crate::controller_common!($gains);
+    };
     ($gains:ty) => {
         fn gain_vars(&self) -> &'static [$crate::params::VarSpec] {
             <$gains as $crate::params::ParamTable>::VARS

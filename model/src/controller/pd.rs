@@ -1,16 +1,10 @@
 //! Cascaded PD baseline: position PD with feed-forward → virtual control (eq. 3–4)
 //! → attitude PD with inertia scaling. Uses the controller's nominal model.
 
-use serde::{Deserialize, Serialize};
+use super::prelude::*;
 
 use super::parts::position_loop::{select_thrust, AttitudeShaper};
-use super::{
-    wrap_angle, CommonSettings, ControlInput, Controller, ControllerConfig, ControllerContext,
-};
-use crate::params::VarSpec;
-use crate::quadrotor::QuadParams;
 use crate::virtual_control::attitude_from_virtual;
-use crate::param_table;
 
 pub const NAME: &str = "pd";
 pub const SUMMARY: &str = "Cascaded PD with model-based feed-forward (sanity baseline)";
@@ -116,17 +110,5 @@ impl Controller for Pd {
         [thrust, tau[0], tau[1], tau[2]]
     }
 
-    fn attitude_reference(&self) -> [f64; 3] {
-        self.attitude.last()
-    }
-
-    fn signal_vars(&self) -> &'static [VarSpec] {
-        SIGNALS
-    }
-
-    fn signals(&self) -> &[f64] {
-        &self.signals
-    }
-
-    controller_common!(PdGains);
+    controller_common!(signals, PdGains);
 }

@@ -6,15 +6,9 @@
 //! so ṡ = −η sat(s/Φ) − (f + d): inside the layer ë = −(λ + η/Φ) ė − λ(η/Φ) e,
 //! the same linear error dynamics as ELM-SMC's kᵀe (λ = 20, η/Φ = 20).
 
-use serde::{Deserialize, Serialize};
+use super::prelude::*;
 
 use super::parts::position_loop::{sat, seed001_outer, AttitudeShaper};
-use super::{
-    wrap_angle, CommonSettings, ControlInput, Controller, ControllerConfig, ControllerContext,
-};
-use crate::params::VarSpec;
-use crate::quadrotor::QuadParams;
-use crate::param_table;
 
 pub const NAME: &str = "smc";
 pub const SUMMARY: &str = "Standard sliding-mode attitude control with a boundary layer (seed-001 outer loop)";
@@ -111,17 +105,5 @@ impl Controller for Smc {
         ]
     }
 
-    fn attitude_reference(&self) -> [f64; 3] {
-        self.attitude.last()
-    }
-
-    fn signal_vars(&self) -> &'static [VarSpec] {
-        SIGNALS
-    }
-
-    fn signals(&self) -> &[f64] {
-        &self.signals
-    }
-
-    controller_common!(SmcGains);
+    controller_common!(signals, SmcGains);
 }
