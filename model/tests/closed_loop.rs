@@ -44,14 +44,57 @@ fn seed000_is_stable_through_disturbances_and_parameter_change() {
         m.position_rmse, m.position_max
     );
     assert!(
-        m.position_rmse < 0.035,
+        m.position_rmse < 0.032,
         "regression: RMSE {}",
         m.position_rmse
     );
-    assert!(m.position_max < 0.07, "regression: max {}", m.position_max);
-    // after the +50 % change at t = 10 s the error stays bounded
+    assert!(m.position_max < 0.060, "regression: max {}", m.position_max);
+    // After the +50 % change at t = 10 s, once k̂ has re-adapted (t >= 15 s), the
+    // error is smaller than over the whole window: measured 0.0259 m RMSE, 0.0489 m max
+    // (against 0.0296 m and 0.0555 m from t = 5 s).
     let after = metrics::compute(&r.trace, 15.0).unwrap();
-    assert!(after.position_max < 0.07);
+    println!(
+        "seed000 t >= 15 s: RMSE {:.4} m, max {:.4} m",
+        after.position_rmse, after.position_max
+    );
+    assert!(
+        after.position_max < 0.053,
+        "regression: max after t = 15 s {}",
+        after.position_max
+    );
+    assert!(
+        after.position_rmse < 0.028,
+        "regression: RMSE after t = 15 s {}",
+        after.position_rmse
+    );
+}
+
+#[test]
+fn pd_on_seed000_is_reported_as_it_is() {
+    // README "Results": the PD baseline has no integral action and measures
+    // 60.4 cm RMSE, 85.7 cm max on seed000; guarded from both sides so that the
+    // published figure cannot go stale.
+    let mut s = preset("seed000").unwrap();
+    s.controller.name = "pd".into();
+    let (r, m) = run(&s);
+    assert!(r.status.is_ok(), "{:?}", r.status);
+    println!(
+        "pd seed000 position RMSE {:.4} m, max {:.4} m, saturated {:.2} %",
+        m.position_rmse,
+        m.position_max,
+        100.0 * m.saturation_fraction
+    );
+    assert!(
+        (m.position_rmse - 0.604).abs() < 0.005,
+        "pd seed000 RMSE {} (README: 60.4 cm)",
+        m.position_rmse
+    );
+    assert!(
+        (m.position_max - 0.857).abs() < 0.005,
+        "pd seed000 max {} (README: 85.7 cm)",
+        m.position_max
+    );
+    assert_eq!(m.saturation_fraction, 0.0);
 }
 
 #[test]
@@ -67,7 +110,7 @@ fn circle_rmse_after_transient_is_reported_and_guarded() {
         m.axes.iter().map(|a| a.rmse).collect::<Vec<_>>()
     );
     assert!(
-        m.position_rmse < 0.028,
+        m.position_rmse < 0.026,
         "regression: RMSE {}",
         m.position_rmse
     );
@@ -81,7 +124,7 @@ fn tuned_variant_improves_on_the_paper_gains() {
     println!("seed000-tuned position RMSE {:.4} m", m.position_rmse);
     // measured 0.0155 m
     assert!(
-        m.position_rmse < 0.019,
+        m.position_rmse < 0.017,
         "regression: RMSE {}",
         m.position_rmse
     );
@@ -111,11 +154,17 @@ fn pd_tracks_the_figure_eight() {
     s.controller.name = "pd".into();
     let (r, m) = run(&s);
     assert!(r.status.is_ok());
+    // README "Results": measured 0.38 cm RMSE, 0.68 cm max.
+    println!(
+        "pd figure8 position RMSE {:.5} m, max {:.5} m",
+        m.position_rmse, m.position_max
+    );
     assert!(
-        m.position_rmse < 0.01,
+        m.position_rmse < 0.0040,
         "pd figure8 RMSE {}",
         m.position_rmse
     );
+    assert!(m.position_max < 0.0072, "pd figure8 max {}", m.position_max);
 }
 
 #[test]

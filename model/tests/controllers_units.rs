@@ -116,7 +116,46 @@ fn elm_hidden_layer_stays_fixed_and_bp_hidden_layer_trains() {
     }
     let fresh = rotorsim_model::controller::elm_smc::draw_hidden(1.0, 1.0, 3.0, 1);
     assert_eq!(fresh, hidden0, "ELM and BP-NN share the initial draw");
-    assert_ne!(bp.save_state(), bytes0);
+    // BP's own hidden layer: read it from the saved state (bincode of the struct).
+    let before = bp_hidden(&bytes0);
+    let after = bp_hidden(&bp.save_state());
+    assert_eq!(before, hidden0, "BP starts from the ELM draw");
+    // The roll network (index 0) is driven by the roll error; its centres and
+    // widths have moved under back-propagation (hidden_rate 0.5).
+    let moved = |a: &[f64], b: &[f64]| {
+        a.iter()
+            .zip(b)
+            .map(|(x, y)| (x - y).abs())
+            .fold(0.0, f64::max)
+    };
+    let dc = moved(&after[0].centers, &before[0].centers);
+    let dw = moved(&after[0].widths, &before[0].widths);
+    println!("BP roll network after 500 steps: centres moved {dc:.3e}, widths moved {dw:.3e}");
+    assert!(dc > 1e-6, "BP centres did not train ({dc})");
+    assert!(dw > 1e-6, "BP widths did not train ({dw})");
+    assert!(after
+        .iter()
+        .all(|l| l.centers.iter().chain(&l.widths).all(|v| v.is_finite())));
+}
+
+/// The leading fields of `BpNnSmc` as serialised by `save_state` (bincode keeps the
+/// declaration order), enough to read its hidden layers.
+fn bp_hidden(bytes: &[u8]) -> Vec<rotorsim_model::controller::rbf::RbfLayer> {
+    use rotorsim_model::controller::bp_nn_smc::BpNnSmcGains;
+    use rotorsim_model::controller::rbf::RbfLayer;
+    use rotorsim_model::controller::CommonSettings;
+    #[derive(serde::Deserialize)]
+    #[allow(dead_code)]
+    struct Prefix {
+        gains: BpNnSmcGains,
+        common: CommonSettings,
+        nominal: QuadParams,
+        seed: u64,
+        hidden: Vec<RbfLayer>,
+    }
+    let p: Prefix = bincode::deserialize(bytes).expect("BpNnSmc state layout");
+    assert_eq!(p.seed, 1);
+    p.hidden
 }
 
 #[test]
@@ -168,16 +207,37 @@ fn controllers_are_deterministic_and_state_round_trips() {
         let a = s.build().unwrap().run(1, |_| {}).trace;
         let b = s.build().unwrap().run(1, |_| {}).trace;
         assert_eq!(a.data, b.data, "{name} not deterministic");
-        // save/load mid-run continues identically
+        // save/load mid-run continues identically: a second copy, reset and then
+        // restored from the saved bytes, replaces the controller of a second run at
+        // t = 0.7 s; both runs then step 1300 more periods and must agree bit for bit.
         let mut sim = s.build().unwrap();
+        let mut twin = s.build().unwrap();
         for _ in 0..700 {
             sim.step();
+            twin.step();
         }
         let bytes = sim.closed_loop.controller.save_state();
         let mut c2 = sim.closed_loop.controller.boxed_clone();
         c2.init();
+        assert_ne!(c2.save_state(), bytes, "{name}: init resets the state");
         c2.load_state(&bytes).unwrap();
         assert_eq!(c2.save_state(), bytes, "{name}");
+        twin.closed_loop.controller = c2;
+        for k in 0..1300 {
+            sim.step();
+            twin.step();
+            let (a, b) = (&sim.closed_loop.last, &twin.closed_loop.last);
+            assert_eq!(a.u_request, b.u_request, "{name}: step {k} after restore");
+            assert_eq!(
+                sim.closed_loop.controller.signals(),
+                twin.closed_loop.controller.signals(),
+                "{name}: step {k}"
+            );
+            assert_eq!(
+                sim.closed_loop.plant.state(),
+                twin.closed_loop.plant.state()
+            );
+        }
     }
 }
 

@@ -1,7 +1,7 @@
 //! Acceptance: identification of the four TRMS paths of seed 003 (SPEC §6) with 500
 //! samples at Ts = 0.1 s and 25 dB output noise, validated by free-run simulation on a
-//! fresh record. Measured numbers are printed (`cargo test -- --nocapture`); the
-//! assertions are only those that hold for the default configuration.
+//! fresh record. Measured numbers are printed (`cargo test -- --nocapture`); each bound
+//! sits just below the figure measured for the default configuration.
 
 use rotorsim_model::ident::trms_paths::{identify_all, summarize, TrmsIdentConfig};
 
@@ -60,10 +60,20 @@ fn trms_paths_validation_fit_and_determinism() {
             p.verdict
         );
     }
-    // Cross paths are reported, whatever they are, but must be finite numbers.
-    for p in ["cross_pitch", "cross_yaw"] {
-        assert!(fit(&summary, p, "arx").is_finite());
-        assert!(fit(&summary, p, "narx_tanh").is_finite());
+    // Cross paths: the coupling u1 -> yaw is strong and fits well; u2 -> pitch is weak
+    // and fits poorly. Bounds just below the measured figures (seed 3): cross_pitch
+    // ARX 47.3 %, NARX 51.6 %; cross_yaw ARX 90.5 %, NARX 89.6 %.
+    for (p, m, measured, bound) in [
+        ("cross_pitch", "arx", 47.3, 45.0),
+        ("cross_pitch", "narx_tanh", 51.6, 49.0),
+        ("cross_yaw", "arx", 90.5, 88.0),
+        ("cross_yaw", "narx_tanh", 89.6, 87.0),
+    ] {
+        let f = fit(&summary, p, m);
+        assert!(
+            f >= bound && f <= 100.0,
+            "{p} {m}: fit {f:.2} % (measured {measured} %, bound {bound} %)"
+        );
     }
     // Determinism: the same seed gives an identical JSON summary.
     let again = summarize(
