@@ -127,7 +127,72 @@ fn bad_input_is_named_and_exits_nonzero() {
     assert_eq!(out.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&out.stderr).contains("controller.name"));
     let out = simulate(dir.path(), &["--scenario", "nope"]);
+    assert_eq!(out.status.code(), Some(1), "unknown scenario is bad input");
     assert!(String::from_utf8_lossy(&out.stderr).contains("unknown scenario"));
+}
+
+#[test]
+fn a_crash_exits_2_and_still_writes_every_file() {
+    // Hover preset, but thrown at the ground at 20 m/s from 1 m: the vehicle hits
+    // it above crash_speed long before the controller can brake.
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = dir.path().join("crash.toml");
+    std::fs::write(
+        &cfg,
+        "preset = \"hover\"\n[sim]\nduration = 3.0\nmetrics_start = 0.0\ninitial_position = [0.0, 0.0, 1.0]\ninitial_velocity = [0.0, 0.0, -20.0]\n",
+    )
+    .unwrap();
+    let out = simulate(dir.path(), &["--config", cfg.to_str().unwrap(), "--json"]);
+    assert_eq!(
+        out.status.code(),
+        Some(2),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("--json still prints");
+    let status = v["status"].as_str().unwrap();
+    assert!(status.contains("crash"), "{status}");
+    for f in ["trace.csv", "metrics.json", "report.html", "scenario.toml"] {
+        let p = dir.path().join(f);
+        assert!(
+            p.is_file() && std::fs::metadata(&p).unwrap().len() > 0,
+            "{f} not written"
+        );
+    }
+    // the trace stops at the crash, well before the 3 s
+    let csv = std::fs::read_to_string(dir.path().join("trace.csv")).unwrap();
+    let rows = csv.lines().count() - 1;
+    assert!(rows > 0 && rows < 3000, "{rows} rows");
+}
+
+#[test]
+fn scenario_toml_is_written_and_reruns_the_same_run() {
+    let (a, b) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+    let out = simulate(
+        a.path(),
+        &[
+            "--scenario",
+            "circle",
+            "--controller",
+            "pd",
+            "--duration",
+            "4",
+        ],
+    );
+    assert!(out.status.success());
+    let toml = a.path().join("scenario.toml");
+    assert!(toml.is_file(), "scenario.toml not written");
+    let out = simulate(b.path(), &["--config", toml.to_str().unwrap()]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    for f in ["trace.csv", "scenario.toml"] {
+        let x = std::fs::read(a.path().join(f)).unwrap();
+        let y = std::fs::read(b.path().join(f)).unwrap();
+        assert!(x == y, "{f} differs when re-run from scenario.toml");
+    }
 }
 
 #[test]

@@ -62,3 +62,41 @@ fn unknown_names_are_errors() {
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("unknown controller"));
 }
+
+#[test]
+fn committed_results_md_is_what_compare_produces_today() {
+    // docs/results.md publishes the verdicts: it must be exactly a fresh
+    // `rotorsim compare --results` (wall times go to timing.md, not into it).
+    // After a deliberate change of behaviour, regenerate it with
+    // `cargo run --release -- compare --results docs/results.md` in the same commit.
+    let d = tempfile::tempdir().unwrap();
+    let fresh = d.path().join("results.md");
+    let o = Command::new(env!("CARGO_BIN_EXE_rotorsim"))
+        .args(["compare", "--out"])
+        .arg(d.path())
+        .arg("--results")
+        .arg(&fresh)
+        .output()
+        .expect("runs");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let committed = std::fs::read(concat!(env!("CARGO_MANIFEST_DIR"), "/docs/results.md")).unwrap();
+    let fresh = std::fs::read(&fresh).unwrap();
+    if committed != fresh {
+        let (c, f) = (
+            String::from_utf8_lossy(&committed),
+            String::from_utf8_lossy(&fresh),
+        );
+        let first = c
+            .lines()
+            .zip(f.lines())
+            .position(|(a, b)| a != b)
+            .unwrap_or(c.lines().count().min(f.lines().count()));
+        panic!(
+            "docs/results.md is stale; first differing line {}:\n committed: {:?}\n fresh:     {:?}\n\
+             regenerate with `cargo run --release -- compare --results docs/results.md`",
+            first + 1,
+            c.lines().nth(first),
+            f.lines().nth(first)
+        );
+    }
+}

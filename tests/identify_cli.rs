@@ -142,10 +142,26 @@ fn trms_mode_json_summary_and_report() {
         assert!(!p["arx_discrete_den"].as_array().unwrap().is_empty());
         assert!(!p["arx_continuous_den"].as_array().unwrap().is_empty());
     }
-    // Main paths: ARX ≥ 80 % on both (the NARX numbers are asserted in
-    // model/tests/ident_trms.rs).
-    assert!(method(&paths[0], "arx")["fit_val_pct"].as_f64().unwrap() >= 80.0);
-    assert!(method(&paths[1], "arx")["fit_val_pct"].as_f64().unwrap() >= 80.0);
+    // Every path and method: the free-run validation fit just below the figure
+    // measured for the default configuration (seed 3; the same run as
+    // model/tests/ident_trms.rs). narx_linear_seed is the linear network that seeds
+    // the tanh NARX; its free run is poor by nature, but still pinned.
+    let measured = [
+        ("main_pitch", [88.18, 32.51, 87.48]),
+        ("main_yaw", [81.39, -19.43, 80.96]),
+        ("cross_pitch", [47.32, -209.36, 51.58]),
+        ("cross_yaw", [90.45, 46.86, 89.63]),
+    ];
+    for (p, (name, figs)) in paths.iter().zip(measured) {
+        assert_eq!(p["path"], name);
+        for (m, fig) in ["arx", "narx_linear_seed", "narx_tanh"].iter().zip(figs) {
+            let fit = method(p, m)["fit_val_pct"].as_f64().unwrap();
+            assert!(
+                fit >= fig - 2.0,
+                "{name} {m}: fit {fit:.2} % (measured {fig} %)"
+            );
+        }
+    }
     // 4 paths × 9 figures.
     check_report(&out, 36, true);
     // --records: the noise-free experiment records (read by tests/python/test_fmu_trms.py).
@@ -217,14 +233,26 @@ fn csv_mode_on_a_quadrotor_log() {
     assert_eq!(p["path"], "U2->phi_dot");
     assert_eq!(p["input"], "U2");
     assert_eq!(p["output"], "phi_dot");
-    for m in ["arx", "narx_linear_seed", "narx_tanh"] {
+    // Free-run validation fit just below the measured figures: ARX 32.9 % (its
+    // one-step fit is 99.999 %: U2 -> phi_dot is near-exactly linear one step ahead,
+    // but the free run drifts), tanh NARX 84.5 %, the linear seed network -0.6 %.
+    for (m, fig) in [
+        ("arx", 32.9),
+        ("narx_linear_seed", -0.6),
+        ("narx_tanh", 84.5),
+    ] {
         let fit = method(p, m)["fit_val_pct"].as_f64();
         assert!(
-            fit.is_some_and(|f| f.is_finite()),
-            "{m}: fit {:?}",
+            fit.is_some_and(|f| f >= fig - 2.5 && f <= 100.0),
+            "{m}: fit {:?} (measured {fig} %)",
             method(p, m)["fit_val_pct"]
         );
     }
+    let one_step = method(p, "arx")["fit_val_one_step_pct"].as_f64().unwrap();
+    assert!(
+        one_step > 99.9,
+        "ARX one-step fit {one_step} (measured 99.999 %)"
+    );
     assert!(p["verdict"].as_str().unwrap().starts_with("U2->phi_dot"));
     // One path: its 8 figures (no "actual vs corrupted" without a true output).
     check_report(&out, 8, false);
