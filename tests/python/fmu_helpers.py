@@ -82,12 +82,18 @@ class Log:
 class Slave:
     """An extracted FMU and a low-level fmpy slave instance with log capture."""
 
-    def __init__(self, version: str, model: str, name: str = "inst", logging_on=False):
+    def __init__(self, version: str, model: str, name: str = "inst", logging_on=False, unzip_dir=None):
+        """`unzip_dir`: instantiate from an already extracted FMU (the same loaded
+        library as other instances of that directory) instead of a fresh copy."""
         from fmpy import extract, read_model_description
         self.path = fmu(version, model)
         self.md = read_model_description(self.path)
-        self.dir = tempfile.mkdtemp(prefix="rotorsim-fmu-")
-        extract(self.path, self.dir)
+        self.owns_dir = unzip_dir is None
+        if unzip_dir is None:
+            self.dir = tempfile.mkdtemp(prefix="rotorsim-fmu-")
+            extract(self.path, self.dir)
+        else:
+            self.dir = str(unzip_dir)
         self.vr = vrs(self.md)
         self.version = version
         self.log = Log()
@@ -135,4 +141,5 @@ class Slave:
         except Exception:
             pass
         self.fmu.freeInstance()
-        shutil.rmtree(self.dir, ignore_errors=True)
+        if self.owns_dir:
+            shutil.rmtree(self.dir, ignore_errors=True)

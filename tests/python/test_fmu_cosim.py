@@ -18,7 +18,9 @@ DURATION = 10.0
 # the FMUs' reference prefilter (use_reference_derivatives = false)
 REF = {"x_ref": 0.5, "y_ref": -0.3, "z_ref": 1.2, "yaw_ref": 0.2}
 FLAG = "use_reference_derivatives"
-PAIR_BOUND = 0.05  # m: max |position(pair) - position(closed loop)| over the run
+# m: max |position(pair) - position(closed loop)| over the run; measured 1.80e-2 m
+# (libcosim, FMI 2.0) and 1.71e-2 m (ecos, FMI 3.0); README: 1.8 cm
+PAIR_BOUND = 0.019
 
 
 def vr_of(version, model):

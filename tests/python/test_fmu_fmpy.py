@@ -63,7 +63,8 @@ def test_quadrotor_matches_cli_on_seed000(version, seed000):
         worst[c] = rel_diff(inputs[c][:n], trace[c])
     name, value = max(worst.items(), key=lambda kv: kv[1])
     print(f"\n{version}: {n} communication points, {len(worst)} signals, max relative difference {value:.3g} ({name})")
-    assert value <= 1e-9, worst
+    # README: bit for bit (max relative difference 0, FMI 2.0 and 3.0)
+    assert value == 0.0, {k: v for k, v in worst.items() if v != 0.0}
 
 
 def test_fmpy_60s_run_wall_time():
@@ -88,7 +89,9 @@ def test_readme_fmpy_example_runs_and_is_in_readme():
 @pytest.mark.parametrize("version", VERSIONS)
 @pytest.mark.parametrize("model", MODELS)
 def test_archive_reference_result_matches_fmpy(version, model):
-    """documentation/reference.csv (the default experiment) is what fmpy gets."""
+    """documentation/reference.csv (the default experiment) is what fmpy gets. The
+    archive's file is made at packaging by the same model: this checks the shipped
+    documentation, not the model's behaviour (that is test_matches_committed_golden)."""
     import io
     import zipfile
     from fmpy import read_model_description
@@ -103,3 +106,54 @@ def test_archive_reference_result_matches_fmpy(version, model):
     assert np.allclose(res["time"][k], ref["time"], rtol=0, atol=1e-9)
     for name in ref.dtype.names[1:]:
         assert np.array_equal(res[name][k], ref[name]), name
+
+
+GOLDEN_CASES = ["Quadrotor", "Quadrotor_pd", "QuadrotorPlant", "DualNnSmc"]
+
+
+@pytest.mark.parametrize("version", VERSIONS)
+@pytest.mark.parametrize("case", GOLDEN_CASES)
+def test_matches_committed_golden(version, case):
+    """The FMUs against tests/golden/<case>.csv, committed (not regenerated at
+    packaging): a change of model behaviour fails here. Regenerate deliberately
+    with `.venv/bin/python tests/python/golden.py --write` (see that file)."""
+    import golden
+    worst, col = golden.compare(case, golden.simulate(case, version))
+    print(f"\n{version} {case}: worst relative difference {worst:.3g} ({col})")
+
+
+@pytest.mark.parametrize("version", VERSIONS)
+def test_non_default_controller_through_the_fmu_parameter(version, tmp_path):
+    """`controller` = pd in the Quadrotor FMU replays `rotorsim simulate --scenario
+    seed000 --controller pd` bit for bit, and its outputs are PD's signals."""
+    import golden
+    from fmpy import read_model_description
+    path = fmu(version, "Quadrotor")
+    exe = ROOT / "target" / "release" / "rotorsim"
+    out = tmp_path / "cli"
+    subprocess.run([str(exe), "simulate", "--scenario", "seed000", "--controller", "pd", "--duration", "12",
+                    "--out", str(out)], check=True, capture_output=True)
+    from fmu_helpers import read_csv
+    trace = read_csv(out / "trace.csv")
+    inputs = fmu_inputs("seed000", tmp_path / "inputs.csv")
+    n = len(trace)
+    names = {v.name for v in read_model_description(path).modelVariables}
+    pd_signals = sorted(n_ for n_ in names if n_.startswith("pd."))
+    assert pd_signals, "the FMU exposes PD's signals"
+    idx = golden.controller_index(path, "pd")
+    assert idx != 0
+    res = simulate_fmu(path, start_time=0.0, stop_time=trace["t"][-1] + 1e-3, output_interval=1e-3,
+                       input=inputs, output=STATES + ["U1", "U2", "U3", "U4"] + pd_signals,
+                       start_values={"controller": idx}, validate=True)
+    worst = {s: rel_diff(res[s][:n], trace[s]) for s in STATES}
+    for c in ["U1", "U2", "U3", "U4"]:
+        worst[c] = rel_diff(res[c][1:n + 1], trace[c])
+    for c in pd_signals:
+        col = c.split(".", 1)[1]
+        if col in trace.dtype.names:
+            worst[c] = rel_diff(res[c][1:n + 1], trace[col])
+    print(f"\n{version}: controller = {idx} (pd), {len(worst)} signals, max relative difference {max(worst.values()):.3g}")
+    assert max(worst.values()) == 0.0, {k: v for k, v in worst.items() if v != 0.0}
+    # and it is not the default controller's run
+    d = simulate_fmu(path, start_time=0.0, stop_time=2.0, output_interval=1e-3, input=inputs, output=["x"])
+    assert not np.array_equal(d["x"], res["x"][:len(d)])

@@ -3,12 +3,13 @@ each case asserts the status, the message logged through the callback (logging
 is off: errors are always logged) and that the instance (and the host process)
 lives on."""
 import math
+import os
 
 import numpy as np
 import pytest
 from fmpy.fmi1 import FMICallException
 
-from fmu_helpers import VERSIONS, Slave
+from fmu_helpers import VERSIONS, Slave, fmu
 
 ERROR, DISCARD = 3, 2
 
@@ -171,6 +172,8 @@ def test_fmu_state_replays_bit_identically(q):
 
 
 def test_two_instances_are_independent():
+    """Three instances, each from its own extracted copy of the archive (so three
+    loaded libraries; one library shared by instances: the test below)."""
     for version in VERSIONS:
         a, b, alone = (Slave(version, "Quadrotor", name=n) for n in ("a", "b", "alone"))
         try:
@@ -192,6 +195,58 @@ def test_two_instances_are_independent():
                 s.close()
 
 
+def loaded_copies(path):
+    """How many times the shared library at `path` is mapped into this process."""
+    real = os.path.realpath(path)
+    with open("/proc/self/maps") as f:
+        return len({line.split()[-1] for line in f if line.rstrip().endswith(real)})
+
+
+@pytest.mark.parametrize("version", VERSIONS)
+def test_two_instances_in_one_loaded_library(version, tmp_path):
+    """How libcosim and ecos use an FMU: one extracted directory, one dlopen'ed
+    library, several instances. Each must carry its own state (no globals)."""
+    from fmpy import extract
+    d = tmp_path / "shared"
+    extract(fmu(version, "Quadrotor"), str(d))
+    a = Slave(version, "Quadrotor", name="a", unzip_dir=d)
+    b = Slave(version, "Quadrotor", name="b", unzip_dir=d)
+    alone = Slave(version, "Quadrotor", name="alone")  # its own copy, for reference
+    alone_a = Slave(version, "Quadrotor", name="alone_a")
+    try:
+        lib = a.fmu.dll._name
+        assert b.fmu.dll._name == lib and a.fmu.dll._handle == b.fmu.dll._handle, "one library"
+        assert loaded_copies(lib) == 1
+        a.set("z_ref", 1.0)
+        b.set("z_ref", 2.0)
+        b.set("mass", 0.6)
+        alone.set("z_ref", 2.0)
+        alone.set("mass", 0.6)
+        alone_a.set("z_ref", 1.0)
+        for s in (a, b, alone, alone_a):
+            s.init()
+        # interleaved steps through the one library
+        for k in range(2000):
+            a.step(k * 1e-3, 1e-3)
+            b.step(k * 1e-3, 1e-3)
+        steps(alone, 0.0, 2000)
+        steps(alone_a, 0.0, 2000)
+        # each equals the same run made alone, bit for bit, and they differ
+        assert np.array_equal(outputs_bits(b), outputs_bits(alone))
+        assert np.array_equal(outputs_bits(a), outputs_bits(alone_a))
+        assert abs(a.get("z") - b.get("z")) > 0.01
+        # freeing one instance leaves the other running
+        a.close()
+        a = None
+        steps(b, 2.0, 100)
+        steps(alone, 2.0, 100)
+        assert np.array_equal(outputs_bits(b), outputs_bits(alone))
+    finally:
+        for s in (a, b, alone, alone_a):
+            if s is not None:
+                s.close()
+
+
 def test_wrong_guid_is_refused():
     from fmpy.fmi2 import FMU2Slave
     s = Slave("fmi2", "Quadrotor")
@@ -203,6 +258,8 @@ def test_wrong_guid_is_refused():
     extract(s.path, d)
     log = Log()
     f = FMU2Slave(guid="{00000000-0000-0000-0000-000000000000}", unzipDirectory=d, modelIdentifier="Quadrotor")
-    with pytest.raises(Exception):
+    # fmpy raises a plain Exception when fmi2Instantiate returns NULL
+    with pytest.raises(Exception, match="Failed to instantiate model") as e:
         f.instantiate(callbacks=log.fmi2_callbacks())
+    assert e.type is Exception
     assert "matches none of this binary's models" in log.text()

@@ -99,7 +99,18 @@ def test_fmpy_simulate_matches_native_record(version, records):
 
 
 @pytest.mark.parametrize("version", VERSIONS)
+def test_default_experiment_matches_committed_golden(version):
+    """tests/golden/Trms.csv is committed, not made at packaging: a change of the
+    TRMS model fails here (regenerate deliberately: tests/python/golden.py --write)."""
+    import golden
+    worst, col = golden.compare("Trms", golden.simulate("Trms", version))
+    print(f"\n{version}: worst relative difference {worst:.3g} ({col})")
+
+
+@pytest.mark.parametrize("version", VERSIONS)
 def test_default_experiment_matches_packaged_reference(version, tmp_path):
+    """The archive's documentation/reference.csv is what fmpy gets (the shipped file;
+    the model's behaviour is guarded by the golden test above)."""
     path = fmu(version, "Trms")
     with zipfile.ZipFile(path) as z:
         (tmp_path / "reference.csv").write_bytes(z.read("documentation/reference.csv"))
