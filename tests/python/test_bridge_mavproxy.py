@@ -11,7 +11,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from bridge_helper import Bridge
+from bridge_helper import REPO, Bridge, param_value
 
 MAVPROXY = Path(sys.executable).with_name("mavproxy.py")
 
@@ -49,4 +49,14 @@ def test_mavproxy_detects_vehicle_and_receives_parameters():
         # every parameter of the bridge's table
         gcs_count = b.stats()["counters"]  # the bridge is still alive
         assert gcs_count["frames_ok"] > 0
-        assert int(received.group(1)) >= 70, text
+        # every parameter of the bridge's table: the count the bridge itself announces
+        # (param_count of PARAM_VALUE, asked on the API link), and the README's figure
+        api = b.connect(port=b.api_port)
+        p = param_value(api, "MIS_TAKEOFF_ALT")
+        api.close()
+        assert p is not None
+        n = int(received.group(1))
+        print(f"MAVProxy received {n} parameters; the bridge announces {p.param_count}")
+        assert n == p.param_count, text
+        readme = re.search(r"Received (\d+) parameters", (REPO / "README.md").read_text())
+        assert readme and int(readme.group(1)) == n, f"README says {readme and readme.group(1)}, measured {n}"

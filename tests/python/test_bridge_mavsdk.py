@@ -149,3 +149,65 @@ def test_mavsdk_discovery_telemetry_params_mission_land():
         except BaseException:
             print(b.log_text()[-4000:])
             raise
+
+
+async def two_clients(b):
+    """MAVSDK on the API link flies; pymavlink on the GCS link watches and talks."""
+    from bridge_helper import MODE_HOLD, param_value, wait_msg
+    from pymavlink import mavutil
+    mav = mavutil.mavlink
+    gcs = b.connect()  # pymavlink, GCS link
+    try:
+        mavsdk = Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION))
+        await mavsdk.add_any_connection(f"udpin://127.0.0.1:{b.api_port}")
+        drone = await mavsdk.first_autopilot(timeout_s=15)
+        assert drone is not None, "no autopilot discovered"
+        action, tel, param = ActionAsync(drone), TelemetryAsync(drone), ParamAsync(drone)
+
+        async def health_ok():
+            return await tel.health_all_ok()
+
+        await until(health_ok, 20, "health all OK")
+        # a parameter set by pymavlink on the GCS link is what MAVSDK reads on the API link
+        gcs.mav.param_set_send(1, 1, b"MIS_TAKEOFF_ALT", 3.0, mav.MAV_PARAM_TYPE_REAL32)
+        assert wait_msg(gcs, "PARAM_VALUE", lambda p: p.param_id == "MIS_TAKEOFF_ALT") is not None
+        assert abs(await param.get_param_float("MIS_TAKEOFF_ALT") - 3.0) < 1e-6
+        # and one set by MAVSDK is what pymavlink reads
+        await param.set_param_int("COM_DL_LOSS_T", 14)
+        assert param_value(gcs, "COM_DL_LOSS_T") is not None
+        # MAVSDK arms and takes off; pymavlink sees it armed and at altitude
+        await action.arm()
+        await action.takeoff()
+        loop = asyncio.get_running_loop()
+        armed = await loop.run_in_executor(None, lambda: wait_msg(
+            gcs, "HEARTBEAT", lambda h: h.base_mode & mav.MAV_MODE_FLAG_SAFETY_ARMED, 10))
+        assert armed is not None, "pymavlink never saw the vehicle armed"
+
+        async def at_alt():
+            p = await tel.position()
+            return abs(p.relative_altitude_m - 3.0) < 0.2 and await tel.flight_mode() == FlightMode.HOLD
+
+        await until(at_alt, 40, "take-off to 3 m (MAVSDK)")
+        hold = await loop.run_in_executor(None, lambda: wait_msg(
+            gcs, "HEARTBEAT", lambda h: h.custom_mode == MODE_HOLD, 5))
+        assert hold is not None
+        lp = await loop.run_in_executor(None, lambda: wait_msg(gcs, "LOCAL_POSITION_NED", timeout=5))
+        assert lp is not None and abs(-lp.z - 3.0) < 0.2, lp
+        # pymavlink lands it; MAVSDK sees the landing and the automatic disarm
+        gcs.mav.command_long_send(1, 1, mav.MAV_CMD_NAV_LAND, 0, 0, 0, 0, math.nan, math.nan, math.nan, math.nan)
+
+        async def disarmed():
+            return not await tel.in_air() and not await tel.armed()
+
+        await until(disarmed, 60, "landed and disarmed (seen by MAVSDK)")
+    finally:
+        gcs.close()
+
+
+def test_two_clients_at_once_mavsdk_api_and_pymavlink_gcs():
+    with Bridge(speed=SPEED) as b:
+        try:
+            asyncio.run(asyncio.wait_for(two_clients(b), 150))
+        except BaseException:
+            print(b.log_text()[-4000:])
+            raise

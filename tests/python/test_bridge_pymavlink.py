@@ -1,10 +1,12 @@
 """The MAVLink bridge seen by pymavlink: identity, streams, parameters,
-missions, commands, offboard and its failsafe, security, ACK latency.
+missions, commands, offboard and its failsafe, security.
 
-The bridge runs at 1x real time here (stream rates and the offboard-loss
-timeout are checked against the wall clock)."""
+Every test starts its own bridge on its own free ports (no shared state, no order
+dependence). Rates and timeouts are measured in simulated time, from the
+time_boot_ms stamps of the bridge's own telemetry, with the bridge at `--speed`
+> 1 to keep the suite short; wall-clock figures (ACK latency, loop jitter) are
+benchmarks (benches/bridge_jitter.py), not asserted here."""
 
-import json
 import math
 import struct
 import time
@@ -14,7 +16,6 @@ import pytest
 from bridge_helper import (
     MODE_HOLD,
     MODE_OFFBOARD,
-    REPO,
     Bridge,
     arm_and_takeoff,
     command,
@@ -30,17 +31,46 @@ mavlink = mavutil.mavlink
 RESULT_ACCEPTED, RESULT_DENIED, RESULT_UNSUPPORTED = 0, 2, 3
 
 
-@pytest.fixture(scope="module")
-def bridge():
-    with Bridge(speed=1.0) as b:
+def _bridge(request, default_speed):
+    """A fresh bridge per test; `@pytest.mark.bridge_speed(x)` overrides the speed."""
+    mark = request.node.get_closest_marker("bridge_speed")
+    return Bridge(speed=mark.args[0] if mark else default_speed)
+
+
+@pytest.fixture
+def bridge(request):
+    with _bridge(request, 4.0) as b:
         yield b
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture
 def gcs(bridge):
     m = bridge.connect()
     yield m
     m.close()
+
+
+def sim_time(msg):
+    """Simulated seconds of a stamped telemetry message, else None."""
+    if hasattr(msg, "time_boot_ms"):
+        return msg.time_boot_ms * 1e-3
+    if hasattr(msg, "time_usec") and msg.get_type() != "HOME_POSITION":
+        return msg.time_usec * 1e-6
+    return None
+
+
+def wait_sim(m, seconds, timeout=30.0):
+    """Read (and drop) telemetry until `seconds` of simulated time have passed."""
+    t_start = None
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < timeout:
+        x = m.recv_match(type="ATTITUDE", blocking=True, timeout=0.5)
+        if x is None:
+            continue
+        t_start = sim_time(x) if t_start is None else t_start
+        if sim_time(x) - t_start >= seconds:
+            return sim_time(x)
+    raise TimeoutError(f"{seconds} s of simulated time did not pass")
 
 
 def test_heartbeat_identity(gcs):
@@ -73,16 +103,32 @@ RATES = {
 
 
 def test_stream_rates(gcs):
-    window = 10.0
+    """Counts over 20 s of simulated time (bridge at 4x): each stream gives its
+    rate x 20 messages, within one message (the window edges are placed by the
+    10 Hz ATTITUDE stamps, so a message of an edge tick may fall either side)."""
+    window = 20.0
+    window_ms = 20_000
     counts = {k: 0 for k in RATES}
+    t_start = t_now = None  # ms
     t0 = time.monotonic()
-    while time.monotonic() - t0 < window:
+    while time.monotonic() - t0 < 30.0:
         m = gcs.recv_match(type=list(RATES), blocking=True, timeout=0.5)
-        if m is not None:
-            counts[m.get_type()] += 1
+        if m is None:
+            continue
+        if m.get_type() == "ATTITUDE":
+            t_now = m.time_boot_ms
+            if t_start is None:
+                t_start = t_now
+        if t_start is None:
+            continue
+        # (stamps are truncated to whole ms: half an ATTITUDE period of slack)
+        if t_now - t_start >= window_ms - 50:
+            break
+        counts[m.get_type()] += 1
+    assert t_start is not None and t_now - t_start >= window_ms - 50, "window not covered"
+    print(f"counts over {window} s simulated: {counts}")
     for name, hz in RATES.items():
-        got = counts[name] / window
-        assert abs(got - hz) <= 0.3 * hz, f"{name}: {got:.2f} Hz, expected {hz} Hz"
+        assert abs(counts[name] - hz * window) <= 1, f"{name}: {counts[name]} in {window} s, expected {hz * window:.0f}"
     sys_status = wait_msg(gcs, "SYS_STATUS")
     for bit in ("SENSOR_3D_GYRO", "SENSOR_3D_ACCEL", "SENSOR_3D_MAG", "SENSOR_GPS", "PREARM_CHECK", "GEOFENCE"):
         f = getattr(mavlink, "MAV_SYS_STATUS_" + bit)
@@ -208,8 +254,9 @@ def test_allow_list_refuses_unknown_ids(bridge, gcs):
 
 def test_takeoff_with_nan_altitude(gcs):
     alt = param_value(gcs, "MIS_TAKEOFF_ALT").param_value
+    assert alt == pytest.approx(2.5), "the default, whatever ran before"
     arm_and_takeoff(gcs)
-    time.sleep(3.0)
+    wait_sim(gcs, 3.0)
     p = local_position(gcs)
     assert -p.z == pytest.approx(alt, abs=0.1), p
     assert math.hypot(p.x, p.y) < 0.1
@@ -223,31 +270,81 @@ def _hold_setpoint(m, n, e, d):
                                              n, e, d, 0, 0, 0, 0, 0, 0, 0, 0)
 
 
-def test_offboard_loss_failsafe(gcs):
-    p = local_position(gcs)
+def _offboard_holding(m):
+    """Arm, take off, stream position set-points, switch to OFFBOARD; the target."""
+    arm_and_takeoff(m)
+    p = local_position(m)
     target = (p.x, p.y, p.z)
     t0 = time.monotonic()
     while time.monotonic() - t0 < 0.5:
-        _hold_setpoint(gcs, *target)
-        time.sleep(0.05)
-    a = command(gcs, mavlink.MAV_CMD_DO_SET_MODE, 1, 6, 0)
+        _hold_setpoint(m, *target)
+        time.sleep(0.02)
+    a = command(m, mavlink.MAV_CMD_DO_SET_MODE, 1, 6, 0)
     assert a is not None and a.result == RESULT_ACCEPTED
     t0 = time.monotonic()
     seen = False
-    while time.monotonic() - t0 < 1.5:
-        _hold_setpoint(gcs, *target)
-        hb = gcs.recv_match(type="HEARTBEAT", blocking=True, timeout=0.05)
-        seen = seen or (hb is not None and hb.custom_mode == MODE_OFFBOARD)
+    while time.monotonic() - t0 < 1.5 and not seen:
+        _hold_setpoint(m, *target)
+        hb = m.recv_match(type="HEARTBEAT", blocking=True, timeout=0.02)
+        seen = hb is not None and hb.custom_mode == MODE_OFFBOARD
     assert seen, "never in OFFBOARD"
-    t_last = time.monotonic()
-    _hold_setpoint(gcs, *target)
-    hb = wait_mode(gcs, MODE_HOLD, timeout=3.0)
-    dt = time.monotonic() - t_last
-    assert hb is not None
-    assert 0.9 <= dt <= 1.3, f"failsafe after {dt:.3f} s"
+    return target
+
+
+def _drain(m):
+    """Every message already received; the latest ATTITUDE among them (or None)."""
+    last = None
+    while True:
+        x = m.recv_match(blocking=False)
+        if x is None:
+            return last
+        if x.get_type() == "ATTITUDE":
+            last = x
+
+
+@pytest.mark.bridge_speed(2.0)
+def test_offboard_loss_failsafe(gcs):
+    """HOLD follows the last set-point after COM_OF_LOSS_T = 1 s of simulated time.
+
+    The clock is the bridge's ATTITUDE stream, raised to 100 Hz. The last set-point
+    is sent right after the newest ATTITUDE (stamp t_last), so the bridge receives it
+    at or after t_last; HOLD is stamped by the ATTITUDE that follows its heartbeat.
+    Measured 1.01-1.02 s (one 10 ms ATTITUDE period above the timeout)."""
+    a = command(gcs, mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, mavlink.MAVLINK_MSG_ID_ATTITUDE, 10_000)
+    assert a is not None and a.result == RESULT_ACCEPTED
+    target = _offboard_holding(gcs)
+    timeout = param_value(gcs, "COM_OF_LOSS_T").param_value
+    assert timeout == pytest.approx(1.0)
+    for attempt in range(10):
+        # keep the stream alive, then send the last set-point just after a fresh stamp
+        _hold_setpoint(gcs, *target)
+        att = wait_msg(gcs, "ATTITUDE", timeout=2)
+        last = _drain(gcs) or att
+        w0 = time.monotonic()
+        _hold_setpoint(gcs, *target)
+        if time.monotonic() - w0 < 0.002:  # no stall between the stamp and the send
+            break
+    t_last = sim_time(last)
+    hold_seen = False
+    t_hold = None
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < 5.0:
+        x = gcs.recv_match(type=["HEARTBEAT", "ATTITUDE"], blocking=True, timeout=0.5)
+        if x is None:
+            continue
+        if x.get_type() == "HEARTBEAT" and x.custom_mode == MODE_HOLD:
+            hold_seen = True
+        elif x.get_type() == "ATTITUDE" and hold_seen:
+            t_hold = sim_time(x)
+            break
+    assert hold_seen and t_hold is not None, "no failsafe"
+    dt = t_hold - t_last
+    print(f"failsafe after {dt:.3f} s simulated (COM_OF_LOSS_T {timeout} s)")
+    assert timeout <= dt <= timeout + 0.05, f"failsafe after {dt:.3f} s simulated"
 
 
 def test_geofence_rejects_far_setpoint(bridge, gcs):
+    arm_and_takeoff(gcs)
     before = bridge.stats()["counters"]["rejected_fence"]
     _hold_setpoint(gcs, 500.0, 0.0, -3.0)  # 500 m North: outside GF_MAX_HOR_DIST (200 m)
     st = wait_msg(gcs, "STATUSTEXT", lambda t: "Geofence" in t.text, timeout=3)
@@ -256,8 +353,10 @@ def test_geofence_rejects_far_setpoint(bridge, gcs):
     assert bridge.stats()["counters"]["rejected_fence"] == before + 1
 
 
+@pytest.mark.bridge_speed(2.0)
 def test_attitude_target_offboard(gcs):
     """SET_ATTITUDE_TARGET counts as a live set-point stream; level attitude, altitude held."""
+    arm_and_takeoff(gcs)
     z0 = local_position(gcs).z
     mask = 0b01000111  # ignore body rates and throttle: the altitude loop keeps the thrust
 
@@ -267,45 +366,40 @@ def test_attitude_target_offboard(gcs):
     t0 = time.monotonic()
     while time.monotonic() - t0 < 0.5:
         send()
-        time.sleep(0.05)
+        time.sleep(0.02)
     a = command(gcs, mavlink.MAV_CMD_DO_SET_MODE, 1, 6, 0)
     assert a is not None and a.result == RESULT_ACCEPTED
     t0 = time.monotonic()
-    while time.monotonic() - t0 < 2.0:
+    while time.monotonic() - t0 < 1.0:  # 2 s simulated at 2x
         send()
-        time.sleep(0.05)
+        time.sleep(0.02)
     att = wait_msg(gcs, "ATTITUDE")
     assert abs(att.roll) < 0.05 and abs(att.pitch) < 0.05
     assert abs(local_position(gcs).z - z0) < 0.2
     assert wait_mode(gcs, MODE_HOLD, timeout=3.0) is not None  # stream stopped: failsafe
 
 
-def test_command_ack_latency(bridge, gcs):
-    """COMMAND_LONG -> COMMAND_ACK on loopback while hovering (benchmark)."""
+def test_every_command_is_acknowledged_in_order(gcs):
+    """400 COMMAND_LONGs while hovering, each answered by its COMMAND_ACK before the
+    next is sent. (The latency is a wall-clock figure: benches/bridge_jitter.py.)"""
+    arm_and_takeoff(gcs)
     lat = []
     for i in range(400):
         t0 = time.perf_counter()
         gcs.mav.command_long_send(1, 1, mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, i & 0xff,
                                   mavlink.MAVLINK_MSG_ID_ATTITUDE, 0, 0, 0, 0, 0, 0)
-        while True:
-            a = gcs.recv_match(type="COMMAND_ACK", blocking=True, timeout=1)
-            assert a is not None
-            if a.command == mavlink.MAV_CMD_SET_MESSAGE_INTERVAL:
-                break
+        a = wait_msg(gcs, "COMMAND_ACK", lambda a: a.command == mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, timeout=3)
+        assert a is not None, f"command {i} not acknowledged"
+        assert a.result == RESULT_ACCEPTED
         lat.append((time.perf_counter() - t0) * 1e3)
     lat.sort()
-    p50, p99 = lat[len(lat) // 2], lat[int(len(lat) * 0.99) - 1]
-    out = REPO / "target" / "bench"
-    out.mkdir(parents=True, exist_ok=True)
-    (out / "bridge_ack_latency.json").write_text(json.dumps(
-        {"samples": len(lat), "p50_ms": p50, "p99_ms": p99, "max_ms": lat[-1]}, indent=2))
-    print(f"COMMAND_ACK latency: p50 {p50:.3f} ms, p99 {p99:.3f} ms, max {lat[-1]:.3f} ms")
-    assert p99 < 5.0
-    t = bridge.stats()["timing"]
-    print(f"loop jitter: p50 {t['jitter_p50_us']} us, p99 {t['jitter_p99_us']} us, max {t['jitter_max_us']:.0f} us")
+    print(f"COMMAND_ACK (information only): p50 {lat[200]:.3f} ms, max {lat[-1]:.3f} ms")
+    p = local_position(gcs)
+    assert math.hypot(p.x, p.y) < 0.1, "still hovering"
 
 
 def test_rtl_lands_and_disarms(gcs):
+    arm_and_takeoff(gcs)
     gcs.mav.param_set_send(1, 1, b"RTL_RETURN_ALT", 3.5, mavlink.MAV_PARAM_TYPE_REAL32)
     assert wait_msg(gcs, "PARAM_VALUE", lambda p: p.param_id == "RTL_RETURN_ALT") is not None
     a = command(gcs, mavlink.MAV_CMD_NAV_RETURN_TO_LAUNCH)
@@ -346,7 +440,7 @@ def test_signing_unsigned_arm_refused_signed_accepted(source, tmp_path):
     else:
         (tmp_path / "key").write_text(KEY.hex() + "\n")
         args = ["--signing-key-file", str(tmp_path / "key"), "--signing-state", str(state)]
-    with Bridge(*args, env=env) as b:
+    with Bridge(*args, env=env, speed=4.0) as b:
         m = b.connect()
         a = command(m, mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1)
         assert a is not None and a.result == RESULT_DENIED
@@ -368,3 +462,20 @@ def test_signing_unsigned_arm_refused_signed_accepted(source, tmp_path):
     if source == "file":
         # the newest accepted signature timestamp survives the restart (replay protection)
         assert int(state.read_text()) > 0
+
+
+def test_non_default_controller_flies():
+    """`--controller pd`: its gains are the RC_* parameters, and it takes off and hovers."""
+    with Bridge("--controller", "pd", speed=4.0) as b:
+        m = b.connect()
+        try:
+            kp = param_value(m, "RC_KP_ATT")
+            assert kp is not None and kp.param_value == pytest.approx(400.0), "PD's attitude gain"
+            assert param_value(m, "RC_FK_X", timeout=1.5) is None, "no dual-NN SMC gain"
+            arm_and_takeoff(m)
+            wait_sim(m, 2.0)
+            p = local_position(m)
+            alt = param_value(m, "MIS_TAKEOFF_ALT").param_value
+            assert abs(-p.z - alt) < 0.1 and math.hypot(p.x, p.y) < 0.1, p
+        finally:
+            m.close()
