@@ -14,9 +14,9 @@ fn response(zeta: f64, omega: f64, t: f64) -> f64 {
 /// The exact 2 % settling time of the unit step response.
 fn settling_time(zeta: f64, omega: f64) -> f64 {
     let wd = omega * (1.0 - zeta * zeta).sqrt();
-    let band = 0.02;
+    let band: f64 = 0.02;
     // last extremum whose |e| = e^{-ζω kπ/ω_d} exceeds the band
-    let k = ((-(band as f64).ln()) * wd / (zeta * omega * std::f64::consts::PI)).floor();
+    let k = ((-band.ln()) * wd / (zeta * omega * std::f64::consts::PI)).floor();
     let (mut a, mut b) = (
         k * std::f64::consts::PI / wd,
         (k + 1.0) * std::f64::consts::PI / wd,

@@ -51,8 +51,24 @@ def item(seq, cmd, lat, lon, alt):
                        int(lat * 1e7), int(lon * 1e7), alt, 0)
 
 
+async def destroy(mavsdk):
+    """Release MAVSDK on the event loop: left to the garbage collector, its destructor
+    aborts the interpreter later, in another test (seen with libcosimpy)."""
+    d = getattr(mavsdk, "destroy", None)
+    r = d() if d is not None else None
+    if asyncio.iscoroutine(r):
+        await r
+
+
 async def flight(port):
     mavsdk = Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION))
+    try:
+        await _flight(mavsdk, port)
+    finally:
+        await destroy(mavsdk)
+
+
+async def _flight(mavsdk, port):
     await mavsdk.add_any_connection(f"udpin://127.0.0.1:{port}")
     drone = await mavsdk.first_autopilot(timeout_s=15)
     assert drone is not None, "no autopilot discovered"
@@ -139,7 +155,6 @@ async def flight(port):
         return not await tel.armed()
 
     await until(disarmed, 20, "auto-disarm")
-    await mavsdk.destroy() if asyncio.iscoroutinefunction(getattr(mavsdk, "destroy", None)) else None
 
 
 def test_mavsdk_discovery_telemetry_params_mission_land():
@@ -157,8 +172,8 @@ async def two_clients(b):
     from pymavlink import mavutil
     mav = mavutil.mavlink
     gcs = b.connect()  # pymavlink, GCS link
+    mavsdk = Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION))
     try:
-        mavsdk = Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION))
         await mavsdk.add_any_connection(f"udpin://127.0.0.1:{b.api_port}")
         drone = await mavsdk.first_autopilot(timeout_s=15)
         assert drone is not None, "no autopilot discovered"
@@ -202,6 +217,7 @@ async def two_clients(b):
         await until(disarmed, 60, "landed and disarmed (seen by MAVSDK)")
     finally:
         gcs.close()
+        await destroy(mavsdk)
 
 
 def test_two_clients_at_once_mavsdk_api_and_pymavlink_gcs():
