@@ -69,8 +69,15 @@ fn committed_results_md_is_what_compare_produces_today() {
     // `rotorsim compare --results` (wall times go to timing.md, not into it).
     // After a deliberate change of behaviour, regenerate it with
     // `cargo run --release -- compare --results docs/results.md` in the same commit.
+    // The robustness section comes from `rotorsim sweep` and is kept by
+    // `compare` when it rewrites the file, so the fresh file starts as a copy.
     let d = tempfile::tempdir().unwrap();
     let fresh = d.path().join("results.md");
+    std::fs::copy(
+        concat!(env!("CARGO_MANIFEST_DIR"), "/docs/results.md"),
+        &fresh,
+    )
+    .unwrap();
     let o = Command::new(env!("CARGO_BIN_EXE_rotorsim"))
         .args(["compare", "--out"])
         .arg(d.path())

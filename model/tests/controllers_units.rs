@@ -140,9 +140,9 @@ fn elm_hidden_layer_stays_fixed_and_bp_hidden_layer_trains() {
 
 /// The leading fields of `BpNnSmc` as serialised by `save_state` (bincode keeps the
 /// declaration order), enough to read its hidden layers.
-fn bp_hidden(bytes: &[u8]) -> Vec<rotorsim_model::controller::rbf::RbfLayer> {
+fn bp_hidden(bytes: &[u8]) -> Vec<rotorsim_model::controller::parts::rbf::RbfLayer> {
     use rotorsim_model::controller::bp_nn_smc::BpNnSmcGains;
-    use rotorsim_model::controller::rbf::RbfLayer;
+    use rotorsim_model::controller::parts::rbf::RbfLayer;
     use rotorsim_model::controller::CommonSettings;
     #[derive(serde::Deserialize)]
     #[allow(dead_code)]

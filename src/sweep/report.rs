@@ -476,11 +476,7 @@ pub fn results_section_of(path: &Path) -> String {
         out += "\n";
         rest = &tail[j + end.len()..];
     }
-    if out.is_empty() {
-        out
-    } else {
-        format!("\n{out}")
-    }
+    out
 }
 
 /// Write (or replace) this campaign's section of the results file.

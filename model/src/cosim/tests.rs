@@ -12,9 +12,33 @@ fn tables_have_unique_names_and_stable_tokens() {
         let n = names.len();
         names.dedup();
         assert_eq!(n, names.len(), "{}", m.name);
-        assert_eq!(info.token(), (m.info)().token());
         assert_eq!((m.create)().info().token(), info.token());
+        // the token is a GUID-shaped hash of the table: {8-4-4-4-12} hex
+        let tok = info.token();
+        let groups: Vec<usize> = tok
+            .trim_matches(|c| c == '{' || c == '}')
+            .split('-')
+            .map(str::len)
+            .collect();
+        assert_eq!(groups, [8, 4, 4, 4, 12], "{tok}");
+        assert!(tok
+            .chars()
+            .all(|c| c.is_ascii_hexdigit() || "{}-".contains(c)));
+        // any change of the table changes it: a start value by one ulp, a unit, a description
+        let mut a = info.clone();
+        a.vars[0].start = f64::from_bits(a.vars[0].start.to_bits() + 1);
+        let mut b = info.clone();
+        b.vars[0].unit = "furlong";
+        let mut c = info.clone();
+        c.vars[0].description.push('.');
+        for changed in [a, b, c] {
+            assert_ne!(changed.token(), tok, "{}", m.name);
+        }
     }
+    let mut tokens: Vec<String> = MODELS.iter().map(|m| (m.info)().token()).collect();
+    tokens.sort();
+    tokens.dedup();
+    assert_eq!(tokens.len(), MODELS.len(), "tokens are pairwise different");
 }
 
 /// The closed-loop model replays `rotorsim simulate` bit for bit.

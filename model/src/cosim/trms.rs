@@ -397,8 +397,18 @@ mod tests {
                 assert_eq!(m.get(ix(&m, n)).to_bits(), v.to_bits(), "{n} at step {k}");
             }
         }
-        // Pitch settles near the torque balance of u1 = 0.5 V under the yaw rotation.
-        assert!(m.get(ix(&m, "pitch")).is_finite());
+        // Then hold u1 = 0.5 V, u2 = 0 for 60 s: the pitch settles at the torque
+        // balance and the yaw turns steadily (measured: pitch 0.163842 rad,
+        // |pitch rate| 1.4e-15 rad/s, yaw rate 1.000000 rad/s).
+        m.set(ix(&m, "u1"), 0.5).unwrap();
+        m.set(ix(&m, "u2"), 0.0).unwrap();
+        for _ in 0..6000 {
+            assert_eq!(m.step(0.01).unwrap(), StepResult::Ok);
+        }
+        let pitch = m.get(ix(&m, "pitch"));
+        assert!((pitch - 0.163842).abs() < 1e-5, "pitch {pitch}");
+        assert!(m.get(ix(&m, "pitch_rate")).abs() < 1e-9);
+        assert!((m.get(ix(&m, "yaw_rate")) - 1.0).abs() < 1e-5);
         // One step of 0.1 s = 10 sub-steps of the default integration_dt.
         assert_eq!(TrmsModel::substeps(0.1, 0.01), 10);
         assert_eq!(TrmsModel::substeps(0.01, 0.01), 1);
