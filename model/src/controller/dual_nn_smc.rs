@@ -10,10 +10,12 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 use super::position_loop::{select_thrust, AttitudeShaper};
+use super::robust_adaptive::{project_ball, project_interval, sigma_leak, tilt_limited_vector};
 use super::{
     wrap_angle, CommonSettings, ControlInput, Controller, ControllerConfig, ControllerContext,
 };
 use crate::params::VarSpec;
+use crate::quadrotor::{inverse_mixer, QuadParams};
 use crate::virtual_control::attitude_from_virtual;
 use crate::{controller_common, param_table};
 
@@ -60,6 +62,21 @@ param_table! {
         kappa_gamma_psi: "1" = 0.5, [0.0, 1e6], tunable, "kappa_Gamma, slope e-modification, yaw (seed 000 Table 2)";
         init_weight: "1" = 0.1, [0.0, 10.0], fixed, "Initial hidden weights V drawn uniformly in [-init_weight, init_weight] from the seed; W starts at 0 (not in seed 000)";
         k_hat0: "1" = 0.0, [0.0, 1e6], fixed, "Initial corrective gain k_hat of every axis (not in seed 000)";
+        adaptation: "1" = 0.0, [0.0, 1.0], fixed, "Adaptation laws: 0 = robust default (the modifications below, SPEC §3), 1 = the paper's exact laws (seed 000 eq. 4, 18, 24-26; k_hat drifts and the run crashes after a few minutes); values >= 0.5 select the paper's laws";
+        sigma_k: "1" = 0.002, [0.0, 1e3], tunable, "Robust: sigma-modification of the corrective gain, k_hat' = F_k (s T - sigma_k k_hat) (Ioannou & Sun, Robust Adaptive Control, 8.4.1); 0 = off";
+        k_max_trans: "N" = 20.0, [0.0, 1e6], tunable, "Robust: projection of k_hat x, y, z onto [0, k_max_trans] (Ioannou & Sun 4.6)";
+        k_max_rot: "N.m" = 1.0, [0.0, 1e6], tunable, "Robust: projection of k_hat roll, pitch, yaw onto [0, k_max_rot] (Ioannou & Sun 4.6)";
+        lambda1_min: "1" = 1.0, [0.0, 1e3], tunable, "Robust: lower bound of the projection of the adapted slope lambda1 (eq. 25) onto [lambda1_min, lambda1_max]; keeps the corrective damping";
+        lambda1_max: "1" = 10.0, [0.0, 1e6], tunable, "Robust: upper bound of the projection of lambda1 (eq. 25)";
+        lambda2_max_trans: "1/s" = 100.0, [0.0, 1e6], tunable, "Robust: cap on the scheduled slope lambda2 = c/(eps + |e|) (eq. 26), x, y, z (c/eps = 3.3 and 5 with Table 2: inactive)";
+        lambda2_max_rot: "1/s" = 5.0, [0.0, 1e6], tunable, "Robust: cap on lambda2 (eq. 26), roll, pitch, yaw; c/eps = 20 and 100 make the corrective stiffness k_hat lambda2 ring through the actuator lag";
+        w_max_trans: "N" = 20.0, [0.0, 1e6], tunable, "Robust: projection of the translation network's output weights onto ||W|| <= w_max_trans (Lavretsky & Wise, Robust and Adaptive Control, 11.4)";
+        w_max_rot: "N.m" = 1.0, [0.0, 1e6], tunable, "Robust: projection of the rotation network's output weights onto ||W|| <= w_max_rot (Lavretsky & Wise 11.4)";
+        v_max: "1" = 20.0, [0.0, 1e6], tunable, "Robust: projection of both networks' hidden weights onto ||V|| <= v_max (Lavretsky & Wise 11.4)";
+        feedforward: "1" = 1.0, [0.0, 10.0], tunable, "Robust: scale of the nominal feed-forward m (x_d'', y_d'', g + z_d'') added to (Ux, Uy, Uz) (nominal mass; the network learns the rest); 0 = off";
+        anti_windup: "1" = 1.0, [0.0, 1.0], tunable, "Robust: 1 = no adaptation while the (nominal) mixer saturates, both networks, or the tilt limit acts, translation; 0 = always adapt";
+        tilt_vector: "1" = 1.0, [0.0, 1.0], tunable, "Robust: 1 = thrust-vector tilt limit (keep Uz, limit |(Ux, Uy)| to Uz tan tilt_max); 0 = eq. 4 with clamped phi_d, theta_d";
+        measured_yaw: "1" = 1.0, [0.0, 1.0], tunable, "Robust: 1 = eq. 4 with the measured yaw instead of psi_d (a lagging yaw no longer turns the tilt the wrong way); 0 = psi_d";
     }
 }
 
@@ -227,15 +244,17 @@ pub struct DualNnSmc {
     rot: EqNetwork,
     corrective: [Corrective; 6],
     attitude: AttitudeShaper,
+    /// The controller's nominal model (mass and gravity of the robust feed-forward,
+    /// rotor limits of the anti-windup check).
+    nominal: QuadParams,
     signals: Vec<f64>,
 }
 
 pub fn build(cfg: &ControllerConfig, ctx: &ControllerContext) -> Box<dyn Controller> {
-    Box::new(DualNnSmc::new(
-        cfg.dual_nn_smc.clone(),
-        cfg.common(),
-        ctx.seed,
-    ))
+    Box::new(
+        DualNnSmc::new(cfg.dual_nn_smc.clone(), cfg.common(), ctx.seed)
+            .with_nominal(ctx.nominal.clone()),
+    )
 }
 
 impl DualNnSmc {
@@ -251,10 +270,17 @@ impl DualNnSmc {
                 lambda1: 1.0,
             }; 6],
             attitude: AttitudeShaper::new(common.attitude_filter_omega),
+            nominal: QuadParams::default(),
             signals: vec![0.0; signal_vars().len()],
         };
         c.init();
         c
+    }
+
+    /// Use `nominal` as the controller's model of the plant (default: Table 1).
+    pub fn with_nominal(mut self, nominal: QuadParams) -> Self {
+        self.nominal = nominal;
+        self
     }
 }
 
@@ -263,25 +289,56 @@ fn sigmoid(x: f64) -> f64 {
     1.0 / (1.0 + (-x).exp())
 }
 
-/// One subsystem step: outputs the three controls and writes the axis signals.
-/// `axes` are (e, e_dot) per axis; `chi` the network input.
-#[allow(clippy::too_many_arguments)]
-fn subsystem_step(
-    net: &mut EqNetwork,
-    corr: &mut [Corrective],
+/// Settings of the robust laws of one subsystem (SPEC §3); `None` where the
+/// paper's exact laws are used.
+#[derive(Clone, Copy)]
+struct Robust {
+    sigma_k: f64,
+    k_max: f64,
+    lambda1_min: f64,
+    lambda1_max: f64,
+    lambda2_max: f64,
+    w_max: f64,
+    v_max: f64,
+}
+
+/// What one subsystem's control law computed at this step, kept for its
+/// adaptation (which runs after the actuator check of the robust laws).
+struct Forward {
+    s: [f64; 3],
+    tz: [f64; 3],
+    sigma: [f64; HIDDEN],
+    u: [f64; 3],
+}
+
+/// eq. 26 scheduled slope λ2 = c/(ε + |e|); the robust laws cap it (SPEC §3: the
+/// corrective term acts near e = 0 as a spring of stiffness k̂·λ2).
+#[inline]
+fn slope_lambda2(g: &AxisGains, e: f64, robust: Option<&Robust>) -> f64 {
+    let l2 = g.c / (g.eps + e.abs());
+    match robust {
+        Some(r) => l2.min(r.lambda2_max),
+        None => l2,
+    }
+}
+
+/// One subsystem's control law (eq. 7, 10, 14–22): the three controls; writes
+/// the axis signals. `err` are (e, ė) per axis, `chi` the network input.
+fn forward(
+    net: &EqNetwork,
+    corr: &[Corrective],
     gains: &[AxisGains],
-    ng: NetGains,
+    robust: Option<&Robust>,
     chi: &[f64; INPUTS],
     err: &[(f64, f64); 3],
-    dt: f64,
     signals: &mut [f64],
-) -> [f64; 3] {
+) -> Forward {
     // eq. 26 scheduled slope and eq. 7 sliding surface
     let mut s = [0.0; 3];
     let mut lambda2 = [0.0; 3];
     for i in 0..3 {
         let (e, ed) = err[i];
-        lambda2[i] = gains[i].c / (gains[i].eps + e.abs());
+        lambda2[i] = slope_lambda2(&gains[i], e, robust);
         s[i] = ed + lambda2[i] * e;
     }
     // eq. 14–16: Û_eq = Ŵᵀ σ(V̂ᵀ χ)
@@ -320,8 +377,21 @@ fn subsystem_step(
         signals[k + 5] = corr[i].lambda1;
         signals[k + 6] = lambda2[i];
     }
-    // eq. 18 (e-modification, our reading): Ŵ̇ = F_W(σ̂ Sᵀ − κ‖S‖Ŵ),
-    // V̂̇ = F_V(χ (σ̂'ᵀ Ŵ S)ᵀ − κ‖S‖V̂); explicit Euler at the control rate.
+    Forward { s, tz, sigma, u }
+}
+
+/// eq. 18 (e-modification, our reading): Ŵ̇ = F_W(σ̂ Sᵀ − κ‖S‖Ŵ),
+/// V̂̇ = F_V(χ (σ̂'ᵀ Ŵ S)ᵀ − κ‖S‖V̂); explicit Euler at the control rate. The
+/// robust laws add the norm-ball projection of Ŵ and V̂ (Lavretsky & Wise §11.4).
+fn adapt_network(
+    net: &mut EqNetwork,
+    ng: NetGains,
+    f: &Forward,
+    chi: &[f64; INPUTS],
+    dt: f64,
+    robust: Option<&Robust>,
+) {
+    let (s, sigma) = (&f.s, &f.sigma);
     let norm_s = (s[0] * s[0] + s[1] * s[1] + s[2] * s[2]).sqrt();
     let mut back = [0.0; HIDDEN];
     for h in 0..HIDDEN {
@@ -340,18 +410,70 @@ fn subsystem_step(
             net.v[i][h] = v + dt * ng.fv * (c * back[h] - ng.kappa * norm_s * v);
         }
     }
-    // eq. 24–25: k̂̇ = F_k s T, λ̂1̇ = a (k̂ s T' ė − κΓ |s| λ̂1); λ2 follows eq. 26
+    if let Some(r) = robust {
+        project_ball(net.w.as_flattened_mut(), r.w_max);
+        project_ball(net.v.as_flattened_mut(), r.v_max);
+    }
+}
+
+/// eq. 24–25: k̂̇ = F_k s T, λ̂1̇ = a (k̂ s T' ė − κΓ |s| λ̂1); λ2 follows eq. 26.
+/// The robust laws add σ-modification on k̂ and project k̂ onto [0, k_max] and
+/// λ̂1 onto [λ1_min, λ1_max] (Ioannou & Sun §4.6, §8.4.1).
+fn adapt_corrective(
+    corr: &mut [Corrective],
+    gains: &[AxisGains],
+    f: &Forward,
+    err: &[(f64, f64); 3],
+    dt: f64,
+    robust: Option<&Robust>,
+) {
     for i in 0..3 {
         let (_, ed) = err[i];
         let g = gains[i];
         let c = &mut corr[i];
-        let dt_prime = 1.0 - tz[i] * tz[i];
+        let (s, tz) = (f.s[i], f.tz[i]);
+        let dt_prime = 1.0 - tz * tz;
         let k_hat = c.k_hat;
-        c.k_hat += dt * g.fk * s[i] * tz[i];
-        c.lambda1 +=
-            dt * g.fgamma * (k_hat * s[i] * dt_prime * ed - g.kappa_gamma * s[i].abs() * c.lambda1);
+        match robust {
+            None => {
+                c.k_hat += dt * g.fk * s * tz;
+                c.lambda1 += dt
+                    * g.fgamma
+                    * (k_hat * s * dt_prime * ed - g.kappa_gamma * s.abs() * c.lambda1);
+            }
+            Some(r) => {
+                let k = k_hat + dt * g.fk * sigma_leak(s * tz, r.sigma_k, k_hat);
+                c.k_hat = project_interval(k, 0.0, r.k_max);
+                let l1 = c.lambda1
+                    + dt * g.fgamma
+                        * (k_hat * s * dt_prime * ed - g.kappa_gamma * s.abs() * c.lambda1);
+                c.lambda1 = project_interval(l1, r.lambda1_min, r.lambda1_max);
+            }
+        }
     }
-    u
+}
+
+impl DualNnSmc {
+    /// The robust settings of (translation, rotation), or `None` for the paper's laws.
+    fn robust(&self) -> Option<(Robust, Robust)> {
+        let g = &self.gains;
+        if g.adaptation >= 0.5 {
+            return None;
+        }
+        let r = |k_max, lambda2_max, w_max| Robust {
+            sigma_k: g.sigma_k,
+            k_max,
+            lambda1_min: g.lambda1_min,
+            lambda1_max: g.lambda1_max,
+            lambda2_max,
+            w_max,
+            v_max: g.v_max,
+        };
+        Some((
+            r(g.k_max_trans, g.lambda2_max_trans, g.w_max_trans),
+            r(g.k_max_rot, g.lambda2_max_rot, g.w_max_rot),
+        ))
+    }
 }
 
 impl Controller for DualNnSmc {
@@ -375,42 +497,64 @@ impl Controller for DualNnSmc {
         let (sp, x, dt) = (input.setpoint, input.state, input.dt);
         let g = &self.gains;
         let axis = g.axis();
+        let robust = self.robust();
+        let (rt, rr) = match &robust {
+            Some((t, r)) => (Some(t), Some(r)),
+            None => (None, None),
+        };
         // translation subsystem: outputs x, y, z; inputs Ux, Uy, Uz (eq. 3)
-        let mut chi = [0.0; INPUTS];
-        let mut err = [(0.0, 0.0); 3];
+        let mut chi_t = [0.0; INPUTS];
+        let mut err_t = [(0.0, 0.0); 3];
         for i in 0..3 {
             let e = sp.pos[i] - x[i];
             let ed = sp.vel[i] - x[6 + i];
-            err[i] = (e, ed);
-            chi[5 * i..5 * i + 5].copy_from_slice(&[e, ed, sp.pos[i], sp.vel[i], sp.acc[i]]);
+            err_t[i] = (e, ed);
+            chi_t[5 * i..5 * i + 5].copy_from_slice(&[e, ed, sp.pos[i], sp.vel[i], sp.acc[i]]);
         }
-        let ng = NetGains {
-            fw: g.fw_trans,
-            fv: g.fv_trans,
-            kappa: g.kappa_trans,
-        };
-        let u_xyz = subsystem_step(
-            &mut self.trans,
-            &mut self.corrective[0..3],
+        let ft = forward(
+            &self.trans,
+            &self.corrective[0..3],
             &axis[0..3],
-            ng,
-            &chi,
-            &err,
-            dt,
+            rt,
+            &chi_t,
+            &err_t,
             &mut self.signals[0..3 * PER_AXIS],
         );
+        let mut u_xyz = ft.u;
+        let mut tilt_limited = false;
+        let (u_vec, yaw_eq4) = if robust.is_some() {
+            // nominal feed-forward m (ẍ_d, ÿ_d, g + z̈_d) (SPEC §3): the network and
+            // the corrective term only learn the rest, instead of carrying gravity
+            let m = g.feedforward * self.nominal.mass;
+            u_xyz[0] += m * sp.acc[0];
+            u_xyz[1] += m * sp.acc[1];
+            u_xyz[2] += m * (self.nominal.g + sp.acc[2]);
+            let v = if g.tilt_vector >= 0.5 {
+                let (v, lim) = tilt_limited_vector(u_xyz, self.common.tilt_max);
+                tilt_limited = lim;
+                v
+            } else {
+                u_xyz
+            };
+            (v, if g.measured_yaw >= 0.5 { x[5] } else { sp.yaw })
+        } else {
+            (u_xyz, sp.yaw)
+        };
         // eq. 4: thrust and attitude references, guarded (SPEC §2)
-        let cmd = attitude_from_virtual(u_xyz, sp.yaw, self.common.tilt_max);
+        let cmd = attitude_from_virtual(u_vec, yaw_eq4, self.common.tilt_max);
+        tilt_limited |= cmd.limited;
         let (eta_d, thrust_override) = self.attitude.targets(sp, cmd.phi_d, cmd.theta_d, dt);
         let thrust = select_thrust(
             sp,
             thrust_override,
             cmd.thrust,
-            u_xyz[2],
+            u_vec[2],
             x,
             self.common.tilt_max,
         );
         // rotation subsystem: outputs φ, θ, ψ; inputs U2, U3, U4
+        let mut chi_r = [0.0; INPUTS];
+        let mut err_r = [(0.0, 0.0); 3];
         for i in 0..3 {
             let (yd, yd1, yd2) = eta_d[i];
             let e = if i == 2 {
@@ -419,31 +563,51 @@ impl Controller for DualNnSmc {
                 yd - x[3 + i]
             };
             let ed = yd1 - x[9 + i];
-            err[i] = (e, ed);
-            chi[5 * i..5 * i + 5].copy_from_slice(&[e, ed, yd, yd1, yd2]);
+            err_r[i] = (e, ed);
+            chi_r[5 * i..5 * i + 5].copy_from_slice(&[e, ed, yd, yd1, yd2]);
         }
-        let ng = NetGains {
+        let fr = forward(
+            &self.rot,
+            &self.corrective[3..6],
+            &axis[3..6],
+            rr,
+            &chi_r,
+            &err_r,
+            &mut self.signals[3 * PER_AXIS..6 * PER_AXIS],
+        );
+        let u_rot = fr.u;
+        // anti-windup (robust laws): no adaptation while the nominal mixer cannot
+        // give the request, nor in translation while the tilt limit acts
+        let (adapt_t, adapt_r) = if robust.is_some() && g.anti_windup >= 0.5 {
+            let mix = inverse_mixer(&self.nominal, &[thrust, u_rot[0], u_rot[1], u_rot[2]]);
+            (!mix.saturated && !tilt_limited, !mix.saturated)
+        } else {
+            (true, true)
+        };
+        let ng_t = NetGains {
+            fw: g.fw_trans,
+            fv: g.fv_trans,
+            kappa: g.kappa_trans,
+        };
+        let ng_r = NetGains {
             fw: g.fw_rot,
             fv: g.fv_rot,
             kappa: g.kappa_rot,
         };
-        let u_rot = subsystem_step(
-            &mut self.rot,
-            &mut self.corrective[3..6],
-            &axis[3..6],
-            ng,
-            &chi,
-            &err,
-            dt,
-            &mut self.signals[3 * PER_AXIS..6 * PER_AXIS],
-        );
+        if adapt_t {
+            adapt_network(&mut self.trans, ng_t, &ft, &chi_t, dt, rt);
+            adapt_corrective(&mut self.corrective[0..3], &axis[0..3], &ft, &err_t, dt, rt);
+        }
+        if adapt_r {
+            adapt_network(&mut self.rot, ng_r, &fr, &chi_r, dt, rr);
+            adapt_corrective(&mut self.corrective[3..6], &axis[3..6], &fr, &err_r, dt, rr);
+        }
         let (wt, vt) = self.trans.norms();
         let (wr, vr) = self.rot.norms();
         let k = 6 * PER_AXIS;
-        self.signals[k..k + 7].copy_from_slice(&[wt, vt, wr, vr, u_xyz[0], u_xyz[1], u_xyz[2]]);
+        self.signals[k..k + 7].copy_from_slice(&[wt, vt, wr, vr, u_vec[0], u_vec[1], u_vec[2]]);
         [thrust, u_rot[0], u_rot[1], u_rot[2]]
     }
-
     fn attitude_reference(&self) -> [f64; 3] {
         self.attitude.last()
     }

@@ -19,6 +19,7 @@ pub mod observer;
 pub mod position_loop;
 pub mod rbf;
 pub mod riccati;
+pub mod robust_adaptive;
 pub mod smc;
 
 use serde::{Deserialize, Serialize};
