@@ -227,3 +227,53 @@ fn report() {
     }
     show(&format!("waypoints {long} s"), &fly(&waypoint_route(long)));
 }
+
+/// Apply `name=value,...` gain overrides (for exploring; see `tune`).
+pub fn apply_overrides(g: &mut DualNnSmcGains, spec: &str) {
+    use rotorsim_model::params::ParamTable;
+    for kv in spec.split(',').filter(|s| !s.is_empty()) {
+        let (k, v) = kv.split_once('=').expect("name=value");
+        let i = DualNnSmcGains::index_of(k.trim()).unwrap_or_else(|| panic!("no gain {k}"));
+        g.set_checked(i, v.trim().parse().unwrap(), "dual-nn-smc")
+            .unwrap();
+    }
+}
+
+#[test]
+#[ignore = "exploration: GAINS=\"sigma_k=0.001,...\" LONG=600"]
+fn tune() {
+    let spec = std::env::var("GAINS").unwrap_or_default();
+    let tw = |g: &mut DualNnSmcGains| apply_overrides(g, &spec);
+    let (ring, rmse, u2, u3) = seed000_ringing(tw);
+    println!("[{spec}] seed000: ringing {ring:.5} rad, rmse {rmse:.4} m, chattering U2 {u2:.4} U3 {u3:.4}");
+    let mut s0 = scenario("seed000", 40.0, tw);
+    s0.sim.log_every = 1;
+    let m = metrics::compute(&s0.build().unwrap().run(1, |_| {}).trace, 5.0).unwrap();
+    for a in &m.axes[..3] {
+        print!("  {} rmse {:.4} max {:.4};", a.axis, a.rmse, a.max_abs);
+    }
+    println!();
+    if std::env::var("QUICK").is_ok() {
+        return;
+    }
+    let long: f64 = std::env::var("LONG")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(300.0);
+    let mut cases = vec![
+        ("lag50", motor_lag(0.05, 60.0)),
+        ("seed002", scenario("seed002-position", 60.0, robust)),
+        ("waypoints", waypoint_route(40.0)),
+        ("fastcircle", fast_circle(40.0)),
+        ("seed000-long", scenario("seed000", long, robust)),
+        ("figure8-long", scenario("figure8", long, robust)),
+    ];
+    for (name, s) in cases.iter_mut() {
+        apply_overrides(&mut s.controller.dual_nn_smc, &spec);
+        let f = fly(s);
+        println!(
+            "  {name:<14} ok={} t_end={:7.1} rmse={:.4} max={:.3} k_trans={:.2} k_rot={:.4} l1=[{:.3},{:.3}] |W|={:.3} |V|={:.3}",
+            f.ok, f.t_end, f.rmse, f.max_err, f.k_trans, f.k_rot, f.lambda1.0, f.lambda1.1, f.norm_w, f.norm_v
+        );
+    }
+}

@@ -63,8 +63,8 @@ param_table! {
         init_weight: "1" = 0.1, [0.0, 10.0], fixed, "Initial hidden weights V drawn uniformly in [-init_weight, init_weight] from the seed; W starts at 0 (not in seed 000)";
         k_hat0: "1" = 0.0, [0.0, 1e6], fixed, "Initial corrective gain k_hat of every axis (not in seed 000)";
         adaptation: "1" = 0.0, [0.0, 1.0], fixed, "Adaptation laws: 0 = robust default (the modifications below, SPEC §3), 1 = the paper's exact laws (seed 000 eq. 4, 18, 24-26; k_hat drifts and the run crashes after a few minutes); values >= 0.5 select the paper's laws";
-        sigma_k: "1" = 0.002, [0.0, 1e3], tunable, "Robust: sigma-modification of the corrective gain, k_hat' = F_k (s T - sigma_k k_hat) (Ioannou & Sun, Robust Adaptive Control, 8.4.1); 0 = off";
-        k_max_trans: "N" = 20.0, [0.0, 1e6], tunable, "Robust: projection of k_hat x, y, z onto [0, k_max_trans] (Ioannou & Sun 4.6)";
+        sigma_k: "1" = 0.0001, [0.0, 1e3], tunable, "Robust: sigma-modification of the corrective gain, k_hat' = F_k (s T - sigma_k k_hat) (Ioannou & Sun, Robust Adaptive Control, 8.4.1); 0 = off";
+        k_max_trans: "N" = 30.0, [0.0, 1e6], tunable, "Robust: projection of k_hat x, y, z onto [0, k_max_trans] (Ioannou & Sun 4.6)";
         k_max_rot: "N.m" = 1.0, [0.0, 1e6], tunable, "Robust: projection of k_hat roll, pitch, yaw onto [0, k_max_rot] (Ioannou & Sun 4.6)";
         lambda1_min: "1" = 1.0, [0.0, 1e3], tunable, "Robust: lower bound of the projection of the adapted slope lambda1 (eq. 25) onto [lambda1_min, lambda1_max]; keeps the corrective damping";
         lambda1_max: "1" = 10.0, [0.0, 1e6], tunable, "Robust: upper bound of the projection of lambda1 (eq. 25)";
