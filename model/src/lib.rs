@@ -11,6 +11,7 @@ pub mod controller;
 pub mod cosim;
 pub mod cosim_trms;
 pub mod disturbance;
+pub mod endurance;
 pub mod ident;
 pub mod integrator;
 pub mod metrics;
