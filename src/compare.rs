@@ -437,6 +437,9 @@ lost in extraction), so a verdict is about this reproduction, not about the pape
         }
         d += "\n";
     }
+    if controllers.iter().any(|c| c == "dual-nn-smc") {
+        d += &crate::ablation::section(rows);
+    }
     let bad: Vec<&Row> = rows.iter().filter(|r| !r.stable()).collect();
     if !bad.is_empty() {
         d += "## Runs that were not stable\n\n";

@@ -1,5 +1,6 @@
 //! `rotorsim`: the command-line program.
 
+mod ablation;
 mod bridge_cmd;
 mod compare;
 mod identify;

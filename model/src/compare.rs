@@ -325,7 +325,7 @@ pub fn verdicts(rows: &[Row]) -> Vec<Verdict> {
     );
     if let Some(r) = find(rows, "seed000", "dual-nn-smc") {
         s0.evidence.push(format!(
-            "dual-nn-smc on `seed000`: status {}, position RMSE {:.4} m (SPEC §3 reports 3.3 cm for this reading)",
+            "dual-nn-smc (robust default) on `seed000`: status {}, position RMSE {:.4} m; the paper's exact laws, chattering and long flights side by side: see the dual-NN SMC section below",
             r.status, r.primary
         ));
     }

@@ -170,6 +170,7 @@ pub fn ringing(trace: &Trace, t_from: f64) -> f64 {
 /// Tracking, ringing and chattering of one run, from a full-rate trace.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Quality {
+    /// "ok", "crashed" or "non-finite".
     pub status: String,
     pub t_end: f64,
     pub rmse: f64,
@@ -191,7 +192,12 @@ pub fn quality(s: &Scenario) -> Quality {
             .map_or(f64::NAN, |c| c.chattering)
     };
     Quality {
-        status: format!("{:?}", r.status),
+        status: match r.status {
+            StepStatus::Ok => "ok",
+            StepStatus::Crashed { .. } => "crashed",
+            StepStatus::NonFinite => "non-finite",
+        }
+        .to_string(),
         t_end: r.t_end,
         rmse: m.as_ref().map_or(f64::NAN, |m| m.position_rmse),
         ringing: ringing(&r.trace, 10.0),

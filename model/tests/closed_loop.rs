@@ -38,7 +38,8 @@ fn seed000_is_stable_through_disturbances_and_parameter_change() {
         "saturated {:.2} %",
         100.0 * m.saturation_fraction
     );
-    // measured 0.0296 m RMSE, 0.0555 m max (paper gains, SPEC §3 reports 3.3 cm)
+    // measured 0.0249 m RMSE, 0.0617 m max (robust default laws, Table 2 gains;
+    // the paper's exact laws, adaptation = 1: 0.0296 m, 0.0555 m)
     println!(
         "seed000 position RMSE {:.4} m, max {:.4} m",
         m.position_rmse, m.position_max

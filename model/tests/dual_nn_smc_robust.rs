@@ -119,13 +119,13 @@ fn motor_lags_up_to_50_ms_and_the_qball_lag_fly() {
 
 #[test]
 fn waypoint_route_and_fast_circle_fly() {
-    // measured 0.0136 m
+    // measured 0.0132 m
     assert_flies("waypoints", &fly(&waypoint_route(40.0)), 0.016);
-    // 3 m/s: measured RMSE 0.284 m, max 1.08 m while the tilt limit acts (other
-    // controllers: 0.19-0.30 m RMSE, max 0.47-0.69 m); no crash
+    // 3 m/s: measured RMSE 0.0145 m, max 0.052 m (other controllers, `rotorsim
+    // simulate`: 0.19-0.30 m RMSE, max 0.47-0.69 m)
     let f = fly(&fast_circle(40.0));
-    assert!(f.status != "crashed" && f.status != "non-finite", "{f:?}");
-    assert!(f.rmse <= 0.32 && f.max_err <= 1.2, "{f:?}");
+    assert_flies("fast circle", &f, 0.017);
+    assert!(f.max_err <= 0.06, "{f:?}");
 }
 
 /// Apply `name=value,...` gain overrides (for exploring; see `tune`).

@@ -75,7 +75,8 @@ param_table! {
         v_max: "1" = 20.0, [0.0, 1e6], tunable, "Robust: projection of both networks' hidden weights onto ||V|| <= v_max (Lavretsky & Wise 11.4)";
         feedforward: "1" = 1.0, [0.0, 10.0], tunable, "Robust: scale of the nominal feed-forward m (x_d'', y_d'', g + z_d'') added to (Ux, Uy, Uz) (nominal mass; the network learns the rest); 0 = off";
         anti_windup: "1" = 1.0, [0.0, 1.0], tunable, "Robust: 1 = no adaptation while the (nominal) mixer saturates, both networks, or the tilt limit acts, translation; 0 = always adapt";
-        tilt_vector: "1" = 1.0, [0.0, 1.0], tunable, "Robust: 1 = thrust-vector tilt limit (keep Uz, limit |(Ux, Uy)| to Uz tan tilt_max); 0 = eq. 4 with clamped phi_d, theta_d";
+        tilt_vector: "1" = 1.0, [0.0, 1.0], tunable, "Robust: 1 = thrust-vector tilt limit (keep Uz, limit |(Ux, Uy)| to Uz tan tilt_vector_max) before eq. 4; 0 = eq. 4 alone, whose clamped phi_d, theta_d keep |U| and lose the vertical force";
+        tilt_vector_max: "rad" = 0.8, [0.01, 1.5], tunable, "Robust: largest lean of the thrust vector under the thrust-vector tilt limit; eq. 4 still clamps phi_d and theta_d each to tilt_max";
         measured_yaw: "1" = 1.0, [0.0, 1.0], tunable, "Robust: 1 = eq. 4 with the measured yaw instead of psi_d (a lagging yaw no longer turns the tilt the wrong way); 0 = psi_d";
     }
 }
@@ -530,7 +531,7 @@ impl Controller for DualNnSmc {
             u_xyz[1] += m * sp.acc[1];
             u_xyz[2] += m * (self.nominal.g + sp.acc[2]);
             let v = if g.tilt_vector >= 0.5 {
-                let (v, lim) = tilt_limited_vector(u_xyz, self.common.tilt_max);
+                let (v, lim) = tilt_limited_vector(u_xyz, g.tilt_vector_max);
                 tilt_limited = lim;
                 v
             } else {

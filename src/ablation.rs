@@ -1,0 +1,250 @@
+//! The dual-NN SMC section of `docs/results.md`: the paper's exact laws next to
+//! the robust default on seed 000 (tracking, ringing, chattering, long flights),
+//! the paper variant's time to crash on every preset, and an ablation that
+//! removes each robust modification in turn. Every figure is simulated here.
+
+use std::fmt::Write as _;
+
+use rayon::prelude::*;
+use rotorsim_model::compare::{focus, Focus, Row};
+use rotorsim_model::controller::dual_nn_smc::DualNnSmcGains;
+use rotorsim_model::endurance::{
+    dual_nn, fast_circle, fly, motor_lag, paper, quality, robust, waypoint_route, Flight,
+};
+use rotorsim_model::scenario::{preset, preset_names, Scenario};
+
+/// Length of the long flights [s].
+const HOUR: f64 = 3600.0;
+
+type Tweak = fn(&mut DualNnSmcGains);
+
+/// (name, what is changed from the robust default, gain change).
+const VARIANTS: &[(&str, &str, Tweak)] = &[
+    ("robust default", "—", robust),
+    ("paper laws", "`adaptation = 1`", paper),
+    ("− σ-modification", "`sigma_k = 0`", |g| g.sigma_k = 0.0),
+    ("− k̂ projection", "`k_max_* = 1e6`", |g| {
+        g.k_max_trans = 1e6;
+        g.k_max_rot = 1e6;
+    }),
+    ("− σ and k̂ projection", "both of the above", |g| {
+        g.sigma_k = 0.0;
+        g.k_max_trans = 1e6;
+        g.k_max_rot = 1e6;
+    }),
+    (
+        "− λ̂1 projection",
+        "`lambda1_min = 0, lambda1_max = 1e6`",
+        |g| {
+            g.lambda1_min = 0.0;
+            g.lambda1_max = 1e6;
+        },
+    ),
+    ("− λ2 cap (attitude)", "`lambda2_max_rot = 1e6`", |g| {
+        g.lambda2_max_rot = 1e6
+    }),
+    ("− weight projection", "`w_max_* = v_max = 1e6`", |g| {
+        g.w_max_trans = 1e6;
+        g.w_max_rot = 1e6;
+        g.v_max = 1e6;
+    }),
+    ("− feed-forward", "`feedforward = 0`", |g| {
+        g.feedforward = 0.0
+    }),
+    ("− anti-windup", "`anti_windup = 0`", |g| {
+        g.anti_windup = 0.0
+    }),
+    ("− thrust-vector tilt limit", "`tilt_vector = 0`", |g| {
+        g.tilt_vector = 0.0
+    }),
+    ("− measured yaw in eq. 4", "`measured_yaw = 0`", |g| {
+        g.measured_yaw = 0.0
+    }),
+];
+
+fn with(mut s: Scenario, tweak: Tweak) -> Scenario {
+    tweak(&mut s.controller.dual_nn_smc);
+    s
+}
+
+/// The hard cases of the ablation, each built for one variant.
+fn cases(tweak: Tweak) -> Vec<Scenario> {
+    vec![
+        with(dual_nn("seed000", HOUR, robust), tweak),
+        with(motor_lag(0.05, 60.0), tweak),
+        with(waypoint_route(40.0), tweak),
+        with(fast_circle(40.0), tweak),
+    ]
+}
+
+fn cell(f: &Flight) -> String {
+    match f.status {
+        "ok" => format!("{:.2} cm", f.rmse * 100.0),
+        "diverged" => format!("**max error {:.2} m**", f.max_err),
+        s => format!("**{s} at {:.1} s**", f.t_end),
+    }
+}
+
+/// Best (smallest) U2 and U3 chattering of the other controllers on `seed000`.
+fn best_other_chattering(rows: &[Row]) -> Option<(f64, f64, String)> {
+    let mut best: Option<(f64, f64, String)> = None;
+    for r in rows
+        .iter()
+        .filter(|r| r.scenario == "seed000" && r.controller != "dual-nn-smc" && r.stable())
+    {
+        let m = r.metrics.as_ref()?;
+        let ch = |n: &str| {
+            m.controls
+                .iter()
+                .find(|c| c.signal == n)
+                .map_or(f64::NAN, |c| c.chattering)
+        };
+        let (u2, u3) = (ch("U2"), ch("U3"));
+        if best.as_ref().is_none_or(|b| u2 < b.0) {
+            best = Some((u2, u3, r.controller.clone()));
+        }
+    }
+    best
+}
+
+/// The Markdown section (starts with a level-2 heading).
+pub fn section(rows: &[Row]) -> String {
+    let mut d = String::new();
+    d += "## Dual-NN SMC: the paper's laws and the robust default\n\n";
+    d += "The dual-NN SMC has two sets of adaptation laws (gain `adaptation`). `adaptation = 1` is \
+seed 000's exact laws (eq. 4, 18, 24–26, Table 2). Its corrective gain law k̂̇ = F_k s T(·) is never \
+negative while s ≠ 0, so k̂ grows for as long as the vehicle flies. Near e = 0 the corrective term acts \
+as a spring of stiffness k̂·λ2 with λ2 = c/ε (20 on roll/pitch, 100 on yaw), so the loop gets stiffer \
+until it rings through the attitude loop's lag, then diverges. The default `adaptation = 0` keeps \
+Table 2's gains and adds standard robust-adaptive-control modifications: σ-modification and projection \
+of k̂ onto [0, k_max], projection of λ̂1 onto [λ1_min, λ1_max] (Ioannou & Sun, *Robust Adaptive \
+Control*, §4.6, §8.4.1), norm-ball projection of the network weights (Lavretsky & Wise, *Robust and \
+Adaptive Control*, §11.4), a cap on λ2 on the attitude axes, the nominal feed-forward m̂(ẍ_d, ÿ_d, \
+g + z̈_d) in (Ux, Uy, Uz), a thrust-vector tilt limit that keeps Uz (lean ≤ `tilt_vector_max`), eq. 4 with the measured yaw, and \
+no adaptation while the nominal mixer saturates or (translation) the tilt limit acts. Each has a gain \
+in the `dual-nn-smc` table below.\n\n";
+    // seed000 side by side
+    let q: Vec<_> = [robust as Tweak, paper]
+        .par_iter()
+        .map(|t| quality(&dual_nn("seed000", 40.0, *t)))
+        .collect();
+    let long: Vec<Flight> = [robust as Tweak, paper]
+        .par_iter()
+        .map(|t| fly(&dual_nn("seed000", HOUR, *t)))
+        .collect();
+    d += "### seed 000: tracking, ringing, chattering and robustness\n\n";
+    d += "Ringing: roll and pitch minus their centred 0.5 s moving average, rms over t > 10 s (larger of the two). \
+Chattering: total variation per second of the torque command over the metrics window.\n\n";
+    d += "| | position RMSE (5–40 s) | ringing [rad] | U2 chattering [N m/s] | U3 chattering [N m/s] | 1 h flight | max k̂ x/y/z over it [N] |\n|---|---:|---:|---:|---:|---|---:|\n";
+    for (i, name) in [
+        "robust default (`adaptation = 0`)",
+        "paper laws (`adaptation = 1`)",
+    ]
+    .iter()
+    .enumerate()
+    {
+        let f = &long[i];
+        let _ = writeln!(
+            d,
+            "| {name} | {:.2} cm | {:.4} | {:.2e} | {:.2e} | {} | {:.1} |",
+            q[i].rmse * 100.0,
+            q[i].ringing,
+            q[i].chattering[0],
+            q[i].chattering[1],
+            cell(f).replace("**", ""),
+            f.k_trans
+        );
+    }
+    if let Some((u2, u3, who)) = best_other_chattering(rows) {
+        let _ = writeln!(
+            d,
+            "| best other controller (`{who}`) | | | {u2:.2e} | {u3:.2e} | | |"
+        );
+        let _ = writeln!(
+            d,
+            "\nChattering of the robust default over the best other controller: U2 {:.1}×, U3 {:.1}× \
+(the paper's laws: {:.0}×, {:.0}×).",
+            q[0].chattering[0] / u2,
+            q[0].chattering[1] / u3,
+            q[1].chattering[0] / u2,
+            q[1].chattering[1] / u3
+        );
+    }
+    d += "\nSeed 000 says the dual-NN scheme removes chattering. With the paper's laws as read here, it \
+does not: roll and pitch ring at about 1.7 Hz and the torque chattering is hundreds of times that of \
+the other controllers. The robust default removes the ringing and keeps the tracking within the 3 cm \
+target. The verdict above compares position RMSE only.\n\n";
+    // time to crash of the paper variant on every preset
+    let presets: Vec<&str> = preset_names().collect();
+    let runs: Vec<(usize, usize)> = (0..presets.len())
+        .flat_map(|i| (0..2).map(move |j| (i, j)))
+        .collect();
+    let res: Vec<Flight> = runs
+        .par_iter()
+        .map(|&(i, j)| {
+            let t: Tweak = if j == 0 { paper } else { robust };
+            fly(&dual_nn(presets[i], HOUR, t))
+        })
+        .collect();
+    d += "### Time to crash on every preset (1 h flights)\n\n";
+    d += "Each preset flown for 3600 s, metrics only. A run is not ok once its position error exceeds 1 m \
+after the metrics start (position tasks; shown as the max error), even if it did not touch the ground. \
+Attitude tasks leave x and y free, so only their status is shown. RMSE over the whole flight \
+after the metrics start.\n\n";
+    d += "| preset | paper laws | robust default | robust: max k̂ x/y/z [N], roll/pitch/yaw [N m] |\n|---|---|---|---:|\n";
+    for (i, p) in presets.iter().enumerate() {
+        let (a, b) = (&res[2 * i], &res[2 * i + 1]);
+        let attitude_task = preset(p).is_some_and(|s| focus(&s) == Focus::Attitude);
+        let show = |f: &Flight| match f.status {
+            "ok" if attitude_task => "ok (attitude task)".to_string(),
+            "ok" => format!("ok, {:.2} cm", f.rmse * 100.0),
+            _ => cell(f),
+        };
+        let _ = writeln!(
+            d,
+            "| `{p}` | {} | {} | {:.1}, {:.3} |",
+            show(a),
+            show(b),
+            b.k_trans,
+            b.k_rot
+        );
+    }
+    // ablation
+    let jobs: Vec<(usize, usize)> = (0..VARIANTS.len())
+        .flat_map(|v| (0..4).map(move |c| (v, c)))
+        .collect();
+    let flights: Vec<Flight> = jobs
+        .par_iter()
+        .map(|&(v, c)| fly(&cases(VARIANTS[v].2)[c]))
+        .collect();
+    let seed000: Vec<_> = VARIANTS
+        .par_iter()
+        .map(|v| quality(&with(dual_nn("seed000", 40.0, robust), v.2)))
+        .collect();
+    d += "\n### Ablation: each modification removed in turn\n\n";
+    d += "Position RMSE (after the metrics start) or how the run ended. Cases: `seed000` (40 s, with its \
+ringing figure, and 1 h); the `circle` preset with a 50 ms motor lag (60 s); a five-point waypoint route \
+on `hover` (legs of 1.5 m and ±0.5 m in height, segment 6 s, prefilter 2 rad/s, 40 s); the `circle` preset \
+at 2 m and 1.5 rad/s (3 m/s, 40 s).\n\n";
+    d += "| variant | change | seed000 40 s | ringing [rad] | seed000 1 h | motor lag 50 ms | waypoints | 3 m/s circle |\n|---|---|---:|---:|---|---|---|---|\n";
+    for (v, (name, change, _)) in VARIANTS.iter().enumerate() {
+        let f = &flights[4 * v..4 * v + 4];
+        let q = &seed000[v];
+        let s0 = if q.status == "ok" {
+            format!("{:.2} cm", q.rmse * 100.0)
+        } else {
+            format!("**{} at {:.1} s**", q.status, q.t_end)
+        };
+        let _ = writeln!(
+            d,
+            "| {name} | {change} | {s0} | {:.4} | {} | {} | {} | {} |",
+            q.ringing,
+            cell(&f[0]),
+            cell(&f[1]),
+            cell(&f[2]),
+            cell(&f[3])
+        );
+    }
+    d += "\n";
+    d
+}

@@ -1,0 +1,112 @@
+"""Endurance of the bridge's default controller (the dual-NN SMC): at --speed 10,
+alternate offboard circles (r = 2 m, 1 m/s, position set-points) and a mission,
+and check that the vehicle never crashes and keeps following.
+
+CI flies ROTORSIM_ENDURANCE_S simulated seconds (default 120). The long run is
+
+    ROTORSIM_ENDURANCE_S=1800 .venv/bin/pytest tests/python/test_bridge_endurance.py
+
+(figure in docs/bridge.md)."""
+
+import math
+import os
+import time
+
+from bridge_helper import (
+    MODE_OFFBOARD,
+    Bridge,
+    arm_and_takeoff,
+    command,
+    local_position,
+    wait_mode,
+    wait_msg,
+)
+from pymavlink import mavutil
+
+mavlink = mavutil.mavlink
+
+SPEED = 10.0
+SIM_SECONDS = float(os.environ.get("ROTORSIM_ENDURANCE_S", "120"))
+HOME = (47.397742, 8.545594)
+CIRCLE_R, CIRCLE_V = 2.0, 1.0
+LEG_S = 60.0  # simulated seconds per circle / mission leg
+
+
+def _position_setpoint(m, n, e, d):
+    mask = 0b110111111000  # position only
+    m.mav.set_position_target_local_ned_send(0, 1, 1, mavlink.MAV_FRAME_LOCAL_NED, mask,
+                                             n, e, d, 0, 0, 0, 0, 0, 0, 0, 0)
+
+
+def _upload_mission(m, alt):
+    dlat = 3.0 / 111_111.0  # ≈ 3 m
+    dlon = 3.0 / (111_111.0 * math.cos(math.radians(HOME[0])))
+    pts = [(HOME[0] + dlat, HOME[1]), (HOME[0] + dlat, HOME[1] + dlon),
+           (HOME[0], HOME[1] + dlon), HOME]
+    items = [mavlink.MAVLink_mission_item_int_message(
+        1, 1, i, mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, mavlink.MAV_CMD_NAV_WAYPOINT,
+        0, 1, 0, 0, 0, math.nan, int(la * 1e7), int(lo * 1e7), alt, 0)
+        for i, (la, lo) in enumerate(pts)]
+    m.mav.mission_count_send(1, 1, len(items), 0)
+    while True:
+        r = wait_msg(m, ["MISSION_REQUEST_INT", "MISSION_ACK"], timeout=3)
+        assert r is not None, "no mission request"
+        if r.get_type() == "MISSION_ACK":
+            assert r.type == mavlink.MAV_MISSION_ACCEPTED, r
+            return
+        m.mav.send(items[r.seq])
+
+
+def _check(bridge):
+    v = bridge.stats()["vehicle"]
+    assert not v["crashed"], v
+    assert v["flying"], v
+    return v
+
+
+def test_default_controller_flies_circles_and_missions():
+    with Bridge(speed=SPEED) as b:
+        m = b.connect()
+        assert b.stats()["controller"] == "dual-nn-smc"
+        arm_and_takeoff(m)
+        p = local_position(m)
+        alt = -p.z
+        _upload_mission(m, alt)
+        worst = 0.0
+        t_start = _check(b)["t_sim"]
+        leg = 0
+        while _check(b)["t_sim"] - t_start < SIM_SECONDS:
+            v0 = _check(b)["t_sim"]
+            if leg % 2 == 0:
+                # offboard circle centred so that it starts at the current position
+                p = local_position(m)
+                cn, ce = p.x - CIRCLE_R, p.y
+                w = CIRCLE_V / CIRCLE_R
+                t0 = time.monotonic()
+                for _ in range(10):  # set-points before switching (PX4 rule)
+                    _position_setpoint(m, p.x, p.y, p.z)
+                    time.sleep(0.02)
+                a = command(m, mavlink.MAV_CMD_DO_SET_MODE, 1, 6, 0)
+                assert a is not None and a.result == 0, a
+                t0 = time.monotonic()
+                while True:
+                    ts = (time.monotonic() - t0) * SPEED
+                    if ts > LEG_S:
+                        break
+                    _position_setpoint(m, cn + CIRCLE_R * math.cos(w * ts),
+                                       ce + CIRCLE_R * math.sin(w * ts), p.z)
+                    time.sleep(0.02)  # 50 Hz wall = 5 Hz simulated (offboard loss: 1 s simulated)
+                assert wait_mode(m, MODE_OFFBOARD, 2.0) is not None
+            else:
+                a = command(m, mavlink.MAV_CMD_DO_SET_MODE, 1, 4, 4)
+                assert a is not None and a.result == 0, a
+                while _check(b)["t_sim"] - v0 < LEG_S:
+                    time.sleep(0.2)
+            v = _check(b)
+            worst = max(worst, v["reference_error_m"])
+            leg += 1
+        v = _check(b)
+        print(f"flew {v['t_sim'] - t_start:.0f} s simulated in {leg} legs, "
+              f"last reference error {v['reference_error_m']:.3f} m, worst at leg ends {worst:.3f} m")
+        assert worst < 1.0
+        m.close()
