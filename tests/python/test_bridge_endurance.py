@@ -1,4 +1,4 @@
-"""Endurance of the bridge's default controller (the dual-NN SMC): at --speed 10,
+"""Endurance of the bridge's default controller (the dual-NN SMC): at --speed 5,
 alternate offboard circles (r = 2 m, 1 m/s, position set-points) and a mission,
 and check that the vehicle never crashes and keeps following.
 
@@ -18,6 +18,7 @@ from bridge_helper import (
     arm_and_takeoff,
     command,
     local_position,
+    param_value,
     wait_mode,
     wait_msg,
 )
@@ -25,7 +26,9 @@ from pymavlink import mavutil
 
 mavlink = mavutil.mavlink
 
-SPEED = 10.0
+# 5x here: on a loaded 2-core machine pymavlink did not keep up with the 10x
+# streams and missed the arming COMMAND_ACK; ROTORSIM_ENDURANCE_SPEED=10 for more
+SPEED = float(os.environ.get("ROTORSIM_ENDURANCE_SPEED", "5"))
 SIM_SECONDS = float(os.environ.get("ROTORSIM_ENDURANCE_S", "120"))
 HOME = (47.397742, 8.545594)
 CIRCLE_R, CIRCLE_V = 2.0, 1.0
@@ -57,6 +60,12 @@ def _upload_mission(m, alt):
         m.mav.send(items[r.seq])
 
 
+def _drain(m):
+    """Drop the telemetry queued while set-points were streamed (else an ACK waits behind it)."""
+    while m.recv_match(blocking=False) is not None:
+        pass
+
+
 def _check(bridge):
     v = bridge.stats()["vehicle"]
     assert not v["crashed"], v
@@ -68,9 +77,14 @@ def test_default_controller_flies_circles_and_missions():
     with Bridge(speed=SPEED) as b:
         m = b.connect()
         assert b.stats()["controller"] == "dual-nn-smc"
+        alt = param_value(m, "MIS_TAKEOFF_ALT").param_value
         arm_and_takeoff(m)
-        p = local_position(m)
-        alt = -p.z
+        t0 = time.monotonic()
+        while time.monotonic() - t0 < 30.0:  # HOLD may be reported before the climb
+            v = b.stats()["vehicle"]
+            if v["flying"] and abs(v["position_ned"][2] + alt) < 0.2:
+                break
+            time.sleep(0.2)
         _upload_mission(m, alt)
         worst = 0.0
         t_start = _check(b)["t_sim"]
@@ -86,6 +100,7 @@ def test_default_controller_flies_circles_and_missions():
                 for _ in range(10):  # set-points before switching (PX4 rule)
                     _position_setpoint(m, p.x, p.y, p.z)
                     time.sleep(0.02)
+                _drain(m)
                 a = command(m, mavlink.MAV_CMD_DO_SET_MODE, 1, 6, 0)
                 assert a is not None and a.result == 0, a
                 t0 = time.monotonic()
@@ -95,9 +110,11 @@ def test_default_controller_flies_circles_and_missions():
                         break
                     _position_setpoint(m, cn + CIRCLE_R * math.cos(w * ts),
                                        ce + CIRCLE_R * math.sin(w * ts), p.z)
-                    time.sleep(0.02)  # 50 Hz wall = 5 Hz simulated (offboard loss: 1 s simulated)
+                    time.sleep(0.02)  # 50 Hz wall = 10 Hz simulated at 5x (offboard loss: 1 s)
+                _drain(m)
                 assert wait_mode(m, MODE_OFFBOARD, 2.0) is not None
             else:
+                _drain(m)
                 a = command(m, mavlink.MAV_CMD_DO_SET_MODE, 1, 4, 4)
                 assert a is not None and a.result == 0, a
                 while _check(b)["t_sim"] - v0 < LEG_S:
