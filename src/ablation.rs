@@ -227,6 +227,8 @@ ringing figure, and 1 h); the `circle` preset with a 50 ms motor lag (60 s); a f
 on `hover` (legs of 1.5 m and ±0.5 m in height, segment 6 s, prefilter 2 rad/s, 40 s); the `circle` preset \
 at 2 m and 1.5 rad/s (3 m/s, 40 s).\n\n";
     d += "| variant | change | seed000 40 s | ringing [rad] | seed000 1 h | motor lag 50 ms | waypoints | 3 m/s circle |\n|---|---|---:|---:|---|---|---|---|\n";
+    let mut same = Vec::new();
+    let mut default_row = String::new();
     for (v, (name, change, _)) in VARIANTS.iter().enumerate() {
         let f = &flights[4 * v..4 * v + 4];
         let q = &seed000[v];
@@ -235,14 +237,32 @@ at 2 m and 1.5 rad/s (3 m/s, 40 s).\n\n";
         } else {
             format!("**{} at {:.1} s**", q.status, q.t_end)
         };
-        let _ = writeln!(
-            d,
-            "| {name} | {change} | {s0} | {:.4} | {} | {} | {} | {} |",
+        let row = format!(
+            "{s0} | {:.4} | {} | {} | {} | {}",
             q.ringing,
             cell(&f[0]),
             cell(&f[1]),
             cell(&f[2]),
             cell(&f[3])
+        );
+        if v == 0 {
+            default_row = row.clone();
+        } else if row == default_row {
+            same.push(name.to_string());
+        }
+        let _ = writeln!(d, "| {name} | {change} | {row} |");
+    }
+    if !same.is_empty() {
+        let _ = writeln!(
+            d,
+            "\nRemoving {} changes nothing in these cases: the bound or the condition is never reached \
+(σ-modification alone keeps k̂ far below k_max, the weights far inside their balls, and no case here \
+turns the yaw quickly). They are kept as guards for flights these cases do not cover. A row better \
+than the default is reported as measured. The default keeps σ-modification because without it k̂ \
+is bounded by the projection alone and climbs to k_max for good (with neither, the 1 h flight \
+diverges), and keeps the anti-windup as the standard guard against adapting while the actuator \
+cannot follow the command, at the cost the waypoint column shows.",
+            same.join(", ")
         );
     }
     d += "\n";

@@ -4,6 +4,18 @@
 //! (φ, θ, ψ → U2, U3, U4). In each, an equivalent-control network (one hidden
 //! layer, eq. 14–18) and a per-axis corrective network with an adaptive gain k̂
 //! and an adaptive, error-scheduled surface slope (eq. 19–26).
+//!
+//! Two sets of adaptation laws, chosen by the gain `adaptation`:
+//! - `1`, the paper's exact laws. k̂̇ = F_k s T(·) is never negative while s ≠ 0, so
+//!   k̂ drifts up for as long as the vehicle flies; the corrective term's stiffness
+//!   k̂·λ2 (λ2 = c/ε) then rings through the attitude loop's lag and the loop diverges
+//!   after a few minutes (SPEC §3).
+//! - `0` (default), the same laws and Table 2 gains with standard robust-adaptive
+//!   modifications, each a gain of the table (see [`super::robust_adaptive`]):
+//!   σ-modification and projection of k̂, projection of λ̂1, norm-ball projection of
+//!   Ŵ and V̂, a cap on λ2, the nominal feed-forward m (ẍ_d, ÿ_d, g + z̈_d), a
+//!   thrust-vector tilt limit that keeps Uz, eq. 4 with the measured yaw, and no
+//!   adaptation while the nominal mixer saturates or (translation) the tilt limit acts.
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
