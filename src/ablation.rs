@@ -248,7 +248,7 @@ at 2 m and 1.5 rad/s (3 m/s, 40 s).\n\n";
         if v == 0 {
             default_row = row.clone();
         } else if row == default_row {
-            same.push(name.to_string());
+            same.push(name.trim_start_matches("− ").to_string());
         }
         let _ = writeln!(d, "| {name} | {change} | {row} |");
     }
