@@ -153,7 +153,7 @@ fn report() {
     let spec = std::env::var("GAINS").unwrap_or_default();
     let tw = |g: &mut DualNnSmcGains| apply_overrides(g, &spec);
     for (name, q) in [
-        ("robust", quality(&dual_nn("seed000", 40.0, &tw))),
+        ("robust", quality(&dual_nn("seed000", 40.0, tw))),
         ("paper", quality(&dual_nn("seed000", 40.0, paper))),
     ] {
         println!(

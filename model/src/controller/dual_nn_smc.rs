@@ -337,6 +337,7 @@ fn slope_lambda2(g: &AxisGains, e: f64, robust: Option<&Robust>) -> f64 {
 
 /// One subsystem's control law (eq. 7, 10, 14–22): the three controls; writes
 /// the axis signals. `err` are (e, ė) per axis, `chi` the network input.
+#[allow(clippy::needless_range_loop)] // index form follows eq. 14–22 term by term
 fn forward(
     net: &EqNetwork,
     corr: &[Corrective],
@@ -396,6 +397,7 @@ fn forward(
 /// eq. 18 (e-modification, our reading): Ŵ̇ = F_W(σ̂ Sᵀ − κ‖S‖Ŵ),
 /// V̂̇ = F_V(χ (σ̂'ᵀ Ŵ S)ᵀ − κ‖S‖V̂); explicit Euler at the control rate. The
 /// robust laws add the norm-ball projection of Ŵ and V̂ (Lavretsky & Wise §11.4).
+#[allow(clippy::needless_range_loop)] // index form follows eq. 18 term by term
 fn adapt_network(
     net: &mut EqNetwork,
     ng: NetGains,
