@@ -83,7 +83,7 @@ fn seed000_tracks_without_ringing_or_chattering() {
 #[test]
 fn one_hour_flights_stay_bounded() {
     // measured (RMSE m, max k̂ x/y/z N): seed000 0.0185, 27.7; circle 0.0124, 6.9;
-    // figure8 0.0033, 2.5; hover 0.0016, 2.2; waypoints 0.0034, 5.3. Max |λ̂1| 1.12,
+    // figure8 0.0033, 2.5; hover 0.0016, 2.2; waypoints 0.0034, 5.0. Max λ̂1 1.12,
     // ‖Ŵ‖ 0.99, ‖V̂‖ 0.40, k̂ roll/pitch/yaw 1.0 N m (the projection bound).
     let cases = [
         ("seed000", dual_nn("seed000", HOUR, robust), 0.020),
