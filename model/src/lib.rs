@@ -12,6 +12,7 @@ pub mod controller;
 pub mod cosim;
 pub mod disturbance;
 pub mod dryden;
+pub mod endurance;
 pub mod ident;
 pub mod integrator;
 pub mod metrics;

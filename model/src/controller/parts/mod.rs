@@ -7,3 +7,4 @@ pub mod observer;
 pub mod position_loop;
 pub mod rbf;
 pub mod riccati;
+pub mod robust_adaptive;

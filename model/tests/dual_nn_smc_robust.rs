@@ -1,0 +1,184 @@
+//! The dual-NN SMC's robust default laws (SPEC §3): hour-long flights, actuator
+//! lags, hard references, ringing, chattering and tracking; and the paper's exact
+//! laws as a named variant that still reproduces the seed-000 result bit for bit.
+//!
+//! Release build (`cargo test --release`): the 1 h flights are 3.6 M steps each,
+//! metrics only. Each bound sits just outside the figure measured when it was
+//! written; the figure is in the comment next to it. `report` (ignored) prints them:
+//! `cargo test --release -p rotorsim-model --test dual_nn_smc_robust -- --ignored --nocapture report`.
+
+use rotorsim_model::controller::dual_nn_smc::DualNnSmcGains;
+use rotorsim_model::endurance::{
+    dual_nn, fast_circle, fly, motor_lag, paper, quality, robust, waypoint_route, Flight,
+};
+use rotorsim_model::metrics;
+use rotorsim_model::params::ParamTable;
+use rotorsim_model::scenario::preset;
+
+const HOUR: f64 = 3600.0;
+
+fn assert_flies(what: &str, f: &Flight, rmse_max: f64) {
+    assert!(f.ok, "{what}: {} at t = {:.1} s: {f:?}", f.status, f.t_end);
+    assert!(f.rmse <= rmse_max, "{what}: RMSE {} > {rmse_max}", f.rmse);
+    // bounded adaptation: the projections' bounds (Table of gains defaults)
+    let g = DualNnSmcGains::default();
+    assert!(
+        f.k_trans <= g.k_max_trans && f.k_rot <= g.k_max_rot,
+        "{what}: {f:?}"
+    );
+    assert!(
+        f.lambda1.0 >= g.lambda1_min && f.lambda1.1 <= g.lambda1_max,
+        "{what}: {f:?}"
+    );
+    assert!(
+        f.norm_w <= g.w_max_trans.max(g.w_max_rot) && f.norm_v <= g.v_max,
+        "{what}: {f:?}"
+    );
+}
+
+#[test]
+fn paper_variant_reproduces_the_seed000_result_bit_for_bit() {
+    let mut s = dual_nn("seed000", 40.0, paper);
+    s.sim.log_every = 1;
+    let r = s.build().unwrap().run(1, |_| {});
+    let m = metrics::compute(&r.trace, s.sim.metrics_start).unwrap();
+    // the figures of the paper's laws before the robust laws were added
+    // (`rotorsim simulate`, trace.csv sha256 caa825d7…5b35)
+    assert_eq!(m.position_rmse.to_bits(), 0.029565617609970517f64.to_bits());
+    assert_eq!(m.axes[0].rmse.to_bits(), 0.012767948169936854f64.to_bits());
+    assert_eq!(
+        m.axes[2].max_abs.to_bits(),
+        0.04261741803863228f64.to_bits()
+    );
+}
+
+#[test]
+fn paper_variant_drifts_and_crashes_on_a_long_circle() {
+    // k̂̇ = F_k s T is never negative: k̂ grows until the loop rings and crashes
+    let f = fly(&dual_nn("circle", 300.0, paper));
+    assert_eq!(f.status, "crashed", "{f:?}");
+    assert!(f.t_end > 200.0 && f.t_end < 240.0, "{f:?}"); // measured 220.7 s
+}
+
+#[test]
+fn seed000_tracks_without_ringing_or_chattering() {
+    let q = quality(&dual_nn("seed000", 40.0, robust));
+    assert!(q.rmse <= 0.026, "{q:?}"); // measured 0.0249 m (paper laws: 0.0296 m)
+    assert!(q.ringing <= 0.0012, "{q:?}"); // measured 0.00090 rad (paper laws: 0.0853 rad)
+                                           // chattering within 5x of the best other controller (lqr: 1.24e-3, 1.28e-3)
+    let mut best = [f64::INFINITY; 2];
+    for name in rotorsim_model::controller::names().filter(|n| *n != "dual-nn-smc") {
+        let mut s = preset("seed000").unwrap();
+        s.controller.name = name.into();
+        let o = quality(&s);
+        best = [best[0].min(o.chattering[0]), best[1].min(o.chattering[1])];
+    }
+    // measured 3.7e-3 and 6.0e-3 (paper laws: 0.69, 0.70)
+    assert!(q.chattering[0] <= 5.0 * best[0], "U2 {q:?} best {best:?}");
+    assert!(q.chattering[1] <= 5.0 * best[1], "U3 {q:?} best {best:?}");
+    let p = quality(&dual_nn("seed000", 40.0, paper));
+    assert!(p.ringing > 0.05, "the paper's laws ring: {p:?}");
+}
+
+#[test]
+fn one_hour_flights_stay_bounded() {
+    // measured (RMSE m, max k̂ x/y/z N): seed000 0.0185, 27.7; circle 0.0124, 6.9;
+    // figure8 0.0033, 2.5; hover 0.0016, 2.2; waypoints 0.0034, 5.0. Max λ̂1 1.12,
+    // ‖Ŵ‖ 0.99, ‖V̂‖ 0.40, k̂ roll/pitch/yaw 1.0 N m (the projection bound).
+    let cases = [
+        ("seed000", dual_nn("seed000", HOUR, robust), 0.020),
+        ("circle", dual_nn("circle", HOUR, robust), 0.014),
+        ("figure8", dual_nn("figure8", HOUR, robust), 0.004),
+        ("hover", dual_nn("hover", HOUR, robust), 0.002),
+        ("waypoints", waypoint_route(HOUR), 0.004),
+    ];
+    let flights: Vec<Flight> = std::thread::scope(|sc| {
+        let h: Vec<_> = cases.iter().map(|(_, s, _)| sc.spawn(|| fly(s))).collect();
+        h.into_iter().map(|h| h.join().unwrap()).collect()
+    });
+    for ((name, _, bound), f) in cases.iter().zip(&flights) {
+        assert_flies(&format!("{name} 1 h"), f, *bound);
+        assert!((f.t_end - HOUR).abs() < 1e-6);
+    }
+}
+
+#[test]
+fn motor_lags_up_to_50_ms_and_the_qball_lag_fly() {
+    // measured RMSE 0.0134, 0.0134, 0.0133, 0.0133, 0.0130 m
+    for tau in [0.0, 0.01, 0.02, 0.035, 0.05] {
+        assert_flies(
+            &format!("motor lag {tau}"),
+            &fly(&motor_lag(tau, 60.0)),
+            0.015,
+        );
+    }
+    // measured 0.0044 m
+    let f = fly(&dual_nn("seed002-position", 60.0, robust));
+    assert_flies("seed002-position", &f, 0.006);
+}
+
+#[test]
+fn waypoint_route_and_fast_circle_fly() {
+    // measured 0.0132 m
+    assert_flies("waypoints", &fly(&waypoint_route(40.0)), 0.016);
+    // 3 m/s: measured RMSE 0.0145 m, max 0.052 m (other controllers, `rotorsim
+    // simulate`: 0.19-0.30 m RMSE, max 0.47-0.69 m)
+    let f = fly(&fast_circle(40.0));
+    assert_flies("fast circle", &f, 0.017);
+    assert!(f.max_err <= 0.06, "{f:?}");
+}
+
+/// Apply `name=value,...` gain overrides (for exploring; see `tune`).
+fn apply_overrides(g: &mut DualNnSmcGains, spec: &str) {
+    for kv in spec.split(',').filter(|s| !s.is_empty()) {
+        let (k, v) = kv.split_once('=').expect("name=value");
+        let i = DualNnSmcGains::index_of(k.trim()).unwrap_or_else(|| panic!("no gain {k}"));
+        g.set_checked(i, v.trim().parse().unwrap(), "dual-nn-smc")
+            .unwrap();
+    }
+}
+
+fn show(what: &str, f: &Flight) {
+    println!(
+        "{what:<28} {:<10} t_end={:7.1} rmse={:.4} max={:.3} k_trans={:.2} k_rot={:.4} l1=[{:.3},{:.3}] |W|={:.3} |V|={:.3}",
+        f.status, f.t_end, f.rmse, f.max_err, f.k_trans, f.k_rot, f.lambda1.0, f.lambda1.1, f.norm_w, f.norm_v
+    );
+}
+
+/// Prints the figures behind the bounds; `GAINS="sigma_k=0.001,..."` changes the
+/// gains of every run, `LONG=600` the length of the long runs (default 1 h).
+#[test]
+#[ignore = "prints the figures the bounds above were set from"]
+fn report() {
+    let spec = std::env::var("GAINS").unwrap_or_default();
+    let tw = |g: &mut DualNnSmcGains| apply_overrides(g, &spec);
+    for (name, q) in [
+        ("robust", quality(&dual_nn("seed000", 40.0, tw))),
+        ("paper", quality(&dual_nn("seed000", 40.0, paper))),
+    ] {
+        println!(
+            "{name} seed000: ringing {:.5} rad, rmse {:.4} m, chattering U2 {:.4} U3 {:.4}",
+            q.ringing, q.rmse, q.chattering[0], q.chattering[1]
+        );
+    }
+    let long: f64 = std::env::var("LONG")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(HOUR);
+    let mut cases = vec![];
+    for tau in [0.0, 0.01, 0.02, 0.035, 0.05] {
+        cases.push(motor_lag(tau, 60.0));
+    }
+    cases.push(dual_nn("seed002-position", 60.0, robust));
+    cases.push(waypoint_route(40.0));
+    cases.push(fast_circle(40.0));
+    for name in ["seed000", "circle", "figure8", "hover"] {
+        cases.push(dual_nn(name, long, robust));
+    }
+    cases.push(waypoint_route(long));
+    for s in cases.iter_mut() {
+        apply_overrides(&mut s.controller.dual_nn_smc, &spec);
+        let what = format!("{} {}", s.name, s.sim.duration);
+        show(&what, &fly(s));
+    }
+}
