@@ -204,7 +204,7 @@ pub fn write_run(
     out: &Path,
     done: impl FnOnce(&Summary, u64) -> Result<()>,
 ) -> Result<i32> {
-    std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     std::fs::write(out.join("scenario.toml"), s.to_toml())?;
     let mut sim = s.build().map_err(|e| anyhow::anyhow!("{e}"))?;
     let columns = sim.closed_loop.columns();

@@ -17,12 +17,23 @@ fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
-/// `rotorsim simulate --scenario NAME --duration 10 --out DIR`, returns DIR/trace.csv.
+/// `rotorsim simulate --scenario NAME --duration 10 --out DIR` (or `--config FILE`
+/// when NAME ends in `.toml`), returns DIR/trace.csv.
 fn simulate_log(dir: &Path, scenario: &str) -> std::path::PathBuf {
-    let out = dir.join(scenario);
+    let out = dir.join(
+        Path::new(scenario)
+            .file_stem()
+            .map(|s| s.to_string_lossy().to_string())
+            .unwrap_or_default(),
+    );
+    let flag = if scenario.ends_with(".toml") {
+        "--config"
+    } else {
+        "--scenario"
+    };
     let o = rotorsim(&[
         "simulate",
-        "--scenario",
+        flag,
         scenario,
         "--duration",
         "10",
@@ -199,8 +210,16 @@ fn trms_mode_json_summary_and_report() {
 #[test]
 fn csv_mode_on_a_quadrotor_log() {
     let tmp = tempfile::tempdir().unwrap();
-    // Roll torque → roll rate of a circle flight (seed-000 disturbances excite U2).
-    let csv = simulate_log(tmp.path(), "circle");
+    // Roll torque → roll rate of a circle flight, flown with the paper's exact
+    // laws (adaptation = 1): their chattering excites U2. The robust default's U2
+    // is smooth, and ARX's free run on its log drifts away (measured -530 %).
+    let cfg = tmp.path().join("circle-paper-laws.toml");
+    std::fs::write(
+        &cfg,
+        "preset = \"circle\"\nname = \"circle\"\n[controller.dual-nn-smc]\nadaptation = 1.0\n",
+    )
+    .unwrap();
+    let csv = simulate_log(tmp.path(), cfg.to_str().unwrap());
     let out = tmp.path().join("id_csv");
     let o = rotorsim(&[
         "identify",

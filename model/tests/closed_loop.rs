@@ -38,7 +38,7 @@ fn seed000_is_stable_through_disturbances_and_parameter_change() {
         "saturated {:.2} %",
         100.0 * m.saturation_fraction
     );
-    // measured 0.0249 m RMSE, 0.0617 m max (robust default laws, Table 2 gains;
+    // measured 0.0249 m RMSE, 0.0635 m max (robust default laws, Table 2 gains;
     // the paper's exact laws, adaptation = 1: 0.0296 m, 0.0555 m)
     println!(
         "seed000 position RMSE {:.4} m, max {:.4} m",
@@ -49,22 +49,22 @@ fn seed000_is_stable_through_disturbances_and_parameter_change() {
         "regression: RMSE {}",
         m.position_rmse
     );
-    assert!(m.position_max < 0.060, "regression: max {}", m.position_max);
+    assert!(m.position_max < 0.066, "regression: max {}", m.position_max);
     // After the +50 % change at t = 10 s, once k̂ has re-adapted (t >= 15 s), the
-    // error is smaller than over the whole window: measured 0.0259 m RMSE, 0.0489 m max
-    // (against 0.0296 m and 0.0555 m from t = 5 s).
+    // error is smaller than over the whole window: measured 0.0240 m RMSE, 0.0431 m max
+    // (against 0.0249 m and 0.0635 m from t = 5 s).
     let after = metrics::compute(&r.trace, 15.0).unwrap();
     println!(
         "seed000 t >= 15 s: RMSE {:.4} m, max {:.4} m",
         after.position_rmse, after.position_max
     );
     assert!(
-        after.position_max < 0.053,
+        after.position_max < 0.046,
         "regression: max after t = 15 s {}",
         after.position_max
     );
     assert!(
-        after.position_rmse < 0.028,
+        after.position_rmse < 0.026,
         "regression: RMSE after t = 15 s {}",
         after.position_rmse
     );
@@ -123,9 +123,9 @@ fn tuned_variant_improves_on_the_paper_gains() {
     let (r, m) = run(&preset("seed000-tuned").unwrap());
     assert!(r.status.is_ok());
     println!("seed000-tuned position RMSE {:.4} m", m.position_rmse);
-    // measured 0.0155 m
+    // measured 0.0185 m (robust default laws; 0.0155 m with the paper's, adaptation = 1)
     assert!(
-        m.position_rmse < 0.017,
+        m.position_rmse < 0.020,
         "regression: RMSE {}",
         m.position_rmse
     );

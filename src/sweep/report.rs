@@ -554,7 +554,7 @@ mod tests {
         let sec = "<!-- sweep:a:begin -->\n## A\n| x |\n<!-- sweep:a:end -->";
         std::fs::write(&p, format!("# old\n\ntext\n\n{sec}\n")).unwrap();
         let kept = results_section_of(&p);
-        assert_eq!(kept, format!("\n{sec}\n"));
+        assert_eq!(kept, format!("{sec}\n"));
         // what `compare --results` writes: a new document plus the kept sections
         std::fs::write(&p, format!("# new\n{kept}")).unwrap();
         assert_eq!(results_section_of(&p), kept);
