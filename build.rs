@@ -316,11 +316,18 @@ fn main() {
     let out = PathBuf::from(std::env::var("OUT_DIR").expect("OUT_DIR"));
     // OUT_DIR = <target>/<profile>/build/<pkg>-<hash>/out
     let target = out.ancestors().nth(4).expect("target dir").to_path_buf();
+    // The registry-test build (feature `dummy-controller`, tests/dummy_controller.rs)
+    // has one controller more: it must not overwrite the descriptions that packaging
+    // and the FMU tests read from target/fmu/xml, so it writes into OUT_DIR only.
+    let packaged = std::env::var_os("CARGO_FEATURE_DUMMY_CONTROLLER").is_none();
     for (version, gen) in [("fmi2", fmi2 as fn(&ModelInfo) -> String), ("fmi3", fmi3)] {
-        for dir in [
-            target.join("fmu").join("xml").join(version),
-            out.join(version),
-        ] {
+        let shared = target.join("fmu").join("xml").join(version);
+        let dirs = if packaged {
+            vec![shared, out.join(version)]
+        } else {
+            vec![out.join(version)]
+        };
+        for dir in dirs {
             std::fs::create_dir_all(&dir).expect("create description dir");
             for m in MODELS {
                 let info = (m.info)();
