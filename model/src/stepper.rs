@@ -294,6 +294,37 @@ pub const SETPOINT_VARS: [VarSpec; 12] = [
     VarSpec::signal("yaw_ref_ddot", "rad/s2", "Yaw-acceleration reference"),
 ];
 
+/// A set-point as the values of [`SETPOINT_VARS`], in that order.
+pub fn setpoint_signals(sp: &Setpoint) -> [f64; 12] {
+    [
+        sp.pos[0],
+        sp.pos[1],
+        sp.pos[2],
+        sp.yaw,
+        sp.vel[0],
+        sp.vel[1],
+        sp.vel[2],
+        sp.yaw_rate,
+        sp.acc[0],
+        sp.acc[1],
+        sp.acc[2],
+        sp.yaw_acc,
+    ]
+}
+
+/// The set-point given by the values of [`SETPOINT_VARS`] (no attitude override).
+pub fn setpoint_from_signals(r: &[f64; 12]) -> Setpoint {
+    Setpoint {
+        pos: [r[0], r[1], r[2]],
+        yaw: r[3],
+        vel: [r[4], r[5], r[6]],
+        yaw_rate: r[7],
+        acc: [r[8], r[9], r[10]],
+        yaw_acc: r[11],
+        attitude: None,
+    }
+}
+
 /// Control columns of the log.
 pub const CONTROL_VARS: &[VarSpec] = &[
     VarSpec::signal(

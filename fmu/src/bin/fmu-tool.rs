@@ -19,6 +19,7 @@ use std::process::ExitCode;
 
 use rotorsim_model::cosim::{self, Causality};
 use rotorsim_model::scenario;
+use rotorsim_model::stepper::setpoint_signals;
 
 fn inputs(name: &str, out: &str) -> Result<(), String> {
     let s = scenario::preset(name).ok_or_else(|| format!("unknown scenario `{name}`"))?;
@@ -42,31 +43,11 @@ fn inputs(name: &str, out: &str) -> Result<(), String> {
         }
         let sp = s.reference.sample(t);
         let d = s.disturbance.at(t);
-        let row = [
-            t,
-            sp.pos[0],
-            sp.pos[1],
-            sp.pos[2],
-            sp.yaw,
-            sp.vel[0],
-            sp.vel[1],
-            sp.vel[2],
-            sp.yaw_rate,
-            sp.acc[0],
-            sp.acc[1],
-            sp.acc[2],
-            sp.yaw_acc,
-            d[0],
-            d[1],
-            d[2],
-            d[3],
-            d[4],
-            d[5],
-            scale[0],
-            scale[1],
-            scale[2],
-        ];
-        let cells: Vec<String> = row.iter().map(|v| v.to_string()).collect();
+        let row = std::iter::once(t)
+            .chain(setpoint_signals(&sp))
+            .chain(d)
+            .chain(scale);
+        let cells: Vec<String> = row.map(|v| v.to_string()).collect();
         let _ = writeln!(text, "{}", cells.join(","));
     }
     std::fs::write(out, text).map_err(|e| format!("{out}: {e}"))

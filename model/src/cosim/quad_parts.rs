@@ -12,7 +12,7 @@ use crate::controller::{
 use crate::params::ParamTable;
 use crate::quadrotor::{MixOutput, QuadParams, DISTURBANCE_VARS, STATE_VARS};
 use crate::scenario::{SimSettings, CONTROL_DT};
-use crate::stepper::{CONTROL_VARS, REFERENCE_VARS, SETPOINT_VARS};
+use crate::stepper::{setpoint_from_signals, CONTROL_VARS, REFERENCE_VARS, SETPOINT_VARS};
 use crate::virtual_control::CommandFilter;
 
 /// Indices of the variable groups shared by the models.
@@ -78,17 +78,11 @@ impl Prefilter {
 
 /// The set-point the reference inputs give (prefiltered when asked to).
 pub(super) fn setpoint(values: &[f64], l: &RefLayout, pf: &mut Prefilter, dt: f64) -> Setpoint {
-    let r = &values[l.inputs..l.inputs + 12];
+    let r: &[f64; 12] = values[l.inputs..l.inputs + 12]
+        .try_into()
+        .expect("12 set-point inputs");
     if values[l.use_derivatives] != 0.0 {
-        Setpoint {
-            pos: [r[0], r[1], r[2]],
-            yaw: r[3],
-            vel: [r[4], r[5], r[6]],
-            yaw_rate: r[7],
-            acc: [r[8], r[9], r[10]],
-            yaw_acc: r[11],
-            attitude: None,
-        }
+        setpoint_from_signals(r)
     } else {
         let w = values[l.prefilter_omega];
         let o: [(f64, f64, f64); 4] = std::array::from_fn(|i| {

@@ -1,7 +1,7 @@
 use super::*;
 use crate::quadrotor::{DISTURBANCE_VARS, STATE_VARS};
 use crate::scenario;
-use crate::stepper::SETPOINT_VARS;
+use crate::stepper::{setpoint_signals, SETPOINT_VARS};
 
 #[test]
 fn tables_have_unique_names_and_stable_tokens() {
@@ -54,20 +54,7 @@ fn quadrotor_matches_scenario_runner() {
         let t = k as f64 * 1e-3;
         let sp = s.reference.sample(t);
         let d = s.disturbance.at(t);
-        let vals = [
-            sp.pos[0],
-            sp.pos[1],
-            sp.pos[2],
-            sp.yaw,
-            sp.vel[0],
-            sp.vel[1],
-            sp.vel[2],
-            sp.yaw_rate,
-            sp.acc[0],
-            sp.acc[1],
-            sp.acc[2],
-            sp.yaw_acc,
-        ];
+        let vals = setpoint_signals(&sp);
         for (i, v) in SETPOINT_VARS.iter().enumerate() {
             m.set(ix(v.name), vals[i]).unwrap();
         }
