@@ -18,7 +18,11 @@ pub fn default_scenarios() -> Vec<&'static str> {
         .collect()
 }
 
-/// Position error above this [m] (or attitude error above 1 rad) counts as divergence.
+/// A run diverged when an error of a tracked reference exceeds these: position
+/// [m] and yaw [rad] on a position task; roll, pitch and yaw [rad] on an attitude
+/// task. A position task's roll and pitch references are each controller's own
+/// intermediate commands (eq. 4 and its like), not references the user gave, so
+/// they are not judged; a vehicle that loses its attitude shows in the position.
 pub const DIVERGENCE_POSITION: f64 = 5.0;
 pub const DIVERGENCE_ATTITUDE: f64 = 1.0;
 
@@ -110,8 +114,11 @@ pub fn run_one(base: &Scenario, controller: &str, plot_every: usize) -> Row {
         crate::stepper::StepStatus::Ok => match &m {
             Some(m) if !m.finite => "non-finite".into(),
             Some(m)
-                if (f == Focus::Position && m.position_max > DIVERGENCE_POSITION)
-                    || max_err(m, &["phi", "theta", "psi"]) > DIVERGENCE_ATTITUDE =>
+                if (f == Focus::Position
+                    && (m.position_max > DIVERGENCE_POSITION
+                        || max_err(m, &["psi"]) > DIVERGENCE_ATTITUDE))
+                    || (f != Focus::Position
+                        && max_err(m, &["phi", "theta", "psi"]) > DIVERGENCE_ATTITUDE) =>
             {
                 "diverged".into()
             }

@@ -180,6 +180,11 @@ pub enum Reference {
     },
     /// Waypoints [x, y, z, yaw], one every `segment_time` seconds, smoothed by a
     /// critically damped second-order prefilter of bandwidth `prefilter_omega`.
+    /// The route starts at t = 0 from its first point (a scenario prepends the
+    /// initial pose when the first point is elsewhere, see
+    /// [`Reference::from_initial_pose`]); leg k starts at (k-1)·segment_time and the
+    /// last point is held. Yaw turns the shortest way between points, and the yaw
+    /// reference is continuous (it is not wrapped to ±π).
     Waypoints {
         points: Vec<[f64; 4]>,
         segment_time: f64,
@@ -373,6 +378,29 @@ impl Reference {
         }
     }
 
+    /// The reference as flown from the initial pose [x, y, z, yaw]: a waypoint
+    /// route whose first point is not that pose starts there and reaches its
+    /// first point after one segment. Other references are unchanged.
+    pub fn from_initial_pose(&self, pose: [f64; 4]) -> Reference {
+        match self {
+            Reference::Waypoints {
+                points,
+                segment_time,
+                prefilter_omega,
+            } if points.first().is_some_and(|p| *p != pose) => {
+                let mut route = Vec::with_capacity(points.len() + 1);
+                route.push(pose);
+                route.extend_from_slice(points);
+                Reference::Waypoints {
+                    points: route,
+                    segment_time: *segment_time,
+                    prefilter_omega: *prefilter_omega,
+                }
+            }
+            other => other.clone(),
+        }
+    }
+
     /// The set-point at time t.
     pub fn sample(&self, t: f64) -> Setpoint {
         match *self {
@@ -470,13 +498,19 @@ impl Reference {
                 let p0 = points[0];
                 let mut axes = [0, 1, 2, 3].map(|i| Jet::constant(p0[i]));
                 for k in 1..points.len() {
-                    let tk = k as f64 * segment_time;
+                    // leg k (point k-1 -> k) starts at (k-1)·segment_time
+                    let tk = (k - 1) as f64 * segment_time;
                     if t <= tk {
                         break;
                     }
                     let h = prefilter_step(prefilter_omega, t - tk);
                     for (i, a) in axes.iter_mut().enumerate() {
-                        *a = a.add(h.scale(points[k][i] - points[k - 1][i]));
+                        let mut step = points[k][i] - points[k - 1][i];
+                        if i == 3 {
+                            // yaw turns the shortest way, and stays continuous
+                            step = crate::controller::wrap_angle(step);
+                        }
+                        *a = a.add(h.scale(step));
                     }
                 }
                 setpoint([axes[0], axes[1], axes[2]], axes[3])

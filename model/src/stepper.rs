@@ -77,9 +77,38 @@ impl QuadPlant {
             x[ix::ACT..].copy_from_slice(omega_cmd);
         }
         let h = dt / substeps as f64;
+        // The actuator lag (rate k towards its target, the held command) has the
+        // exact solution a(s) = target + (a0 - target) e^{-k s}. RK4 uses it at its
+        // stage times instead of integrating it: explicit RK4 on the lag alone is
+        // unstable once k h > 2.78 (a motor faster than 0.36 ms at h = 1 ms).
+        let lag = match p.actuator() {
+            Actuator::Ideal => None,
+            Actuator::MotorLag { tau } => Some((1.0 / tau, *omega_cmd)),
+            Actuator::ThrustLag { omega_a } => Some((omega_a, omega_cmd.map(|w| w * w))),
+        };
         let mut status = StepStatus::Ok;
         for _ in 0..substeps {
-            x = rk4_step(|_, s| derivatives(p, s, omega_cmd, d), 0.0, &x, h);
+            let a0: [f64; 4] = std::array::from_fn(|i| x[ix::ACT + i]);
+            let exact = |s: f64, k: f64, target: [f64; 4]| -> [f64; 4] {
+                let e = (-k * s).exp();
+                std::array::from_fn(|i| target[i] + (a0[i] - target[i]) * e)
+            };
+            x = rk4_step(
+                |t, s| match lag {
+                    None => derivatives(p, s, omega_cmd, d),
+                    Some((k, target)) => {
+                        let mut s = *s;
+                        s[ix::ACT..].copy_from_slice(&exact(t, k, target));
+                        derivatives(p, &s, omega_cmd, d)
+                    }
+                },
+                0.0,
+                &x,
+                h,
+            );
+            if let Some((k, target)) = lag {
+                x[ix::ACT..].copy_from_slice(&exact(h, k, target));
+            }
             match ground_contact(p, &mut x) {
                 Contact::Airborne => self.on_ground = false,
                 Contact::OnGround => self.on_ground = true,

@@ -66,6 +66,10 @@ pub struct Families {
     /// Take-off ramp and circle start of circle, helix and figure-8 [s].
     pub ramp_time: f64,
     pub circle_start: f64,
+    /// Largest path acceleration of a drawn route [m/s²], as a trajectory planner
+    /// bounds it (PX4: MPC_ACC_HOR); the drawn speed is lowered to keep it. `None`:
+    /// no bound.
+    pub max_accel: Option<f64>,
 }
 
 pub const FAMILIES: &[&str] = &["circle", "figure8", "helix", "waypoints"];
@@ -309,6 +313,7 @@ fn parse_families(v: &toml::Value) -> Result<Families, ConfigError> {
         points: [3, 5],
         ramp_time: 5.0,
         circle_start: 3.0,
+        max_accel: None,
     };
     for (k, x) in t {
         let field = format!("reference.{k}");
@@ -343,6 +348,13 @@ fn parse_families(v: &toml::Value) -> Result<Families, ConfigError> {
                 }
                 f.points = [a as u64, b as u64];
             }
+            "max_accel" => {
+                let v = as_f64(x).filter(|v| v.is_finite() && *v > 0.0);
+                f.max_accel = Some(v.ok_or_else(|| ConfigError {
+                    field: field.clone(),
+                    message: format!("must be a number > 0 [m/s²], got {x}"),
+                })?);
+            }
             "ramp_time" | "circle_start" => {
                 let v = as_f64(x).filter(|v| v.is_finite() && *v >= 0.0);
                 let v = v.ok_or_else(|| ConfigError {
@@ -358,7 +370,7 @@ fn parse_families(v: &toml::Value) -> Result<Families, ConfigError> {
             other => {
                 return err(
                     field,
-                    format!("unknown key `{other}`; expected families, speed, radius, altitude, yaw, climb_rate, points, ramp_time, circle_start"),
+                    format!("unknown key `{other}`; expected families, speed, radius, altitude, yaw, climb_rate, points, ramp_time, circle_start, max_accel"),
                 )
             }
         }

@@ -127,6 +127,10 @@ fn reseed(d: &mut crate::disturbance::Disturbance, rng: &mut ChaCha8Rng) {
     }
 }
 
+/// max over u of |(sin u, 2 sin 2u)| = 17/8 (at sin²u = 17/32): the figure-8's
+/// peak acceleration over Aω².
+const FIGURE8_PEAK_ACCEL: f64 = 2.125;
+
 fn uniform(r: [f64; 2], rng: &mut ChaCha8Rng) -> f64 {
     r[0] + (r[1] - r[0]) * rng.gen::<f64>()
 }
@@ -135,6 +139,10 @@ fn uniform(r: [f64; 2], rng: &mut ChaCha8Rng) -> f64 {
 /// ω = v/r; figure-8 ω = v/(A√2) (its peak speed); waypoints: the prefilter
 /// bandwidth gives the longest segment a peak speed of v (a critically damped
 /// step of size Δ peaks at ωΔ/e), one segment every 7/ω s.
+///
+/// With `max_accel`, ω is lowered until the route's peak acceleration is at most
+/// that: circle and helix rω², figure-8 A ω² max|(sin u, 2 sin 2u)| = 17/8 Aω²,
+/// waypoints ω²Δ (the prefilter's step response starts at that acceleration).
 fn family_reference(
     f: &Families,
     duration: f64,
@@ -147,11 +155,16 @@ fn family_reference(
     let yaw = uniform(f.yaw, rng);
     let climb = uniform(f.climb_rate, rng);
     let center = [0.0, 0.0, altitude];
+    // the largest ω whose peak acceleration, `gain`·ω², stays within max_accel
+    let cap = |omega: f64, gain: f64| match f.max_accel {
+        Some(a) if gain > 0.0 => omega.min((a / gain).sqrt()),
+        _ => omega,
+    };
     let r = match family.as_str() {
         "circle" => Reference::Circle {
             center,
             radius,
-            omega: speed / radius,
+            omega: cap(speed / radius, radius),
             ramp_time: f.ramp_time,
             circle_start: f.circle_start,
             start_altitude: 0.0,
@@ -160,7 +173,7 @@ fn family_reference(
         "helix" => Reference::Helix {
             center,
             radius,
-            omega: speed / radius,
+            omega: cap(speed / radius, radius),
             climb_rate: climb,
             ramp_time: f.ramp_time,
             circle_start: f.circle_start,
@@ -170,7 +183,10 @@ fn family_reference(
         "figure8" => Reference::Figure8 {
             center,
             amplitude: radius,
-            omega: speed / (radius * std::f64::consts::SQRT_2),
+            omega: cap(
+                speed / (radius * std::f64::consts::SQRT_2),
+                FIGURE8_PEAK_ACCEL * radius,
+            ),
             ramp_time: f.ramp_time,
             circle_start: f.circle_start,
             start_altitude: 0.0,
@@ -197,7 +213,7 @@ fn family_reference(
                 })
                 .fold(0.0, f64::max)
                 .max(1e-3);
-            let omega = std::f64::consts::E * speed / longest;
+            let omega = cap(std::f64::consts::E * speed / longest, longest);
             let segment_time = (7.0 / omega).min(duration / 2.0).max(0.5);
             Reference::Waypoints {
                 points,

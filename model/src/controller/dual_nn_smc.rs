@@ -29,7 +29,7 @@ use super::{
 use crate::params::VarSpec;
 use crate::quadrotor::{inverse_mixer, QuadParams};
 use crate::subnormal::flush_tiny;
-use crate::virtual_control::attitude_from_virtual;
+use crate::virtual_control::{attitude_from_virtual, thrust_for_vertical, MIN_THRUST};
 use crate::param_table;
 
 pub const NAME: &str = "dual-nn-smc";
@@ -95,6 +95,9 @@ param_table! {
         tilt_vector: "1" = 1.0, [0.0, 1.0], tunable, "Robust: 1 = thrust-vector tilt limit (keep Uz, limit |(Ux, Uy)| to Uz tan tilt_vector_max) before eq. 4; 0 = eq. 4 alone, whose clamped phi_d, theta_d keep |U| and lose the vertical force";
         tilt_vector_max: "rad" = 0.8, [0.01, 1.5], tunable, "Robust: largest lean of the thrust vector under the thrust-vector tilt limit; eq. 4 still clamps phi_d and theta_d each to tilt_max";
         measured_yaw: "1" = 1.0, [0.0, 1.0], tunable, "Robust: 1 = eq. 4 with the measured yaw instead of psi_d (a lagging yaw no longer turns the tilt the wrong way); 0 = psi_d";
+        vertical_thrust: "1" = 1.0, [0.0, 1.0], tunable, "Robust: 1 = altitude priority, U1 = Uz/(cos phi cos theta) at the measured attitude (eq. 3 solved for U1); 0 = U1 = |U| (eq. 4), which climbs while the attitude lags its reference";
+        lambda2_min_trans: "1/s" = 0.0, [0.0, 1e6], tunable, "Robust: floor of the scheduled slope lambda2 (eq. 26), x, y, z; with c/(eps + |e|) alone a large error closes at the constant speed c";
+        lambda2_min_rot: "1/s" = 2.0, [0.0, 1e6], tunable, "Robust: floor of lambda2 (eq. 26), roll, pitch, yaw; with Table 2 alone a large attitude error closes at c = 0.2 rad/s, slower than the references move";
     }
 }
 
@@ -315,6 +318,7 @@ struct Robust {
     k_max: f64,
     lambda1_min: f64,
     lambda1_max: f64,
+    lambda2_min: f64,
     lambda2_max: f64,
     w_max: f64,
     v_max: f64,
@@ -335,7 +339,7 @@ struct Forward {
 fn slope_lambda2(g: &AxisGains, e: f64, robust: Option<&Robust>) -> f64 {
     let l2 = g.c / (g.eps + e.abs());
     match robust {
-        Some(r) => l2.min(r.lambda2_max),
+        Some(r) => l2.max(r.lambda2_min).min(r.lambda2_max),
         None => l2,
     }
 }
@@ -484,18 +488,19 @@ impl DualNnSmc {
         if g.adaptation >= 0.5 {
             return None;
         }
-        let r = |k_max, lambda2_max, w_max| Robust {
+        let r = |k_max, lambda2_min, lambda2_max, w_max| Robust {
             sigma_k: g.sigma_k,
             k_max,
             lambda1_min: g.lambda1_min,
             lambda1_max: g.lambda1_max,
+            lambda2_min,
             lambda2_max,
             w_max,
             v_max: g.v_max,
         };
         Some((
-            r(g.k_max_trans, g.lambda2_max_trans, g.w_max_trans),
-            r(g.k_max_rot, g.lambda2_max_rot, g.w_max_rot),
+            r(g.k_max_trans, g.lambda2_min_trans, g.lambda2_max_trans, g.w_max_trans),
+            r(g.k_max_rot, g.lambda2_min_rot, g.lambda2_max_rot, g.w_max_rot),
         ))
     }
 }
@@ -565,7 +570,14 @@ impl Controller for DualNnSmc {
             (u_xyz, sp.yaw)
         };
         // eq. 4: thrust and attitude references, guarded (SPEC §2)
-        let cmd = attitude_from_virtual(u_vec, yaw_eq4, self.common.tilt_max);
+        let mut cmd = attitude_from_virtual(u_vec, yaw_eq4, self.common.tilt_max);
+        if robust.is_some() && g.vertical_thrust >= 0.5 && cmd.thrust >= MIN_THRUST {
+            // altitude priority: U1 = Uz/(cφ cθ) at the measured attitude (eq. 3
+            // solved for U1). U1 = |U| gives more than Uz upward while the attitude
+            // lags its reference or eq. 4 clamps it (a climb-away in a hard lean);
+            // the two agree once the attitude follows its unclamped reference.
+            cmd.thrust = thrust_for_vertical(u_vec[2], x[3], x[4], self.common.tilt_max);
+        }
         tilt_limited |= cmd.limited;
         let (eta_d, thrust_override) = self.attitude.targets(sp, cmd.phi_d, cmd.theta_d, dt);
         let thrust = select_thrust(
