@@ -44,6 +44,11 @@ pub struct ControllerSummary {
     pub position_rmse: Option<Quantiles>,
     pub position_max: Option<Quantiles>,
     pub worst: Vec<Worst>,
+    /// Runs on infeasible samples (exact tracking needs more lean than the tilt
+    /// limit, see `campaign::feasibility`): left out of every figure above.
+    pub infeasible: u64,
+    /// How many of those still passed.
+    pub infeasible_passes: u64,
 }
 
 #[derive(Serialize)]
@@ -97,6 +102,7 @@ struct Cols {
     pass: usize,
     rmse: usize,
     max: usize,
+    feasible: Option<usize>,
 }
 
 fn cols(rows: &Rows) -> Cols {
@@ -108,6 +114,7 @@ fn cols(rows: &Rows) -> Cols {
         pass: c("pass"),
         rmse: c("position_rmse"),
         max: c("position_max"),
+        feasible: rows.col("feasible"),
     }
 }
 
@@ -120,11 +127,12 @@ pub fn summarize(l: &Loaded, rows: &Rows) -> Summary {
         .controllers
         .iter()
         .map(|name| {
-            let mine: Vec<&Vec<String>> = rows
+            let infeasible = |r: &Vec<String>| c.feasible.is_some_and(|i| r[i] == "false");
+            let (excluded, mine): (Vec<&Vec<String>>, Vec<&Vec<String>>) = rows
                 .records
                 .iter()
                 .filter(|r| r[c.controller] == *name)
-                .collect();
+                .partition(|r| infeasible(r));
             let runs = mine.len() as u64;
             let passes = mine.iter().filter(|r| r[c.pass] == "true").count() as u64;
             let mut statuses = BTreeMap::new();
@@ -175,6 +183,8 @@ pub fn summarize(l: &Loaded, rows: &Rows) -> Summary {
                 position_rmse: quantiles(rmse),
                 position_max: quantiles(pmax),
                 worst,
+                infeasible: excluded.len() as u64,
+                infeasible_passes: excluded.iter().filter(|r| r[c.pass] == "true").count() as u64,
             }
         })
         .collect();
@@ -217,19 +227,31 @@ fn failures(c: &ControllerSummary) -> String {
     }
 }
 
+/// "N (M passed)" for the infeasible samples a controller flew.
+fn infeasible_text(c: &ControllerSummary) -> String {
+    format!("{} ({} passed)", c.infeasible, c.infeasible_passes)
+}
+
 pub fn print(s: &Summary) {
     println!(
         "campaign {}: {} samples, seed {}",
         s.campaign, s.samples, s.seed
     );
     println!(
-        "{:<18} {:>7} {:>17} {:>9} {:>9} {:>9} {:>9}  failures",
-        "controller", "success", "Wilson 95 %", "p50 cm", "p90 cm", "p99 cm", "max cm"
+        "{:<18} {:>7} {:>17} {:>9} {:>9} {:>9} {:>9}  {:<16} failures",
+        "controller",
+        "success",
+        "Wilson 95 %",
+        "p50 cm",
+        "p90 cm",
+        "p99 cm",
+        "max cm",
+        "infeasible"
     );
     for c in &s.controllers {
         let q = c.position_rmse.as_ref();
         println!(
-            "{:<18} {:>6.1}% {:>7.1}–{:<5.1} % {:>9} {:>9} {:>9} {:>9}  {}",
+            "{:<18} {:>6.1}% {:>7.1}–{:<5.1} % {:>9} {:>9} {:>9} {:>9}  {:<16} {}",
             c.controller,
             100.0 * c.success_rate,
             100.0 * c.wilson95[0],
@@ -238,8 +260,12 @@ pub fn print(s: &Summary) {
             cm(q.map(|q| q.p90)),
             cm(q.map(|q| q.p99)),
             cm(q.map(|q| q.max)),
+            infeasible_text(c),
             failures(c)
         );
+    }
+    if s.controllers.iter().any(|c| c.infeasible > 0) {
+        println!("success and RMSE over the feasible samples; infeasible = exact tracking needs more lean than tilt_max (docs/sweep.md)");
     }
 }
 
@@ -348,12 +374,12 @@ pub fn html(l: &Loaded, rows: &Rows, s: &Summary) -> String {
         s.pass.max_error.map(|v| v.to_string()).unwrap_or_else(|| "∞".into()),
         100.0 * s.pass.max_saturation
     );
-    b += "<h2>Success and error per controller</h2>\n<table><tr><th>controller</th><th>runs</th><th>success</th><th>Wilson 95 %</th><th>failures</th><th>RMSE p50 [cm]</th><th>p90</th><th>p99</th><th>max</th></tr>\n";
+    b += "<h2>Success and error per controller</h2>\n<table><tr><th>controller</th><th>runs</th><th>success</th><th>Wilson 95 %</th><th>failures</th><th>RMSE p50 [cm]</th><th>p90</th><th>p99</th><th>max</th><th>infeasible samples</th></tr>\n";
     for cs in &s.controllers {
         let q = cs.position_rmse.as_ref();
         let _ = writeln!(
             b,
-            "<tr><td style=\"text-align:left\">{}</td><td>{}</td><td>{:.1} %</td><td>{:.1}–{:.1} %</td><td style=\"text-align:left\">{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
+            "<tr><td style=\"text-align:left\">{}</td><td>{}</td><td>{:.1} %</td><td>{:.1}–{:.1} %</td><td style=\"text-align:left\">{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
             esc(&cs.controller),
             cs.runs,
             100.0 * cs.success_rate,
@@ -364,9 +390,10 @@ pub fn html(l: &Loaded, rows: &Rows, s: &Summary) -> String {
             cm(q.map(|q| q.p90)),
             cm(q.map(|q| q.p99)),
             cm(q.map(|q| q.max)),
+            infeasible_text(cs),
         );
     }
-    b += "</table>\n<p>RMSE quantiles are over the completed runs (status ok).</p>\n";
+    b += "</table>\n<p>Runs, success and RMSE are over the feasible samples; RMSE quantiles over the completed runs (status ok) among them. An infeasible sample would need more roll or pitch than the tilt limit even with exact tracking (docs/sweep.md); it is counted apart.</p>\n";
     // ECDF of the RMSE, as a share of all runs: a controller that fails never reaches 1
     let mut ecdf: Vec<(String, Vec<f64>, Vec<f64>)> = Vec::new();
     for cs in &s.controllers {
@@ -494,7 +521,10 @@ pub fn write_results_section(path: &Path, l: &Loaded, s: &Summary) -> Result<()>
         "Generated by `cargo run --release -- sweep --campaign {} --samples {} --results {}`; \
 `rotorsim compare --results` keeps this section. {} Base `{}`, seed {}, {} samples per controller. \
 A flight passes when it completes (no crash, no divergence) with position RMSE ≤ {} m, maximum error ≤ {} m \
-and the mixer saturated at most {:.0} % of the metrics window. RMSE quantiles are over the completed flights.\n",
+and the mixer saturated at most {:.0} % of the metrics window. Success rates and RMSE quantiles are over the feasible samples \
+(RMSE over the completed flights among them); a sample is infeasible when following its reference exactly under its deterministic \
+disturbances would need more roll or pitch than the controllers' tilt limit at some instant, which no controller can do: those \
+are counted apart, with how many still passed (docs/sweep.md).\n",
         l.source,
         s.samples,
         path.display(),
@@ -506,19 +536,20 @@ and the mixer saturated at most {:.0} % of the metrics window. RMSE quantiles ar
         s.pass.max_error.map(|v| v.to_string()).unwrap_or_else(|| "∞".into()),
         100.0 * s.pass.max_saturation
     );
-    sec += "| controller | success | Wilson 95 % | RMSE p50 | RMSE p90 | failures |\n|---|---:|---:|---:|---:|---|\n";
+    sec += "| controller | success | Wilson 95 % | RMSE p50 | RMSE p90 | failures | infeasible samples |\n|---|---:|---:|---:|---:|---|---|\n";
     for c in &s.controllers {
         let q = c.position_rmse.as_ref();
         let _ = writeln!(
             sec,
-            "| {} | {:.1} % | {:.1}–{:.1} % | {} cm | {} cm | {} |",
+            "| {} | {:.1} % | {:.1}–{:.1} % | {} cm | {} cm | {} | {} |",
             c.controller,
             100.0 * c.success_rate,
             100.0 * c.wilson95[0],
             100.0 * c.wilson95[1],
             cm(q.map(|q| q.p50)),
             cm(q.map(|q| q.p90)),
-            failures(c)
+            failures(c),
+            infeasible_text(c)
         );
     }
     let _ = writeln!(sec, "{end}");

@@ -604,6 +604,7 @@ impl Campaign {
     }
 }
 
+pub mod feasibility;
 mod sampler;
 mod stats;
 #[cfg(test)]

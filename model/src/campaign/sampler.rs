@@ -66,6 +66,10 @@ impl Sampler {
                 c.push(format!("reference.{k}"));
             }
         }
+        // the lean exact tracking needs (see `feasibility`), and whether it is
+        // within the controllers' tilt limit
+        c.push("required_tilt".into());
+        c.push("feasible".into());
         c
     }
 
@@ -110,6 +114,12 @@ impl Sampler {
         scenario.sim.seed = rng.gen::<u32>() as u64;
         reseed(&mut scenario.disturbance, &mut rng);
         scenario.validate()?;
+        let tilt = super::feasibility::required_tilt(&scenario);
+        values.push(("required_tilt".into(), toml::Value::Float(tilt)));
+        values.push((
+            "feasible".into(),
+            toml::Value::Boolean(tilt <= scenario.controller.tilt_max),
+        ));
         Ok(Sample {
             index,
             scenario,
