@@ -664,4 +664,47 @@ mod tests {
         let speed = (s.vel[0].powi(2) + s.vel[1].powi(2)).sqrt();
         assert!((speed - 0.5).abs() < 1e-12);
     }
+
+    fn route(points: Vec<[f64; 4]>) -> Reference {
+        Reference::Waypoints {
+            points,
+            segment_time: 4.0,
+            prefilter_omega: 3.0,
+        }
+    }
+
+    #[test]
+    fn waypoint_yaw_turns_the_shortest_way_and_stays_continuous() {
+        // 3.14 -> -1.57 rad is a turn of +1.57 rad (through ±π), not -4.71
+        let r = route(vec![[0.0, 0.0, 1.0, 3.14], [0.0, 0.0, 1.0, -1.57]]);
+        let end = r.sample(60.0);
+        assert!(
+            (end.yaw - (3.14 + 2.0 * std::f64::consts::PI - 4.71)).abs() < 1e-9,
+            "{}",
+            end.yaw
+        );
+        let mut last = r.sample(0.0).yaw;
+        for k in 1..=4000 {
+            let y = r.sample(k as f64 * 1e-3).yaw;
+            assert!(
+                y >= last - 1e-12 && (y - last).abs() < 0.01,
+                "jump at {k}: {last} -> {y}"
+            );
+            last = y;
+        }
+    }
+
+    #[test]
+    fn a_route_starts_at_once_from_the_initial_pose() {
+        let r = route(vec![[0.0, 0.0, 1.5, 0.0], [1.0, 0.0, 1.5, 0.0]]);
+        let flown = r.from_initial_pose([0.0, 0.0, 0.0, 0.0]);
+        // the vehicle sits on the ground at t = 0, and the route climbs at once
+        assert_eq!(flown.sample(0.0).pos, [0.0, 0.0, 0.0]);
+        assert!(flown.sample(0.1).vel[2] > 0.0);
+        assert!((flown.sample(3.9).pos[2] - 1.5).abs() < 0.01);
+        assert!((flown.sample(60.0).pos[0] - 1.0).abs() < 1e-9);
+        // a route that already starts at the initial pose is flown as given
+        assert_eq!(r.from_initial_pose([0.0, 0.0, 1.5, 0.0]), r);
+        assert!(r.sample(0.1).vel[0] > 0.0);
+    }
 }

@@ -199,3 +199,37 @@ fn hard_landing_is_a_crash_and_soft_contact_rests() {
     }
     assert!(plant.on_ground && plant.state()[ix::Z] == 0.0);
 }
+
+#[test]
+fn motor_lag_follows_its_exact_solution_even_when_faster_than_the_step() {
+    // a first-order motor lag much faster than the 1 ms step (kh = 5, beyond
+    // RK4's stability limit of 2.78): the rotor speeds follow the exact
+    // exponential and the vehicle does not blow up
+    for tau in [0.0002, 0.001, 0.02] {
+        let p = QuadParams {
+            motor_tau: tau,
+            ..Default::default()
+        };
+        let mut plant = QuadPlant::new(p.clone(), &airborne(2.0));
+        let w0 = p.hover_omega();
+        let cmd = [1.1 * w0, 0.9 * w0, 1.1 * w0, 0.9 * w0];
+        for k in 1..=20 {
+            assert_eq!(plant.advance(&cmd, &[0.0; 6], 1e-3, 1), StepStatus::Ok);
+            let e = (-(k as f64) * 1e-3 / tau).exp();
+            let w = plant.rotor_speeds();
+            for i in 0..4 {
+                let exact = cmd[i] + (w0 - cmd[i]) * e;
+                assert!(
+                    (w[i] - exact).abs() <= 1e-9 * w0,
+                    "tau {tau} step {k} rotor {i}: {} vs {exact}",
+                    w[i]
+                );
+            }
+        }
+        let x = plant.state();
+        assert!(
+            x.iter().all(|v| v.is_finite() && v.abs() < 50.0),
+            "tau {tau}: {x:?}"
+        );
+    }
+}

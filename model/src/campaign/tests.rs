@@ -74,3 +74,55 @@ fn wilson_interval() {
     let (lo, hi) = wilson(8, 10);
     assert!((lo - 0.4902).abs() < 1e-3 && (hi - 0.9433).abs() < 1e-3);
 }
+
+#[test]
+fn max_accel_bounds_the_drawn_routes() {
+    let text = TEXT
+        .replace(
+            "speed = [0.5, 3.0]",
+            "speed = [0.5, 3.0]\nmax_accel = 2.0\nfamilies = [\"circle\", \"figure8\", \"helix\"]",
+        )
+        .replace("families = [\"circle\", \"waypoints\"]\n", "");
+    let c = Campaign::from_toml(&text).unwrap();
+    let s = c.prepare(&preset("circle").unwrap()).unwrap();
+    for k in 0..40 {
+        let r = s.sample(k).unwrap().scenario.reference;
+        let mut peak: f64 = 0.0;
+        for i in 0..4000 {
+            let sp = r.sample(5.0 + i as f64 * 5e-3);
+            peak = peak.max((sp.acc[0].powi(2) + sp.acc[1].powi(2)).sqrt());
+        }
+        assert!(peak <= 2.0 * (1.0 + 1e-6), "sample {k}: {peak} m/s²");
+    }
+    let bad = TEXT.replace("speed = [0.5, 3.0]", "speed = [0.5, 3.0]\nmax_accel = -1.0");
+    let e = Campaign::from_toml(&bad).unwrap_err();
+    assert_eq!(e.field, "reference.max_accel");
+}
+
+#[test]
+fn feasibility_flags_what_no_controller_can_fly() {
+    use crate::campaign::feasibility::required_tilt;
+    let mut s = preset("hover").unwrap();
+    s.disturbance = crate::disturbance::Disturbance::None;
+    assert!(required_tilt(&s) < 1e-9);
+    // a constant 3 m/s² wind needs atan(3/9.81) = 0.296 rad of lean
+    s.disturbance = crate::disturbance::Disturbance::Wind {
+        accel: 3.0,
+        direction: 0.0,
+    };
+    assert!((required_tilt(&s) - (3.0f64 / 9.81).atan()).abs() < 1e-9);
+    // 9 m/s² needs 0.74 rad: beyond the default tilt limit of 0.6
+    s.disturbance = crate::disturbance::Disturbance::Wind {
+        accel: 9.0,
+        direction: 1.0,
+    };
+    assert!(required_tilt(&s) > s.controller.tilt_max);
+    // the sampler writes both columns
+    let smp = sampler();
+    let a = smp.sample(1).unwrap();
+    assert!(a.values.iter().any(|(k, _)| k == "required_tilt"));
+    assert!(a
+        .values
+        .iter()
+        .any(|(k, v)| k == "feasible" && v.as_bool().is_some()));
+}

@@ -27,7 +27,7 @@ use super::{
     wrap_angle, CommonSettings, ControlInput, Controller, ControllerConfig, ControllerContext,
 };
 use crate::params::VarSpec;
-use crate::quadrotor::{inverse_mixer, QuadParams};
+use crate::quadrotor::{inverse_mixer, Actuator, QuadParams};
 use crate::subnormal::flush_tiny;
 use crate::virtual_control::{attitude_from_virtual, thrust_for_vertical, MIN_THRUST};
 use crate::param_table;
@@ -96,6 +96,7 @@ param_table! {
         tilt_vector_max: "rad" = 0.8, [0.01, 1.5], tunable, "Robust: largest lean of the thrust vector under the thrust-vector tilt limit; eq. 4 still clamps phi_d and theta_d each to tilt_max";
         measured_yaw: "1" = 1.0, [0.0, 1.0], tunable, "Robust: 1 = eq. 4 with the measured yaw instead of psi_d (a lagging yaw no longer turns the tilt the wrong way); 0 = psi_d";
         vertical_thrust: "1" = 1.0, [0.0, 1.0], tunable, "Robust: 1 = altitude priority, U1 = Uz/(cos phi cos theta) at the measured attitude (eq. 3 solved for U1); 0 = U1 = |U| (eq. 4), which climbs while the attitude lags its reference";
+        motor_filter: "1" = 1.0, [0.0, 1.0], tunable, "Robust: 1 = the roll/pitch command filter's bandwidth is at most the nominal actuator's (1/motor_tau or thrust_lag_omega), so phi_d, theta_d and their derivatives ask no faster than the rotors follow; 0 = attitude_filter_omega alone";
         lambda2_min_trans: "1/s" = 0.0, [0.0, 1e6], tunable, "Robust: floor of the scheduled slope lambda2 (eq. 26), x, y, z; with c/(eps + |e|) alone a large error closes at the constant speed c";
         lambda2_min_rot: "1/s" = 2.0, [0.0, 1e6], tunable, "Robust: floor of lambda2 (eq. 26), roll, pitch, yaw; with Table 2 alone a large attitude error closes at c = 0.2 rad/s, slower than the references move";
     }
@@ -579,6 +580,15 @@ impl Controller for DualNnSmc {
             cmd.thrust = thrust_for_vertical(u_vec[2], x[3], x[4], self.common.tilt_max);
         }
         tilt_limited |= cmd.limited;
+        if robust.is_some() {
+            let omega = self.common.attitude_filter_omega;
+            let omega = match (g.motor_filter >= 0.5, self.nominal.actuator()) {
+                (true, Actuator::MotorLag { tau }) => omega.min(1.0 / tau),
+                (true, Actuator::ThrustLag { omega_a }) => omega.min(omega_a),
+                _ => omega,
+            };
+            self.attitude.set_bandwidth(omega);
+        }
         let (eta_d, thrust_override) = self.attitude.targets(sp, cmd.phi_d, cmd.theta_d, dt);
         let thrust = select_thrust(
             sp,

@@ -72,6 +72,11 @@ impl AttitudeShaper {
         }
     }
 
+    /// Set the bandwidth of the roll and pitch command filters [rad/s].
+    pub fn set_bandwidth(&mut self, omega: f64) {
+        self.filters.iter_mut().for_each(|f| f.omega_n = omega);
+    }
+
     pub fn reset(&mut self) {
         self.filters.iter_mut().for_each(CommandFilter::reset);
         self.last = [0.0; 3];
