@@ -1,12 +1,15 @@
 //! The one simulation loop: reference → controller → mixer and saturation →
 //! actuator → plant integrator. The CLI, the FMU's doStep and the bridge's
 //! real-time loop all drive [`ClosedLoop::step`] (or [`QuadPlant::advance`] for
-//! the plant-only FMU).
+//! the plant-only FMU). A co-simulation host that steps to arbitrary
+//! communication points drives [`ClosedLoop::advance`], the same controller
+//! update and plant integration split at the controller's update instants by
+//! [`Split`] (docs/fmu.md, "Timing").
 
 use serde::{Deserialize, Serialize};
 
 use crate::controller::{ControlInput, Controller, Setpoint};
-use crate::integrator::rk4_step;
+use crate::integrator::{rk4_step, substeps};
 use crate::params::VarSpec;
 use crate::quadrotor::{
     actuator_output, actuator_state_for, derivatives, ground_contact, inverse_mixer, ix, Actuator,
@@ -97,6 +100,91 @@ impl QuadPlant {
     }
 }
 
+/// A point within `SNAP · control_dt` of a controller update instant is that
+/// instant. A host's grid of whole control periods computed in floating point
+/// (`start + n·h`, or `t + h`) then lands on the update instants and replays the
+/// fixed-step loop bit for bit; no integration piece is ever shorter than this.
+pub const SNAP: f64 = 1e-9;
+
+/// Time of a sampled-data clock: `t0 + ticks·dt` (counted, never accumulated)
+/// minus `rest`, the part of the current period not yet integrated.
+#[inline]
+pub fn clock_time(t0: f64, ticks: u64, dt: f64, rest: f64) -> f64 {
+    let instant = t0 + ticks as f64 * dt;
+    if rest == 0.0 {
+        instant
+    } else {
+        instant - rest
+    }
+}
+
+/// One piece of an interval split by [`Split`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Piece {
+    /// The controller updates now (its instant `t0 + ticks·dt`).
+    Update,
+    /// Integrate over this length with the command held; never crosses an
+    /// update instant. A whole period is exactly `dt`.
+    Hold(f64),
+}
+
+/// Splits an interval of length `h` at the update instants of a controller
+/// clock of period `dt`. The clock's phase is `rest`, kept by the caller between
+/// intervals: the time from now to the next update instant, 0 when now is an
+/// update instant whose update has not run yet (the update at a communication
+/// point runs at the start of the step that leaves it, with the inputs set
+/// there). Pieces come in time order: an update at every instant in
+/// [now, now + h), and the holds between them.
+#[derive(Clone, Copy, Debug)]
+pub struct Split {
+    left: f64,
+    dt: f64,
+}
+
+impl Split {
+    pub fn new(h: f64, dt: f64) -> Self {
+        Split { left: h, dt }
+    }
+
+    /// The next piece, `rest` advanced past it; `None` at the end of the interval.
+    #[inline]
+    pub fn next(&mut self, rest: &mut f64) -> Option<Piece> {
+        let tol = SNAP * self.dt;
+        if *rest == 0.0 {
+            // at an update instant: an end within `tol` after it is the instant
+            if self.left <= tol {
+                return None;
+            }
+            *rest = self.dt;
+            return Some(Piece::Update);
+        }
+        if self.left <= 0.0 {
+            return None;
+        }
+        if self.left >= *rest - tol {
+            // reaches the next update instant (an end within `tol` before it snaps onto it)
+            let len = *rest;
+            self.left -= len;
+            *rest = 0.0;
+            Some(Piece::Hold(len))
+        } else {
+            let len = self.left;
+            *rest -= len;
+            self.left = 0.0;
+            Some(Piece::Hold(len))
+        }
+    }
+}
+
+/// Where [`ClosedLoop::advance`] stopped.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Advance {
+    pub status: StepStatus,
+    /// Start of the last integrated piece (the failed one if `status` is not Ok;
+    /// a whole control period when the interval is one).
+    pub piece_start: f64,
+}
+
 /// What happened in the last control step (for logs and FMU outputs).
 #[derive(Clone, Debug, Default, Serialize, Deserialize)]
 pub struct LastStep {
@@ -123,7 +211,12 @@ pub struct ClosedLoop {
     pub control_dt: f64,
     pub substeps: usize,
     pub t0: f64,
+    /// Controller updates done; the next one is at `t0 + steps·control_dt`.
     pub steps: u64,
+    /// Time from the plant's time to the next update instant: 0 between whole
+    /// control periods ([`ClosedLoop::step`]), in (0, control_dt) inside one
+    /// ([`ClosedLoop::advance`]).
+    pub rest: f64,
     pub saturated_steps: u64,
     pub last: LastStep,
     /// Optional seed 002 eq. 7 hysteresis quantizer between controller and mixer.
@@ -146,6 +239,7 @@ impl ClosedLoop {
             substeps: substeps.max(1),
             t0: 0.0,
             steps: 0,
+            rest: 0.0,
             saturated_steps: 0,
             last: LastStep::default(),
             quantizer: None,
@@ -158,15 +252,77 @@ impl ClosedLoop {
         self
     }
 
-    /// Current time (exact multiple of the control period after `t0`).
+    /// Current time: `t0 + steps·control_dt` (an exact multiple of the control
+    /// period after `t0`) less the part of the current period still to integrate.
     #[inline]
     pub fn time(&self) -> f64 {
-        self.t0 + self.steps as f64 * self.control_dt
+        clock_time(self.t0, self.steps, self.control_dt, self.rest)
     }
 
-    /// One control period: controller, mixer with saturation, plant.
+    /// One control period from an update instant: controller, mixer with
+    /// saturation, plant.
     pub fn step(&mut self, setpoint: &Setpoint, disturbance: &[f64; 6]) -> StepStatus {
-        let t = self.time();
+        debug_assert_eq!(self.rest, 0.0, "step starts at an update instant");
+        self.update(setpoint, disturbance);
+        self.plant.advance(
+            &self.last.mix.omega,
+            disturbance,
+            self.control_dt,
+            self.substeps,
+        )
+    }
+
+    /// Advance by any `h` > 0, as a sampled-data system: the controller updates
+    /// at each of its instants `t0 + k·control_dt` in [time, time + h), taking
+    /// its set-point from `setpoint` there; between updates the command is held
+    /// and the plant integrates, its RK4 sub-steps split at the update instants
+    /// and never longer than a whole period's (`control_dt / substeps`). The
+    /// disturbance is held over the interval. For `h` a whole number of periods
+    /// from an update instant this is that many [`ClosedLoop::step`]s, bit for bit.
+    /// Stops after a piece that crashed or went non-finite.
+    pub fn advance(
+        &mut self,
+        h: f64,
+        disturbance: &[f64; 6],
+        mut setpoint: impl FnMut() -> Setpoint,
+    ) -> Advance {
+        let mut split = Split::new(h, self.control_dt);
+        let mut piece_start = self.time();
+        loop {
+            let from = self.time();
+            match split.next(&mut self.rest) {
+                None => break,
+                Some(Piece::Update) => self.update(&setpoint(), disturbance),
+                Some(Piece::Hold(len)) => {
+                    piece_start = from;
+                    let n = if len == self.control_dt {
+                        self.substeps
+                    } else {
+                        substeps(len, self.control_dt / self.substeps as f64)
+                    };
+                    let status = self
+                        .plant
+                        .advance(&self.last.mix.omega, disturbance, len, n);
+                    if !status.is_ok() {
+                        return Advance {
+                            status,
+                            piece_start,
+                        };
+                    }
+                }
+            }
+        }
+        Advance {
+            status: StepStatus::Ok,
+            piece_start,
+        }
+    }
+
+    /// The controller update at the instant `t0 + steps·control_dt`:
+    /// controller, [quantizer], mixer with saturation. Its command is held until
+    /// the next update.
+    fn update(&mut self, setpoint: &Setpoint, disturbance: &[f64; 6]) {
+        let t = self.t0 + self.steps as f64 * self.control_dt;
         let state = self.plant.state();
         let u = self.controller.update(&ControlInput {
             t,
@@ -181,9 +337,6 @@ impl ClosedLoop {
         if mix.saturated {
             self.saturated_steps += 1;
         }
-        let status = self
-            .plant
-            .advance(&mix.omega, disturbance, self.control_dt, self.substeps);
         self.last = LastStep {
             t,
             state,
@@ -194,7 +347,6 @@ impl ClosedLoop {
             attitude_ref: self.controller.attitude_reference(),
         };
         self.steps += 1;
-        status
     }
 
     /// Column names of [`ClosedLoop::record`], derived from the variable tables.

@@ -145,29 +145,30 @@ pub(super) fn set_checked(
     Ok(changed)
 }
 
+/// The result of a failed integration piece [t_start, t_end] (a whole control
+/// period when the steps are whole periods).
 pub(super) fn status_result(status: StepStatus, t_start: f64, t_end: f64) -> Option<StepResult> {
     match status {
         StepStatus::Ok => None,
         StepStatus::Crashed { impact_speed } => Some(StepResult::Terminated {
-            reason: format!("ground impact at {impact_speed:.3} m/s in the control period [{t_start}, {t_end}] s"),
+            reason: format!("ground impact at {impact_speed:.3} m/s in [{t_start}, {t_end}] s"),
             last_successful_time: t_start,
         }),
         StepStatus::NonFinite => Some(StepResult::Terminated {
-            reason: format!("non-finite state in the control period [{t_start}, {t_end}] s"),
+            reason: format!("non-finite state in [{t_start}, {t_end}] s"),
             last_successful_time: t_start,
         }),
     }
 }
 
-/// Number of control periods in a communication step of `h`.
-pub(super) fn periods(h: f64, dt: f64) -> Result<u64, String> {
-    let n = (h / dt).round();
-    if h.is_nan() || h <= 0.0 || n < 1.0 || (n * dt - h).abs() > 1e-6 * dt {
-        return Err(format!(
-            "communication step {h} s is not a positive multiple of control_dt = {dt} s"
-        ));
+/// A communication step must be positive and finite; any such length is taken
+/// (docs/fmu.md, "Timing").
+pub(super) fn check_step(h: f64) -> Result<(), String> {
+    if h > 0.0 && h.is_finite() {
+        Ok(())
+    } else {
+        Err(format!("communication step {h} s must be > 0 and finite"))
     }
-    Ok(n as u64)
 }
 
 pub(super) fn not_initialized() -> String {

@@ -12,6 +12,7 @@ use crate::controller::{ControlInput, Controller};
 use crate::params::ParamTable;
 use crate::quadrotor::{inverse_mixer, MixOutput, QuadParams, STATE_VARS};
 use crate::scenario::SimSettings;
+use crate::stepper::{clock_time, Piece, Split};
 
 #[derive(Clone, Debug)]
 pub(super) struct CtrlOnlyLayout {
@@ -62,15 +63,18 @@ pub(super) struct CtrlSim {
     pub(super) nominal: QuadParams,
     pub(super) controller: Box<dyn Controller>,
     pub(super) t0: f64,
+    /// Updates done; the next one is at `t0 + steps·dt`.
     pub(super) steps: u64,
+    /// Time to the next update instant (0 at an update instant), see [`Split`].
+    pub(super) rest: f64,
     pub(super) prefilter: Prefilter,
     pub(super) u: [f64; 4],
     pub(super) mix: MixOutput,
 }
 
-/// A saved controller run: controller bytes, time, steps, prefilter, last
-/// request and mixer output.
-type CtrlSimSaved = (Vec<u8>, f64, u64, Prefilter, [f64; 4], MixOutput);
+/// A saved controller run: controller bytes, time, steps, rest of the period,
+/// prefilter, last request and mixer output.
+type CtrlSimSaved = (Vec<u8>, f64, u64, f64, Prefilter, [f64; 4], MixOutput);
 
 #[derive(Serialize, Deserialize)]
 pub(super) struct CtrlSaved {
@@ -126,6 +130,7 @@ impl ControllerModel {
             controller,
             t0: start_time,
             steps: 0,
+            rest: 0.0,
             prefilter,
             u,
             mix,
@@ -168,10 +173,16 @@ impl CosimModel for ControllerModel {
     fn step(&mut self, h: f64) -> Result<StepResult, String> {
         let l = self.l.clone();
         let s = self.sim.as_mut().ok_or_else(not_initialized)?;
+        check_step(h)?;
         let dt = self.values[l.ctrl.control_dt];
-        let n = periods(h, dt)?;
         let state: [f64; 12] = std::array::from_fn(|i| self.values[l.states + i]);
-        for _ in 0..n {
+        // The controller's own clock: an update at every instant t0 + k·dt in
+        // [t, t + h), the measured state held over the step (docs/fmu.md, "Timing").
+        let mut split = Split::new(h, dt);
+        while let Some(piece) = split.next(&mut s.rest) {
+            if piece != Piece::Update {
+                continue;
+            }
             let t = s.t0 + s.steps as f64 * dt;
             let sp = setpoint(&self.values, &l.reference, &mut s.prefilter, dt);
             s.u = s.controller.update(&ControlInput {
@@ -189,7 +200,7 @@ impl CosimModel for ControllerModel {
     fn time(&self) -> f64 {
         self.sim
             .as_ref()
-            .map(|s| s.t0 + s.steps as f64 * self.values[self.l.ctrl.control_dt])
+            .map(|s| clock_time(s.t0, s.steps, self.values[self.l.ctrl.control_dt], s.rest))
             .unwrap_or(0.0)
     }
     fn reset(&mut self) {
@@ -204,6 +215,7 @@ impl CosimModel for ControllerModel {
                     s.controller.save_state(),
                     s.t0,
                     s.steps,
+                    s.rest,
                     s.prefilter.clone(),
                     s.u,
                     s.mix,
@@ -221,7 +233,7 @@ impl CosimModel for ControllerModel {
         let old = std::mem::replace(&mut self.values, saved.values);
         match saved.sim {
             None => self.sim = None,
-            Some((bytes, t0, steps, prefilter, u, mix)) => {
+            Some((bytes, t0, steps, rest, prefilter, u, mix)) => {
                 let mut sim = match self.build(t0) {
                     Ok(s) => s,
                     Err(e) => {
@@ -231,6 +243,7 @@ impl CosimModel for ControllerModel {
                 };
                 sim.controller.load_state(&bytes)?;
                 sim.steps = steps;
+                sim.rest = rest;
                 sim.prefilter = prefilter;
                 sim.u = u;
                 sim.mix = mix;

@@ -147,9 +147,7 @@ impl CosimModel for PlantModel {
     fn step(&mut self, h: f64) -> Result<StepResult, String> {
         let l = self.l.clone();
         let s = self.sim.as_mut().ok_or_else(not_initialized)?;
-        if h.is_nan() || h <= 0.0 {
-            return Err(format!("communication step {h} s must be > 0"));
-        }
+        check_step(h)?;
         if self.dirty {
             s.base = plant_params(&self.values, l.plant.params)?;
             s.plant.params = scaled_params(&self.values, &s.base, l.plant.scales);

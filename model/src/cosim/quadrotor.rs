@@ -89,6 +89,7 @@ pub(super) struct QuadSimSaved {
     pub(super) controller: Vec<u8>,
     pub(super) t0: f64,
     pub(super) steps: u64,
+    pub(super) rest: f64,
     pub(super) saturated_steps: u64,
     pub(super) last: LastStep,
     pub(super) base: QuadParams,
@@ -208,23 +209,12 @@ impl CosimModel for QuadrotorModel {
             s.cl.plant.params = scaled_params(&self.values, &s.base, l.plant.scales);
             self.dirty = false;
         }
-        let n = periods(h, s.cl.control_dt)?;
+        check_step(h)?;
         let d: [f64; 6] = std::array::from_fn(|i| self.values[l.plant.disturbance + i]);
-        let mut result = StepResult::Ok;
-        for _ in 0..n {
-            let t = s.cl.time();
-            let sp = setpoint(
-                &self.values,
-                &l.reference,
-                &mut s.prefilter,
-                s.cl.control_dt,
-            );
-            let status = s.cl.step(&sp, &d);
-            if let Some(r) = status_result(status, t, s.cl.time()) {
-                result = r;
-                break;
-            }
-        }
+        let (values, prefilter) = (&self.values, &mut s.prefilter);
+        let dt = s.cl.control_dt;
+        let a = s.cl.advance(h, &d, || setpoint(values, &l.reference, prefilter, dt));
+        let result = status_result(a.status, a.piece_start, s.cl.time()).unwrap_or(StepResult::Ok);
         self.write_outputs();
         Ok(result)
     }
@@ -246,6 +236,7 @@ impl CosimModel for QuadrotorModel {
                 controller: s.cl.controller.save_state(),
                 t0: s.cl.t0,
                 steps: s.cl.steps,
+                rest: s.cl.rest,
                 saturated_steps: s.cl.saturated_steps,
                 last: s.cl.last.clone(),
                 base: s.base.clone(),
@@ -275,6 +266,7 @@ impl CosimModel for QuadrotorModel {
                 sim.cl.mixer_params = ss.mixer_params;
                 sim.cl.controller.load_state(&ss.controller)?;
                 sim.cl.steps = ss.steps;
+                sim.cl.rest = ss.rest;
                 sim.cl.saturated_steps = ss.saturated_steps;
                 sim.cl.last = ss.last;
                 sim.base = ss.base;
