@@ -100,11 +100,16 @@ impl QuadPlant {
     }
 }
 
-/// A point within `SNAP · control_dt` of a controller update instant is that
-/// instant. A host's grid of whole control periods computed in floating point
-/// (`start + n·h`, or `t + h`) then lands on the update instants and replays the
-/// fixed-step loop bit for bit; no integration piece is ever shorter than this.
+/// A point within `SNAP · control_dt + TIME_REL · |t|` of a controller update
+/// instant is that instant. The first term makes a host's grid of whole control
+/// periods computed in floating point (`start + n·h`, `t + h`) land on the update
+/// instants and replay the fixed-step loop bit for bit; the second covers the
+/// rounding a time of magnitude |t| carries (a host that sums its steps drifts
+/// by about 1e-13·|t| over 10^5 steps), so that this holds at any time. No
+/// integration piece is ever shorter than the tolerance.
 pub const SNAP: f64 = 1e-9;
+/// See [`SNAP`].
+pub const TIME_REL: f64 = 1e-12;
 
 /// Time of a sampled-data clock: `t0 + ticks·dt` (counted, never accumulated)
 /// minus `rest`, the part of the current period not yet integrated.
@@ -139,17 +144,23 @@ pub enum Piece {
 pub struct Split {
     left: f64,
     dt: f64,
+    tol: f64,
 }
 
 impl Split {
-    pub fn new(h: f64, dt: f64) -> Self {
-        Split { left: h, dt }
+    /// An interval of length `h` from time `t` on a clock of period `dt`.
+    pub fn new(h: f64, dt: f64, t: f64) -> Self {
+        Split {
+            left: h,
+            dt,
+            tol: SNAP * dt + TIME_REL * t.abs(),
+        }
     }
 
     /// The next piece, `rest` advanced past it; `None` at the end of the interval.
     #[inline]
     pub fn next(&mut self, rest: &mut f64) -> Option<Piece> {
-        let tol = SNAP * self.dt;
+        let tol = self.tol;
         if *rest == 0.0 {
             // at an update instant: an end within `tol` after it is the instant
             if self.left <= tol {
@@ -286,8 +297,8 @@ impl ClosedLoop {
         disturbance: &[f64; 6],
         mut setpoint: impl FnMut() -> Setpoint,
     ) -> Advance {
-        let mut split = Split::new(h, self.control_dt);
         let mut piece_start = self.time();
+        let mut split = Split::new(h, self.control_dt, piece_start);
         loop {
             let from = self.time();
             match split.next(&mut self.rest) {

@@ -178,7 +178,7 @@ impl CosimModel for ControllerModel {
         let state: [f64; 12] = std::array::from_fn(|i| self.values[l.states + i]);
         // The controller's own clock: an update at every instant t0 + k·dt in
         // [t, t + h), the measured state held over the step (docs/fmu.md, "Timing").
-        let mut split = Split::new(h, dt);
+        let mut split = Split::new(h, dt, clock_time(s.t0, s.steps, dt, s.rest));
         while let Some(piece) = split.next(&mut s.rest) {
             if piece != Piece::Update {
                 continue;

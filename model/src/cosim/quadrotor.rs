@@ -213,7 +213,8 @@ impl CosimModel for QuadrotorModel {
         let d: [f64; 6] = std::array::from_fn(|i| self.values[l.plant.disturbance + i]);
         let (values, prefilter) = (&self.values, &mut s.prefilter);
         let dt = s.cl.control_dt;
-        let a = s.cl.advance(h, &d, || setpoint(values, &l.reference, prefilter, dt));
+        let a =
+            s.cl.advance(h, &d, || setpoint(values, &l.reference, prefilter, dt));
         let result = status_result(a.status, a.piece_start, s.cl.time()).unwrap_or(StepResult::Ok);
         self.write_outputs();
         Ok(result)

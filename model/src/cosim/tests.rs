@@ -105,3 +105,308 @@ fn save_load_replays_bit_identically() {
         assert_eq!(a, b, "{}", entry.name);
     }
 }
+
+// ------------------------------------------------------------ any communication step
+
+use crate::stepper::{Piece, Split, SNAP};
+
+/// The pieces of one interval of length `h` from phase `rest`.
+fn pieces(h: f64, dt: f64, rest: &mut f64) -> Vec<Piece> {
+    let mut split = Split::new(h, dt, 0.0);
+    std::iter::from_fn(|| split.next(rest)).collect()
+}
+
+#[test]
+fn split_cuts_at_update_instants() {
+    let dt = 1e-3;
+    let mut rest = 0.0;
+    // a whole period from an update instant: the update, then exactly dt
+    assert_eq!(pieces(dt, dt, &mut rest), [Piece::Update, Piece::Hold(dt)]);
+    assert_eq!(rest, 0.0);
+    // 1.5 ms: update, whole period, update, half a period
+    let p = pieces(1.5e-3, dt, &mut rest);
+    assert_eq!(p.len(), 4);
+    assert_eq!(p[..3], [Piece::Update, Piece::Hold(dt), Piece::Update]);
+    let Piece::Hold(half) = p[3] else { panic!() };
+    assert!((half - 0.5e-3).abs() < 1e-18);
+    assert!((rest - 0.5e-3).abs() < 1e-18);
+    // 0.25 ms inside the period: no update, the plant only
+    let p = pieces(0.25e-3, dt, &mut rest);
+    assert_eq!(p.len(), 1);
+    assert!(matches!(p[0], Piece::Hold(l) if (l - 0.25e-3).abs() < 1e-18));
+    // the rest of the period ends on the instant; the update there is left to the next step
+    let p = pieces(0.25e-3, dt, &mut rest);
+    assert!(matches!(p[..], [Piece::Hold(_)]));
+    assert_eq!(rest, 0.0);
+    // 7.3 ms: 8 updates (at 0, 1, ..., 7 ms from now), 7 whole periods and 0.3 ms
+    let p = pieces(7.3e-3, dt, &mut rest);
+    assert_eq!(p.iter().filter(|p| **p == Piece::Update).count(), 8);
+    assert_eq!(p.iter().filter(|p| **p == Piece::Hold(dt)).count(), 7);
+    assert_eq!(p.len(), 16);
+}
+
+#[test]
+fn split_snaps_points_within_the_tolerance_onto_update_instants() {
+    let dt = 1e-3;
+    let tol = SNAP * dt;
+    for h in [dt - 0.9 * tol, dt, dt + 0.9 * tol] {
+        let mut rest = 0.0;
+        assert_eq!(
+            pieces(h, dt, &mut rest),
+            [Piece::Update, Piece::Hold(dt)],
+            "{h}"
+        );
+        assert_eq!(rest, 0.0, "{h}");
+    }
+    // outside the tolerance the point is not the instant
+    let mut rest = 0.0;
+    let p = pieces(dt - 2.0 * tol, dt, &mut rest);
+    assert!(matches!(p[..], [Piece::Update, Piece::Hold(l)] if l < dt));
+    assert!(rest > tol);
+    let mut rest = 0.0;
+    let p = pieces(dt + 2.0 * tol, dt, &mut rest);
+    assert_eq!(p[..3], [Piece::Update, Piece::Hold(dt), Piece::Update]);
+    // a step that ends within the tolerance before an instant lands on it
+    let mut rest = 0.4e-3;
+    assert_eq!(
+        pieces(0.4e-3 - 0.5 * tol, dt, &mut rest),
+        [Piece::Hold(0.4e-3)]
+    );
+    assert_eq!(rest, 0.0);
+    // at 10^4 s a 1 ms grid computed as start + n·h is off by ulps of 10^4
+    // (1.8e-12 s, more than SNAP·dt): the tolerance grows with |t|
+    let t = 1e4;
+    for h in [(t + 2e-3) - (t + 1e-3), (t + 3e-3) - (t + 2e-3)] {
+        assert_ne!(h, dt);
+        let mut rest = 0.0;
+        let mut split = Split::new(h, dt, t);
+        let p: Vec<_> = std::iter::from_fn(|| split.next(&mut rest)).collect();
+        assert_eq!(p, [Piece::Update, Piece::Hold(dt)], "{h}");
+        assert_eq!(rest, 0.0);
+    }
+    // a step of at most the tolerance at an instant does nothing
+    let mut rest = 0.0;
+    assert!(pieces(0.5 * tol, dt, &mut rest).is_empty());
+    assert_eq!(rest, 0.0);
+}
+
+/// Quadrotor with a lateral step through the prefilter (a non-trivial flight).
+fn stepped_quadrotor() -> QuadrotorModel {
+    let mut m = QuadrotorModel::new();
+    let info = m.info().clone();
+    let ix = |n: &str| info.index_of(n).unwrap();
+    for (n, v) in [
+        ("x_ref", 0.5),
+        ("y_ref", -0.3),
+        ("z_ref", 1.2),
+        ("yaw_ref", 0.2),
+    ] {
+        m.set(ix(n), v).unwrap();
+    }
+    m.set(ix("use_reference_derivatives"), 0.0).unwrap();
+    m.set(ix("d_x"), 0.05).unwrap();
+    m.initialize(0.0).unwrap();
+    m
+}
+
+/// The communication points of a host stepping by `h` to `stop` as fmpy does
+/// (`start + n·h`, the last point `stop`).
+fn grid(h: f64, stop: f64) -> Vec<f64> {
+    let n = (stop / h - 1e-9).ceil() as usize;
+    (1..=n).map(|k| (k as f64 * h).min(stop)).collect()
+}
+
+/// Every output of `m` at each of `points` (stepping from 0 by their differences).
+fn run(m: &mut dyn CosimModel, points: &[f64]) -> Vec<(f64, Vec<f64>)> {
+    let outs: Vec<usize> = (0..m.info().vars.len())
+        .filter(|&i| m.info().vars[i].causality == Causality::Output)
+        .collect();
+    let mut rows = Vec::new();
+    let mut t = 0.0;
+    for &p in points {
+        assert_eq!(m.step(p - t).unwrap(), StepResult::Ok, "at {t}");
+        t = p;
+        // the glue's check of the next communication point (fmu/src/glue)
+        assert!(
+            (m.time() - t).abs() <= 1e-9 * t.max(1.0),
+            "{} vs {t}",
+            m.time()
+        );
+        rows.push((t, outs.iter().map(|&i| m.get(i)).collect()));
+    }
+    rows
+}
+
+/// Largest |a - b| / max(|b|, floor) over the points of `a` that are points of `b`
+/// (floor 1e-3: the bound, 1e-6 relative with an absolute floor of 1e-9,
+/// is this ≤ 1e-6)
+/// (to 1e-9 s); returns it and the number of common points.
+fn max_rel_diff(a: &[(f64, Vec<f64>)], b: &[(f64, Vec<f64>)], floor: f64) -> (f64, usize) {
+    let (mut worst, mut n) = (0.0f64, 0);
+    let mut j = 0;
+    for (t, va) in a {
+        while j < b.len() && b[j].0 < t - 1e-9 {
+            j += 1;
+        }
+        if j < b.len() && (b[j].0 - t).abs() <= 1e-9 {
+            n += 1;
+            for (x, y) in va.iter().zip(&b[j].1) {
+                worst = worst.max((x - y).abs() / y.abs().max(floor));
+            }
+        }
+    }
+    (worst, n)
+}
+
+#[test]
+fn whole_periods_replay_the_one_millisecond_run_bit_for_bit() {
+    let stop = 2.0;
+    // steps of exactly 1 ms (h = 1e-3 at every call)
+    let mut t = 0.0;
+    let exact: Vec<f64> = (0..2000)
+        .map(|_| {
+            t += 1e-3;
+            t
+        })
+        .collect();
+    let base = run(&mut stepped_quadrotor(), &exact);
+    // 2 ms and 5 ms steps; 1 ms on fmpy's grid (steps off by an ulp)
+    for h in [2e-3, 5e-3] {
+        let other = run(&mut stepped_quadrotor(), &grid(h, stop));
+        let mut n = 0;
+        for (t, v) in &other {
+            let row = base.iter().find(|(tb, _)| (tb - t).abs() < 1e-9).unwrap();
+            assert_eq!(
+                v.iter().map(|x| x.to_bits()).collect::<Vec<_>>(),
+                row.1.iter().map(|x| x.to_bits()).collect::<Vec<_>>(),
+                "h = {h}, t = {t}"
+            );
+            n += 1;
+        }
+        assert_eq!(n, (stop / h).round() as usize);
+    }
+    let fmpy_grid = run(&mut stepped_quadrotor(), &grid(1e-3, stop));
+    assert_eq!(fmpy_grid.len(), base.len());
+    for ((_, a), (_, b)) in fmpy_grid.iter().zip(&base) {
+        assert!(a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits()));
+    }
+}
+
+#[test]
+fn coarse_and_fine_steps_agree_with_the_one_millisecond_run() {
+    let stop = 20.0;
+    let base = run(&mut stepped_quadrotor(), &grid(1e-3, stop));
+    for h in [0.25e-3, 0.5e-3, 1.5e-3, 7.3e-3] {
+        let other = run(&mut stepped_quadrotor(), &grid(h, stop));
+        let (d, n) = max_rel_diff(&other, &base, 1e-3);
+        // every 1 ms, 2 ms, 3 ms; 7.3 ms: every 73 ms and the end
+        let expect = [20_000, 20_000, 6_667, 274][[0.25e-3, 0.5e-3, 1.5e-3, 7.3e-3]
+            .iter()
+            .position(|x| *x == h)
+            .unwrap()];
+        assert_eq!(n, expect, "h = {h}: common points");
+        println!("h = {h}: {n} common points, max relative difference {d:.3e}");
+        assert!(d <= 1e-6, "h = {h}: max relative difference {d:e}");
+    }
+}
+
+#[test]
+fn a_step_inside_a_period_moves_the_plant_only() {
+    let mut m = stepped_quadrotor();
+    let info = m.info().clone();
+    let ix = |n: &str| info.index_of(n).unwrap();
+    m.step(1e-3).unwrap();
+    let (u1, z) = (m.get(ix("U1_req")), m.get(ix("z_dot")));
+    // two quarter periods from an update instant: the update at 1 ms runs in the
+    // first, none in the second; the controls hold, the plant moves
+    m.step(0.25e-3).unwrap();
+    let u1_after = m.get(ix("U1_req"));
+    assert_ne!(u1_after, u1);
+    m.step(0.25e-3).unwrap();
+    assert_eq!(m.get(ix("U1_req")), u1_after);
+    assert_ne!(m.get(ix("z_dot")), z);
+    assert!((m.time() - 1.5e-3).abs() < 1e-15);
+}
+
+#[test]
+fn controller_model_keeps_its_own_clock() {
+    let mk = || {
+        let mut c = ControllerModel::new();
+        let info = c.info().clone();
+        c.set(info.index_of("z_ref").unwrap(), 1.0).unwrap();
+        c.set(info.index_of("z").unwrap(), 0.2).unwrap();
+        c.initialize(0.0).unwrap();
+        c
+    };
+    // inputs held: 0.3 ms steps update at the same instants as 1 ms steps, so
+    // the outputs agree bit for bit at the common points
+    let a = run(&mut mk(), &grid(1e-3, 0.03));
+    let b = run(&mut mk(), &grid(0.3e-3, 0.03));
+    let (d, n) = max_rel_diff(&b, &a, 1e-300);
+    assert_eq!(d, 0.0);
+    assert_eq!(n, 10); // every 3 ms
+                       // the outputs change only at the steps that contain an update instant
+    let mut c = mk();
+    let outs = |c: &ControllerModel| {
+        (0..c.info().vars.len())
+            .map(|i| c.get(i).to_bits())
+            .collect::<Vec<_>>()
+    };
+    c.step(1e-3).unwrap();
+    let mut last = outs(&c);
+    let mut changed = 0;
+    for k in 0..10 {
+        c.step(0.4e-3).unwrap();
+        let now = outs(&c);
+        // the step [1 + 0.4k, 1.4 + 0.4k) ms holds an update when a whole ms lies in it
+        let t0 = 1.0 + k as f64 * 0.4;
+        let holds = (1..6).any(|i| (i as f64) >= t0 - 1e-9 && (i as f64) < t0 + 0.4 - 1e-9);
+        assert_eq!(now != last, holds, "step {k}");
+        changed += (now != last) as usize;
+        last = now;
+    }
+    assert_eq!(changed, 4); // at 1, 2, 3 and 4 ms
+}
+
+#[test]
+fn any_step_save_load_and_crash() {
+    // a state saved inside a control period replays bit for bit
+    let mut m = stepped_quadrotor();
+    m.step(1.3e-3).unwrap();
+    let saved = m.save();
+    let after = |m: &mut QuadrotorModel| {
+        for h in [0.4e-3, 2.9e-3, 0.1e-3] {
+            m.step(h).unwrap();
+        }
+        (0..m.info().vars.len())
+            .map(|i| m.get(i).to_bits())
+            .collect::<Vec<_>>()
+    };
+    let a = after(&mut m);
+    m.load(&saved).unwrap();
+    assert!((m.time() - 1.3e-3).abs() < 1e-18);
+    assert_eq!(after(&mut m), a);
+    // a crash inside a long step ends at the failed piece; its start is the last
+    // successful time
+    let mut m = QuadrotorModel::new();
+    let info = m.info().clone();
+    m.set(info.index_of("z_0").unwrap(), 0.5).unwrap();
+    m.set(info.index_of("omega_max").unwrap(), 1.0).unwrap();
+    m.initialize(0.0).unwrap();
+    let mut t = 0.0;
+    loop {
+        match m.step(7.3e-3).unwrap() {
+            StepResult::Ok => t += 7.3e-3,
+            StepResult::Terminated {
+                last_successful_time,
+                ..
+            } => {
+                assert!(last_successful_time >= t - 1e-12 && last_successful_time < t + 7.3e-3);
+                assert!(m.time() > last_successful_time && m.time() <= t + 7.3e-3 + 1e-12);
+                assert!((m.time() - last_successful_time) <= 1e-3 + 1e-12);
+                break;
+            }
+        }
+        assert!(t < 1.0);
+    }
+}
