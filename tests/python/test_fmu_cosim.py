@@ -2,8 +2,9 @@
 FMI 3.0): the Quadrotor closed loop alone, and QuadrotorPlant + DualNnSmc as two
 connected slaves (rotor-speed commands to the plant, the 12 states to the
 controller). The pair tracks the reference; its difference from the closed-loop
-FMU at the same 1 ms communication step is measured and bounded (the pair has
-one communication step of delay in the loop, the closed loop none)."""
+FMU at the same communication step (1 ms, and 0.5 ms: half of control_dt) is
+measured and bounded (the pair has one communication step of delay in the loop,
+the closed loop none)."""
 import numpy as np
 import pytest
 from fmpy import read_model_description
@@ -18,9 +19,9 @@ DURATION = 10.0
 # the FMUs' reference prefilter (use_reference_derivatives = false)
 REF = {"x_ref": 0.5, "y_ref": -0.3, "z_ref": 1.2, "yaw_ref": 0.2}
 FLAG = "use_reference_derivatives"
-# m: max |position(pair) - position(closed loop)| over the run; measured 1.80e-2 m
-# (libcosim, FMI 2.0) and 1.71e-2 m (ecos, FMI 3.0); README: 1.8 cm
-PAIR_BOUND = 0.019
+# m: max |position(pair) - position(closed loop)| over the run; measured 8.71e-4 m
+# at a 1 ms step and 4.37e-4 m at 0.5 ms (libcosim, FMI 2.0, and ecos, FMI 3.0, alike)
+PAIR_BOUND = 1e-3
 
 
 def vr_of(version, model):
@@ -37,13 +38,13 @@ def check_tracking(pos, label):
 
 # ---------------------------------------------------------------- libcosimpy
 
-def libcosim_run(with_pair: bool):
+def libcosim_run(with_pair: bool, step=STEP):
     from libcosimpy.CosimEnums import CosimVariableType
     from libcosimpy.CosimExecution import CosimExecution
     from libcosimpy.CosimObserver import CosimObserver
     from libcosimpy.CosimSlave import CosimLocalSlave
 
-    ex = CosimExecution.from_step_size(step_size=int(STEP * 1e9))
+    ex = CosimExecution.from_step_size(step_size=int(round(step * 1e9)))
     q = ex.add_local_slave(CosimLocalSlave(fmu_path=fmu("fmi2", "Quadrotor"), instance_name="quadrotor"))
     vq = vr_of("fmi2", "Quadrotor")
     for k, v in REF.items():
@@ -64,7 +65,7 @@ def libcosim_run(with_pair: bool):
         slaves["pair"] = (p, vp)
     obs = CosimObserver.create_last_value()
     ex.add_observer(obs)
-    n = int(round(DURATION / STEP))
+    n = int(round(DURATION / step))
     out = {k: np.zeros((n, 3)) for k in slaves}
     for i in range(n):
         assert ex.step(1)
@@ -78,17 +79,21 @@ def test_libcosim_runs_quadrotor_fmi2():
     check_tracking(out["closed"], "libcosim Quadrotor")
 
 
-def test_libcosim_plant_plus_controller_pair_tracks_and_matches_closed_loop():
-    out = libcosim_run(with_pair=True)
-    check_tracking(out["pair"], "libcosim QuadrotorPlant + DualNnSmc")
+@pytest.mark.parametrize("step", [STEP, 0.5e-3])
+def test_libcosim_plant_plus_controller_pair_tracks_and_matches_closed_loop(step):
+    """At 0.5 ms (half of control_dt) the controller keeps its 1 ms clock and
+    updates at every other communication point; the plant takes its command half a
+    period after the update instead of a whole one, so the pair is closer."""
+    out = libcosim_run(with_pair=True, step=step)
+    check_tracking(out["pair"], f"libcosim QuadrotorPlant + DualNnSmc, step {step * 1e3:g} ms")
     diff = np.abs(out["pair"] - out["closed"]).max()
-    print(f"libcosim: max |pair - closed loop| position difference over {DURATION} s: {diff:.3e} m")
+    print(f"libcosim, step {step * 1e3:g} ms: max |pair - closed loop| position difference over {DURATION} s: {diff:.3e} m")
     assert 0 < diff < PAIR_BOUND
 
 
 # ---------------------------------------------------------------- ecospy
 
-def ecos_run(with_pair: bool, version="fmi3"):
+def ecos_run(with_pair: bool, version="fmi3", step=STEP):
     from ecospy import EcosSimulation, EcosSimulationStructure
 
     ss = EcosSimulationStructure()
@@ -105,11 +110,11 @@ def ecos_run(with_pair: bool, version="fmi3"):
         params.update({f"ctrl::{k}": v for k, v in REF.items()})
         params[f"ctrl::{FLAG}"] = False
     ss.add_parameter_set("init", params)
-    n = int(round(DURATION / STEP))
+    n = int(round(DURATION / step))
     out = {"closed": np.zeros((n, 3))}
     if with_pair:
         out["pair"] = np.zeros((n, 3))
-    with EcosSimulation(structure=ss, step_size=STEP) as sim:
+    with EcosSimulation(structure=ss, step_size=step) as sim:
         sim.init(parameter_set="init")
         for i in range(n):
             sim.step()
@@ -125,11 +130,12 @@ def test_ecos_runs_quadrotor_fmi3():
     check_tracking(out["closed"], "ecos Quadrotor (FMI 3.0)")
 
 
-def test_ecos_plant_plus_controller_pair_fmi3():
-    out = ecos_run(with_pair=True)
-    check_tracking(out["pair"], "ecos QuadrotorPlant + DualNnSmc (FMI 3.0)")
+@pytest.mark.parametrize("step", [STEP, 0.5e-3])
+def test_ecos_plant_plus_controller_pair_fmi3(step):
+    out = ecos_run(with_pair=True, step=step)
+    check_tracking(out["pair"], f"ecos QuadrotorPlant + DualNnSmc (FMI 3.0), step {step * 1e3:g} ms")
     diff = np.abs(out["pair"] - out["closed"]).max()
-    print(f"ecos: max |pair - closed loop| position difference over {DURATION} s: {diff:.3e} m")
+    print(f"ecos, step {step * 1e3:g} ms: max |pair - closed loop| position difference over {DURATION} s: {diff:.3e} m")
     assert 0 < diff < PAIR_BOUND
 
 

@@ -80,7 +80,7 @@ def test_do_step_size_and_time_checks(q):
     expect_error(q, q.step, 0.0, 0.0, text="must be > 0")
     expect_error(q, q.step, 0.0, -1e-3, text="must be > 0")
     expect_error(q, q.step, 0.5, 1e-3, text="currentCommunicationPoint = 0.5 but the FMU is at t = 0")
-    expect_error(q, q.step, 0.0, 1.5e-3, text="not a positive multiple of control_dt")
+    expect_error(q, q.step, 0.0, math.inf, text="must be > 0")
     expect_error(q, q.step, 0.0, 2.0, text="beyond the stop time")
     t = steps(q, 0.0, 3)
     expect_error(q, q.step, 0.0, 1e-3, text="but the FMU is at t = 0.003")
