@@ -9,11 +9,15 @@
 //! and nothing here knows FMI. A new model is one more file here, declaring its
 //! table with [`builder::Builder`], and one more entry in [`MODELS`].
 //!
-//! Timing convention (the quadrotor models): after a step that ends at `t`, the
-//! state outputs are the plant state at `t`; the control outputs (U1..U4, rotor
-//! speed commands, attitude references, controller signals) are those of the
-//! last control period, computed at its start from the inputs held over it
-//! (zero-order hold). This is the same [`ClosedLoop::step`] the CLI runs.
+//! Timing (docs/fmu.md, "Timing"): `step(h)` takes any h > 0. The controller
+//! of the quadrotor models is a sampled-data system on its own clock: it updates
+//! at `t0 + k·control_dt` whatever the communication points are, and its outputs
+//! are held in between. After a step that ends at `t`, the state outputs are the
+//! plant state at `t`; the control outputs (U1..U4, rotor speed commands,
+//! attitude references, controller signals) are those of the last update before
+//! `t`, computed from the inputs held over the step (zero-order hold). This is
+//! the same update and plant integration as [`crate::stepper::ClosedLoop::step`], the CLI's
+//! loop, split at the update instants ([`crate::stepper::ClosedLoop::advance`]).
 
 mod builder;
 mod controller;
@@ -65,7 +69,8 @@ pub enum Causality {
 pub enum Variability {
     /// Set before initialisation only.
     Fixed,
-    /// May be set between steps; takes effect at the next control period.
+    /// May be set between steps; takes effect at the next controller update
+    /// (gains) or the next step (plant parameters).
     Tunable,
     Continuous,
 }
@@ -176,7 +181,8 @@ impl ModelInfo {
 pub enum StepResult {
     Ok,
     /// The model cannot go on (ground impact, non-finite state). The state is
-    /// that at the end of the failed control period.
+    /// that at the end of the failed integration piece (a control period when
+    /// the steps are whole periods), which starts at `last_successful_time`.
     Terminated {
         reason: String,
         last_successful_time: f64,
@@ -194,7 +200,7 @@ pub trait CosimModel: Send {
     fn set(&mut self, index: usize, value: f64) -> Result<(), String>;
     /// Build the model from the parameters; `start_time` becomes its time.
     fn initialize(&mut self, start_time: f64) -> Result<(), String>;
-    /// Advance from `time()` by `h` with the inputs held.
+    /// Advance from `time()` by any `h` > 0 with the inputs held.
     fn step(&mut self, h: f64) -> Result<StepResult, String>;
     fn time(&self) -> f64;
     /// Back to the just-created state (start values).
