@@ -120,8 +120,8 @@ def run_points(version, model, points, record):
 @pytest.mark.parametrize("model", ["Quadrotor", "QuadrotorPlant", "DualNnSmc"])
 def test_a_host_whose_step_changes_at_every_call(version, model):
     """Steps drawn uniformly in [0.1, 20] ms (seed 20), each new, the host's time
-    summed (t + h); every 50 ms a step is shortened to land on the mark, where the
-    result is compared with the 1 ms run."""
+    summed (t + h); every 50 ms a step is cut (or stretched by < 0.1 ms) to land on
+    the mark, where the result is compared with the 1 ms run."""
     h0, duration, _ = SETUPS[model]
     duration = min(duration, 5.0)
     rng = np.random.default_rng(20)
