@@ -96,7 +96,7 @@ param_table! {
         tilt_vector_max: "rad" = 0.8, [0.01, 1.5], tunable, "Robust: largest lean of the thrust vector under the thrust-vector tilt limit; eq. 4 still clamps phi_d and theta_d each to tilt_max";
         measured_yaw: "1" = 1.0, [0.0, 1.0], tunable, "Robust: 1 = eq. 4 with the measured yaw instead of psi_d (a lagging yaw no longer turns the tilt the wrong way); 0 = psi_d";
         vertical_thrust: "1" = 1.0, [0.0, 1.0], tunable, "Robust: 1 = altitude priority, U1 = Uz/(cos phi cos theta) at the measured attitude (eq. 3 solved for U1); 0 = U1 = |U| (eq. 4), which climbs while the attitude lags its reference";
-        motor_filter: "1" = 1.0, [0.0, 1.0], tunable, "Robust: 1 = the roll/pitch command filter's bandwidth is at most the nominal actuator's (1/motor_tau or thrust_lag_omega), so phi_d, theta_d and their derivatives ask no faster than the rotors follow; 0 = attitude_filter_omega alone";
+        motor_filter: "1" = 2.0, [0.0, 1e3], tunable, "Robust: the roll/pitch command filter's bandwidth is at most motor_filter times the nominal actuator's (1/motor_tau or thrust_lag_omega), so phi_d, theta_d and their derivatives ask no faster than the rotors follow; 0 = attitude_filter_omega alone";
         lambda2_min_trans: "1/s" = 0.0, [0.0, 1e6], tunable, "Robust: floor of the scheduled slope lambda2 (eq. 26), x, y, z; with c/(eps + |e|) alone a large error closes at the constant speed c";
         lambda2_min_rot: "1/s" = 2.0, [0.0, 1e6], tunable, "Robust: floor of lambda2 (eq. 26), roll, pitch, yaw; with Table 2 alone a large attitude error closes at c = 0.2 rad/s, slower than the references move";
     }
@@ -582,9 +582,10 @@ impl Controller for DualNnSmc {
         tilt_limited |= cmd.limited;
         if robust.is_some() {
             let omega = self.common.attitude_filter_omega;
-            let omega = match (g.motor_filter >= 0.5, self.nominal.actuator()) {
-                (true, Actuator::MotorLag { tau }) => omega.min(1.0 / tau),
-                (true, Actuator::ThrustLag { omega_a }) => omega.min(omega_a),
+            let ratio = g.motor_filter;
+            let omega = match (ratio > 0.0, self.nominal.actuator()) {
+                (true, Actuator::MotorLag { tau }) => omega.min(ratio / tau),
+                (true, Actuator::ThrustLag { omega_a }) => omega.min(ratio * omega_a),
                 _ => omega,
             };
             self.attitude.set_bandwidth(omega);
