@@ -60,7 +60,23 @@ const VARIANTS: &[(&str, &str, Tweak)] = &[
     ("− measured yaw in eq. 4", "`measured_yaw = 0`", |g| {
         g.measured_yaw = 0.0
     }),
+    (
+        "+ altitude-priority thrust (option)",
+        "`vertical_thrust = 1`",
+        |g| g.vertical_thrust = 1.0,
+    ),
+    ("− λ2 floor (attitude)", "`lambda2_min_rot = 0`", |g| {
+        g.lambda2_min_rot = 0.0
+    }),
+    (
+        "− motor-bandwidth command filter",
+        "`motor_filter = 0`",
+        |g| g.motor_filter = 0.0,
+    ),
 ];
+
+/// Number of hard cases per variant, see [`cases`].
+const CASES: usize = 5;
 
 fn with(mut s: Scenario, tweak: Tweak) -> Scenario {
     tweak(&mut s.controller.dual_nn_smc);
@@ -72,6 +88,7 @@ fn cases(tweak: Tweak) -> Vec<Scenario> {
     vec![
         with(dual_nn("seed000", HOUR, robust), tweak),
         with(motor_lag(0.05, 60.0), tweak),
+        with(motor_lag(0.1, 60.0), tweak),
         with(waypoint_route(40.0), tweak),
         with(fast_circle(40.0), tweak),
     ]
@@ -120,9 +137,12 @@ Table 2's gains and adds standard robust-adaptive-control modifications: σ-modi
 of k̂ onto [0, k_max], projection of λ̂1 onto [λ1_min, λ1_max] (Ioannou & Sun, *Robust Adaptive \
 Control*, §4.6, §8.4.1), norm-ball projection of the network weights (Lavretsky & Wise, *Robust and \
 Adaptive Control*, §11.4), a cap on λ2 on the attitude axes, the nominal feed-forward m̂(ẍ_d, ÿ_d, \
-g + z̈_d) in (Ux, Uy, Uz), a thrust-vector tilt limit that keeps Uz (lean ≤ `tilt_vector_max`), eq. 4 with the measured yaw, and \
-no adaptation while the nominal mixer saturates or (translation) the tilt limit acts. Each has a gain \
-in the `dual-nn-smc` table below.\n\n";
+g + z̈_d) in (Ux, Uy, Uz), a thrust-vector tilt limit that keeps Uz (lean ≤ `tilt_vector_max`), eq. 4 with the measured yaw, \
+no adaptation while the nominal mixer saturates or (translation) the tilt limit acts, a floor on the \
+attitude slope λ2 (eq. 26 alone closes a large attitude error at c = 0.2 rad/s) and a roll/pitch command \
+filter no faster than twice the nominal actuator bandwidth. Altitude-priority thrust U1 = Uz/(cφ cθ) at the \
+measured attitude is an option (`vertical_thrust`), off by default: it did not help on the robustness campaign. \
+Each has a gain in the `dual-nn-smc` table below.\n\n";
     // seed000 side by side
     let q: Vec<_> = [robust as Tweak, paper]
         .par_iter()
@@ -211,7 +231,7 @@ after the metrics start.\n\n";
     }
     // ablation
     let jobs: Vec<(usize, usize)> = (0..VARIANTS.len())
-        .flat_map(|v| (0..4).map(move |c| (v, c)))
+        .flat_map(|v| (0..CASES).map(move |c| (v, c)))
         .collect();
     let flights: Vec<Flight> = jobs
         .par_iter()
@@ -223,14 +243,14 @@ after the metrics start.\n\n";
         .collect();
     d += "\n### Ablation: each modification removed in turn\n\n";
     d += "Position RMSE (after the metrics start) or how the run ended. Cases: `seed000` (40 s, with its \
-ringing figure, and 1 h); the `circle` preset with a 50 ms motor lag (60 s); a five-point waypoint route \
+ringing figure, and 1 h); the `circle` preset with a 50 ms and a 100 ms motor lag (60 s; the issue's range is 0–50 ms, 100 ms shows the command filter); a five-point waypoint route \
 on `hover` (legs of 1.5 m and ±0.5 m in height, segment 6 s, prefilter 2 rad/s, 40 s); the `circle` preset \
 at 2 m and 1.5 rad/s (3 m/s, 40 s).\n\n";
-    d += "| variant | change | seed000 40 s | ringing [rad] | seed000 1 h | motor lag 50 ms | waypoints | 3 m/s circle |\n|---|---|---:|---:|---|---|---|---|\n";
+    d += "| variant | change | seed000 40 s | ringing [rad] | seed000 1 h | motor lag 50 ms | motor lag 100 ms | waypoints | 3 m/s circle |\n|---|---|---:|---:|---|---|---|---|---|\n";
     let mut same = Vec::new();
     let mut default_row = String::new();
     for (v, (name, change, _)) in VARIANTS.iter().enumerate() {
-        let f = &flights[4 * v..4 * v + 4];
+        let f = &flights[CASES * v..CASES * v + CASES];
         let q = &seed000[v];
         let s0 = if q.status == "ok" {
             format!("{:.2} cm", q.rmse * 100.0)
@@ -238,12 +258,13 @@ at 2 m and 1.5 rad/s (3 m/s, 40 s).\n\n";
             format!("**{} at {:.1} s**", q.status, q.t_end)
         };
         let row = format!(
-            "{s0} | {:.4} | {} | {} | {} | {}",
+            "{s0} | {:.4} | {} | {} | {} | {} | {}",
             q.ringing,
             cell(&f[0]),
             cell(&f[1]),
             cell(&f[2]),
-            cell(&f[3])
+            cell(&f[3]),
+            cell(&f[4])
         );
         if v == 0 {
             default_row = row.clone();

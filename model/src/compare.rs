@@ -77,6 +77,31 @@ pub fn primary_metric(m: &Metrics, f: Focus) -> f64 {
 }
 
 /// Run one scenario with one controller. `plot_every` decimates the kept trace.
+/// The status of a run that completed: "non-finite", "diverged" (see
+/// [`DIVERGENCE_POSITION`]) or "ok".
+pub fn completed_status(f: Focus, m: &Metrics) -> &'static str {
+    let max_err = |names: &[&str]| {
+        m.axes
+            .iter()
+            .filter(|a| names.contains(&a.axis.as_str()))
+            .map(|a| a.max_abs)
+            .fold(0.0, f64::max)
+    };
+    let diverged = match f {
+        Focus::Position => {
+            m.position_max > DIVERGENCE_POSITION || max_err(&["psi"]) > DIVERGENCE_ATTITUDE
+        }
+        Focus::Attitude => max_err(&["phi", "theta", "psi"]) > DIVERGENCE_ATTITUDE,
+    };
+    if !m.finite {
+        "non-finite"
+    } else if diverged {
+        "diverged"
+    } else {
+        "ok"
+    }
+}
+
 pub fn run_one(base: &Scenario, controller: &str, plot_every: usize) -> Row {
     let mut s = base.clone();
     s.controller.name = controller.to_string();
@@ -101,28 +126,11 @@ pub fn run_one(base: &Scenario, controller: &str, plot_every: usize) -> Row {
     let r = sim.run(s.sim.log_every, |_| {});
     row.t_end = r.t_end;
     let m = metrics::compute(&r.trace, s.sim.metrics_start);
-    let max_err = |m: &Metrics, names: &[&str]| {
-        m.axes
-            .iter()
-            .filter(|a| names.contains(&a.axis.as_str()))
-            .map(|a| a.max_abs)
-            .fold(0.0, f64::max)
-    };
     row.status = match r.status {
         crate::stepper::StepStatus::Crashed { .. } => "crashed".into(),
         crate::stepper::StepStatus::NonFinite => "non-finite".into(),
         crate::stepper::StepStatus::Ok => match &m {
-            Some(m) if !m.finite => "non-finite".into(),
-            Some(m)
-                if (f == Focus::Position
-                    && (m.position_max > DIVERGENCE_POSITION
-                        || max_err(m, &["psi"]) > DIVERGENCE_ATTITUDE))
-                    || (f != Focus::Position
-                        && max_err(m, &["phi", "theta", "psi"]) > DIVERGENCE_ATTITUDE) =>
-            {
-                "diverged".into()
-            }
-            Some(_) => "ok".into(),
+            Some(m) => completed_status(f, m).into(),
             None => "non-finite".into(),
         },
     };
@@ -332,4 +340,35 @@ pub fn verdicts(rows: &[Row]) -> Vec<Verdict> {
     }
     v.push(s0);
     v
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_position_task_is_judged_on_position_and_yaw_only() {
+        let mut s = crate::scenario::preset("hover").unwrap();
+        s.sim.duration = 2.0;
+        s.sim.metrics_start = 0.5;
+        let r = s.build().unwrap().run(1, |_| {});
+        let mut m = crate::metrics::compute(&r.trace, 0.5).unwrap();
+        assert_eq!(completed_status(Focus::Position, &m), "ok");
+        let set = |m: &mut Metrics, axis: &str, v: f64| {
+            m.axes.iter_mut().find(|a| a.axis == axis).unwrap().max_abs = v;
+        };
+        // a roll reference of a position task is the controller's own command
+        set(&mut m, "phi", 1.2);
+        assert_eq!(completed_status(Focus::Position, &m), "ok");
+        assert_eq!(completed_status(Focus::Attitude, &m), "diverged");
+        set(&mut m, "phi", 0.0);
+        set(&mut m, "psi", 1.2);
+        assert_eq!(completed_status(Focus::Position, &m), "diverged");
+        set(&mut m, "psi", 0.0);
+        m.position_max = 6.0;
+        assert_eq!(completed_status(Focus::Position, &m), "diverged");
+        assert_eq!(completed_status(Focus::Attitude, &m), "ok");
+        m.finite = false;
+        assert_eq!(completed_status(Focus::Position, &m), "non-finite");
+    }
 }

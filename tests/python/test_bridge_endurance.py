@@ -66,6 +66,17 @@ def _drain(m):
         pass
 
 
+def _param(m, name):
+    """A parameter's value, re-requested as a ground station does when the answer is
+    lost in the telemetry of a fast run (at 10x the streams are 10x denser)."""
+    for _ in range(5):
+        _drain(m)
+        p = param_value(m, name)
+        if p is not None:
+            return p.param_value
+    raise AssertionError(f"no PARAM_VALUE for {name}")
+
+
 def _check(bridge):
     v = bridge.stats()["vehicle"]
     assert not v["crashed"], v
@@ -77,7 +88,8 @@ def test_default_controller_flies_circles_and_missions():
     with Bridge(speed=SPEED) as b:
         m = b.connect()
         assert b.stats()["controller"] == "dual-nn-smc"
-        alt = param_value(m, "MIS_TAKEOFF_ALT").param_value
+        alt = _param(m, "MIS_TAKEOFF_ALT")
+        _drain(m)
         arm_and_takeoff(m)
         t0 = time.monotonic()
         while time.monotonic() - t0 < 30.0:  # HOLD may be reported before the climb

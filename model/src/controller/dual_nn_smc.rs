@@ -14,8 +14,11 @@
 //!   modifications, each a gain of the table (see [`super::robust_adaptive`]):
 //!   σ-modification and projection of k̂, projection of λ̂1, norm-ball projection of
 //!   Ŵ and V̂, a cap on λ2, the nominal feed-forward m (ẍ_d, ÿ_d, g + z̈_d), a
-//!   thrust-vector tilt limit that keeps Uz, eq. 4 with the measured yaw, and no
-//!   adaptation while the nominal mixer saturates or (translation) the tilt limit acts.
+//!   thrust-vector tilt limit that keeps Uz, eq. 4 with the measured yaw, no
+//!   adaptation while the nominal mixer saturates or (translation) the tilt limit acts,
+//!   a floor on the attitude slope λ2 (eq. 26), and a roll/pitch command filter no
+//!   faster than `motor_filter` times the nominal actuator bandwidth. Altitude-priority
+//!   thrust (`vertical_thrust`) is an option, off by default.
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -95,7 +98,7 @@ param_table! {
         tilt_vector: "1" = 1.0, [0.0, 1.0], tunable, "Robust: 1 = thrust-vector tilt limit (keep Uz, limit |(Ux, Uy)| to Uz tan tilt_vector_max) before eq. 4; 0 = eq. 4 alone, whose clamped phi_d, theta_d keep |U| and lose the vertical force";
         tilt_vector_max: "rad" = 0.8, [0.01, 1.5], tunable, "Robust: largest lean of the thrust vector under the thrust-vector tilt limit; eq. 4 still clamps phi_d and theta_d each to tilt_max";
         measured_yaw: "1" = 1.0, [0.0, 1.0], tunable, "Robust: 1 = eq. 4 with the measured yaw instead of psi_d (a lagging yaw no longer turns the tilt the wrong way); 0 = psi_d";
-        vertical_thrust: "1" = 1.0, [0.0, 1.0], tunable, "Robust: 1 = altitude priority, U1 = Uz/(cos phi cos theta) at the measured attitude (eq. 3 solved for U1); 0 = U1 = |U| (eq. 4), which climbs while the attitude lags its reference";
+        vertical_thrust: "1" = 0.0, [0.0, 1.0], tunable, "Robust option, off by default: 1 = altitude priority, U1 = Uz/(cos phi cos theta) at the measured attitude (eq. 3 solved for U1) instead of U1 = |U| (eq. 4); on the robustness campaign it did not help (99.6 % vs 100 % success)";
         motor_filter: "1" = 2.0, [0.0, 1e3], tunable, "Robust: the roll/pitch command filter's bandwidth is at most motor_filter times the nominal actuator's (1/motor_tau or thrust_lag_omega), so phi_d, theta_d and their derivatives ask no faster than the rotors follow; 0 = attitude_filter_omega alone";
         lambda2_min_trans: "1/s" = 0.0, [0.0, 1e6], tunable, "Robust: floor of the scheduled slope lambda2 (eq. 26), x, y, z; with c/(eps + |e|) alone a large error closes at the constant speed c";
         lambda2_min_rot: "1/s" = 2.0, [0.0, 1e6], tunable, "Robust: floor of lambda2 (eq. 26), roll, pitch, yaw; with Table 2 alone a large attitude error closes at c = 0.2 rad/s, slower than the references move";
