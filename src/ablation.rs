@@ -6,7 +6,8 @@
 use std::fmt::Write as _;
 
 use rayon::prelude::*;
-use rotorsim_model::compare::{focus, Focus, Row};
+use rotorsim_model::campaign::{wilson, Campaign, Sampler};
+use rotorsim_model::compare::{focus, run_one, Focus, Row};
 use rotorsim_model::controller::dual_nn_smc::DualNnSmcGains;
 use rotorsim_model::endurance::{
     dual_nn, fast_circle, fly, motor_lag, paper, quality, robust, waypoint_route, Flight,
@@ -77,6 +78,52 @@ const VARIANTS: &[(&str, &str, Tweak)] = &[
 
 /// Number of hard cases per variant, see [`cases`].
 const CASES: usize = 5;
+
+/// The built-in `robustness` campaign, prepared on its base preset.
+fn robustness_campaign() -> (Campaign, Sampler) {
+    let c = Campaign::from_toml(include_str!("../campaigns/robustness.toml"))
+        .expect("the built-in campaign parses");
+    let base = preset(&c.base).expect("its base is a preset");
+    let s = c.prepare(&base).expect("it samples");
+    (c, s)
+}
+
+fn campaign_samples() -> u64 {
+    robustness_campaign().0.samples
+}
+
+/// Success of the dual-NN SMC on the feasible samples of the `robustness` campaign
+/// for each variant: (number of feasible samples, [(rate, Wilson low, high)]).
+fn campaign_rates(tweaks: &[Tweak]) -> (u64, Vec<(f64, f64, f64)>) {
+    let (c, sampler) = robustness_campaign();
+    let samples: Vec<Scenario> = (0..c.samples)
+        .filter_map(|k| {
+            let smp = sampler.sample(k).ok()?;
+            let feasible = smp
+                .values
+                .iter()
+                .any(|(key, v)| key == "feasible" && v.as_bool() == Some(true));
+            feasible.then_some(smp.scenario)
+        })
+        .collect();
+    let n = samples.len() as u64;
+    let rates = tweaks
+        .iter()
+        .map(|t| {
+            let passes = samples
+                .par_iter()
+                .filter(|s| {
+                    let s = with((*s).clone(), *t);
+                    let row = run_one(&s, "dual-nn-smc", usize::MAX);
+                    c.pass.passes(&row.status, row.metrics.as_ref())
+                })
+                .count() as u64;
+            let (lo, hi) = wilson(passes, n);
+            (passes as f64 / n.max(1) as f64, lo, hi)
+        })
+        .collect();
+    (n, rates)
+}
 
 fn with(mut s: Scenario, tweak: Tweak) -> Scenario {
     tweak(&mut s.controller.dual_nn_smc);
@@ -194,6 +241,20 @@ Chattering: total variation per second of the torque command over the metrics wi
 does not: roll and pitch ring at about 1.7 Hz and the torque chattering is hundreds of times that of \
 the other controllers. The robust default removes the ringing and keeps the tracking within the 3 cm \
 target. The verdict above compares position RMSE only.\n\n";
+    let (n, rates) = campaign_rates(&[robust, paper]);
+    let _ = writeln!(
+        d,
+        "Robustness, on the `robustness` campaign (its {n} feasible samples of {}; see the campaign \
+section at the end): the robust default passes {:.1} % (Wilson 95 %: {:.1}–{:.1} %), the paper's laws \
+{:.1} % ({:.1}–{:.1} %).\n",
+        campaign_samples(),
+        100.0 * rates[0].0,
+        100.0 * rates[0].1,
+        100.0 * rates[0].2,
+        100.0 * rates[1].0,
+        100.0 * rates[1].1,
+        100.0 * rates[1].2
+    );
     // time to crash of the paper variant on every preset
     let presets: Vec<&str> = preset_names().collect();
     let runs: Vec<(usize, usize)> = (0..presets.len())

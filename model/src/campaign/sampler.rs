@@ -150,7 +150,8 @@ fn uniform(r: [f64; 2], rng: &mut ChaCha8Rng) -> f64 {
 /// bandwidth gives the longest segment a peak speed of v (a critically damped
 /// step of size Δ peaks at ωΔ/e), one segment every 7/ω s.
 ///
-/// With `max_accel`, ω is lowered until the route's peak acceleration is at most
+/// With `max_accel`, ω is lowered until the steady route's peak acceleration (the
+/// take-off ramp adds to it while it lasts) is at most
 /// that: circle and helix rω², figure-8 A ω² max|(sin u, 2 sin 2u)| = 17/8 Aω²,
 /// waypoints ω²Δ (the prefilter's step response starts at that acceleration).
 fn family_reference(

@@ -88,8 +88,9 @@ fn max_accel_bounds_the_drawn_routes() {
     for k in 0..40 {
         let r = s.sample(k).unwrap().scenario.reference;
         let mut peak: f64 = 0.0;
+        // the steady route, after the take-off ramp (circle_start 3 s + ramp_time 5 s)
         for i in 0..4000 {
-            let sp = r.sample(5.0 + i as f64 * 5e-3);
+            let sp = r.sample(8.0 + i as f64 * 5e-3);
             peak = peak.max((sp.acc[0].powi(2) + sp.acc[1].powi(2)).sqrt());
         }
         assert!(peak <= 2.0 * (1.0 + 1e-6), "sample {k}: {peak} m/s²");
@@ -103,6 +104,10 @@ fn max_accel_bounds_the_drawn_routes() {
 fn feasibility_flags_what_no_controller_can_fly() {
     use crate::campaign::feasibility::required_tilt;
     let mut s = preset("hover").unwrap();
+    s.reference = crate::reference::Reference::Hover {
+        position: [0.0, 0.0, 1.0],
+        yaw: 0.0,
+    };
     s.disturbance = crate::disturbance::Disturbance::None;
     assert!(required_tilt(&s) < 1e-9);
     // a constant 3 m/s² wind needs atan(3/9.81) = 0.296 rad of lean
