@@ -1,4 +1,4 @@
-//! `rotorsim identify`: system identification of the TRMS paths of seed 003 (SPEC §6),
+//! `rotorsim identify`: system identification of the TRMS paths of seed 003 (docs/model.md#identification),
 //! or of a user's own input/output CSV; writes `identify.json` (summary) and
 //! `identify.html` (self-contained report with inline SVG figures).
 

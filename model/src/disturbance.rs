@@ -1,4 +1,4 @@
-//! External disturbances d_x … d_psi of SPEC §1 eq. 1 (accelerations).
+//! External disturbances d_x … d_psi of seed 000 eq. 1 (docs/model.md#disturbances) (accelerations).
 
 use serde::{Deserialize, Serialize};
 
@@ -22,7 +22,7 @@ pub enum Disturbance {
         #[serde(default)]
         phase: [f64; 6],
     },
-    /// Seed 000 eq. 33 as read in SPEC §3: d_x = d_y = d_z = 0.5 + sin(0.5 t) and
+    /// Seed 000 eq. 33 as read in docs/model.md#disturbances: d_x = d_y = d_z = 0.5 + sin(0.5 t) and
     /// d_phi = d_theta = d_psi = 0.3 + sin(0.3 t), times `scale`. The extraction
     /// order is ambiguous; this preset is that reading, in this one place.
     Seed000 {
@@ -100,7 +100,7 @@ impl Disturbance {
                 offset[i] + amplitude[i] * (frequency[i] * t + phase[i]).sin()
             }),
             Disturbance::Seed000 { scale } => {
-                let lin = scale * (0.5 + (0.5 * t).sin()); // seed 000 eq. 33 (SPEC reading)
+                let lin = scale * (0.5 + (0.5 * t).sin()); // seed 000 eq. 33 (docs/model.md#disturbances reading)
                 let ang = scale * (0.3 + (0.3 * t).sin());
                 [lin, lin, lin, ang, ang, ang]
             }

@@ -1,4 +1,4 @@
-//! Metrics of SPEC §7, computed from a recorded trace over a time window.
+//! Metrics of docs/model.md#metrics, computed from a recorded trace over a time window.
 //! `online_metrics` computes the same numbers row by row while a run streams.
 
 use serde::{Deserialize, Serialize};
@@ -72,7 +72,7 @@ pub struct ControlMetrics {
     pub chattering: f64,
 }
 
-/// Everything SPEC §7 asks for.
+/// Every metric of docs/model.md#metrics.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Metrics {
     pub window_start: f64,

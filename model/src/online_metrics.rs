@@ -1,4 +1,4 @@
-//! The SPEC §7 metrics computed row by row while a run streams, so that nothing
+//! The metrics of docs/model.md#metrics computed row by row while a run streams, so that nothing
 //! grows with the run's duration. The definitions are those of
 //! [`metrics::compute`](crate::metrics::compute), and so are the results, bit for
 //! bit: every sum is accumulated in the same order, from the same starting value.

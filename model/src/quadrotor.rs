@@ -1,11 +1,11 @@
-//! Quadrotor plant of seed 000 (SPEC §1): 12 rigid-body states, rotor gyroscopic
+//! Quadrotor plant of seed 000 (docs/model.md#quadrotor-plant): 12 rigid-body states, rotor gyroscopic
 //! term, linear drag, rotor-speed inputs, optional actuator dynamics and a ground.
 
 use crate::param_table;
 use crate::params::{ParamTable, VarSpec};
 
 param_table! {
-    /// Physical parameters (seed 000 Table 1 defaults; SPEC §1).
+    /// Physical parameters (seed 000 Table 1 defaults; docs/model.md#quadrotor-plant).
     pub struct QuadParams {
         mass: "kg" = 0.486, [1e-3, 1e3], tunable, "Vehicle mass m (seed 000 Table 1)";
         arm_length: "m" = 0.25, [1e-3, 10.0], tunable, "Rotor arm length l (seed 000 Table 1)";
@@ -22,7 +22,7 @@ param_table! {
         kfrx: "N.m.s/rad" = 5.56e-4, [0.0, 100.0], tunable, "Rotational drag coefficient about x (seed 000 Table 1)";
         kfry: "N.m.s/rad" = 5.56e-4, [0.0, 100.0], tunable, "Rotational drag coefficient about y (seed 000 Table 1)";
         kfrz: "N.m.s/rad" = 6.35e-4, [0.0, 100.0], tunable, "Rotational drag coefficient about z (seed 000 Table 1)";
-        omega_max: "rad/s" = 400.0, [1.0, 1e5], tunable, "Rotor speed limit (not in seed 000: 2x hover speed, SPEC §1)";
+        omega_max: "rad/s" = 400.0, [1.0, 1e5], tunable, "Rotor speed limit (not in seed 000: 2x hover speed, docs/model.md#quadrotor-plant)";
         motor_tau: "s" = 0.0, [0.0, 10.0], fixed, "First-order motor lag time constant on rotor speed; 0 = off";
         thrust_lag_omega: "rad/s" = 0.0, [0.0, 1e4], fixed, "Qball-X4 thrust lag bandwidth w_a of F = K u w_a/(s + w_a) (seed 002); 0 = off";
         crash_speed: "m/s" = 3.0, [0.0, 1e3], tunable, "Vertical speed at ground contact above which the vehicle is crashed";
@@ -45,7 +45,7 @@ pub const STATE_VARS: [VarSpec; 12] = [
     VarSpec::signal("psi_dot", "rad/s", "Yaw rate (Euler)"),
 ];
 
-/// Disturbance accelerations (d_x, d_y, d_z, d_phi, d_theta, d_psi) of SPEC §1 eq. 1.
+/// Disturbance accelerations (d_x, d_y, d_z, d_phi, d_theta, d_psi) of seed 000 eq. 1 (docs/model.md#disturbances).
 pub const DISTURBANCE_VARS: [VarSpec; 6] = [
     VarSpec::signal("d_x", "m/s2", "Disturbance acceleration along x"),
     VarSpec::signal("d_y", "m/s2", "Disturbance acceleration along y"),
@@ -161,7 +161,7 @@ pub struct MixOutput {
     pub saturated: bool,
 }
 
-/// Inverse of eq. 2 with thrust priority (SPEC §3, engineering choice 2): the total
+/// Inverse of eq. 2 with thrust priority (docs/model.md#mixer, engineering choice 2): the total
 /// thrust U1 is clamped to what four rotors can give, then the torque part
 /// (U2, U3, U4) is scaled down until every w^2 lies in [0, omega_max^2].
 #[inline]
@@ -200,7 +200,7 @@ pub fn inverse_mixer(p: &QuadParams, u: &[f64; 4]) -> MixOutput {
     }
 }
 
-/// State derivative of seed 000 eq. 1 (SPEC §1) plus the actuator states.
+/// State derivative of seed 000 eq. 1 (docs/model.md#quadrotor-plant) plus the actuator states.
 /// `omega_cmd` is the commanded rotor speed, `d` the disturbance accelerations.
 #[inline]
 pub fn derivatives(p: &QuadParams, x: &[f64; NX], omega_cmd: &[f64; 4], d: &[f64; 6]) -> [f64; NX] {
@@ -212,7 +212,7 @@ pub fn derivatives(p: &QuadParams, x: &[f64; NX], omega_cmd: &[f64; 4], d: &[f64
         act[3] * act[3],
     ];
     let [u1, u2, u3, u4] = mixer(p, &w2);
-    // Omega_r = w1 - w2 + w3 - w4 (SPEC §1)
+    // Omega_r = w1 - w2 + w3 - w4 (seed 000 eq. 1)
     let omega_r = act[0] - act[1] + act[2] - act[3];
     let (sphi, cphi) = x[ix::PHI].sin_cos();
     let (sth, cth) = x[ix::THETA].sin_cos();

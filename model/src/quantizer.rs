@@ -1,4 +1,4 @@
-//! Hysteresis quantizer of seed 002 eq. 7 (SPEC §5), a reusable block that any
+//! Hysteresis quantizer of seed 002 eq. 7 (docs/model.md#hysteresis-quantizer), a reusable block that any
 //! controller's output can pass through (`[sim.quantizer]`, applied in
 //! `ClosedLoop::step` between the controller and the mixer).
 //!

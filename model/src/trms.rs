@@ -1,4 +1,4 @@
-//! Twin Rotor MIMO System (TRMS) plant — SPEC §6, seed 003 ch. 2 (Feedback Instruments
+//! Twin Rotor MIMO System (TRMS) plant — docs/model.md#trms, seed 003 ch. 2 (Feedback Instruments
 //! manual model, seed 003 ref. [4]).
 //!
 //! State vector `x = [ψ, ψ̇, φ, φ̇, τ1, τ2, x_R]`:
@@ -6,7 +6,7 @@
 //! main and tail rotor momenta τ1, τ2, and the internal state x_R of the cross-reaction
 //! momentum filter M_R = kc (T0 s + 1)/(Tp s + 1) τ1.
 //!
-//! Equations (SPEC §6):
+//! Equations (docs/model.md#trms):
 //! ```text
 //! T11 τ̇1 = k1 u1 − T10 τ1                     (motor momentum, τ1 = k1/(T11 s + T10) u1)
 //! T21 τ̇2 = k2 u2 − T20 τ2                     (τ2 = k2/(T21 s + T20) u2)
@@ -34,14 +34,14 @@ pub mod idx {
     pub const X_R: usize = 6;
 }
 
-/// Named choice (SPEC §6): the manual prints the Coulomb friction of both axes as
+/// Named choice (docs/model.md#trms): the manual prints the Coulomb friction of both axes as
 /// "− B2 sign"; friction opposes motion, so the torque balance is written
 /// `… − (B1 v + B2 sign v)`. Set to `false` to reproduce the literal print
 /// `… − (B1 v − B2 sign v)`.
 pub const COULOMB_OPPOSES_MOTION: bool = true;
 
-/// Named choice (SPEC §6 "the sign-friction terms make the ODE discontinuous"):
-/// `sign(v)` in the friction of SPEC §6 / seed 003 ref. [4] is replaced by the smooth
+/// Named choice (docs/model.md#trms, smooth sign: the sign-friction terms make the ODE discontinuous):
+/// `sign(v)` in the friction of seed 003 ref. [4] is replaced by the smooth
 /// `tanh(v / v_eps)` so that a fixed-step RK4 does not chatter around v = 0. With
 /// `v_eps → 0` this tends to the discontinuous sign. `v_eps` is
 /// [`TrmsParams::friction_v_eps`]. This function is the ONE place where it is done.
@@ -61,7 +61,7 @@ pub fn smooth_sign(v: f64, v_eps: f64) -> f64 {
 }
 
 crate::param_table! {
-    /// TRMS parameters, SPEC §6; the defaults are the Feedback Instruments manual
+    /// TRMS parameters, docs/model.md#trms; the defaults are the Feedback Instruments manual
     /// values. The variables (FMU) carry the manual's symbols.
     pub struct TrmsParams {
         i1 as "I1": "kg.m2" = 6.8e-2, [1e-6, 1e3], tunable, "Moment of inertia of the vertical (pitch) motion";
@@ -90,24 +90,24 @@ crate::param_table! {
     }
 }
 
-/// Named parameter presets (SPEC §6).
+/// Named parameter presets (docs/model.md#trms).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum TrmsPreset {
-    /// Feedback Instruments manual values (SPEC §6; the default).
+    /// Feedback Instruments manual values (docs/model.md#trms; the default).
     Manual,
     /// The widely reprinted table that differs from the manual on b2 and kc
-    /// (b2 = 0.9, kc = 2), SPEC §6 "one published table differs on b2 and kc".
+    /// (b2 = 0.9, kc = 2), docs/model.md#trms.
     PublishedTable,
 }
 
 impl TrmsParams {
-    /// Manual parameter values, SPEC §6 (the table's defaults).
+    /// Manual parameter values, docs/model.md#trms (the table's defaults).
     pub fn manual() -> Self {
         Self::default()
     }
 
-    /// Alternative published table (SPEC §6): same as the manual except b2 and kc.
+    /// Alternative published table (docs/model.md#trms): same as the manual except b2 and kc.
     pub fn published_table() -> Self {
         Self {
             b2: 0.9,
@@ -123,13 +123,13 @@ impl TrmsParams {
         }
     }
 
-    /// Main propeller torque M1(τ1) = a1 τ1² + b1 τ1 (SPEC §6).
+    /// Main propeller torque M1(τ1) = a1 τ1² + b1 τ1 (docs/model.md#trms).
     #[inline]
     pub fn m1(&self, tau1: f64) -> f64 {
         self.a1 * tau1 * tau1 + self.b1 * tau1
     }
 
-    /// Tail propeller torque M2(τ2) = a2 τ2² + b2 τ2 (SPEC §6).
+    /// Tail propeller torque M2(τ2) = a2 τ2² + b2 τ2 (docs/model.md#trms).
     #[inline]
     pub fn m2(&self, tau2: f64) -> f64 {
         self.a2 * tau2 * tau2 + self.b2 * tau2
@@ -141,18 +141,18 @@ impl TrmsParams {
         u.clamp(-self.u_max, self.u_max)
     }
 
-    /// Steady main-rotor momentum for a constant u1: τ1ss = k1 u1 / T10 (SPEC §6).
+    /// Steady main-rotor momentum for a constant u1: τ1ss = k1 u1 / T10 (docs/model.md#trms).
     pub fn tau1_steady(&self, u1: f64) -> f64 {
         self.k1 * self.clamp_u(u1) / self.t10
     }
 
-    /// Steady tail-rotor momentum for a constant u2: τ2ss = k2 u2 / T20 (SPEC §6).
+    /// Steady tail-rotor momentum for a constant u2: τ2ss = k2 u2 / T20 (docs/model.md#trms).
     pub fn tau2_steady(&self, u2: f64) -> f64 {
         self.k2 * self.clamp_u(u2) / self.t20
     }
 
     /// Equilibrium pitch for a constant u1 with the beam not turning in yaw, from the
-    /// torque balance M1(τ1ss) = Mg sin ψ (SPEC §6 pitch equation with ψ̇ = φ̇ = 0).
+    /// torque balance M1(τ1ss) = Mg sin ψ (docs/model.md#trms pitch equation with ψ̇ = φ̇ = 0).
     /// `None` if M1 exceeds Mg (no equilibrium below the vertical).
     pub fn pitch_equilibrium(&self, u1: f64) -> Option<f64> {
         let s = self.m1(self.tau1_steady(u1)) / self.mg;
@@ -207,7 +207,7 @@ impl TrmsPlant {
     /// Plant at the steady operating point of constant inputs (u1, u2): rotor momenta
     /// and the cross-reaction filter at steady state, pitch at its torque-balance
     /// equilibrium, and the yaw rate at its steady value (the yaw axis has no spring,
-    /// so a net torque M2 − M_R gives a constant yaw rate, SPEC §6 yaw equation).
+    /// so a net torque M2 − M_R gives a constant yaw rate, docs/model.md#trms yaw equation).
     /// The gyroscopic term then shifts the pitch balance slightly; it is solved for by
     /// a few fixed-point iterations.
     pub fn at_operating_point(params: TrmsParams, u1: f64, u2: f64) -> Self {
@@ -245,12 +245,12 @@ impl TrmsPlant {
         Self { params, x, t: 0.0 }
     }
 
-    /// Cross-reaction momentum M_R = kc [(T0/Tp) τ1 + (1 − T0/Tp) x_R] (SPEC §6).
+    /// Cross-reaction momentum M_R = kc [(T0/Tp) τ1 + (1 − T0/Tp) x_R] (docs/model.md#trms).
     pub fn cross_reaction_momentum(&self) -> f64 {
         cross_reaction(&self.params, &self.x)
     }
 
-    /// State derivative for inputs (u1, u2) (clamped to ±u_max), SPEC §6.
+    /// State derivative for inputs (u1, u2) (clamped to ±u_max), docs/model.md#trms.
     pub fn derivatives(&self, x: &[f64; TRMS_NX], u1: f64, u2: f64) -> [f64; TRMS_NX] {
         derivatives(&self.params, x, u1, u2)
     }
@@ -304,7 +304,7 @@ fn cross_reaction(p: &TrmsParams, x: &[f64; TRMS_NX]) -> f64 {
     p.kc * (r * x[idx::TAU1] + (1.0 - r) * x[idx::X_R])
 }
 
-/// TRMS state derivative, SPEC §6 (seed 003 ch. 2.2, manual model).
+/// TRMS state derivative, docs/model.md#trms (seed 003 ch. 2.2, manual model).
 pub fn derivatives(p: &TrmsParams, x: &[f64; TRMS_NX], u1: f64, u2: f64) -> [f64; TRMS_NX] {
     let u1 = p.clamp_u(u1);
     let u2 = p.clamp_u(u2);
@@ -314,16 +314,16 @@ pub fn derivatives(p: &TrmsParams, x: &[f64; TRMS_NX], u1: f64, u2: f64) -> [f64
     let tau1 = x[idx::TAU1];
     let tau2 = x[idx::TAU2];
     let x_r = x[idx::X_R];
-    // Propeller torques M1, M2 (SPEC §6).
+    // Propeller torques M1, M2 (docs/model.md#trms).
     let m1 = p.m1(tau1);
     let m2 = p.m2(tau2);
-    // I1 ψ̈ = M1 − Mg sin ψ − (B1ψ ψ̇ + B2ψ sign ψ̇) − Kgy M1 φ̇ cos ψ (SPEC §6).
+    // I1 ψ̈ = M1 − Mg sin ψ − (B1ψ ψ̇ + B2ψ sign ψ̇) − Kgy M1 φ̇ cos ψ (docs/model.md#trms).
     let psi_ddot = (m1
         - p.mg * psi.sin()
         - (p.b1_psi * psi_dot + coulomb(p.b2_psi, psi_dot, p.friction_v_eps))
         - p.kgy * m1 * phi_dot * psi.cos())
         / p.i1;
-    // I2 φ̈ = M2 − (B1φ φ̇ + B2φ sign φ̇) − M_R (SPEC §6).
+    // I2 φ̈ = M2 − (B1φ φ̇ + B2φ sign φ̇) − M_R (docs/model.md#trms).
     let m_r = cross_reaction(p, x);
     let phi_ddot =
         (m2 - (p.b1_phi * phi_dot + coulomb(p.b2_phi, phi_dot, p.friction_v_eps)) - m_r) / p.i2;
@@ -332,7 +332,7 @@ pub fn derivatives(p: &TrmsParams, x: &[f64; TRMS_NX], u1: f64, u2: f64) -> [f64
         psi_ddot,
         phi_dot,
         phi_ddot,
-        // T11 τ̇1 = k1 u1 − T10 τ1 (SPEC §6 motor momentum).
+        // T11 τ̇1 = k1 u1 − T10 τ1 (seed 003 ref. [4] motor momentum).
         (p.k1 * u1 - p.t10 * tau1) / p.t11,
         // T21 τ̇2 = k2 u2 − T20 τ2.
         (p.k2 * u2 - p.t20 * tau2) / p.t21,

@@ -1,4 +1,4 @@
-//! Virtual control and attitude-reference extraction (seed 000 eq. 3–4, SPEC §2),
+//! Virtual control and attitude-reference extraction (seed 000 eq. 3–4, docs/model.md#virtual-control),
 //! and the command filter that gives the attitude references their derivatives.
 
 use crate::subnormal::flush_tiny;
@@ -19,7 +19,7 @@ pub struct AttitudeCommand {
 pub const MIN_THRUST: f64 = 1e-6;
 
 /// From the virtual inputs (Ux, Uy, Uz) [N] and the yaw reference, the thrust and
-/// the roll/pitch references (seed 000 eq. 4) with explicit guards (SPEC §2/§3):
+/// the roll/pitch references (seed 000 eq. 4) with explicit guards (docs/model.md#virtual-control):
 /// - Uz <= 0 (a free-fall request) is clamped to Uz = 0 before U1 = |U| (choice 1);
 /// - U1 -> 0 leaves the attitude references level;
 /// - phi_d, theta_d are clamped to ±tilt_max.
@@ -58,7 +58,7 @@ pub fn attitude_from_virtual(u: [f64; 3], psi_d: f64, tilt_max: f64) -> Attitude
 
 /// Collective thrust that gives the vertical force `uz` at the measured attitude,
 /// U1 = Uz/(cφ cθ) (seed 000 eq. 3 solved for U1), for altitude hold while the
-/// attitude follows an override. Uz < 0 is clamped to 0 (SPEC §3 choice 1) and the
+/// attitude follows an override. Uz < 0 is clamped to 0 (docs/model.md#virtual-control, choice 1) and the
 /// cosine product is bounded below by cos²(tilt_max).
 pub fn thrust_for_vertical(uz: f64, phi: f64, theta: f64, tilt_max: f64) -> f64 {
     let c = (phi.cos() * theta.cos()).max(tilt_max.cos().powi(2));
@@ -66,7 +66,7 @@ pub fn thrust_for_vertical(uz: f64, phi: f64, theta: f64, tilt_max: f64) -> f64 
 }
 
 /// Critically damped second-order command filter, r -> (y, y', y''), discretised
-/// exactly for an input held over each step (SPEC §3, engineering choice 3).
+/// exactly for an input held over each step (docs/model.md#command-filter, engineering choice 3).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct CommandFilter {
     pub omega_n: f64,
@@ -111,7 +111,7 @@ impl CommandFilter {
         let ex = (-w * h).exp();
         let e_next = ex * ((1.0 + w * h) * e + h * self.y_dot);
         let v_next = ex * (-w * w * h * e + (1.0 - w * h) * self.y_dot);
-        // on a constant input the pair decays geometrically (SPEC §3 choice 3): flush so
+        // on a constant input the pair decays geometrically (docs/model.md#command-filter): flush so
         // that it settles on r instead of sticking in the subnormal range (crate::subnormal)
         self.y = r + flush_tiny(e_next);
         self.y_dot = flush_tiny(v_next);

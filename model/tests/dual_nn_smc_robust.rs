@@ -1,4 +1,4 @@
-//! The dual-NN SMC's robust default laws (SPEC §3): hour-long flights, actuator
+//! The dual-NN SMC's robust default laws (docs/model.md#robust-default-laws): hour-long flights, actuator
 //! lags, hard references, ringing, chattering and tracking; and the paper's exact
 //! laws as a named variant that still reproduces the seed-000 result bit for bit.
 //!

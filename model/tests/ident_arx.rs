@@ -1,4 +1,4 @@
-//! ARX least squares (SPEC §6, seed 003 ch. 4): recovery of a known system.
+//! ARX least squares (docs/model.md#identification, seed 003 ch. 4): recovery of a known system.
 
 use rotorsim_model::ident::arx::{arx_fit, arx_order_search, ArxOrder, OrderSearch};
 use rotorsim_model::ident::signals::{add_noise_snr, prbs, white_noise};
@@ -76,7 +76,7 @@ fn arx_with_equation_noise_within_tolerance() {
 
 #[test]
 fn arx_under_output_noise_is_biased_but_close() {
-    // Output noise (25 dB) makes the equation error coloured: LS is biased (SPEC §6);
+    // Output noise (25 dB) makes the equation error coloured: LS is biased (docs/model.md#identification);
     // the tolerance stated here is 0.15 on each coefficient.
     let n = 2000;
     let u = prbs(n, 10, 2, 1.0, 0.0, 5);

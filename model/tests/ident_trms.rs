@@ -1,4 +1,4 @@
-//! Acceptance: identification of the four TRMS paths of seed 003 (SPEC §6) with 500
+//! Acceptance: identification of the four TRMS paths of seed 003 (docs/model.md#identification) with 500
 //! samples at Ts = 0.1 s and 25 dB output noise, validated by free-run simulation on a
 //! fresh record. Measured numbers are printed (`cargo test -- --nocapture`); each bound
 //! sits just below the figure measured for the default configuration.

@@ -1,4 +1,4 @@
-//! Settling time and overshoot (SPEC §7) against the closed-form step response of
+//! Settling time and overshoot (docs/model.md#metrics) against the closed-form step response of
 //! a second-order system, y(t) = 1 − e^{−ζω t}/√(1−ζ²) · sin(ω_d t + acos ζ).
 //! Its overshoot is exp(−ζπ/√(1−ζ²)); the extrema of the error lie at t_k = kπ/ω_d
 //! with |e(t_k)| = e^{−ζω t_k}, so the 2 % settling time is the one crossing of

@@ -1,4 +1,4 @@
-//! Physics tests of the quadrotor plant (SPEC §1), mixer and integrator.
+//! Physics tests of the quadrotor plant (docs/model.md#quadrotor-plant), mixer and integrator.
 
 use rotorsim_model::integrator::rk4_step;
 use rotorsim_model::quadrotor::{derivatives, inverse_mixer, ix, mixer, QuadParams, NX};
@@ -16,7 +16,7 @@ fn exact_hover_thrust_holds_the_equilibrium() {
     let w = p.hover_omega();
     assert!(
         (w - 200.0).abs() < 0.5,
-        "hover speed {w} (SPEC: about 200 rad/s)"
+        "hover speed {w} (docs/model.md#quadrotor-plant: about 200 rad/s)"
     );
     let mut plant = QuadPlant::new(p, &airborne(2.0));
     for _ in 0..10_000 {

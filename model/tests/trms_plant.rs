@@ -1,4 +1,4 @@
-//! TRMS plant (SPEC §6): equilibrium, cross-coupling sign, no chatter at low speed.
+//! TRMS plant (docs/model.md#trms): equilibrium, cross-coupling sign, no chatter at low speed.
 
 use rotorsim_model::trms::{TrmsParams, TrmsPlant, TrmsPreset};
 

@@ -31,7 +31,7 @@ def test_interface(version):
     by = {v.name: v for v in md.modelVariables}
     assert [v.name for v in md.modelVariables if v.causality == "input"] == ["u1", "u2"]
     assert [v.name for v in md.modelVariables if v.causality == "output"] == OUTPUTS
-    # parameters from TrmsParams (SPEC §6 manual values), with units and descriptions
+    # parameters from TrmsParams (docs/model.md#trms manual values), with units and descriptions
     for name, start, unit in [("I1", 6.8e-2, "kg.m2"), ("Mg", 0.32, "N.m"), ("kc", -0.2, "N.m"),
                               ("B1_phi", 0.1, "N.m.s/rad"), ("Tp", 2.0, "s"), ("u_max", 2.5, "1")]:
         v = by[name]

@@ -6,7 +6,7 @@
 //! giving ė1 = e2 − c1 e1, ė2 = −e1 − c2 e2 − η sat(e2/Φ) + Δ. The sliding
 //! surface is e2. Translation: u is the acceleration, turned into (U1, φ_d, θ_d)
 //! by seed 000 eq. 3–4; f_nom is the nominal drag. Rotation: b = 1/I and f_nom the
-//! nominal gyroscopic coupling and drag of SPEC §1 eq. 1 (rotor term omitted).
+//! nominal gyroscopic coupling and drag of seed 000 eq. 1 (rotor term omitted).
 
 use super::prelude::*;
 
@@ -133,7 +133,7 @@ impl Controller for BacksteppingSmc {
         let inertia = [p.ixx, p.iyy, p.izz];
         let rdrag = [p.kfrx, p.kfry, p.kfrz];
         let (pd, qd, rd) = (x[9], x[10], x[11]);
-        // nominal couplings of SPEC §1 eq. 1 (gyroscopic rotor term omitted)
+        // nominal couplings of seed 000 eq. 1 (gyroscopic rotor term omitted)
         let f_nom = [
             (p.iyy - p.izz) / p.ixx * qd * rd - rdrag[0] / p.ixx * pd,
             (p.izz - p.ixx) / p.iyy * pd * rd - rdrag[1] / p.iyy * qd,

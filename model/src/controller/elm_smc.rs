@@ -1,4 +1,4 @@
-//! ELM-assisted sliding-mode control (seed 001, SPEC §4).
+//! ELM-assisted sliding-mode control (seed 001, docs/model.md#seed-001-controllers).
 //!
 //! Outer loop: PD position control with small-angle inversion and backstepping
 //! altitude ([`super::position_loop::seed001_outer`], seed 001 eq. 17–21).
@@ -20,7 +20,7 @@ use super::parts::rbf::RbfLayer;
 
 pub const NAME: &str = "elm-smc";
 pub const SUMMARY: &str = "ELM-assisted SMC: PD position, backstepping altitude, RBF-ELM attitude with Lyapunov-adapted output weights";
-pub const SOURCE: &str = "seed 001, SPEC §4";
+pub const SOURCE: &str = "seed 001 (docs/model.md#seed-001-controllers)";
 /// This controller's `[controller.<name>]` table.
 pub type Gains = ElmSmcGains;
 

@@ -1,4 +1,4 @@
-//! Compound adaptive fuzzy quantized dynamic surface control (seed 002, SPEC §5).
+//! Compound adaptive fuzzy quantized dynamic surface control (seed 002, docs/model.md#seed-002-controllers).
 //!
 //! Position (i = X, Y, Z; output feedback): a high-gain observer gives x̂_{i,2}
 //! from the position alone ([`super::observer`]). With S_{i,1} = x_{i,1} − y_ri:
@@ -21,7 +21,7 @@ use super::parts::observer::HighGainObserver;
 
 pub const NAME: &str = "fuzzy-dsc";
 pub const SUMMARY: &str = "Adaptive fuzzy dynamic surface control with a high-gain velocity observer";
-pub const SOURCE: &str = "seed 002, SPEC §5";
+pub const SOURCE: &str = "seed 002 (docs/model.md#seed-002-controllers)";
 /// This controller's `[controller.<name>]` table.
 pub type Gains = FuzzyDscGains;
 
@@ -111,7 +111,7 @@ impl DscChannel {
         let y: f64 = psi.iter().zip(&self.theta).map(|(a, b)| a * b).sum();
         let u = -k2 * s2 - s1 + z_dot - y;
         for (t, p) in self.theta.iter_mut().zip(psi.iter()) {
-            // seed 002 σ-modification (SPEC §5) leaks ϑ̂ when ψ S stays at 0: flush (crate::subnormal)
+            // seed 002 σ-modification (docs/model.md#seed-002-controllers) leaks ϑ̂ when ψ S stays at 0: flush (crate::subnormal)
             *t = crate::subnormal::flush_tiny(*t + dt * r * (p * s2 - sigma * *t));
         }
         // exact update of the first-order filter over the step
@@ -126,7 +126,7 @@ impl DscChannel {
 
 /// Seed 002 §III attitude references and U4 from the position virtual inputs.
 pub fn seed002_attitude(u: [f64; 3], psi_r: f64, tilt_max: f64) -> (f64, f64, f64) {
-    let uz = u[2].max(0.1); // guard: a free-fall request is clamped (SPEC §2)
+    let uz = u[2].max(0.1); // guard: a free-fall request is clamped (docs/model.md#virtual-control)
     let (s, c) = psi_r.sin_cos();
     let theta = ((u[0] * c + u[1] * s) / uz)
         .atan()

@@ -1,6 +1,6 @@
-//! LQR on the hover linearisation (baseline of seed 002; SPEC §5).
+//! LQR on the hover linearisation (baseline of seed 002; docs/model.md#seed-002-controllers).
 //!
-//! Linearising SPEC §1 eq. 1 at hover (ψ = 0, U1 = m g) with the controller's
+//! Linearising seed 000 eq. 1 at hover (ψ = 0, U1 = m g) with the controller's
 //! nominal model, states [x, y, z, φ, θ, ψ, ẋ, ẏ, ż, φ̇, θ̇, ψ̇] and inputs
 //! [U1 − m g, U2, U3, U4]:
 //!   ẍ = g θ − (k_ftx/m) ẋ,  ÿ = −g φ − (k_fty/m) ẏ,  z̈ = δU1/m − (k_ftz/m) ż,
@@ -41,7 +41,7 @@ param_table! {
     }
 }
 
-/// Hover linearisation (A, B) of SPEC §1 eq. 1 for the nominal parameters.
+/// Hover linearisation (A, B) of seed 000 eq. 1 for the nominal parameters.
 pub fn hover_linearisation(p: &QuadParams) -> (DMatrix<f64>, DMatrix<f64>) {
     let mut a = DMatrix::<f64>::zeros(12, 12);
     let mut b = DMatrix::<f64>::zeros(12, 4);

@@ -67,8 +67,8 @@ crate::param_table! {
     /// Settings shared by the cascaded controllers (attitude-reference extraction),
     /// the top level of the `[controller]` table.
     pub struct CommonSettings {
-        tilt_max: "rad" = 0.6, [0.01, 1.5], fixed, "Tilt limit on the roll/pitch references (SPEC §2 guard)";
-        attitude_filter_omega: "rad/s" = 40.0, [0.1, 1e4], fixed, "Natural frequency of the attitude-reference command filter (SPEC §3 choice 3)";
+        tilt_max: "rad" = 0.6, [0.01, 1.5], fixed, "Tilt limit on the roll/pitch references (docs/model.md#virtual-control)";
+        attitude_filter_omega: "rad/s" = 40.0, [0.1, 1e4], fixed, "Natural frequency of the attitude-reference command filter (docs/model.md#command-filter)";
     }
 }
 

@@ -111,9 +111,9 @@ macro_rules! controllers {
         pub struct ControllerConfig {
             /// Registry name, e.g. `dual-nn-smc`.
             pub name: String,
-            /// Tilt limit on the roll/pitch references [rad] (SPEC §2 guard).
+            /// Tilt limit on the roll/pitch references [rad] (docs/model.md#virtual-control).
             pub tilt_max: f64,
-            /// Natural frequency of the attitude-reference command filter [rad/s] (SPEC §3 choice 3).
+            /// Natural frequency of the attitude-reference command filter [rad/s] (docs/model.md#command-filter).
             pub attitude_filter_omega: f64,
             $( $(#[$attr])* #[serde(rename = $key)] pub $module: $module::Gains, )+
         }

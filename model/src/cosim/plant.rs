@@ -43,7 +43,7 @@ pub(super) fn plant_layout() -> (ModelInfo, PlantOnlyLayout) {
         ModelInfo {
             name: "QuadrotorPlant",
             description:
-                "Quadrotor plant of seed 000 (SPEC §1): rotor-speed inputs, 12 rigid-body states",
+                "Quadrotor plant of seed 000 (docs/model.md#quadrotor-plant): rotor-speed inputs, 12 rigid-body states",
             vars: b.vars,
             default_step: SimSettings::default().control_dt,
             default_stop: 5.0,

@@ -1,9 +1,9 @@
 //! The `Trms` co-simulation model: the Twin Rotor MIMO System plant of
-//! SPEC §6 ([`crate::trms`]) behind the [`CosimModel`] interface, so that the generic
+//! docs/model.md#trms ([`crate::trms`]) behind the [`CosimModel`] interface, so that the generic
 //! FMI 2.0 / 3.0 glue turns it into an FMU like the quadrotor models (registered in
 //! [`crate::cosim::MODELS`]).
 //!
-//! - Parameters: every [`TrmsParams`] field (start = the manual values, SPEC §6), the
+//! - Parameters: every [`TrmsParams`] field (start = the manual values, docs/model.md#trms), the
 //!   longest internal RK4 step `integration_dt`, the initial state `*_0`, and
 //!   `start_at_operating_point` (start at the steady state of the start inputs instead,
 //!   as the identification experiments do, [`TrmsPlant::at_operating_point`]). The plant
@@ -142,7 +142,7 @@ fn layout() -> (ModelInfo, Layout) {
     (
         ModelInfo {
             name: "Trms",
-            description: "Twin Rotor MIMO System (seed 003, SPEC §6): main/tail rotor voltages u1, u2 -> pitch, yaw, rates, rotor momenta",
+            description: "Twin Rotor MIMO System (seed 003, docs/model.md#trms): main/tail rotor voltages u1, u2 -> pitch, yaw, rates, rotor momenta",
             vars: b.vars,
             default_step: DEFAULT_INTEGRATION_DT,
             default_stop: 20.0,

@@ -1,4 +1,4 @@
-//! ARX least squares (SPEC §6 "analytical" method; seed 003 ch. 4 and §5.1
+//! ARX least squares (docs/model.md#identification, "analytical" method; seed 003 ch. 4 and §5.1
 //! y(k) = a1 y(k−1) + … + an y(k−n) + b1 u(k−1) + … + bn u(k−n) + ε(k)).
 //!
 //! Matlab convention: A(q) y(k) = B(q) u(k) + e(k),
@@ -254,7 +254,7 @@ impl ArxModel {
         acc
     }
 
-    /// Free-run simulation (SPEC §6 validation): the model's own past outputs are fed
+    /// Free-run simulation (docs/model.md#identification, validation): the model's own past outputs are fed
     /// back; the first `order.start()` outputs are initial conditions taken from `y0`.
     pub fn simulate(&self, u: &[f64], y0: &[f64]) -> Vec<f64> {
         let s = self.order.start();

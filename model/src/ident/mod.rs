@@ -1,4 +1,4 @@
-//! System identification (SPEC §6 "Identification", seed 003 ch. 3–5): excitation
+//! System identification (docs/model.md#identification, seed 003 ch. 3–5): excitation
 //! signals, ARX least squares, NN-NARX trained by Levenberg–Marquardt, transfer
 //! functions, free-run validation, and the four TRMS identification experiments.
 //! Pure computation, no I/O.

@@ -1,4 +1,4 @@
-//! Excitation signals and measurement noise (SPEC §6 identification; seed 003 §3.1.4
+//! Excitation signals and measurement noise (docs/model.md#identification; seed 003 §3.1.4
 //! "several sinusoids … white noise"; seed 003 §5.2 `awgn(y, 25)`).
 //! All random signals are seeded (ChaCha8) and deterministic.
 
@@ -137,5 +137,5 @@ pub fn add_noise_snr(y: &[f64], snr_db: f64, seed: u64) -> (Vec<f64>, f64) {
     (y.iter().zip(&e).map(|(a, b)| a + b).collect(), sigma)
 }
 
-/// Default SNR of the output noise (seed 003 §5.2, SPEC §6): 25 dB.
+/// Default SNR of the output noise (seed 003 §5.2, docs/model.md#identification): 25 dB.
 pub const DEFAULT_SNR_DB: f64 = 25.0;

@@ -2,7 +2,7 @@
 //! record: ARX (order by information criterion) and NN-NARX (seed's linear neuron and a
 //! tanh hidden layer), with every result of seed 003 ch. 4–5 (transfer functions,
 //! poles/zeros, step and frequency response, residual autocorrelation, training
-//! performance) and the free-run validation fit (SPEC §6).
+//! performance) and the free-run validation fit (docs/model.md#identification).
 
 use super::arx::{arx_order_search, ArxModel, OrderCandidate, OrderSearch};
 use super::narx::{
@@ -37,7 +37,7 @@ pub struct SisoData {
     pub true_step: Option<Vec<f64>>,
     /// Step amplitude used for the step-response test (input units).
     pub step_amplitude: f64,
-    /// Named choice for integrating outputs (the TRMS yaw has no spring, SPEC §6 yaw
+    /// Named choice for integrating outputs (the TRMS yaw has no spring, docs/model.md#trms yaw
     /// equation): the models are fitted to the increments Δy(k) = y(k) − y(k−1) and
     /// their outputs summed, i.e. the model contains a fixed integrator 1/(1 − z⁻¹);
     /// the ARX increment model gets a constant term (the steady drift at the operating

@@ -121,7 +121,7 @@ pub struct BodePoint {
 }
 
 impl DiscreteTf {
-    /// From the ARX polynomials of seed 003 §5.1 / SPEC §6 in Matlab's convention
+    /// From the ARX polynomials of seed 003 §5.1 (docs/model.md#identification) in Matlab's convention
     /// A(q) y = B(q) u, A = 1 + a1 q⁻¹ + … + a_na q⁻ⁿᵃ,
     /// B = q⁻ⁿᵏ (b1 + b2 q⁻¹ + … + b_nb q⁻⁽ⁿᵇ⁻¹⁾). Multiplying by zⁿ, n = max(na, nk+nb−1),
     /// gives the positive-power form.
@@ -215,7 +215,7 @@ impl DiscreteTf {
     /// Continuous-time equivalent by the inverse Tustin (bilinear) map
     /// z = (1 + s Ts/2)/(1 − s Ts/2), i.e. Matlab `d2c(sys, 'tustin')`.
     ///
-    /// Named choice (SPEC §6 continuous transfer function): Tustin rather than the
+    /// Named choice (docs/model.md#identification, continuous model): Tustin rather than the
     /// matrix-logarithm ZOH inverse, because it is defined for every discrete model
     /// (poles at z = 0 from the input delay map to s = −2/Ts; a ZOH inverse has no
     /// finite image for them, and negative real poles have no real logarithm). The

@@ -1,9 +1,9 @@
-//! The four TRMS identification experiments of seed 003 (ch. 4 and 5; SPEC §6):
+//! The four TRMS identification experiments of seed 003 (ch. 4 and 5; docs/model.md#identification):
 //! main pitch u1→ψ, main yaw u2→φ, cross pitch u1→φ, cross yaw u2→ψ
 //! (seed 003 §4.3 "CrossPitch … excites the TRMS with U1 and records … φ yaw angle",
 //! §4.4 "CrossYaw … excites … with U2 and records … ψ pitch angle").
 //!
-//! Operating point (named choice, SPEC §6 quick check "a multisine around u1 = 0.5 V"):
+//! Operating point (named choice, docs/model.md#identification: a multisine around u1 = 0.5 V):
 //! u1 = 0.5 V, u2 = 0 V, the plant started at the steady state of that constant input
 //! ([`TrmsPlant::at_operating_point`]). Two experiments: (A) u1 = 0.5 V + multisine,
 //! u2 = 0 V held, gives the main pitch and cross pitch records; (B) u2 = 0 V + multisine,

@@ -1,4 +1,4 @@
-//! Validation measures (SPEC §6: validation on data not used for training, by free-run
+//! Validation measures (docs/model.md#identification: validation on data not used for training, by free-run
 //! simulation; seed 003 Fig. 4.3 residual autocorrelation, Fig. 4.5 measured vs
 //! simulated output).
 

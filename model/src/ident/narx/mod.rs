@@ -1,10 +1,10 @@
-//! NN-NARX identification (SPEC §6 neural method; seed 003 ch. 5).
+//! NN-NARX identification (docs/model.md#identification, neural method; seed 003 ch. 5).
 //!
 //! Model: y(k) = f(y(k−1), …, y(k−ny), u(k−nk), …, u(k−nk−nu+1)); the seed's structure
 //! y(k+2) = f(y(k+1), y(k), u(k+1), u(k)) (seed 003 §5.2 program code) is
 //! `ny = 2, nu = 2, nk = 1`. `f` is either the seed's single linear neuron
 //! (`newff(…, [1], {'purelin'})`) or one tanh hidden layer with a linear output neuron
-//! (the "natural nonlinear extension", SPEC §6). Signals are scaled to zero mean and
+//! (the "natural nonlinear extension", docs/model.md#identification). Signals are scaled to zero mean and
 //! unit standard deviation (training statistics) before entering the network.
 //!
 //! Training (seed 003 §5, Levenberg–Marquardt, [`super::lm`]):
@@ -12,7 +12,7 @@
 //!    regressors (the seed's method), early-stopped on the validation segment;
 //! 2. optional parallel (output-error, free-run) refinement: the simulation error is
 //!    minimised, with the Jacobian from forward sensitivity recursion
-//!    dŷ(k)/dθ = ∂f/∂θ + Σᵢ ∂f/∂y(k−i) · dŷ(k−i)/dθ (SPEC §6: ARX/series-parallel is
+//!    dŷ(k)/dθ = ∂f/∂θ + Σᵢ ∂f/∂y(k−i) · dŷ(k−i)/dθ (docs/model.md#identification: ARX/series-parallel is
 //!    biased under output noise, training on the simulation error is worth offering).
 //!
 //! The validation measure for early stopping, in both phases, is the MSE on the

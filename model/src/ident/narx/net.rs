@@ -1,4 +1,4 @@
-//! The NARX network (SPEC §6; seed 003 §5.2): structure, scaling, the forward pass
+//! The NARX network (docs/model.md#identification; seed 003 §5.2): structure, scaling, the forward pass
 //! with its derivatives, free-run simulation and the settling test.
 
 use serde::{Deserialize, Serialize};

@@ -8,7 +8,7 @@ use crate::reference::Reference;
 use crate::scenario::{Events, ParamChange, Scenario, SimSettings};
 
 /// The seed-000 reference: take-off to 1 m, then a circle of radius 1 m at
-/// 0.5 rad/s (the paper shows its trajectory only in a figure; SPEC §3).
+/// 0.5 rad/s (the paper shows its trajectory only in a figure; docs/model.md#the-seed000-scenario).
 pub fn seed000_reference() -> Reference {
     Reference::Circle {
         center: [0.0, 0.0, 1.0],
