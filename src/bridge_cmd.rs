@@ -20,6 +20,7 @@ pub enum GcsLossArg {
 }
 
 #[derive(Args, Debug)]
+#[command(allow_negative_numbers = true)]
 pub struct BridgeArgs {
     /// Controller from the registry (`rotorsim controllers`).
     #[arg(long, default_value = "dual-nn-smc")]

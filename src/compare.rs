@@ -15,6 +15,7 @@ use rotorsim_model::compare::{self, Focus, Row};
 use crate::report::{line_chart, page, Series};
 
 #[derive(clap::Args, Debug)]
+#[command(allow_negative_numbers = true)]
 pub struct CompareArgs {
     /// Scenario preset to run (repeatable); default: hover and every seed preset.
     #[arg(long = "scenario", value_name = "NAME")]

@@ -13,6 +13,7 @@ use rotorsim_model::trms::{TrmsParams, TrmsPreset};
 use std::path::{Path, PathBuf};
 
 #[derive(clap::Args, Debug)]
+#[command(allow_negative_numbers = true)]
 pub struct IdentifyArgs {
     /// Output directory.
     #[arg(long, default_value = "out/identify")]

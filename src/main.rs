@@ -46,8 +46,21 @@ enum Command {
     Bridge(bridge_cmd::BridgeArgs),
 }
 
+/// Exit code for bad input of any kind: a usage error, a bad value, an unreadable
+/// file. (clap's own default for usage errors is 2, which rotorsim keeps for a
+/// crashed or diverged run.)
+const EXIT_BAD_INPUT: i32 = 1;
+
 fn main() {
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => {
+            // --help and --version are not errors: they print to stdout and exit 0
+            let code = if e.use_stderr() { EXIT_BAD_INPUT } else { 0 };
+            let _ = e.print();
+            std::process::exit(code);
+        }
+    };
     let result = match cli.command {
         Command::Simulate(args) => simulate::run(&args),
         Command::Compare(args) => compare::run(&args),
@@ -78,7 +91,7 @@ fn main() {
         Ok(code) => std::process::exit(code),
         Err(e) => {
             eprintln!("error: {e:#}");
-            std::process::exit(1);
+            std::process::exit(EXIT_BAD_INPUT);
         }
     }
 }

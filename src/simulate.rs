@@ -26,6 +26,7 @@ use crate::report;
 use crate::trace_writer::CsvSink;
 
 #[derive(Args, Debug)]
+#[command(allow_negative_numbers = true)]
 pub struct SimulateArgs {
     /// Built-in preset (see `rotorsim scenarios`); default `seed000`.
     #[arg(long, conflicts_with = "config")]

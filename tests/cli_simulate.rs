@@ -131,6 +131,67 @@ fn bad_input_is_named_and_exits_nonzero() {
     assert!(String::from_utf8_lossy(&out.stderr).contains("unknown scenario"));
 }
 
+/// Exit codes: 0 ok (and --help, --version), 1 bad input of any kind (clap usage
+/// errors included, whose own default is 2), 2 a crashed or diverged run.
+#[test]
+fn usage_errors_exit_1_like_every_other_bad_input() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = dir.path().join("x.toml");
+    std::fs::write(&cfg, "preset = \"hover\"\n").unwrap();
+    let cfg = cfg.to_str().unwrap();
+    let cases: &[(&[&str], &str)] = &[
+        (&["simulate", "--duration", "-5"], "sim.duration"),
+        (&["simulate", "--duration=-5"], "sim.duration"),
+        (&["simulate", "--duration", "abc"], "--duration"),
+        (&["simulate", "--scenario", "hover", "--config", cfg], "cannot be used with"),
+        (&["simulate", "--no-such-flag"], "--no-such-flag"),
+        (&["no-such-command"], "no-such-command"),
+        (&["compare", "--controllers"], "--controllers"),
+        (&["identify", "--snr-db", "x"], "--snr-db"),
+    ];
+    for (args, named) in cases {
+        let out = rotorsim()
+            .args(*args)
+            .arg("--out")
+            .arg(dir.path().join("o"))
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{args:?}: {err}");
+        assert!(err.contains(named), "{args:?} should name {named}: {err}");
+    }
+    for flag in ["--help", "--version"] {
+        let out = rotorsim().arg(flag).output().unwrap();
+        assert_eq!(out.status.code(), Some(0), "{flag}");
+        assert!(!out.stdout.is_empty(), "{flag} prints to stdout");
+    }
+    let out = rotorsim().args(["simulate", "--help"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(0));
+}
+
+#[test]
+fn a_diverged_run_exits_2() {
+    // Constant angular disturbances of 1e300 rad/s²: the rates overflow within a
+    // few steps and the state becomes non-finite.
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = dir.path().join("diverge.toml");
+    std::fs::write(
+        &cfg,
+        "preset = \"hover\"\n[disturbance]\nkind = \"constant\"\nvalue = [0.0, 0.0, 0.0, 1e300, 1e300, 1e300]\n[sim]\nduration = 1.0\nmetrics_start = 0.0\ninitial_position = [0.0, 0.0, 1.0]\n",
+    )
+    .unwrap();
+    let out = simulate(dir.path(), &["--config", cfg.to_str().unwrap(), "--json"]);
+    assert_eq!(
+        out.status.code(),
+        Some(2),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert!(v["status"].as_str().unwrap().contains("diverged"), "{v}");
+    assert!(dir.path().join("metrics.json").is_file());
+}
+
 #[test]
 fn a_crash_exits_2_and_still_writes_every_file() {
     // Hover preset, but thrown at the ground at 20 m/s from 1 m: the vehicle hits

@@ -30,6 +30,7 @@ pub const BUILTIN: &[(&str, &str)] = &[
 ];
 
 #[derive(Args, Debug)]
+#[command(allow_negative_numbers = true)]
 pub struct SweepArgs {
     /// A built-in campaign (see --list) or a campaign TOML file.
     #[arg(long, required_unless_present = "list")]
