@@ -58,10 +58,12 @@ pub fn run(args: &CompareArgs) -> Result<i32> {
     for c in &controllers {
         if rotorsim_model::controller::lookup(c).is_none() {
             bail!(
-                "unknown controller `{c}`; known: {}",
-                rotorsim_model::controller::names()
-                    .collect::<Vec<_>>()
-                    .join(", ")
+                "{}",
+                rotorsim_model::params::unknown_name_message(
+                    "controller",
+                    c,
+                    rotorsim_model::controller::names()
+                )
             );
         }
     }

@@ -72,7 +72,13 @@ fn main() {
                 println!("preset = \"{name}\"\n{}", s.to_toml());
                 Ok(0)
             }
-            None => Err(anyhow::anyhow!("unknown scenario `{name}`")),
+            None => Err(anyhow::anyhow!(
+                rotorsim_model::params::unknown_name_message(
+                    "scenario",
+                    &name,
+                    rotorsim_model::scenario::preset_names()
+                )
+            )),
         },
         Command::Scenarios { show: None } => {
             for p in rotorsim_model::scenario::PRESETS {

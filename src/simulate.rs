@@ -62,10 +62,11 @@ pub fn load_scenario(
             Scenario::from_toml(&text).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?
         }
         (Some(name), None) => scenario::preset(name).ok_or_else(|| {
-            anyhow::anyhow!(
-                "unknown scenario `{name}`; known: {}",
-                scenario::preset_names().collect::<Vec<_>>().join(", ")
-            )
+            anyhow::anyhow!(rotorsim_model::params::unknown_name_message(
+                "scenario",
+                name,
+                scenario::preset_names()
+            ))
         })?,
         (None, None) => scenario::preset("seed000").expect("seed000 preset exists"),
     };

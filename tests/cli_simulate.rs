@@ -129,6 +129,13 @@ fn bad_input_is_named_and_exits_nonzero() {
     let out = simulate(dir.path(), &["--scenario", "nope"]);
     assert_eq!(out.status.code(), Some(1), "unknown scenario is bad input");
     assert!(String::from_utf8_lossy(&out.stderr).contains("unknown scenario"));
+    let out = simulate(dir.path(), &["--scenario", "hovr"]);
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("(did you mean `hover`?)"), "{err}");
+    let out = simulate(dir.path(), &["--controller", "dual-nn"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("(did you mean `dual-nn-smc`?)"), "{err}");
 }
 
 /// Exit codes: 0 ok (and --help, --version), 1 bad input of any kind (clap usage
@@ -143,7 +150,10 @@ fn usage_errors_exit_1_like_every_other_bad_input() {
         (&["simulate", "--duration", "-5"], "sim.duration"),
         (&["simulate", "--duration=-5"], "sim.duration"),
         (&["simulate", "--duration", "abc"], "--duration"),
-        (&["simulate", "--scenario", "hover", "--config", cfg], "cannot be used with"),
+        (
+            &["simulate", "--scenario", "hover", "--config", cfg],
+            "cannot be used with",
+        ),
         (&["simulate", "--no-such-flag"], "--no-such-flag"),
         (&["no-such-command"], "no-such-command"),
         (&["compare", "--controllers"], "--controllers"),

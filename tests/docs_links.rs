@@ -99,5 +99,8 @@ fn nothing_points_outside_the_repository() {
             }
         }
     }
-    assert!(bad.is_empty(), "references outside the repository: {bad:#?}");
+    assert!(
+        bad.is_empty(),
+        "references outside the repository: {bad:#?}"
+    );
 }

@@ -162,7 +162,11 @@ pub fn run_one(base: &Scenario, controller: &str, plot_every: usize) -> Row {
 pub fn scenarios(names: &[&str]) -> Result<Vec<Scenario>, String> {
     names
         .iter()
-        .map(|n| preset(n).ok_or_else(|| format!("unknown scenario `{n}`")))
+        .map(|n| {
+            preset(n).ok_or_else(|| {
+                crate::params::unknown_name_message("scenario", n, crate::scenario::preset_names())
+            })
+        })
         .collect()
 }
 

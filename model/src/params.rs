@@ -55,6 +55,41 @@ impl fmt::Display for ParamError {
 
 impl std::error::Error for ParamError {}
 
+/// The candidate closest to a misspelt `word`, if one is close enough to be a
+/// likely typo (Jaro–Winkler similarity ≥ 0.8, as clap suggests; a candidate equal
+/// up to case wins outright).
+pub fn did_you_mean<'a>(
+    word: &str,
+    candidates: impl IntoIterator<Item = &'a str>,
+) -> Option<&'a str> {
+    let mut best: Option<(f64, &'a str)> = None;
+    for c in candidates {
+        let score = if c.eq_ignore_ascii_case(word) {
+            2.0
+        } else {
+            strsim::jaro_winkler(word, c)
+        };
+        if score >= 0.8 && best.is_none_or(|(b, _)| score > b) {
+            best = Some((score, c));
+        }
+    }
+    best.map(|(_, c)| c)
+}
+
+/// "unknown controller `pdd` (did you mean `pd`?); known: a, b, c": the message for
+/// a name that is not among `known`.
+pub fn unknown_name_message<'a>(
+    what: &str,
+    name: &str,
+    known: impl IntoIterator<Item = &'a str>,
+) -> String {
+    let list: Vec<&str> = known.into_iter().collect();
+    let hint = did_you_mean(name, list.iter().copied())
+        .map(|s| format!(" (did you mean `{s}`?)"))
+        .unwrap_or_default();
+    format!("unknown {what} `{name}`{hint}; known: {}", list.join(", "))
+}
+
 /// Check one value against its declaration.
 pub fn check(spec: &VarSpec, prefix: &str, v: f64) -> Result<(), ParamError> {
     let field = || {

@@ -76,3 +76,120 @@ fn a_partial_file_is_enough() {
     assert_eq!(s.name, "circle+file");
     assert_eq!(s.controller.name, "dual-nn-smc");
 }
+
+/// (field named, message) of a bad file.
+fn field_err(text: &str) -> (String, String) {
+    match Scenario::from_toml(text) {
+        Ok(_) => panic!("accepted bad config:\n{text}"),
+        Err(e) => (e.field, e.message),
+    }
+}
+
+#[test]
+fn the_full_path_of_a_bad_value_inside_a_kind_table_is_named() {
+    // `[disturbance]` and `[reference]` are chosen by `kind`; serde alone reports
+    // only the table for a value inside them
+    let (f, m) = field_err("[disturbance]\nkind = \"constant\"\nvalue = [1.0, 2.0]\n");
+    assert_eq!(f, "disturbance.value", "{m}");
+    assert!(m.contains("invalid length 2"), "{m}");
+    assert!(!m.contains("\nin `"), "no repeated path: {m}");
+    let (f, m) = field_err(
+        "[disturbance]\nkind = \"sinusoid\"\noffset = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]\namplitude = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]\nfrequency = \"fast\"\n",
+    );
+    assert_eq!(f, "disturbance.frequency", "{m}");
+    let (f, _) = field_err("[disturbance]\nkind = \"constant\"\n");
+    assert_eq!(f, "disturbance.value");
+    let (f, m) = field_err("[disturbance]\nkind = \"wind\"\naccel = 1.0\ndirecton = 0.5\n");
+    assert_eq!(f, "disturbance.directon");
+    assert!(m.contains("did you mean `direction`?"), "{m}");
+    let (f, _) = field_err(
+        "[disturbance]\nkind = \"sum\"\n[[disturbance.parts]]\nkind = \"constant\"\nvalue = [1.0]\n",
+    );
+    assert_eq!(f, "disturbance.parts[0].value");
+    let (f, m) = field_err(
+        "[reference]\nkind = \"waypoints\"\npoints = [[0.0, 0.0, 1.0, 0.0], [1.0, 0.0, 1.0]]\nsegment_time = 2.0\n",
+    );
+    assert_eq!(f, "reference.points[1]", "{m}");
+    // outside a kind table serde's own path stays
+    let (f, _) = field_err("[sim]\ninitial_position = [1.0]\n");
+    assert_eq!(f, "sim.initial_position");
+    let (f, _) = field_err("[plant]\nmass = \"heavy\"\n");
+    assert_eq!(f, "plant.mass");
+}
+
+#[test]
+fn the_top_level_list_includes_preset() {
+    let (f, m) = field_err("bogus = 1\n");
+    assert_eq!(f, "bogus");
+    assert!(m.contains("expected one of `preset`, `name`"), "{m}");
+    for k in [
+        "plant",
+        "controller",
+        "reference",
+        "disturbance",
+        "events",
+        "sim",
+    ] {
+        assert!(m.contains(&format!("`{k}`")), "{k} missing: {m}");
+    }
+    // a table's list is its own keys, without `preset`
+    let (_, m) = field_err("[plant]\nbogus = 1.0\n");
+    assert!(!m.contains("`preset`"), "{m}");
+}
+
+#[test]
+fn misspelt_keys_and_names_get_a_suggestion() {
+    let cases = [
+        ("presett = \"hover\"\n", "presett", "preset"),
+        ("[controler]\nname = \"pd\"\n", "controler", "controller"),
+        ("[plant]\nmas = 1.0\n", "plant.mas", "mass"),
+        ("[sim]\nduraton = 3.0\n", "sim.duraton", "duration"),
+        (
+            "[controller.pd]\nkp_xyy = 1.0\n",
+            "controller.pd.kp_xyy",
+            "kp_xy",
+        ),
+        (
+            "[disturbance]\nkind = \"constnt\"\n",
+            "disturbance.kind",
+            "constant",
+        ),
+        (
+            "[reference]\nkind = \"circl\"\n",
+            "reference.kind",
+            "circle",
+        ),
+        (
+            "[controller]\nname = \"dual-nn\"\n",
+            "controller.name",
+            "dual-nn-smc",
+        ),
+        ("[controller]\nname = \"PD\"\n", "controller.name", "pd"),
+        ("preset = \"hovr\"\n", "preset", "hover"),
+        ("preset = \"seed-000\"\n", "preset", "seed000"),
+    ];
+    for (text, field, meant) in cases {
+        let (f, m) = field_err(text);
+        assert_eq!(f, field, "{text}");
+        assert!(
+            m.contains(&format!("(did you mean `{meant}`?)")),
+            "{text}: {m}"
+        );
+    }
+    // nothing close: no suggestion, the list only
+    let (_, m) = field_err("[controller]\nname = \"mpc\"\n");
+    assert!(!m.contains("did you mean"), "{m}");
+    assert!(m.contains("known: dual-nn-smc"), "{m}");
+    let (_, m) = field_err("[plant]\nzzzzzz = 1.0\n");
+    assert!(!m.contains("did you mean"), "{m}");
+}
+
+#[test]
+fn suggestions_of_names() {
+    use rotorsim_model::params::did_you_mean;
+    let names = ["seed000", "seed000-tuned", "hover", "circle", "figure8"];
+    assert_eq!(did_you_mean("figure-8", names), Some("figure8"));
+    assert_eq!(did_you_mean("Hover", names), Some("hover"));
+    assert_eq!(did_you_mean("seed000-tund", names), Some("seed000-tuned"));
+    assert_eq!(did_you_mean("quadrotor", names), None);
+}

@@ -22,7 +22,9 @@ use rotorsim_model::scenario;
 use rotorsim_model::stepper::setpoint_signals;
 
 fn inputs(name: &str, out: &str) -> Result<(), String> {
-    let s = scenario::preset(name).ok_or_else(|| format!("unknown scenario `{name}`"))?;
+    let s = scenario::preset(name).ok_or_else(|| {
+        rotorsim_model::params::unknown_name_message("scenario", name, scenario::preset_names())
+    })?;
     let mut events = s.events.param_change.clone();
     events.sort_by(|a, b| a.t.total_cmp(&b.t));
     let mut text = String::from(

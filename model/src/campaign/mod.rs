@@ -323,7 +323,7 @@ fn parse_families(v: &toml::Value) -> Result<Families, ConfigError> {
                         if let Some(bad) = n.iter().find(|s| !FAMILIES.contains(&s.as_str())) {
                             return err(
                                 field,
-                                format!("unknown family `{bad}`; known: {}", FAMILIES.join(", ")),
+                                crate::params::unknown_name_message("family", bad, FAMILIES.iter().copied()),
                             );
                         }
                         f.families = n;
@@ -538,9 +538,10 @@ impl Campaign {
             if crate::controller::lookup(c).is_none() {
                 return err(
                     "controllers",
-                    format!(
-                        "unknown controller `{c}`; known: {}",
-                        crate::controller::names().collect::<Vec<_>>().join(", ")
+                    crate::params::unknown_name_message(
+                        "controller",
+                        c,
+                        crate::controller::names(),
                     ),
                 );
             }

@@ -82,10 +82,7 @@ pub fn build(
 pub(super) fn unknown_name(name: &str) -> ParamError {
     ParamError {
         field: "controller.name".into(),
-        message: format!(
-            "unknown controller `{name}`; known: {}",
-            names().collect::<Vec<_>>().join(", ")
-        ),
+        message: crate::params::unknown_name_message("controller", name, names()),
     }
 }
 

@@ -2,6 +2,7 @@
 //! of a preset, and validation that names the field. The presets are in
 //! `presets/`, the runner in `runner.rs`.
 
+mod config_error;
 pub mod presets;
 mod runner;
 
@@ -176,10 +177,7 @@ impl Scenario {
         };
         let base = preset(&base_name).ok_or_else(|| ConfigError {
             field: "preset".into(),
-            message: format!(
-                "unknown preset `{base_name}`; known: {}",
-                preset_names().collect::<Vec<_>>().join(", ")
-            ),
+            message: crate::params::unknown_name_message("preset", &base_name, preset_names()),
         })?;
         if !user.contains_key("name") {
             user.insert(
@@ -192,12 +190,8 @@ impl Scenario {
             message: format!("internal: preset does not serialise: {e}"),
         })?;
         merge(&mut merged, toml::Value::Table(user));
-        let scenario: Scenario = serde_path_to_error::deserialize(merged).map_err(|e| {
-            let path = e.path().to_string();
-            ConfigError {
-                field: if path == "." { String::new() } else { path },
-                message: e.into_inner().to_string(),
-            }
+        let scenario: Scenario = serde_path_to_error::deserialize(merged.clone()).map_err(|e| {
+            config_error::explain(&e.path().to_string(), &e.inner().to_string(), &merged)
         })?;
         scenario.validate()?;
         Ok(scenario)

@@ -1,0 +1,191 @@
+//! Turning a deserialisation error of a scenario file into a [`ConfigError`] that
+//! names the full path of the bad value and suggests the key or name meant.
+//!
+//! serde loses the path inside an internally tagged table (`[disturbance]`,
+//! `[reference]`: `kind = "..."` selects the variant, and serde buffers the table
+//! before it knows the variant), so an error there arrives as `disturbance` alone.
+//! The path is completed from the message: the key it names (unknown or missing
+//! field), or the one value in that table that the message describes (an array of
+//! the wrong length, a value of the wrong type).
+
+use super::ConfigError;
+use crate::params::did_you_mean;
+
+/// Keys of the top level that serde does not see (removed before deserialising).
+const TOP_LEVEL_EXTRA: &[&str] = &["preset"];
+
+/// The error for `message` at serde's `path` (`.` for the top level), with the
+/// merged document `doc` the scenario was deserialised from.
+pub(super) fn explain(path: &str, message: &str, doc: &toml::Value) -> ConfigError {
+    // toml's value deserializer appends "\nin `key`" (the path we already give)
+    let message = message.split("\nin `").next().unwrap_or(message).trim_end();
+    let mut field = if path == "." {
+        String::new()
+    } else {
+        path.to_string()
+    };
+    let named = backticked_after(message, "unknown field `")
+        .or_else(|| backticked_after(message, "missing field `"));
+    if let Some(key) = named {
+        if field.rsplit('.').next() != Some(key) {
+            field = join(&field, key);
+        }
+    } else if let Some(sub) = lookup(doc, &field) {
+        if let Some(rel) = unique_match(sub, message) {
+            field = join(&field, &rel);
+        }
+    }
+    ConfigError {
+        message: with_suggestion(&field, message),
+        field,
+    }
+}
+
+/// For "unknown field/variant `x`, expected one of `a`, `b`": the full list of
+/// accepted names (the top level's includes `preset`) and the closest one.
+fn with_suggestion(field: &str, message: &str) -> String {
+    let (what, word) = match (
+        backticked_after(message, "unknown field `"),
+        backticked_after(message, "unknown variant `"),
+    ) {
+        (Some(w), _) => ("field", w),
+        (None, Some(w)) => ("variant", w),
+        _ => return message.to_string(),
+    };
+    let mut expected: Vec<&str> = match message.find("expected") {
+        Some(i) => message[i..].split('`').skip(1).step_by(2).collect(),
+        None => Vec::new(),
+    };
+    if what == "field" && !field.contains('.') && !field.contains('[') {
+        for k in TOP_LEVEL_EXTRA {
+            if !expected.contains(k) {
+                expected.insert(0, k);
+            }
+        }
+    }
+    let hint = did_you_mean(word, expected.iter().copied())
+        .map(|s| format!(" (did you mean `{s}`?)"))
+        .unwrap_or_default();
+    let list = if expected.is_empty() {
+        "there are none".to_string()
+    } else {
+        let quoted: Vec<String> = expected.iter().map(|k| format!("`{k}`")).collect();
+        format!("expected one of {}", quoted.join(", "))
+    };
+    format!("unknown {what} `{word}`{hint}, {list}")
+}
+
+/// The text between the backticks that follow `prefix` in `s`.
+fn backticked_after<'a>(s: &'a str, prefix: &str) -> Option<&'a str> {
+    let start = s.find(prefix)? + prefix.len();
+    let len = s[start..].find('`')?;
+    Some(&s[start..start + len])
+}
+
+fn join(base: &str, rel: &str) -> String {
+    match (base.is_empty(), rel.starts_with('[')) {
+        (true, _) => rel.to_string(),
+        (false, true) => format!("{base}{rel}"),
+        (false, false) => format!("{base}.{rel}"),
+    }
+}
+
+/// The value at a dotted path such as `disturbance.parts[1]`.
+fn lookup<'a>(doc: &'a toml::Value, path: &str) -> Option<&'a toml::Value> {
+    let mut v = doc;
+    if path.is_empty() {
+        return Some(v);
+    }
+    for seg in path.split('.') {
+        let (key, indices) = match seg.find('[') {
+            Some(i) => (&seg[..i], &seg[i..]),
+            None => (seg, ""),
+        };
+        if !key.is_empty() {
+            v = v.get(key)?;
+        }
+        for idx in indices.split('[').filter(|s| !s.is_empty()) {
+            let i: usize = idx.trim_end_matches(']').parse().ok()?;
+            v = v.get(i)?;
+        }
+    }
+    Some(v)
+}
+
+/// The relative path (non-empty) of the only value below `v` that `message`
+/// describes, if exactly one does (counting only the innermost of nested matches).
+fn unique_match(v: &toml::Value, message: &str) -> Option<String> {
+    let pred: Box<dyn Fn(&toml::Value) -> bool> =
+        if let Some(rest) = message.strip_prefix("invalid length ") {
+            let n: usize = rest
+                .split(|c: char| !c.is_ascii_digit())
+                .next()?
+                .parse()
+                .ok()?;
+            Box::new(move |x| x.as_array().is_some_and(|a| a.len() == n))
+        } else if let Some(rest) = message.strip_prefix("invalid type: ") {
+            let got = rest.split(", expected").next()?.to_string();
+            Box::new(move |x| describes(&got, x))
+        } else {
+            return None;
+        };
+    let mut found = Vec::new();
+    collect(v, String::new(), &*pred, &mut found);
+    // serde reports the innermost value it could not read: drop a match that
+    // holds another one (`parts`, a list of one table, above `parts[0].value`)
+    let inner: Vec<&String> = found
+        .iter()
+        .filter(|a| {
+            !found.iter().any(|b| {
+                b.len() > a.len()
+                    && b.starts_with(a.as_str())
+                    && (a.is_empty() || b[a.len()..].starts_with(['.', '[']))
+            })
+        })
+        .collect();
+    match inner.as_slice() {
+        [one] if !one.is_empty() => Some((*one).clone()),
+        _ => None,
+    }
+}
+
+/// Does serde's description of an unexpected value (`string "a"`, `integer `5``,
+/// `floating point `1.5``, `boolean `true``, `sequence`, `map`) fit `x`?
+fn describes(got: &str, x: &toml::Value) -> bool {
+    let quoted = |p: &str| got.strip_prefix(p).map(|s| s.trim_matches('`'));
+    match x {
+        toml::Value::String(s) => got.strip_prefix("string ") == Some(&format!("{s:?}")),
+        toml::Value::Integer(i) => quoted("integer ").and_then(|s| s.parse().ok()) == Some(*i),
+        toml::Value::Float(f) => {
+            quoted("floating point ").and_then(|s| s.parse::<f64>().ok()) == Some(*f)
+        }
+        toml::Value::Boolean(b) => quoted("boolean ").and_then(|s| s.parse().ok()) == Some(*b),
+        toml::Value::Array(_) => got == "sequence",
+        toml::Value::Table(_) => got == "map",
+        toml::Value::Datetime(_) => got.starts_with("string") || got == "map",
+    }
+}
+
+fn collect(
+    v: &toml::Value,
+    at: String,
+    pred: &dyn Fn(&toml::Value) -> bool,
+    out: &mut Vec<String>,
+) {
+    if pred(v) {
+        out.push(at.clone());
+    }
+    match v {
+        toml::Value::Table(t) => {
+            for (k, x) in t {
+                collect(x, join(&at, k), pred, out);
+            }
+        }
+        toml::Value::Array(a) => {
+            for (i, x) in a.iter().enumerate() {
+                collect(x, format!("{at}[{i}]"), pred, out);
+            }
+        }
+        _ => {}
+    }
+}
