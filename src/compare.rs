@@ -17,9 +17,13 @@ use crate::report::{line_chart, page, Series};
 #[derive(clap::Args, Debug)]
 #[command(allow_negative_numbers = true)]
 pub struct CompareArgs {
-    /// Scenario preset to run (repeatable); default: hover and every seed preset.
+    /// Scenario preset to run (repeatable); default (without --config): hover and
+    /// every seed preset.
     #[arg(long = "scenario", value_name = "NAME")]
     pub scenarios: Vec<String>,
+    /// Scenario TOML file to run (repeatable), next to the presets of --scenario.
+    #[arg(long = "config", value_name = "FILE")]
+    pub configs: Vec<PathBuf>,
     /// Comma-separated registry names; default: the whole registry.
     #[arg(long, value_delimiter = ',', value_name = "A,B,...")]
     pub controllers: Vec<String>,
@@ -38,16 +42,7 @@ pub struct CompareArgs {
 const PLOT_EVERY: usize = 20;
 
 pub fn run(args: &CompareArgs) -> Result<i32> {
-    let names: Vec<String> = if args.scenarios.is_empty() {
-        compare::default_scenarios()
-            .iter()
-            .map(|s| s.to_string())
-            .collect()
-    } else {
-        args.scenarios.clone()
-    };
-    let refs: Vec<&str> = names.iter().map(|s| s.as_str()).collect();
-    let scenarios = compare::scenarios(&refs).map_err(anyhow::Error::msg)?;
+    let scenarios = chosen_scenarios(args)?;
     let controllers: Vec<String> = if args.controllers.is_empty() {
         rotorsim_model::controller::names()
             .map(String::from)
@@ -126,6 +121,38 @@ pub fn run(args: &CompareArgs) -> Result<i32> {
         args.out.display()
     );
     Ok(0)
+}
+
+/// The presets of --scenario, then the files of --config (default: hover and every
+/// seed preset). Names must differ: the tables and plots are keyed by them.
+fn chosen_scenarios(args: &CompareArgs) -> Result<Vec<rotorsim_model::Scenario>> {
+    let names: Vec<String> = if args.scenarios.is_empty() && args.configs.is_empty() {
+        compare::default_scenarios()
+            .iter()
+            .map(|s| s.to_string())
+            .collect()
+    } else {
+        args.scenarios.clone()
+    };
+    let refs: Vec<&str> = names.iter().map(|s| s.as_str()).collect();
+    let mut scenarios = compare::scenarios(&refs).map_err(|e| {
+        match refs.iter().find(|n| n.ends_with(".toml")) {
+            Some(f) => anyhow::anyhow!("{e}\n(a scenario file goes in --config: --config {f})"),
+            None => anyhow::Error::msg(e),
+        }
+    })?;
+    for path in &args.configs {
+        scenarios.push(crate::simulate::load_scenario(None, Some(path), None, None)?);
+    }
+    for (i, a) in scenarios.iter().enumerate() {
+        if scenarios[..i].iter().any(|b| b.name == a.name) {
+            bail!(
+                "two scenarios are named `{}`; give each file its own top-level `name = \"...\"`",
+                a.name
+            );
+        }
+    }
+    Ok(scenarios)
 }
 
 const AXES: [&str; 6] = ["x", "y", "z", "phi", "theta", "psi"];

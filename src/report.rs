@@ -163,6 +163,39 @@ pub fn page(title: &str, body: &str) -> String {
     )
 }
 
+/// A unit of the variable tables (FMI notation, `N.m`, `m/s2`) as it is printed:
+/// `N m`, `m/s²`.
+pub fn display_unit(unit: &str) -> String {
+    let mut out = String::new();
+    let mut prev_letter = false;
+    for c in unit.chars() {
+        match c {
+            '.' => out.push(' '),
+            '2' if prev_letter => out.push('²'),
+            '3' if prev_letter => out.push('³'),
+            c => out.push(c),
+        }
+        prev_letter = c.is_ascii_alphabetic();
+    }
+    out
+}
+
+/// Units of a control signal's metrics: (the signal, its effort ∫u² dt, its
+/// chattering, total variation per second), from the control variable table.
+pub fn control_units(signal: &str) -> (String, String, String) {
+    let u = rotorsim_model::stepper::CONTROL_VARS
+        .iter()
+        .find(|v| v.name == signal)
+        .map(|v| display_unit(v.unit))
+        .unwrap_or_else(|| "1".into());
+    let squared = if u.contains(' ') {
+        format!("({u})² s")
+    } else {
+        format!("{u}² s")
+    };
+    (u.clone(), squared, format!("{u}/s"))
+}
+
 pub fn metrics_table(m: &Metrics) -> String {
     let opt = |o: Option<f64>| o.map(|v| format!("{v:.2}")).unwrap_or_else(|| "–".into());
     let mut h = format!(
@@ -181,10 +214,11 @@ pub fn metrics_table(m: &Metrics) -> String {
             opt(a.overshoot_pct)
         );
     }
-    h += "</table>\n<table><tr><th>input</th><th>effort ∫u² dt</th><th>chattering (TV/s)</th></tr>\n";
+    h += "</table>\n<table><tr><th>input</th><th>effort ∫u² dt</th><th>chattering (total variation per s)</th></tr>\n";
     for c in &m.controls {
+        let (u, effort, chat) = control_units(&c.signal);
         h += &format!(
-            "<tr><td>{}</td><td>{:.4e}</td><td>{:.4e}</td></tr>\n",
+            "<tr><td>{} [{u}]</td><td>{:.4e} {effort}</td><td>{:.4e} {chat}</td></tr>\n",
             c.signal, c.effort, c.chattering
         );
     }

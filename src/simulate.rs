@@ -362,14 +362,15 @@ fn print_table(s: &Summary) {
         (100.0 * m.saturation_fraction).abs()
     );
     println!(
-        "{:<6} {:>11} {:>11} {:>11} {:>10} {:>10}",
-        "axis", "RMSE", "MVTE", "max|e|", "settle s", "overshoot%"
+        "{:<6} {:<4} {:>11} {:>11} {:>11} {:>10} {:>13}",
+        "axis", "unit", "RMSE", "MVTE", "max|e|", "settle [s]", "overshoot [%]"
     );
     for a in &m.axes {
         let opt = |o: Option<f64>| o.map(|v| format!("{v:.2}")).unwrap_or_else(|| "-".into());
         println!(
-            "{:<6} {:>11.3e} {:>11.3e} {:>11.3e} {:>10} {:>10}",
+            "{:<6} {:<4} {:>11.3e} {:>11.3e} {:>11.3e} {:>10} {:>13}",
             a.axis,
+            report::display_unit(&a.unit),
             a.rmse,
             a.mvte,
             a.max_abs,
@@ -377,11 +378,15 @@ fn print_table(s: &Summary) {
             opt(a.overshoot_pct)
         );
     }
-    println!("{:<6} {:>12} {:>12}", "input", "effort", "chattering/s");
+    println!(
+        "{:<6} {:<4} {:<22} {:<19}",
+        "input", "unit", "effort ∫u² dt", "chattering (TV/s)"
+    );
     for c in &m.controls {
+        let (unit, effort, chat) = report::control_units(&c.signal);
         println!(
-            "{:<6} {:>12.4e} {:>12.4e}",
-            c.signal, c.effort, c.chattering
+            "{:<6} {:<4} {:>11.4e} {:<10} {:>11.4e} {:<7}",
+            c.signal, unit, c.effort, effort, c.chattering, chat
         );
     }
 }

@@ -180,6 +180,28 @@ fn usage_errors_exit_1_like_every_other_bad_input() {
 }
 
 #[test]
+fn the_terminal_table_gives_units() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = simulate(dir.path(), &["--scenario", "hover", "--duration", "6"]);
+    assert!(out.status.success());
+    let text = String::from_utf8_lossy(&out.stdout);
+    let row = |name: &str| {
+        text.lines()
+            .find(|l| l.split_whitespace().next() == Some(name))
+            .unwrap_or_else(|| panic!("no {name} row:\n{text}"))
+            .to_string()
+    };
+    assert!(row("axis").contains("unit") && row("axis").contains("settle [s]"));
+    assert_eq!(row("x").split_whitespace().nth(1), Some("m"), "{text}");
+    assert_eq!(row("psi").split_whitespace().nth(1), Some("rad"), "{text}");
+    assert!(row("U1").contains(" N ") && row("U1").contains("N² s") && row("U1").contains("N/s"));
+    assert!(row("U3").contains("(N m)² s") && row("U3").contains("N m/s"), "{text}");
+    // the report's table gives them too
+    let html = std::fs::read_to_string(dir.path().join("report.html")).unwrap();
+    assert!(html.contains("U2 [N m]") && html.contains("(N m)² s"));
+}
+
+#[test]
 fn a_diverged_run_exits_2() {
     // Constant angular disturbances of 1e300 rad/s²: the rates overflow within a
     // few steps and the state becomes non-finite.

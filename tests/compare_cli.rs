@@ -107,3 +107,68 @@ fn committed_results_md_is_what_compare_produces_today() {
         );
     }
 }
+
+#[test]
+fn compare_takes_scenario_files_next_to_presets() {
+    let d = tempfile::tempdir().unwrap();
+    let a = d.path().join("a.toml");
+    let b = d.path().join("b.toml");
+    std::fs::write(
+        &a,
+        "preset = \"hover\"\nname = \"my-hover\"\n[sim]\nduration = 6.0\n",
+    )
+    .unwrap();
+    std::fs::write(
+        &b,
+        "preset = \"circle\"\nname = \"my-circle\"\n[sim]\nduration = 7.0\n",
+    )
+    .unwrap();
+    let run = |args: &[&std::ffi::OsStr]| {
+        Command::new(env!("CARGO_BIN_EXE_rotorsim"))
+            .arg("compare")
+            .args(args)
+            .args(["--controllers", "pd,lqr", "--out"])
+            .arg(d.path().join("out"))
+            .output()
+            .unwrap()
+    };
+    let o = run(&[
+        "--config".as_ref(),
+        a.as_os_str(),
+        "--config".as_ref(),
+        b.as_os_str(),
+        "--scenario".as_ref(),
+        "hover".as_ref(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let csv = std::fs::read_to_string(d.path().join("out/compare.csv")).unwrap();
+    for s in ["hover", "my-hover", "my-circle"] {
+        for c in ["pd", "lqr"] {
+            assert!(
+                csv.lines().any(|l| l.starts_with(&format!("{s},{c},ok,"))),
+                "{s} × {c} missing:\n{csv}"
+            );
+        }
+    }
+    assert_eq!(csv.lines().count(), 1 + 3 * 2);
+    let md = std::fs::read_to_string(d.path().join("out/compare.md")).unwrap();
+    assert!(md.contains("Window [5.0, 7.0] s"), "the file's duration is used");
+    // a file given to --scenario says where it belongs; two files with one name fail
+    let o = run(&["--scenario".as_ref(), a.as_os_str()]);
+    assert_eq!(o.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("--config"), "{err}");
+    let o = run(&[
+        "--config".as_ref(),
+        a.as_os_str(),
+        "--config".as_ref(),
+        a.as_os_str(),
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("my-hover"));
+    // a bad file is named
+    std::fs::write(&b, "[plant]\nmass = -1.0\n").unwrap();
+    let o = run(&["--config".as_ref(), b.as_os_str()]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("plant.mass"));
+}
