@@ -12,7 +12,7 @@ use anyhow::{bail, Context, Result};
 use rayon::prelude::*;
 use rotorsim_model::compare::{self, Focus, Row};
 
-use crate::report::{line_chart, page, Series};
+use crate::chart::{line_chart, page, Series};
 
 #[derive(clap::Args, Debug)]
 #[command(allow_negative_numbers = true)]
@@ -142,7 +142,12 @@ fn chosen_scenarios(args: &CompareArgs) -> Result<Vec<rotorsim_model::Scenario>>
         }
     })?;
     for path in &args.configs {
-        scenarios.push(crate::simulate::load_scenario(None, Some(path), None, None)?);
+        scenarios.push(crate::simulate::load_scenario(
+            None,
+            Some(path),
+            None,
+            None,
+        )?);
     }
     for (i, a) in scenarios.iter().enumerate() {
         if scenarios[..i].iter().any(|b| b.name == a.name) {
@@ -381,24 +386,24 @@ fn html_report(rows: &[Row], scenarios: &[rotorsim_model::Scenario]) -> String {
                 .collect();
             let mut series: Vec<Series> = cols
                 .iter()
-                .map(|(l, t, y, _)| Series {
-                    label: l.clone(),
-                    x: t,
-                    y,
-                    dashed: false,
-                })
+                .map(|(l, t, y, _)| Series::solid(l.clone(), t, y))
                 .collect();
             // the position reference is common; attitude references are each
             // controller's own (the first is drawn for orientation)
             if let Some((_, t, _, r)) = cols.first() {
-                series.push(Series {
-                    label: format!("{a} reference"),
-                    x: t,
-                    y: r,
-                    dashed: true,
-                });
+                series.push(Series::reference(format!("{a} reference (dashed)"), t, r));
             }
-            body += &line_chart(&format!("{} — {a}", s.name), "t [s]", a, &series);
+            let unit = if first.focus == Focus::Position {
+                "m"
+            } else {
+                "rad"
+            };
+            body += &line_chart(
+                &format!("{} — {a}", s.name),
+                "t [s]",
+                &format!("{a} [{unit}]"),
+                &series,
+            );
             body += "\n";
         }
     }

@@ -53,6 +53,8 @@ const SLOTS: [Slot; 4] = [Slot::MinY, Slot::MaxY, Slot::MinX, Slot::MaxX];
 struct Series {
     x: usize,
     y: usize,
+    /// For a difference series: y is row[y] − row[minus].
+    minus: Option<usize>,
     /// Slots per bucket: 2 for a time series, 4 for a path (x and y extremes).
     stride: usize,
     ext: Vec<Ext>,
@@ -68,12 +70,20 @@ pub struct Decimator {
     series: Vec<Series>,
     /// (x column, y column) of each path, in `series` after the columns.
     paths: Vec<(String, String)>,
+    /// Names of the difference series, in `series` after the paths.
+    diffs: Vec<String>,
 }
 
 impl Decimator {
     /// `buckets` per series (at most 2 points each for a time series, 4 for a
-    /// path); `paths` are (x, y) column pairs drawn against each other.
-    pub fn new(columns: &[String], buckets: usize, paths: &[(&str, &str)]) -> Self {
+    /// path); `paths` are (x, y) column pairs drawn against each other; `diffs` are
+    /// (name, a, b) series of the difference a − b against time (tracking errors).
+    pub fn new(
+        columns: &[String],
+        buckets: usize,
+        paths: &[(&str, &str)],
+        diffs: &[(&str, &str, &str)],
+    ) -> Self {
         let buckets = buckets.max(1);
         let idx = |name: &str| columns.iter().position(|c| c == name);
         let t = idx("t").unwrap_or(0);
@@ -81,6 +91,7 @@ impl Decimator {
             .map(|j| Series {
                 x: t,
                 y: j,
+                minus: None,
                 stride: 2,
                 ext: vec![EMPTY; 2 * buckets],
             })
@@ -91,10 +102,24 @@ impl Decimator {
                 series.push(Series {
                     x,
                     y,
+                    minus: None,
                     stride: 4,
                     ext: vec![EMPTY; 4 * buckets],
                 });
                 kept.push((a.to_string(), b.to_string()));
+            }
+        }
+        let mut diff_names = Vec::new();
+        for (name, a, b) in diffs {
+            if let (Some(y), Some(m)) = (idx(a), idx(b)) {
+                series.push(Series {
+                    x: t,
+                    y,
+                    minus: Some(m),
+                    stride: 2,
+                    ext: vec![EMPTY; 2 * buckets],
+                });
+                diff_names.push(name.to_string());
             }
         }
         Decimator {
@@ -104,11 +129,8 @@ impl Decimator {
             rows: 0,
             series,
             paths: kept,
+            diffs: diff_names,
         }
-    }
-
-    pub fn columns(&self) -> &[String] {
-        &self.columns
     }
 
     /// Rows received so far.
@@ -171,6 +193,12 @@ impl Decimator {
         let k = self.paths.iter().position(|(a, b)| a == x && b == y)?;
         Some(self.points(&self.series[self.columns.len() + k]))
     }
+
+    /// The decimated difference series `name` against time, if it was asked for.
+    pub fn diff(&self, name: &str) -> Option<(Vec<f64>, Vec<f64>)> {
+        let k = self.diffs.iter().position(|d| d == name)?;
+        Some(self.points(&self.series[self.columns.len() + self.paths.len() + k]))
+    }
 }
 
 impl RowSink for Decimator {
@@ -183,7 +211,10 @@ impl RowSink for Decimator {
             let p = Ext {
                 row: self.rows,
                 x: row[s.x],
-                y: row[s.y],
+                y: match s.minus {
+                    Some(m) => row[s.y] - row[m],
+                    None => row[s.y],
+                },
             };
             if !(p.x.is_finite() && p.y.is_finite()) {
                 continue;
@@ -208,7 +239,7 @@ mod tests {
     #[test]
     fn bounded_and_keeps_spikes() {
         let cols: Vec<String> = ["t", "v"].iter().map(|s| s.to_string()).collect();
-        let mut d = Decimator::new(&cols, 100, &[("t", "v")]);
+        let mut d = Decimator::new(&cols, 100, &[("t", "v")], &[("neg", "t", "v")]);
         let n = 1_000_003u64;
         for i in 0..n {
             let t = i as f64 * 1e-3;
@@ -227,5 +258,9 @@ mod tests {
         assert!(hi > 49.0 && lo < -39.0, "{lo} {hi}");
         let (px, _) = d.path("t", "v").unwrap();
         assert!(px.len() <= 400);
+        // t − v keeps the spikes too, with their sign turned
+        let (_, e) = d.diff("neg").unwrap();
+        let lo = e.iter().cloned().fold(f64::INFINITY, f64::min);
+        assert!(lo < 654.321 - 49.0, "{lo}");
     }
 }

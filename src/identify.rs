@@ -3,7 +3,6 @@
 //! `identify.html` (self-contained report with inline SVG figures).
 
 use anyhow::{anyhow, bail, Context, Result};
-use plotters::prelude::*;
 use rotorsim_model::ident::siso::{identify_siso, NarxReport, SisoConfig, SisoData, SisoReport};
 use rotorsim_model::ident::trms_paths::{
     experiment_records, identify_all, summarize, IdentSummary, TrmsIdentConfig,
@@ -15,9 +14,14 @@ use std::path::{Path, PathBuf};
 #[derive(clap::Args, Debug)]
 #[command(allow_negative_numbers = true)]
 pub struct IdentifyArgs {
-    /// Output directory.
-    #[arg(long, default_value = "out/identify")]
-    pub out: PathBuf,
+    /// Output directory (default: `out/identify` for the TRMS, and for `--csv FILE`
+    /// one named after the file and the columns, e.g.
+    /// `out/identify-circle10-trace-U2-phi_dot` for `out/circle10/trace.csv`).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Overwrite the report of an earlier run in the output directory.
+    #[arg(long)]
+    pub force: bool,
     /// Print the JSON summary on stdout instead of the table.
     #[arg(long)]
     pub json: bool,
@@ -60,10 +64,55 @@ pub enum PresetArg {
     PublishedTable,
 }
 
+/// The output directory: `--out`, or the default named after the input.
+pub fn out_dir(args: &IdentifyArgs) -> PathBuf {
+    if let Some(o) = &args.out {
+        return o.clone();
+    }
+    let Some(csv) = &args.csv else {
+        return PathBuf::from("out/identify");
+    };
+    let clean = |s: &str| -> String {
+        s.chars()
+            .map(|c| {
+                if c.is_ascii_alphanumeric() || "_.-".contains(c) {
+                    c
+                } else {
+                    '_'
+                }
+            })
+            .collect()
+    };
+    let mut parts = vec!["identify".to_string()];
+    if let Some(parent) = csv
+        .parent()
+        .and_then(|p| p.file_name())
+        .map(|p| p.to_string_lossy().to_string())
+    {
+        parts.push(clean(&parent));
+    }
+    if let Some(stem) = csv.file_stem() {
+        parts.push(clean(&stem.to_string_lossy()));
+    }
+    for c in [&args.input, &args.output].into_iter().flatten() {
+        parts.push(clean(c));
+    }
+    PathBuf::from("out").join(parts.join("-"))
+}
+
 pub fn run(args: &IdentifyArgs) -> Result<()> {
     let t0 = std::time::Instant::now();
     if args.records && args.csv.is_some() {
         bail!("--records is for the TRMS mode (no --csv)");
+    }
+    let out = out_dir(args);
+    for f in ["identify.json", "identify.html"] {
+        if out.join(f).exists() && !args.force {
+            bail!(
+                "{} already holds {f} from an earlier run; pass --force to overwrite it, or choose another --out DIR",
+                out.display()
+            );
+        }
     }
     let mut records = Vec::new();
     let (summary, reports) = if let Some(csv) = &args.csv {
@@ -94,12 +143,11 @@ pub fn run(args: &IdentifyArgs) -> Result<()> {
         }
         (s, reports)
     };
-    std::fs::create_dir_all(&args.out)
-        .with_context(|| format!("creating {}", args.out.display()))?;
+    std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
     let json = serde_json::to_string_pretty(&summary)?;
-    let jpath = args.out.join("identify.json");
+    let jpath = out.join("identify.json");
     std::fs::write(&jpath, &json).with_context(|| format!("writing {}", jpath.display()))?;
-    let hpath = args.out.join("identify.html");
+    let hpath = out.join("identify.html");
     std::fs::write(&hpath, html_report(&summary, &reports))
         .with_context(|| format!("writing {}", hpath.display()))?;
     for (name, rec) in &records {
@@ -115,7 +163,7 @@ pub fn run(args: &IdentifyArgs) -> Result<()> {
                 rec.phi[k]
             ));
         }
-        let p = args.out.join(format!("trms_record_{name}.csv"));
+        let p = out.join(format!("trms_record_{name}.csv"));
         std::fs::write(&p, text).with_context(|| format!("writing {}", p.display()))?;
     }
     if args.json {
@@ -134,15 +182,37 @@ pub fn run(args: &IdentifyArgs) -> Result<()> {
 
 fn print_table(s: &IdentSummary) {
     println!(
-        "{:<12} {:<18} {:>10} {:>10}  structure",
-        "path", "method", "fit val %", "fit est %"
+        "{:<12} {:<18} {:>10} {:>10}  {:<9} structure",
+        "path", "method", "fit val %", "fit est %", "status"
     );
+    let fit = |f: Option<f64>| f.map_or("diverged".to_string(), |v| format!("{v:.2}"));
     for p in &s.paths {
         for m in &p.methods {
+            let status = match m.status {
+                ModelStatus::Ok => "ok",
+                ModelStatus::Unstable => "UNSTABLE",
+                ModelStatus::Diverged => "DIVERGED",
+            };
             println!(
-                "{:<12} {:<18} {:>10.2} {:>10.2}  {}",
-                p.path, m.method, m.fit_val_pct, m.fit_est_pct, m.structure
+                "{:<12} {:<18} {:>10} {:>10}  {:<9} {}",
+                p.path,
+                m.method,
+                fit(m.fit_val_pct),
+                fit(m.fit_est_pct),
+                status,
+                m.structure
             );
+            if m.status != ModelStatus::Ok {
+                println!(
+                    "{:<12} {:<18} warning: {} (not ranked)",
+                    "",
+                    "",
+                    status_text(m.status, m.max_pole_modulus)
+                );
+            }
+            if let Some(w) = gain_warning(m.gain_above_band_db) {
+                println!("{:<12} {:<18} warning: {w}", "", "");
+            }
         }
         println!("  {}", p.verdict);
     }
@@ -280,162 +350,84 @@ fn read_csv_data(path: &Path, args: &IdentifyArgs) -> Result<SisoData> {
 
 // ---------------------------------------------------------------- HTML report
 
-fn esc(s: &str) -> String {
-    s.replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
-}
-
-struct Line {
-    label: String,
-    pts: Vec<(f64, f64)>,
-    color: RGBColor,
-}
-
-const COLORS: [RGBColor; 5] = [
-    RGBColor(31, 119, 180),
-    RGBColor(214, 39, 40),
-    RGBColor(44, 160, 44),
-    RGBColor(148, 103, 189),
-    RGBColor(255, 127, 14),
-];
-
-fn line(label: &str, x: &[f64], y: &[f64], i: usize) -> Line {
-    Line {
-        label: label.to_string(),
-        pts: x
-            .iter()
-            .zip(y)
-            .filter(|(a, b)| a.is_finite() && b.is_finite())
-            .map(|(a, b)| (*a, *b))
-            .collect(),
-        color: COLORS[i % COLORS.len()],
-    }
-}
-
-fn bounds(lines: &[Line]) -> (f64, f64, f64, f64) {
-    let (mut x0, mut x1, mut y0, mut y1) =
-        (f64::INFINITY, -f64::INFINITY, f64::INFINITY, -f64::INFINITY);
-    for l in lines {
-        for &(x, y) in &l.pts {
-            x0 = x0.min(x);
-            x1 = x1.max(x);
-            y0 = y0.min(y);
-            y1 = y1.max(y);
-        }
-    }
-    if !x0.is_finite() {
-        return (0.0, 1.0, 0.0, 1.0);
-    }
-    if x1 <= x0 {
-        x1 = x0 + 1.0;
-    }
-    let pad = ((y1 - y0) * 0.05).max(1e-12);
-    (x0, x1, y0 - pad, y1 + pad)
-}
-
-/// A line chart as an SVG string.
-fn chart(title: &str, xl: &str, yl: &str, lines: &[Line]) -> String {
-    let mut svg = String::new();
-    {
-        let root = SVGBackend::with_string(&mut svg, (760, 300)).into_drawing_area();
-        let _ = root.fill(&WHITE);
-        let (x0, x1, y0, y1) = bounds(lines);
-        let mut c = match ChartBuilder::on(&root)
-            .caption(title, ("sans-serif", 16))
-            .margin(8)
-            .x_label_area_size(32)
-            .y_label_area_size(70)
-            .build_cartesian_2d(x0..x1, y0..y1)
-        {
-            Ok(c) => c,
-            Err(_) => return String::new(),
-        };
-        let _ = c.configure_mesh().x_desc(xl).y_desc(yl).draw();
-        for l in lines {
-            let col = l.color;
-            if let Ok(d) =
-                c.draw_series(LineSeries::new(l.pts.iter().copied(), col.stroke_width(2)))
-            {
-                d.label(l.label.clone()).legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 18, y)], col.stroke_width(2))
-                });
-            }
-        }
-        let _ = c
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .draw();
-        let _ = root.present();
-    }
-    svg
-}
-
-fn pz_map(r: &SisoReport) -> String {
-    let mut svg = String::new();
-    {
-        let root = SVGBackend::with_string(&mut svg, (420, 400)).into_drawing_area();
-        let _ = root.fill(&WHITE);
-        let m = r
-            .arx
-            .poles
-            .iter()
-            .chain(&r.arx.zeros)
-            .map(|c| c.re.abs().max(c.im.abs()))
-            .filter(|v| v.is_finite())
-            .fold(1.1f64, f64::max)
-            * 1.05;
-        let Ok(mut c) = ChartBuilder::on(&root)
-            .caption("Poles (x) & zeros (o), ARX", ("sans-serif", 16))
-            .margin(8)
-            .x_label_area_size(30)
-            .y_label_area_size(40)
-            .build_cartesian_2d(-m..m, -m..m)
-        else {
-            return String::new();
-        };
-        let _ = c.configure_mesh().x_desc("Re z").y_desc("Im z").draw();
-        let circle: Vec<(f64, f64)> = (0..=200)
-            .map(|i| {
-                let a = i as f64 / 200.0 * std::f64::consts::TAU;
-                (a.cos(), a.sin())
-            })
-            .collect();
-        let _ = c.draw_series(LineSeries::new(circle, BLACK.mix(0.4)));
-        let _ = c.draw_series(
-            r.arx
-                .poles
-                .iter()
-                .map(|p| Cross::new((p.re, p.im), 5, COLORS[1].stroke_width(2))),
-        );
-        let _ = c.draw_series(
-            r.arx
-                .zeros
-                .iter()
-                .map(|z| Circle::new((z.re, z.im), 5, COLORS[0].stroke_width(2))),
-        );
-        let _ = root.present();
-    }
-    svg
-}
+use crate::chart::{escape as esc, page, render, Chart, Series, Style, REFERENCE};
+use rotorsim_model::ident::siso::status_text;
+use rotorsim_model::ident::validate::ModelStatus;
 
 fn tvec(n: usize, ts: f64) -> Vec<f64> {
     (0..n).map(|k| k as f64 * ts).collect()
 }
 
-/// One "<method> (free run)" line per NARX model of `r`, its output picked by `y`, the
-/// colours counted from `first`.
-fn narx_free_runs(
-    r: &SisoReport,
-    t: &[f64],
+/// A fit in a table cell: the number, or "diverged" (a diverged free run has no fit).
+fn fit_cell(status: ModelStatus, fit: f64) -> String {
+    if status == ModelStatus::Diverged || !fit.is_finite() {
+        "diverged".into()
+    } else {
+        format!("{fit:.2}")
+    }
+}
+
+/// The status cell: "ok", or the warning.
+fn status_cell(status: ModelStatus, pole: Option<f64>) -> String {
+    match status {
+        ModelStatus::Ok => "ok".into(),
+        _ => format!("<b>&#9888; {}</b>", esc(&status_text(status, pole))),
+    }
+}
+
+/// The warning for a model whose gain rises far above the excitation band.
+fn gain_warning(db: Option<f64>) -> Option<String> {
+    use rotorsim_model::ident::siso::GAIN_ABOVE_BAND_WARN_DB;
+    let db = db.filter(|d| *d > GAIN_ABOVE_BAND_WARN_DB)?;
+    Some(format!(
+        "its gain above the excitation band rises {db:.0} dB over its in-band peak; the data do not constrain it there, so its step response is not trustworthy"
+    ))
+}
+
+fn chart(title: &str, xl: &str, yl: &str, series: &[Series]) -> String {
+    render(&Chart::new(title, xl, yl, series))
+}
+
+fn pz_map(r: &SisoReport) -> String {
+    let circle: (Vec<f64>, Vec<f64>) = (0..=200)
+        .map(|i| {
+            let a = i as f64 / 200.0 * std::f64::consts::TAU;
+            (a.cos(), a.sin())
+        })
+        .unzip();
+    let (pr, pi): (Vec<f64>, Vec<f64>) = r.arx.poles.iter().map(|c| (c.re, c.im)).unzip();
+    let (zr, zi): (Vec<f64>, Vec<f64>) = r.arx.zeros.iter().map(|c| (c.re, c.im)).unzip();
+    let series = [
+        Series::solid("unit circle", &circle.0, &circle.1).color(REFERENCE),
+        Series {
+            style: Style::Crosses,
+            ..Series::solid("poles", &pr, &pi)
+        },
+        Series::markers("zeros", &zr, &zi),
+    ];
+    let title = if r.arx.status == ModelStatus::Ok {
+        "Poles (x) & zeros (o), ARX".to_string()
+    } else {
+        format!(
+            "Poles (x) & zeros (o), ARX: largest |pole| = {:.4}, unstable",
+            r.arx.max_pole_modulus
+        )
+    };
+    render(&Chart::new(&title, "Re z", "Im z", &series).equal_aspect((620, 520)))
+}
+
+/// One "<method> (free run)" line per NARX model of `r`, its output picked by `y`.
+fn narx_free_runs<'a>(
+    r: &'a SisoReport,
+    t: &'a [f64],
     y: fn(&NarxReport) -> &[f64],
-    first: usize,
-) -> Vec<Line> {
+) -> Vec<Series<'a>> {
     r.narx
         .iter()
-        .enumerate()
-        .map(|(i, n)| line(&format!("{} (free run)", n.method), t, y(n), first + i))
+        .map(|n| {
+            Series::solid(format!("{} (free run)", n.method), t, y(n))
+                .clipped(n.status == ModelStatus::Diverged)
+        })
         .collect()
 }
 
@@ -450,30 +442,36 @@ fn path_section(r: &SisoReport) -> String {
         esc(&r.verdict)
     );
     // Fit table.
-    h.push_str("<table><tr><th>method</th><th>structure</th><th>params</th><th>fit val (free run) %</th><th>fit val (1-step) %</th><th>fit est (free run) %</th></tr>");
+    h.push_str("<table><tr><th>method</th><th>status</th><th>structure</th><th>params</th><th>fit val (free run) %</th><th>fit val (1-step) %</th><th>fit est (free run) %</th></tr>");
     let o = r.arx.model.order;
+    let mut arx_status = status_cell(r.arx.status, Some(r.arx.max_pole_modulus));
+    if let Some(w) = gain_warning(r.arx.gain_above_band_db) {
+        arx_status += &format!("<br><b>&#9888; {}</b>", esc(&w));
+    }
     h.push_str(&format!(
-        "<tr><td>arx</td><td>na={} nb={} nk={} ({}){}</td><td>{}</td><td>{:.2}</td><td>{:.2}</td><td>{:.2}</td></tr>",
+        "<tr><td>arx</td><td>{}</td><td>na={} nb={} nk={} ({}){}</td><td>{}</td><td>{}</td><td>{:.2}</td><td>{}</td></tr>",
+        arx_status,
         o.na,
         o.nb,
         o.nk,
         r.arx.criterion,
         if r.arx.model.with_offset { " + drift term" } else { "" },
         o.n_params(),
-        r.arx.fit_val_pct,
+        fit_cell(r.arx.status, r.arx.fit_val_pct),
         r.arx.fit_val_one_step_pct,
-        r.arx.fit_est_pct
+        fit_cell(r.arx.status, r.arx.fit_est_pct)
     ));
     for n in &r.narx {
         let lags = format!(
             "ny={} nu={} nk={}",
             n.structure.ny, n.structure.nu, n.structure.nk
         );
+        let st = status_cell(n.status, None);
         match &n.ensemble {
             None => h.push_str(&format!(
-                "<tr><td>{}</td><td>{lags} hidden={} (kept: {:?})</td><td>{}</td><td>{:.2}</td><td>{:.2}</td><td>{:.2}</td></tr>",
+                "<tr><td>{}</td><td>{st}</td><td>{lags} hidden={} (kept: {:?})</td><td>{}</td><td>{}</td><td>{:.2}</td><td>{}</td></tr>",
                 n.method, n.hidden, n.chosen_phase, n.n_params,
-                n.fit_val_pct, n.fit_val_one_step_pct, n.fit_est_pct
+                fit_cell(n.status, n.fit_val_pct), n.fit_val_one_step_pct, fit_cell(n.status, n.fit_est_pct)
             )),
             Some(e) => {
                 let members: Vec<String> = e
@@ -482,19 +480,19 @@ fn path_section(r: &SisoReport) -> String {
                     .map(|m| format!("hidden={} restart={} ({:?})", m.hidden, m.restart, m.chosen_phase))
                     .collect();
                 h.push_str(&format!(
-                    "<tr><td>{}</td><td>{lags} ensemble of {}: {}</td><td>{}</td><td>{:.2}</td><td>{:.2}</td><td>{:.2}</td></tr>",
+                    "<tr><td>{}</td><td>{st}</td><td>{lags} ensemble of {}: {}</td><td>{}</td><td>{}</td><td>{:.2}</td><td>{}</td></tr>",
                     n.method, members.len(), esc(&members.join(", ")), n.n_params,
-                    n.fit_val_pct, n.fit_val_one_step_pct, n.fit_est_pct
+                    fit_cell(n.status, n.fit_val_pct), n.fit_val_one_step_pct, fit_cell(n.status, n.fit_est_pct)
                 ));
                 h.push_str(&format!(
-                    "<tr><td>{} single network (for comparison)</td><td>{lags} hidden={} (kept: {:?})</td><td>{}</td><td>{:.2}</td><td>{:.2}</td><td>{:.2}</td></tr>",
+                    "<tr><td>{} single network (for comparison)</td><td></td><td>{lags} hidden={} (kept: {:?})</td><td>{}</td><td>{:.2}</td><td>{:.2}</td><td>{:.2}</td></tr>",
                     n.method, e.single.hidden, e.single.chosen_phase, e.single.n_params,
                     e.single.fit_val_pct, e.single.fit_val_one_step_pct, e.single.fit_est_pct
                 ));
             }
         }
     }
-    h.push_str("</table>");
+    h.push_str("</table><p>A model that is not <i>ok</i> is not ranked in the verdict: <i>unstable</i> = an ARX pole on or outside the unit circle, or a network whose free run does not come to rest under a constant input (its step response grows without bound, whatever its fit on these records); <i>diverged</i> = a free run left the data (more than 100 times its largest deviation), so it has no fit.</p>");
     for n in &r.narx {
         if let Some(e) = &n.ensemble {
             h.push_str(&format!(
@@ -538,70 +536,72 @@ fn path_section(r: &SisoReport) -> String {
         r.arx.dc_gain,
         if r.integrating { " (integrating: fixed pole at z = 1; fits on the detrended output)" } else { "" }
     ));
+    let yl = format!("{} (detrended)", r.output_name);
     let te = tvec(s.y_est.len(), ts);
     if let Some(yt) = &s.y_est_true {
         h.push_str(&chart(
             "Actual vs corrupted signal (estimation record)",
             "t [s]",
-            &r.output_name,
+            &yl,
             &[
-                line("actual", &te, yt, 0),
-                line("corrupted", &te, &s.y_est, 1),
+                Series::solid("corrupted", &te, &s.y_est),
+                Series::reference("actual (dashed)", &te, yt),
             ],
         ));
     }
-    let mut ls = vec![line("measured", &te, &s.y_est, 0)];
-    ls.extend(narx_free_runs(r, &te, |n| &n.y_sim_est, 1));
+    let mut ls = vec![Series::reference("measured (dashed)", &te, &s.y_est)];
+    ls.extend(narx_free_runs(r, &te, |n| &n.y_sim_est));
     h.push_str(&chart(
         "System output vs NN output (estimation record)",
         "t [s]",
-        &r.output_name,
+        &yl,
         &ls,
     ));
     let tv = tvec(s.y_val.len(), ts);
     let mut ls = vec![
-        line("measured", &tv, &s.y_val, 0),
-        line("arx (free run)", &tv, &r.arx.y_sim_val, 1),
+        Series::reference("measured (dashed)", &tv, &s.y_val),
+        Series::solid("arx (free run)", &tv, &r.arx.y_sim_val)
+            .clipped(r.arx.status == ModelStatus::Diverged),
     ];
-    ls.extend(narx_free_runs(r, &tv, |n| &n.y_sim_val, 2));
+    ls.extend(narx_free_runs(r, &tv, |n| &n.y_sim_val));
     for n in &r.narx {
         if let Some(e) = &n.ensemble {
-            let k = ls.len();
-            ls.push(line(
-                &format!("{} single network (free run)", n.method),
+            ls.push(Series::solid(
+                format!("{} single network (free run)", n.method),
                 &tv,
                 &e.single.y_sim_val,
-                k,
             ));
         }
     }
     h.push_str(&chart(
         "Measured & simulated model output (validation record)",
         "t [s]",
-        &r.output_name,
+        &yl,
         &ls,
     ));
     // Training performance.
+    let curves: Vec<(String, Vec<f64>, Vec<f64>, Vec<f64>)> = r
+        .narx
+        .iter()
+        .map(|n| {
+            let ep: Vec<f64> = n.curve.iter().map(|c| c.epoch as f64).collect();
+            let tr: Vec<f64> = n
+                .curve
+                .iter()
+                .map(|c| c.train_mse.max(1e-300).log10())
+                .collect();
+            let va: Vec<f64> = n
+                .curve
+                .iter()
+                .map(|c| c.val_mse.map_or(f64::NAN, |v| v.max(1e-300).log10()))
+                .collect();
+            (n.method.clone(), ep, tr, va)
+        })
+        .collect();
     let mut ls = Vec::new();
-    for (i, n) in r.narx.iter().enumerate() {
-        let ep: Vec<f64> = n.curve.iter().map(|c| c.epoch as f64).collect();
-        let tr: Vec<f64> = n
-            .curve
-            .iter()
-            .map(|c| c.train_mse.max(1e-300).log10())
-            .collect();
-        let va: Vec<f64> = n
-            .curve
-            .iter()
-            .map(|c| c.val_mse.map_or(f64::NAN, |v| v.max(1e-300).log10()))
-            .collect();
-        ls.push(line(&format!("{} train", n.method), &ep, &tr, 2 * i));
-        ls.push(line(
-            &format!("{} validation", n.method),
-            &ep,
-            &va,
-            2 * i + 1,
-        ));
+    for (m, ep, tr, va) in &curves {
+        ls.push(Series::solid(format!("{m} train"), ep, tr));
+        ls.push(Series::solid(format!("{m} validation"), ep, va).dashed());
     }
     h.push_str(&chart(
         "Training performance (LM; series-parallel then parallel)",
@@ -609,15 +609,38 @@ fn path_section(r: &SisoReport) -> String {
         "log10 MSE (scaled)",
         &ls,
     ));
-    // Step response.
+    // Step response: a model that is not ok, or whose step peaks above ten times the
+    // plant's, is drawn clipped to the range of the others, so the plant stays visible.
     let ns = r.arx.step.len();
     let tsx = tvec(ns, ts);
-    let mut ls = vec![line("arx", &tsx, &r.arx.step, 1)];
-    for (i, n) in r.narx.iter().enumerate() {
-        ls.push(line(&n.method, &tsx, &n.step, i + 2));
-    }
+    let mut ls = Vec::new();
+    let peak = |v: &[f64]| v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    let plant_peak = r.true_step.as_deref().map(peak);
     if let Some(ts_true) = &r.true_step {
-        ls.insert(0, line("plant", &tsx, ts_true, 0));
+        ls.push(Series::reference("plant (dashed)", &tsx, ts_true));
+    }
+    let step_series = |name: &str, status: ModelStatus, pole: Option<f64>, step: &'_ [f64]| {
+        let p = peak(step);
+        let huge = plant_peak.is_some_and(|q| p > 10.0 * q) || !p.is_finite();
+        let label = if status != ModelStatus::Ok {
+            format!("{name} ({}, clipped)", status_text(status, pole))
+        } else if huge {
+            format!("{name} (peak {p:.3e}, clipped)")
+        } else {
+            name.to_string()
+        };
+        (label, status != ModelStatus::Ok || huge)
+    };
+    let (label, clip) = step_series(
+        "arx",
+        r.arx.status,
+        Some(r.arx.max_pole_modulus),
+        &r.arx.step,
+    );
+    ls.push(Series::solid(label, &tsx, &r.arx.step).clipped(clip));
+    for n in &r.narx {
+        let (label, clip) = step_series(&n.method, n.status, None, &n.step);
+        ls.push(Series::solid(label, &tsx, &n.step).clipped(clip));
     }
     h.push_str(&chart(
         &format!(
@@ -628,27 +651,13 @@ fn path_section(r: &SisoReport) -> String {
         &r.output_name,
         &ls,
     ));
-    // Bode.
-    let w: Vec<f64> = r.arx.bode.iter().map(|b| b.w.log10()).collect();
-    let mag: Vec<f64> = r.arx.bode.iter().map(|b| b.mag_db).collect();
-    let ph: Vec<f64> = r.arx.bode.iter().map(|b| b.phase_deg).collect();
-    h.push_str(&chart(
-        "Frequency response: magnitude (ARX)",
-        "log10 ω [rad/s]",
-        "|H| [dB]",
-        &[line("arx", &w, &mag, 0)],
-    ));
-    h.push_str(&chart(
-        "Frequency response: phase (ARX)",
-        "log10 ω [rad/s]",
-        "phase [deg]",
-        &[line("arx", &w, &ph, 0)],
-    ));
+    h.push_str(&bode_section(r));
     h.push_str(&pz_map(r));
     // Residual autocorrelation.
     let ra = &r.arx.resid;
     let lags: Vec<f64> = ra.lags.iter().map(|&l| l as f64).collect();
     let band = ra.band99;
+    let (hi, lo) = (vec![band; lags.len()], vec![-band; lags.len()]);
     h.push_str(&chart(
         &format!(
             "Autocorrelation of ARX residuals ({} lags outside 99 % band)",
@@ -657,9 +666,68 @@ fn path_section(r: &SisoReport) -> String {
         "lag",
         "r(τ)",
         &[
-            line("r(τ)", &lags, &ra.r, 0),
-            line("+2.58/√N", &lags, &vec![band; lags.len()], 1),
-            line("−2.58/√N", &lags, &vec![-band; lags.len()], 1),
+            Series::solid("r(τ)", &lags, &ra.r),
+            Series::reference("±2.58/√N (dashed)", &lags, &hi),
+            Series::reference("", &lags, &lo),
+        ],
+    ));
+    h
+}
+
+/// Bode diagrams limited to the excitation band (where the input carries at least
+/// 1 % of its peak power): the ARX model against the data's own Welch estimate.
+fn bode_section(r: &SisoReport) -> String {
+    let sp = &r.spectral;
+    let Some((lo, hi)) = sp.band else {
+        return "<p>Frequency response: the estimation input carries no power at any frequency; nothing to compare.</p>".into();
+    };
+    let (lo, hi) = if hi > lo {
+        (lo, hi)
+    } else {
+        (0.8 * lo, 1.25 * hi)
+    };
+    let bode = r.arx.discrete.bode_between(lo, hi, 200);
+    let w: Vec<f64> = bode.iter().map(|b| b.w.log10()).collect();
+    let mag: Vec<f64> = bode.iter().map(|b| b.mag_db).collect();
+    let ph: Vec<f64> = bode.iter().map(|b| b.phase_deg).collect();
+    let pts: Vec<_> = sp.excited().collect();
+    let ew: Vec<f64> = pts.iter().map(|p| p.w.log10()).collect();
+    let em: Vec<f64> = pts.iter().map(|p| p.mag_db).collect();
+    let ep: Vec<f64> = pts.iter().map(|p| p.phase_deg).collect();
+    let arx_label = if r.arx.status == ModelStatus::Ok {
+        "arx".to_string()
+    } else {
+        format!(
+            "arx ({})",
+            status_text(r.arx.status, Some(r.arx.max_pole_modulus))
+        )
+    };
+    let data_label = format!(
+        "data: Welch Φyu/Φuu ({} × {} samples)",
+        sp.segments, sp.segment
+    );
+    let mut h = format!(
+        "<p>Frequency response within the excitation band {:.3}–{:.3} rad/s (the input's power ≥ 1 % of its peak there; outside it the data say nothing about the system). Points: the data's own estimate (Welch, Hann window, estimation record{}); line: the ARX model.</p>",
+        lo,
+        hi,
+        if r.integrating { ", increments times the fixed integrator" } else { "" }
+    );
+    h.push_str(&chart(
+        "Frequency response: magnitude (ARX and data, excitation band)",
+        "log10 ω [rad/s]",
+        "|H| [dB]",
+        &[
+            Series::markers(data_label.clone(), &ew, &em).color(REFERENCE),
+            Series::solid(arx_label.clone(), &w, &mag),
+        ],
+    ));
+    h.push_str(&chart(
+        "Frequency response: phase (ARX and data, excitation band)",
+        "log10 ω [rad/s]",
+        "phase [deg]",
+        &[
+            Series::markers(data_label, &ew, &ep).color(REFERENCE),
+            Series::solid(arx_label, &w, &ph),
         ],
     ));
     h
@@ -667,21 +735,25 @@ fn path_section(r: &SisoReport) -> String {
 
 fn html_report(s: &IdentSummary, reports: &[SisoReport]) -> String {
     let mut body = format!(
-        "<h1>rotorsim identify</h1><p>Source: {}. Estimation record {} samples, validation record {} samples, Ts = {} s{}.</p>",
+        "<p>Source: {}. Estimation record {} samples, validation record {} samples, Ts = {} s{}.</p>",
         esc(&s.source),
         s.n_est,
         s.n_val,
         s.ts,
         s.snr_db.map_or(String::new(), |v| format!(", output noise {v} dB SNR"))
     );
-    body.push_str("<table><tr><th>path</th><th>method</th><th>fit val (free run) %</th></tr>");
+    body.push_str(
+        "<table><tr><th>path</th><th>method</th><th>status</th><th>fit val (free run) %</th></tr>",
+    );
     for p in &s.paths {
         for m in &p.methods {
             body.push_str(&format!(
-                "<tr><td>{}</td><td>{}</td><td>{:.2}</td></tr>",
+                "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
                 esc(&p.path),
                 esc(&m.method),
+                status_cell(m.status, m.max_pole_modulus),
                 m.fit_val_pct
+                    .map_or("diverged".into(), |f| format!("{f:.2}"))
             ));
         }
     }
@@ -689,7 +761,5 @@ fn html_report(s: &IdentSummary, reports: &[SisoReport]) -> String {
     for r in reports {
         body.push_str(&path_section(r));
     }
-    format!(
-        "<!DOCTYPE html><html><head><meta charset=\"utf-8\"><title>rotorsim identify</title><style>body{{font-family:sans-serif;max-width:800px;margin:auto}}table{{border-collapse:collapse}}td,th{{border:1px solid #ccc;padding:2px 6px}}svg{{display:block;margin:8px 0}}</style></head><body>{body}</body></html>"
-    )
+    page("rotorsim identify", &body)
 }

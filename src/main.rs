@@ -2,6 +2,7 @@
 
 mod ablation;
 mod bridge_cmd;
+mod chart;
 mod compare;
 mod decimate;
 mod identify;

@@ -1,13 +1,12 @@
-//! Self-contained HTML reports with inline SVG plots (plotters).
+//! The `simulate` report: one self-contained HTML page of inline SVG charts
+//! (drawn by [`crate::chart`]).
 
-use plotters::prelude::*;
 use rotorsim_model::metrics::Metrics;
 use rotorsim_model::scenario::Scenario;
+use rotorsim_model::VarSpec;
 
+use crate::chart::{escape, line_chart, page, render, Chart, Series};
 use crate::decimate::Decimator;
-
-/// Most points drawn per series; longer series are decimated evenly.
-const MAX_POINTS: usize = 2500;
 
 /// Buckets per plotted series of the `simulate` report (at most two points
 /// each: a bucket's minimum and maximum).
@@ -16,151 +15,99 @@ pub const PLOT_BUCKETS: usize = 1000;
 /// The (x, y) paths that the `simulate` report draws against each other.
 pub const PLOT_PATHS: [(&str, &str); 2] = [("x", "y"), ("x_ref", "y_ref")];
 
-const PALETTE: [RGBColor; 8] = [
-    RGBColor(31, 119, 180),
-    RGBColor(214, 39, 40),
-    RGBColor(44, 160, 44),
-    RGBColor(255, 127, 14),
-    RGBColor(148, 103, 189),
-    RGBColor(140, 86, 75),
-    RGBColor(227, 119, 194),
-    RGBColor(23, 190, 207),
+/// (state, reference, unit) of the tracked axes.
+const AXES: [(&str, &str, &str); 6] = [
+    ("x", "x_ref", "m"),
+    ("y", "y_ref", "m"),
+    ("z", "z_ref", "m"),
+    ("phi", "phi_ref", "rad"),
+    ("theta", "theta_ref", "rad"),
+    ("psi", "psi_ref", "rad"),
 ];
 
-/// One line of a chart: label, x values, y values, dashed?
-pub struct Series<'a> {
-    pub label: String,
-    pub x: &'a [f64],
-    pub y: &'a [f64],
-    pub dashed: bool,
-}
+/// The tracking errors e = reference − state that the report plots, as
+/// (name, reference, state) for the decimator.
+pub const ERRORS: [(&str, &str, &str); 6] = [
+    ("e_x", "x_ref", "x"),
+    ("e_y", "y_ref", "y"),
+    ("e_z", "z_ref", "z"),
+    ("e_phi", "phi_ref", "phi"),
+    ("e_theta", "theta_ref", "theta"),
+    ("e_psi", "psi_ref", "psi"),
+];
 
-fn escape(s: &str) -> String {
-    s.replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
-}
-
-/// Render one line chart to an SVG string.
-pub fn line_chart(title: &str, x_label: &str, y_label: &str, series: &[Series]) -> String {
-    let mut svg = String::new();
-    {
-        let root = SVGBackend::with_string(&mut svg, (760, 300)).into_drawing_area();
-        let _ = root.fill(&WHITE);
-        let finite = |v: &&f64| v.is_finite();
-        let (mut x0, mut x1, mut y0, mut y1) = (
-            f64::INFINITY,
-            f64::NEG_INFINITY,
-            f64::INFINITY,
-            f64::NEG_INFINITY,
-        );
-        for s in series {
-            for x in s.x.iter().filter(finite) {
-                x0 = x0.min(*x);
-                x1 = x1.max(*x);
-            }
-            for y in s.y.iter().filter(finite) {
-                y0 = y0.min(*y);
-                y1 = y1.max(*y);
-            }
-        }
-        if !(x0.is_finite() && x1.is_finite() && y0.is_finite() && y1.is_finite()) {
-            return format!("<p>{}: no finite data</p>", escape(title));
-        }
-        if x1 <= x0 {
-            x1 = x0 + 1.0;
-        }
-        let pad = ((y1 - y0) * 0.05).max(1e-9 * y1.abs().max(1.0));
-        let (y0, y1) = (y0 - pad, y1 + pad);
-        let chart = ChartBuilder::on(&root)
-            .caption(title, ("sans-serif", 16))
-            .margin(8)
-            .x_label_area_size(32)
-            .y_label_area_size(70)
-            .build_cartesian_2d(x0..x1, y0..y1);
-        let Ok(mut chart) = chart else {
-            return format!("<p>{}: could not draw</p>", escape(title));
-        };
-        let _ = chart
-            .configure_mesh()
-            .x_desc(x_label)
-            .y_desc(y_label)
-            .light_line_style(RGBColor(235, 235, 235))
-            .draw();
-        for (k, s) in series.iter().enumerate() {
-            let color = PALETTE[k % PALETTE.len()];
-            let step = (s.x.len() / MAX_POINTS).max(1);
-            let pts: Vec<(f64, f64)> =
-                s.x.iter()
-                    .zip(s.y)
-                    .step_by(step)
-                    .filter(|(a, b)| a.is_finite() && b.is_finite())
-                    .map(|(a, b)| (*a, *b))
-                    .collect();
-            let style = ShapeStyle::from(&color).stroke_width(if s.dashed { 1 } else { 2 });
-            let drawn = if s.dashed {
-                chart.draw_series(DashedLineSeries::new(pts, 6, 4, style))
-            } else {
-                chart.draw_series(LineSeries::new(pts, style))
-            };
-            if let Ok(d) = drawn {
-                d.label(s.label.clone()).legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2))
-                });
-            }
-        }
-        let _ = chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .position(SeriesLabelPosition::UpperRight)
-            .draw();
-        let _ = root.present();
-    }
-    svg
-}
-
-/// A chart of the given columns against time; absent columns are skipped.
-fn trace_chart(
-    plots: &Decimator,
-    title: &str,
-    y_label: &str,
-    cols: &[(&str, bool)],
-) -> Option<String> {
-    type Line = (String, (Vec<f64>, Vec<f64>), bool);
-    let data: Vec<Line> = cols
+/// A chart of the given columns against time, in one unit; absent columns are
+/// skipped. Reference columns (`*_ref`, `*_req`) are drawn dashed in black.
+fn trace_chart(plots: &Decimator, title: &str, unit: &str, cols: &[&str]) -> Option<String> {
+    let data: Vec<(String, (Vec<f64>, Vec<f64>))> = cols
         .iter()
-        .filter_map(|(c, dashed)| plots.series(c).map(|v| (c.to_string(), v, *dashed)))
+        .filter_map(|c| plots.series(c).map(|v| (c.to_string(), v)))
         .collect();
     if data.is_empty() {
         return None;
     }
     let series: Vec<Series> = data
         .iter()
-        .map(|(l, (t, y), d)| Series {
-            label: l.clone(),
-            x: t,
-            y,
-            dashed: *d,
+        .map(|(l, (t, y))| {
+            if l.ends_with("_ref") || l.ends_with("_req") {
+                Series::reference(format!("{l} (dashed)"), t, y)
+            } else {
+                Series::solid(l.clone(), t, y)
+            }
         })
         .collect();
-    Some(line_chart(title, "t [s]", y_label, &series))
+    Some(line_chart(title, "t [s]", &axis_label(unit), &series))
 }
 
-fn matching<'a>(plots: &'a Decimator, prefix: &str) -> Vec<&'a str> {
-    plots
-        .columns()
-        .iter()
-        .filter(|c| c.starts_with(prefix))
-        .map(|c| c.as_str())
-        .collect()
+/// "[m/s²]" for a y axis.
+fn axis_label(unit: &str) -> String {
+    format!("[{}]", display_unit(unit))
 }
 
-pub fn page(title: &str, body: &str) -> String {
-    format!(
-        "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>{t}</title>\n<style>body{{font-family:sans-serif;max-width:820px;margin:2em auto;color:#222}}table{{border-collapse:collapse}}td,th{{border:1px solid #ccc;padding:2px 8px;text-align:right}}th{{background:#f4f4f4}}svg{{display:block;margin:1em 0}}code{{background:#f4f4f4}}</style></head><body>\n<h1>{t}</h1>\n{body}\n</body></html>\n",
-        t = escape(title)
-    )
+/// A controller's signals grouped into charts of one family and one unit each:
+/// `u_cor_x, u_cor_y, u_cor_z` [N] and `u_cor_phi, …` [N m] are two charts. The
+/// family is the name without its axis or subsystem suffix; signals alone in their
+/// family share a chart with the others of their unit. Names, units and titles come
+/// from the controller's variable table.
+pub fn signal_groups(vars: &[VarSpec]) -> Vec<(String, &'static str, Vec<&'static str>)> {
+    const SUFFIXES: [&str; 8] = ["_x", "_y", "_z", "_phi", "_theta", "_psi", "_trans", "_rot"];
+    let family = |n: &str| -> String {
+        SUFFIXES
+            .iter()
+            .find_map(|s| n.strip_suffix(s))
+            .unwrap_or(n)
+            .to_string()
+    };
+    let mut groups: Vec<(String, &'static str, Vec<&'static str>, &'static str)> = Vec::new();
+    for v in vars {
+        let f = family(v.name);
+        match groups.iter_mut().find(|g| g.0 == f && g.1 == v.unit) {
+            Some(g) => g.2.push(v.name),
+            None => groups.push((f, v.unit, vec![v.name], v.description)),
+        }
+    }
+    let mut out: Vec<(String, &'static str, Vec<&'static str>)> = Vec::new();
+    let mut singles: Vec<(&'static str, Vec<&'static str>)> = Vec::new();
+    for (f, unit, names, desc) in groups {
+        if names.len() == 1 && f == names[0] {
+            match singles.iter_mut().find(|s| s.0 == unit) {
+                Some(s) => s.1.push(names[0]),
+                None => singles.push((unit, names)),
+            }
+        } else {
+            let what = desc.split([',', '(']).next().unwrap_or(desc).trim();
+            out.push((format!("{what} ({f}_*)"), unit, names));
+        }
+    }
+    for (unit, names) in singles {
+        let title = if names.len() == 1 {
+            names[0].to_string()
+        } else {
+            names.join(", ")
+        };
+        out.push((title, unit, names));
+    }
+    out
 }
 
 /// A unit of the variable tables (FMI notation, `N.m`, `m/s2`) as it is printed:
@@ -226,13 +173,16 @@ pub fn metrics_table(m: &Metrics) -> String {
 }
 
 /// The `simulate` report, in the spirit of seed 000 Fig. 5, drawn from the
-/// run's decimated series (`steps` control steps ran).
+/// run's decimated series (`steps` control steps ran). `signals` is the controller's
+/// signal table; `warnings` the run's health warnings.
 pub fn simulation_report(
     s: &Scenario,
     steps: u64,
     tr: &Decimator,
     m: Option<&Metrics>,
     status: &str,
+    signals: &[VarSpec],
+    warnings: &[String],
 ) -> String {
     let mut body = format!(
         "<p>Scenario <code>{}</code>: {}<br>Controller <code>{}</code>. Status: <b>{}</b>. {} control steps at {} s, RK4 sub-step ≤ {} s.</p>\n",
@@ -244,66 +194,72 @@ pub fn simulation_report(
         s.sim.control_dt,
         s.sim.integration_dt
     );
+    if !warnings.is_empty() {
+        body += "<h2>Run health</h2>\n<ul class=\"warnings\">\n";
+        for w in warnings {
+            body += &format!("<li>&#9888; {}</li>\n", escape(w));
+        }
+        body += "</ul>\n";
+    }
     if let Some(m) = m {
         body += &metrics_table(m);
     }
+    body += "<p>Solid lines are the vehicle, dashed black lines the references (the legend draws them the same way). Each chart has one unit.</p>\n";
     let mut charts: Vec<(String, Option<String>)> = Vec::new();
-    for (ax, unit) in [
-        ("x", "m"),
-        ("y", "m"),
-        ("z", "m"),
-        ("phi", "rad"),
-        ("theta", "rad"),
-        ("psi", "rad"),
-    ] {
-        let r = format!("{ax}_ref");
+    for (ax, r, unit) in AXES {
         charts.push((
             format!("{ax} and its reference"),
-            trace_chart(
-                tr,
-                &format!("{ax} vs {r}"),
-                unit,
-                &[(ax, false), (&r, true)],
-            ),
+            trace_chart(tr, &format!("{ax} and {r}"), unit, &[ax, r]),
         ));
+        if ax == "z" || ax == "psi" {
+            // the tracking errors, on their own scale: a 1 cm error is invisible
+            // next to a 1 m signal
+            let (names, unit, what) = if ax == "z" {
+                (&ERRORS[0..3], "m", "position")
+            } else {
+                (&ERRORS[3..6], "rad", "attitude")
+            };
+            let data: Vec<(&str, (Vec<f64>, Vec<f64>))> = names
+                .iter()
+                .filter_map(|(n, _, _)| tr.diff(n).map(|v| (*n, v)))
+                .collect();
+            let series: Vec<Series> = data
+                .iter()
+                .map(|(n, (t, e))| Series::solid(*n, t, e))
+                .collect();
+            if !series.is_empty() {
+                charts.push((
+                    format!("Tracking errors, {what} (e = reference − vehicle)"),
+                    Some(line_chart(
+                        &format!("{what} tracking errors"),
+                        "t [s]",
+                        &axis_label(unit),
+                        &series,
+                    )),
+                ));
+            }
+        }
     }
     if let (Some((x, y)), Some((xr, yr))) = (tr.path("x", "y"), tr.path("x_ref", "y_ref")) {
         let series = [
-            Series {
-                label: "path".into(),
-                x: &x,
-                y: &y,
-                dashed: false,
-            },
-            Series {
-                label: "reference".into(),
-                x: &xr,
-                y: &yr,
-                dashed: true,
-            },
+            Series::solid("path", &x, &y),
+            Series::reference("reference (dashed)", &xr, &yr),
         ];
         charts.push((
-            "Horizontal path".into(),
-            Some(line_chart("y vs x (top view)", "x [m]", "y [m]", &series)),
+            "Horizontal path (top view, equal scale)".into(),
+            Some(render(
+                &Chart::new("y against x (top view)", "x [m]", "y [m]", &series)
+                    .equal_aspect((760, 640)),
+            )),
         ));
     }
     charts.push((
         "Total thrust".into(),
-        trace_chart(
-            tr,
-            "U1 applied and requested",
-            "N",
-            &[("U1", false), ("U1_req", true)],
-        ),
+        trace_chart(tr, "U1 applied and requested", "N", &["U1", "U1_req"]),
     ));
     charts.push((
         "Torques".into(),
-        trace_chart(
-            tr,
-            "U2, U3, U4 applied",
-            "N m",
-            &[("U2", false), ("U3", false), ("U4", false)],
-        ),
+        trace_chart(tr, "U2, U3, U4 applied", "N.m", &["U2", "U3", "U4"]),
     ));
     charts.push((
         "Rotor speeds".into(),
@@ -311,37 +267,28 @@ pub fn simulation_report(
             tr,
             "rotor speed commands",
             "rad/s",
-            &[
-                ("omega1", false),
-                ("omega2", false),
-                ("omega3", false),
-                ("omega4", false),
-            ],
+            &["omega1", "omega2", "omega3", "omega4"],
         ),
     ));
-    for (title, prefix, unit) in [
-        ("Corrective terms", "u_cor_", "N, N m"),
-        ("Equivalent control (NN)", "u_eq_", "N, N m"),
-        ("Corrective gains k̂", "corrective_gain_", "N, N m"),
-        ("Sliding surfaces", "sliding_surface_", "m/s, rad/s"),
-        ("Surface slopes", "slope_lambda", "1, 1/s"),
-        ("NN weight norms", "norm_", "1"),
-    ] {
-        let cols: Vec<(&str, bool)> = matching(tr, prefix)
-            .into_iter()
-            .map(|c| (c, false))
-            .collect();
-        if !cols.is_empty() {
-            charts.push((title.into(), trace_chart(tr, title, unit, &cols)));
-        }
+    for (title, unit, names) in signal_groups(signals) {
+        charts.push((title.clone(), trace_chart(tr, &title, unit, &names)));
     }
     charts.push((
-        "Disturbances".into(),
+        "Disturbances, translation".into(),
         trace_chart(
             tr,
             "disturbance accelerations",
-            "m/s², rad/s²",
-            &[("d_x", false), ("d_z", false), ("d_phi", false)],
+            "m/s2",
+            &["d_x", "d_y", "d_z"],
+        ),
+    ));
+    charts.push((
+        "Disturbances, rotation".into(),
+        trace_chart(
+            tr,
+            "disturbance angular accelerations",
+            "rad/s2",
+            &["d_phi", "d_theta", "d_psi"],
         ),
     ));
     for (title, svg) in charts {
@@ -349,7 +296,7 @@ pub fn simulation_report(
             body += &format!("<h2>{}</h2>\n{svg}\n", escape(&title));
         }
     }
-    body += &format!("<p>Reading the report: solid lines are the vehicle, dashed lines the references. The metrics window excludes the take-off transient. Signals are logged at the start of each control period (ZOH). Each plot shows {} logged rows reduced to at most {} buckets per line, keeping each bucket's minimum and maximum, so spikes stay visible; trace.csv has every row.</p>\n", tr.rows(), PLOT_BUCKETS);
+    body += &format!("<p>Reading the report: the metrics window excludes the take-off transient. Signals are logged at the start of each control period (ZOH). Each plot shows {} logged rows reduced to at most {} buckets per line, keeping each bucket's minimum and maximum, so spikes stay visible; trace.csv has every row.</p>\n", tr.rows(), PLOT_BUCKETS);
     page(
         &format!("rotorsim — {} with {}", s.name, s.controller.name),
         &body,

@@ -212,7 +212,12 @@ pub fn write_run(
     let columns = sim.closed_loop.columns();
     let mut csv = CsvSink::create(&out.join("trace.csv"), &columns)?;
     let mut online = OnlineMetrics::new(&columns, s.sim.metrics_start);
-    let mut plots = Decimator::new(&columns, report::PLOT_BUCKETS, &report::PLOT_PATHS);
+    let mut plots = Decimator::new(
+        &columns,
+        report::PLOT_BUCKETS,
+        &report::PLOT_PATHS,
+        &report::ERRORS,
+    );
     let t_col = columns.iter().position(|c| c == "t");
     let mut last_t = LastTime {
         col: t_col,
@@ -314,7 +319,15 @@ pub fn write_run(
         out.join("metrics.json"),
         serde_json::to_string_pretty(&summary)?,
     )?;
-    let html = report::simulation_report(s, steps, &plots, m.as_ref(), &summary.status);
+    let html = report::simulation_report(
+        s,
+        steps,
+        &plots,
+        m.as_ref(),
+        &summary.status,
+        sim.closed_loop.controller.signal_vars(),
+        &[],
+    );
     std::fs::write(out.join("report.html"), html)?;
     csv_result?;
     done(&summary, rows)?;

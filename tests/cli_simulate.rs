@@ -195,7 +195,10 @@ fn the_terminal_table_gives_units() {
     assert_eq!(row("x").split_whitespace().nth(1), Some("m"), "{text}");
     assert_eq!(row("psi").split_whitespace().nth(1), Some("rad"), "{text}");
     assert!(row("U1").contains(" N ") && row("U1").contains("N² s") && row("U1").contains("N/s"));
-    assert!(row("U3").contains("(N m)² s") && row("U3").contains("N m/s"), "{text}");
+    assert!(
+        row("U3").contains("(N m)² s") && row("U3").contains("N m/s"),
+        "{text}"
+    );
     // the report's table gives them too
     let html = std::fs::read_to_string(dir.path().join("report.html")).unwrap();
     assert!(html.contains("U2 [N m]") && html.contains("(N m)² s"));

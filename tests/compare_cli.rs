@@ -152,7 +152,10 @@ fn compare_takes_scenario_files_next_to_presets() {
     }
     assert_eq!(csv.lines().count(), 1 + 3 * 2);
     let md = std::fs::read_to_string(d.path().join("out/compare.md")).unwrap();
-    assert!(md.contains("Window [5.0, 7.0] s"), "the file's duration is used");
+    assert!(
+        md.contains("Window [5.0, 7.0] s"),
+        "the file's duration is used"
+    );
     // a file given to --scenario says where it belongs; two files with one name fail
     let o = run(&["--scenario".as_ref(), a.as_os_str()]);
     assert_eq!(o.status.code(), Some(1));

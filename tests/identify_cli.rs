@@ -348,3 +348,150 @@ fn csv_mode_errors_are_clear() {
     assert!(stderr(&o).contains("missing.csv"), "{}", stderr(&o));
     assert!(!out.join("identify.json").exists(), "no summary on error");
 }
+
+/// A model whose free run leaves the data is reported "diverged" with no fit number
+/// and does not win the verdict: on the seed000 log, U4 → psi (the closed loop holds
+/// the yaw at 0; ARX's free run explodes, measured −3.65e83 % before this check).
+#[test]
+fn a_diverged_model_has_no_fit_and_never_wins() {
+    let tmp = tempfile::tempdir().unwrap();
+    let sim = tmp.path().join("seed000");
+    let o = rotorsim(&["simulate", "--out", sim.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let csv = sim.join("trace.csv");
+    let out = tmp.path().join("id");
+    let args = [
+        "identify",
+        "--csv",
+        csv.to_str().unwrap(),
+        "--input",
+        "U4",
+        "--output",
+        "psi",
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    let o = rotorsim(&args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let table = String::from_utf8_lossy(&o.stdout).to_string();
+    let s: Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("identify.json")).unwrap()).unwrap();
+    let p = &s["paths"][0];
+    let arx = method(p, "arx");
+    assert_eq!(arx["status"], "diverged", "{arx}");
+    assert!(
+        arx["fit_val_pct"].is_null() && arx["fit_est_pct"].is_null(),
+        "{arx}"
+    );
+    assert_ne!(p["best_method"], "arx");
+    let verdict = p["verdict"].as_str().unwrap();
+    assert!(verdict.contains("ARX is diverged"), "{verdict}");
+    assert!(
+        !verdict.contains("e83") && !verdict.contains("NaN"),
+        "{verdict}"
+    );
+    // every number shown is finite; the diverged fits read "diverged"
+    let arx_row = table
+        .lines()
+        .find(|l| l.split_whitespace().nth(1) == Some("arx"))
+        .unwrap();
+    assert!(arx_row.contains("diverged"), "{table}");
+    assert!(!table.contains("NaN") && !table.contains("e83"), "{table}");
+    for m in p["methods"].as_array().unwrap() {
+        for f in ["fit_val_pct", "fit_est_pct"] {
+            assert!(m[f].is_null() || m[f].as_f64().unwrap().abs() < 1e4, "{m}");
+        }
+    }
+    let html = std::fs::read_to_string(out.join("identify.html")).unwrap();
+    assert!(html.contains("diverged") && !html.contains("NaN"));
+}
+
+/// Main pitch (TRMS): the ARX model is stable but its gain rises far above the
+/// excitation band; the report flags it, limits the Bode diagram to the band with the
+/// data's own estimate beside it, and keeps the plant's step visible.
+#[test]
+fn bode_is_limited_to_the_excitation_band_and_out_of_band_gain_is_flagged() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("id");
+    let o = rotorsim(&["identify", "--out", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let table = String::from_utf8_lossy(&o.stdout).to_string();
+    assert!(table.contains("gain above the excitation band"), "{table}");
+    let s: Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("identify.json")).unwrap()).unwrap();
+    for p in s["paths"].as_array().unwrap() {
+        let arx = method(p, "arx");
+        let pole = arx["max_pole_modulus"].as_f64().unwrap();
+        assert_eq!(arx["status"], if pole < 1.0 { "ok" } else { "unstable" });
+    }
+    let main = &s["paths"][0];
+    let rise = method(main, "arx")["gain_above_band_db"].as_f64().unwrap();
+    assert!(
+        rise > 60.0,
+        "main pitch ARX gain rise above the band {rise} dB"
+    );
+    let html = std::fs::read_to_string(out.join("identify.html")).unwrap();
+    assert!(html.contains("within the excitation band"));
+    assert!(html.contains("data: Welch"));
+    assert!(
+        html.contains("clipped"),
+        "the ARX step is clipped to the plant's scale"
+    );
+}
+
+/// Without --out the CSV mode writes to a directory named after the file and the
+/// columns, and no run overwrites an earlier report without --force.
+#[test]
+fn default_output_is_named_after_the_input_and_never_overwritten_silently() {
+    let tmp = tempfile::tempdir().unwrap();
+    let cfg = tmp.path().join("circle-paper-laws.toml");
+    std::fs::write(
+        &cfg,
+        "preset = \"circle\"\n[controller.dual-nn-smc]\nadaptation = 1.0\n",
+    )
+    .unwrap();
+    let sim = tmp.path().join("out/circle10");
+    let o = rotorsim(&[
+        "simulate",
+        "--config",
+        cfg.to_str().unwrap(),
+        "--duration",
+        "4",
+        "--out",
+        sim.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let run = |extra: &[&str]| {
+        Command::new(env!("CARGO_BIN_EXE_rotorsim"))
+            .current_dir(tmp.path())
+            .args([
+                "identify",
+                "--csv",
+                "out/circle10/trace.csv",
+                "--input",
+                "U2",
+                "--output",
+                "phi_dot",
+            ])
+            .args(extra)
+            .output()
+            .unwrap()
+    };
+    let o = run(&[]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let dir = tmp.path().join("out/identify-circle10-trace-U2-phi_dot");
+    assert!(dir.join("identify.json").is_file(), "{}", dir.display());
+    let before = std::fs::read(dir.join("identify.json")).unwrap();
+    let o = run(&[]);
+    assert_eq!(o.status.code(), Some(1));
+    let e = stderr(&o);
+    assert!(
+        e.contains("--force") && e.contains("identify-circle10-trace-U2-phi_dot"),
+        "{e}"
+    );
+    assert_eq!(std::fs::read(dir.join("identify.json")).unwrap(), before);
+    let o = run(&["--force"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    // the TRMS mode's default is out/identify, with the same rule
+    assert!(!tmp.path().join("out/identify").exists());
+}

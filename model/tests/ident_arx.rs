@@ -127,3 +127,72 @@ fn transfer_function_poles_zeros_and_tustin() {
     let b = tf.bode(1e-4, 10);
     assert!((b[0].mag_db - 20.0 * tf.dc_gain().abs().log10()).abs() < 1e-3);
 }
+
+/// An unstable system identified exactly: the ARX model is flagged `unstable` (its
+/// free run follows the growing data, so it has a fit) and never wins the verdict.
+#[test]
+fn an_unstable_model_is_flagged_and_not_ranked() {
+    use rotorsim_model::ident::siso::{identify_siso, SisoConfig, SisoData};
+    use rotorsim_model::ident::validate::{Detrend, ModelStatus};
+    let record = |seed: u64| {
+        let u = white_noise(300, 1.0, 0.0, seed);
+        let mut y = vec![0.0; u.len()];
+        for k in 1..u.len() {
+            y[k] = 1.01 * y[k - 1] + u[k - 1];
+        }
+        (u, y)
+    };
+    let (u_est, y_est) = record(1);
+    let (u_val, y_val) = record(2);
+    let data = SisoData {
+        name: "unstable".into(),
+        input_name: "u".into(),
+        output_name: "y".into(),
+        ts: 0.1,
+        u_est,
+        y_est,
+        y_est_true: None,
+        u_val,
+        y_val,
+        y_val_true: None,
+        detrend_u: Detrend::None,
+        detrend_y: Detrend::None,
+        true_step: None,
+        step_amplitude: 1.0,
+        integrating: false,
+    };
+    let mut cfg = SisoConfig::default();
+    cfg.order_search.na_max = 2;
+    cfg.order_search.nb_max = 2;
+    cfg.narx_tanh.hidden_candidates = vec![1];
+    cfg.narx_tanh.restarts = 1;
+    let r = identify_siso(&data, &cfg).unwrap();
+    assert!(
+        r.arx.max_pole_modulus > 1.005,
+        "pole {}",
+        r.arx.max_pole_modulus
+    );
+    assert_eq!(r.arx.status, ModelStatus::Unstable);
+    assert!(
+        r.arx.fit_val_pct > 90.0,
+        "its fit is measured: {}",
+        r.arx.fit_val_pct
+    );
+    assert_ne!(r.best_method, "arx");
+    assert!(r.verdict.contains("unstable"), "{}", r.verdict);
+    assert!(!r.verdict.contains("does NOT beat ARX on"), "{}", r.verdict);
+}
+
+#[test]
+fn a_free_run_that_leaves_the_data_has_diverged() {
+    use rotorsim_model::ident::validate::diverged;
+    let y: Vec<f64> = (0..100).map(|k| (k as f64 * 0.1).sin()).collect();
+    assert!(!diverged(&y, &y));
+    let mut far = y.clone();
+    far[50] = 1e3;
+    assert!(diverged(&y, &far));
+    far[50] = f64::NAN;
+    assert!(diverged(&y, &far));
+    let near: Vec<f64> = y.iter().map(|v| 3.0 * v).collect();
+    assert!(!diverged(&y, &near), "a poor fit is not a diverged run");
+}

@@ -10,8 +10,8 @@ fn fit(s: &rotorsim_model::ident::trms_paths::IdentSummary, path: &str, method: 
         .iter()
         .find(|p| p.path == path)
         .and_then(|p| p.methods.iter().find(|m| m.method == method))
-        .map(|m| m.fit_val_pct)
-        .expect("path and method present")
+        .and_then(|m| m.fit_val_pct)
+        .expect("path and method present, with a free-run fit")
 }
 
 #[test]
@@ -25,8 +25,14 @@ fn trms_paths_validation_fit_and_determinism() {
     for p in &summary.paths {
         for m in &p.methods {
             println!(
-                "{:12} {:18} fit_val = {:7.2} %  one-step = {:7.2} %  est = {:7.2} %  {}",
-                p.path, m.method, m.fit_val_pct, m.fit_val_one_step_pct, m.fit_est_pct, m.structure
+                "{:12} {:18} fit_val = {:7.2?} %  one-step = {:7.2} %  est = {:7.2?} %  {:?} {}",
+                p.path,
+                m.method,
+                m.fit_val_pct,
+                m.fit_val_one_step_pct,
+                m.fit_est_pct,
+                m.status,
+                m.structure
             );
         }
         println!("  {}", p.verdict);

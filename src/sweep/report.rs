@@ -11,7 +11,7 @@ use serde::Serialize;
 
 use super::runner::Rows;
 use super::Loaded;
-use crate::report::{line_chart, page, Series};
+use crate::chart::{line_chart, page, Series};
 
 #[derive(Serialize)]
 pub struct Quantiles {
@@ -385,12 +385,7 @@ pub fn html(l: &Loaded, rows: &Rows, s: &Summary) -> String {
     }
     let series: Vec<Series> = ecdf
         .iter()
-        .map(|(name, x, y)| Series {
-            label: name.clone(),
-            x,
-            y,
-            dashed: false,
-        })
+        .map(|(name, x, y)| Series::solid(name.clone(), x, y))
         .collect();
     b += "<h2>ECDF of the position RMSE</h2>\n";
     b += &line_chart(

@@ -8,6 +8,7 @@ pub mod lm;
 pub mod narx;
 pub mod signals;
 pub mod siso;
+pub mod spectrum;
 pub mod tf;
 pub mod trms_paths;
 pub mod validate;

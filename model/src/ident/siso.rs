@@ -8,9 +8,11 @@ use super::arx::{arx_order_search, ArxModel, OrderCandidate, OrderSearch};
 use super::narx::{
     train_narx, EnsembleRule, NarxConfig, NarxNet, NarxStructure, TrainPhase, TrainPoint,
 };
+use super::spectrum::{scale_by, welch_frf, SpectralEstimate};
 use super::tf::{BodePoint, ContinuousTf, Cplx, DiscreteTf};
 use super::validate::{
-    detrend, fit_percent, fit_percent_detrended, residual_autocorr, Detrend, ResidualAutocorr,
+    detrend, diverged, fit_percent, fit_percent_detrended, residual_autocorr, Detrend, ModelStatus,
+    ResidualAutocorr,
 };
 use super::IdentError;
 use serde::{Deserialize, Serialize};
@@ -113,7 +115,20 @@ pub struct ArxReport {
     pub fit_val_one_step_pct: f64,
     /// Free-run fit on the estimation record.
     pub fit_est_pct: f64,
+    /// Largest pole modulus of the identified model (for an integrating path, of the
+    /// increment model: the fixed integrator is not counted). ≥ 1 = unstable.
+    pub max_pole_modulus: f64,
+    pub status: ModelStatus,
+    /// How far the model's gain above the excitation band rises over its largest gain
+    /// within the band [dB] (the data do not constrain it there; > 20 dB and a step
+    /// response, which has every frequency, is dominated by it). `None` without a band
+    /// below the Nyquist frequency.
+    pub gain_above_band_db: Option<f64>,
 }
+
+/// Above this rise of the gain above the excitation band [dB], a model's response to
+/// inputs outside the band (a step) is flagged as untrustworthy.
+pub const GAIN_ABOVE_BAND_WARN_DB: f64 = 20.0;
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct NarxReport {
@@ -146,6 +161,9 @@ pub struct NarxReport {
     /// network's fits for comparison.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub ensemble: Option<NarxEnsembleReport>,
+    /// `Unstable` when a network of the reported model does not come to rest under a
+    /// constant input (the settling test), `Diverged` when a free run left the data.
+    pub status: ModelStatus,
 }
 
 /// The ensemble behind a NARX report.
@@ -213,11 +231,28 @@ pub struct SisoReport {
     pub true_step: Option<Vec<f64>>,
     pub arx: ArxReport,
     pub narx: Vec<NarxReport>,
-    /// Method with the highest validation fit.
+    /// The data's own frequency response (Welch, estimation record), and the
+    /// excitation band within which a Bode diagram can be checked.
+    pub spectral: SpectralEstimate,
+    /// Method with the highest validation fit among the models with status `Ok`
+    /// ("none" if there is none).
     pub best_method: String,
-    /// Whether the tanh NARX has a higher validation fit than ARX.
+    /// Whether the tanh NARX has a higher validation fit than ARX; a model that is not
+    /// `Ok` (unstable or diverged) never wins.
     pub narx_beats_arx: bool,
     pub verdict: String,
+}
+
+/// How a model's status reads in a verdict.
+pub fn status_text(status: ModelStatus, max_pole_modulus: Option<f64>) -> String {
+    match (status, max_pole_modulus) {
+        (ModelStatus::Ok, _) => "ok".into(),
+        (ModelStatus::Unstable, Some(m)) => format!("unstable (a pole at |z| = {m:.4})"),
+        (ModelStatus::Unstable, None) => {
+            "unstable (does not come to rest under a constant input)".into()
+        }
+        (ModelStatus::Diverged, _) => "diverged (its free run leaves the data)".into(),
+    }
 }
 
 fn cplx(v: Vec<nalgebra::Complex<f64>>) -> Vec<Cplx> {
@@ -343,6 +378,20 @@ pub fn identify_siso(data: &SisoData, cfg: &SisoConfig) -> Result<SisoReport, Id
     );
     let resid = residual_autocorr(&arx.residuals(&wu_est, &wy_est), cfg.resid_lags);
     let w_min = 1e-3 * std::f64::consts::PI / ts;
+    // stability of the identified dynamics (an integrating path's fixed integrator aside)
+    let max_pole_modulus = arx
+        .to_tf()
+        .poles()
+        .iter()
+        .map(|p| p.norm())
+        .fold(0.0, f64::max);
+    let arx_status = if diverged(&y_val, &y_sim_val) || diverged(&y_est, &y_sim_est) {
+        ModelStatus::Diverged
+    } else if !(max_pole_modulus < 1.0) {
+        ModelStatus::Unstable
+    } else {
+        ModelStatus::Ok
+    };
     let arx_report = ArxReport {
         criterion: format!("{:?}", cfg.order_search.criterion).to_lowercase(),
         best_candidates: best,
@@ -360,6 +409,9 @@ pub fn identify_siso(data: &SisoData, cfg: &SisoConfig) -> Result<SisoReport, Id
         fit_val_pct: fit(&y_val, &y_sim_val),
         fit_val_one_step_pct: fit(&y_val, &y_pred_val),
         fit_est_pct: fit(&y_est, &y_sim_est),
+        max_pole_modulus,
+        status: arx_status,
+        gain_above_band_db: None,
         y_sim_val,
         discrete: dtf,
         continuous_tustin: ctf,
@@ -464,6 +516,18 @@ pub fn identify_siso(data: &SisoData, cfg: &SisoConfig) -> Result<SisoReport, Id
         } else {
             members.iter().map(|m| m.theta.len()).sum()
         };
+        let all_settle = if tr.ensemble.is_empty() {
+            tr.settles
+        } else {
+            tr.ensemble.iter().all(|&i| tr.candidates[i].settles)
+        };
+        let status = if diverged(&y_val, &y_sim_val) || diverged(&y_est, &y_sim_est) {
+            ModelStatus::Diverged
+        } else if !all_settle {
+            ModelStatus::Unstable
+        } else {
+            ModelStatus::Ok
+        };
         narx.push(NarxReport {
             method: method.to_string(),
             structure: tr.net.structure,
@@ -495,29 +559,74 @@ pub fn identify_siso(data: &SisoData, cfg: &SisoConfig) -> Result<SisoReport, Id
                 })
                 .collect(),
             ensemble,
+            status,
         });
     }
     let arx_fit = arx_report.fit_val_pct;
+    let arx_ok = arx_report.status.comparable() && arx_fit.is_finite();
     let tanh = narx.iter().find(|r| r.method == "narx_tanh");
     let tanh_fit = tanh.map_or(f64::NAN, |r| r.fit_val_pct);
-    let narx_beats_arx = tanh_fit.is_finite() && (!arx_fit.is_finite() || tanh_fit > arx_fit);
-    let mut best_method = ("arx".to_string(), arx_fit);
-    for r in &narx {
-        if r.fit_val_pct.is_finite()
-            && (!best_method.1.is_finite() || r.fit_val_pct > best_method.1)
-        {
-            best_method = (r.method.clone(), r.fit_val_pct);
+    let tanh_ok = tanh.is_some_and(|r| r.status.comparable()) && tanh_fit.is_finite();
+    // only models with status Ok are ranked: an unstable or diverged one never wins
+    let narx_beats_arx = tanh_ok && (!arx_ok || tanh_fit > arx_fit);
+    let mut best_method: (String, f64) = ("none".into(), f64::NAN);
+    let ranked = std::iter::once(("arx", arx_ok, arx_fit)).chain(narx.iter().map(|r| {
+        (
+            r.method.as_str(),
+            r.status.comparable() && r.fit_val_pct.is_finite(),
+            r.fit_val_pct,
+        )
+    }));
+    for (m, ok, f) in ranked {
+        if ok && (!best_method.1.is_finite() || f > best_method.1) {
+            best_method = (m.to_string(), f);
         }
     }
-    let verdict = if narx_beats_arx {
-        format!(
+    let arx_text = status_text(arx_report.status, Some(arx_report.max_pole_modulus));
+    let tanh_text = tanh.map_or("missing".to_string(), |r| status_text(r.status, None));
+    let verdict = match (arx_ok, tanh_ok) {
+        (true, true) if narx_beats_arx => format!(
             "{nm}: the tanh NARX beats ARX on free-run validation ({tanh_fit:.1} % vs {arx_fit:.1} %)"
-        )
-    } else {
-        format!(
+        ),
+        (true, true) => format!(
             "{nm}: the tanh NARX does NOT beat ARX on free-run validation ({tanh_fit:.1} % vs {arx_fit:.1} %)"
-        )
+        ),
+        (false, true) => format!(
+            "{nm}: only the tanh NARX is ranked ({tanh_fit:.1} % on free-run validation): ARX is {arx_text}"
+        ),
+        (true, false) => format!(
+            "{nm}: the tanh NARX does NOT beat ARX: only ARX is ranked ({arx_fit:.1} % on free-run validation), the tanh NARX is {tanh_text}"
+        ),
+        (false, false) => format!(
+            "{nm}: no model to rank: ARX is {arx_text}, the tanh NARX is {tanh_text}"
+        ),
     };
+    // the data's own frequency response (of the increments for an integrating path,
+    // times the fixed integrator z/(z − 1))
+    let mut spectral = welch_frf(&wu_est, &wy_est, ts);
+    if integ {
+        scale_by(&mut spectral, |w| {
+            let z = nalgebra::Complex::from_polar(1.0, w * ts);
+            z / (z - 1.0)
+        });
+    }
+    let mut arx_report = arx_report;
+    let nyquist = std::f64::consts::PI / ts;
+    if let Some((lo, hi)) = spectral.band.filter(|b| b.1 < 0.999 * nyquist) {
+        let peak = |a: f64, b: f64| {
+            arx_report
+                .discrete
+                .bode_between(a.max(1e-12), b, 200)
+                .iter()
+                .map(|p| p.mag_db)
+                .fold(f64::NEG_INFINITY, f64::max)
+        };
+        let inside = peak(lo, hi.max(lo * 1.0001));
+        let above = peak(hi, nyquist);
+        if inside.is_finite() && above.is_finite() {
+            arx_report.gain_above_band_db = Some(above - inside);
+        }
+    }
     Ok(SisoReport {
         name: data.name.clone(),
         input_name: data.input_name.clone(),
@@ -540,6 +649,7 @@ pub fn identify_siso(data: &SisoData, cfg: &SisoConfig) -> Result<SisoReport, Id
         true_step: data.true_step.clone(),
         arx: arx_report,
         narx,
+        spectral,
         best_method: best_method.0,
         narx_beats_arx,
         verdict,

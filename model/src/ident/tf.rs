@@ -185,14 +185,23 @@ impl DiscreteTf {
     /// Frequency response H(e^{jωTs}) on `n` log-spaced ω from `w_min` to the Nyquist
     /// frequency π/Ts; phase unwrapped.
     pub fn bode(&self, w_min: f64, n: usize) -> Vec<BodePoint> {
-        let w_max = std::f64::consts::PI / self.ts;
+        self.bode_between(w_min, std::f64::consts::PI / self.ts, n)
+    }
+
+    /// H(e^{jωTs}) at the angular frequency `w` [rad/s].
+    pub fn response_at(&self, w: f64) -> Complex<f64> {
+        let z = Complex::from_polar(1.0, w * self.ts);
+        polyval(&self.num, z) / polyval(&self.den, z)
+    }
+
+    /// Frequency response on `n` log-spaced ω from `w_min` to `w_max`; phase unwrapped.
+    pub fn bode_between(&self, w_min: f64, w_max: f64, n: usize) -> Vec<BodePoint> {
         let n = n.max(2);
         let mut out: Vec<BodePoint> = Vec::with_capacity(n);
         let mut prev_phase: Option<f64> = None;
         for i in 0..n {
             let w = w_min * (w_max / w_min).powf(i as f64 / (n - 1) as f64);
-            let z = Complex::from_polar(1.0, w * self.ts);
-            let h = polyval(&self.num, z) / polyval(&self.den, z);
+            let h = self.response_at(w);
             let mut ph = h.arg().to_degrees();
             if let Some(p) = prev_phase {
                 while ph - p > 180.0 {

@@ -19,7 +19,7 @@
 
 use super::signals::{multisine, noise_sigma_for_snr, white_noise, DEFAULT_SNR_DB};
 use super::siso::{identify_siso, SisoConfig, SisoData, SisoReport};
-use super::validate::{detrend, Detrend};
+use super::validate::{detrend, Detrend, ModelStatus};
 use super::IdentError;
 use crate::trms::{TrmsParams, TrmsPlant};
 use serde::{Deserialize, Serialize};
@@ -341,10 +341,22 @@ pub struct IdentSummary {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct MethodSummary {
     pub method: String,
-    /// Free-run NRMSE fit on the validation record [%] (Matlab `compare`).
-    pub fit_val_pct: f64,
+    /// `ok`, `unstable` (flagged: its fits are measured but it is not ranked) or
+    /// `diverged` (no free-run fit).
+    pub status: ModelStatus,
+    /// ARX: the largest pole modulus of the identified dynamics (≥ 1 = unstable).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_pole_modulus: Option<f64>,
+    /// ARX: how far its gain above the excitation band rises over its in-band peak
+    /// [dB]; above 20 dB its step response is not trustworthy.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gain_above_band_db: Option<f64>,
+    /// Free-run NRMSE fit on the validation record [%] (Matlab `compare`); absent
+    /// (null) when the free run diverged.
+    pub fit_val_pct: Option<f64>,
     pub fit_val_one_step_pct: f64,
-    pub fit_est_pct: f64,
+    /// Free-run fit on the estimation record [%]; null when diverged.
+    pub fit_est_pct: Option<f64>,
     pub structure: String,
     pub n_params: usize,
     /// Set if the method's model is an ensemble of networks: which networks, how they
@@ -392,11 +404,17 @@ pub fn summarize(
         .iter()
         .map(|r| {
             let o = r.arx.model.order;
+            let free_run = |status: ModelStatus, fit: f64| {
+                (status != ModelStatus::Diverged && fit.is_finite()).then_some(fit)
+            };
             let mut methods = vec![MethodSummary {
                 method: "arx".into(),
-                fit_val_pct: r.arx.fit_val_pct,
+                status: r.arx.status,
+                max_pole_modulus: Some(r.arx.max_pole_modulus),
+                gain_above_band_db: r.arx.gain_above_band_db,
+                fit_val_pct: free_run(r.arx.status, r.arx.fit_val_pct),
                 fit_val_one_step_pct: r.arx.fit_val_one_step_pct,
-                fit_est_pct: r.arx.fit_est_pct,
+                fit_est_pct: free_run(r.arx.status, r.arx.fit_est_pct),
                 structure: format!("na={} nb={} nk={} ({})", o.na, o.nb, o.nk, r.arx.criterion),
                 n_params: o.n_params(),
                 ensemble: None,
@@ -444,9 +462,12 @@ pub fn summarize(
                 };
                 methods.push(MethodSummary {
                     method: nr.method.clone(),
-                    fit_val_pct: nr.fit_val_pct,
+                    status: nr.status,
+                    max_pole_modulus: None,
+                    gain_above_band_db: None,
+                    fit_val_pct: free_run(nr.status, nr.fit_val_pct),
                     fit_val_one_step_pct: nr.fit_val_one_step_pct,
-                    fit_est_pct: nr.fit_est_pct,
+                    fit_est_pct: free_run(nr.status, nr.fit_est_pct),
                     structure,
                     n_params: nr.n_params,
                     ensemble,

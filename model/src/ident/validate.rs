@@ -30,6 +30,44 @@ pub fn fit_percent(y: &[f64], yhat: &[f64]) -> f64 {
     100.0 * (1.0 - num / den)
 }
 
+/// How far a model can be trusted, beyond its fit.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ModelStatus {
+    /// Stable, and its free runs stay with the data.
+    Ok,
+    /// Its free runs stay with the data over the records, but the model is unstable
+    /// (an ARX pole on or outside the unit circle; a network that does not come to rest
+    /// under a constant input): its step response grows without bound.
+    Unstable,
+    /// A free run left the data (non-finite, or more than [`DIVERGED_FACTOR`] times the
+    /// data's largest deviation from its mean): it has no meaningful fit.
+    Diverged,
+}
+
+impl ModelStatus {
+    /// Only a model with status `Ok` is ranked in a verdict.
+    pub fn comparable(&self) -> bool {
+        *self == ModelStatus::Ok
+    }
+}
+
+/// A free run whose deviation from the data's mean exceeds this many times the data's
+/// own largest deviation has diverged.
+pub const DIVERGED_FACTOR: f64 = 100.0;
+
+/// Has the free run `yhat` of data `y` diverged (see [`ModelStatus::Diverged`])?
+pub fn diverged(y: &[f64], yhat: &[f64]) -> bool {
+    let n = y.len().min(yhat.len());
+    if n == 0 {
+        return false;
+    }
+    let mean = y[..n].iter().sum::<f64>() / n as f64;
+    let dev = |x: &[f64]| x.iter().fold(0.0f64, |m, v| m.max((v - mean).abs()));
+    let (dy, dh) = (dev(&y[..n]), dev(&yhat[..n]));
+    !dh.is_finite() || yhat[..n].iter().any(|v| !v.is_finite()) || dh > DIVERGED_FACTOR * dy
+}
+
 /// Mean squared error.
 pub fn mse(y: &[f64], yhat: &[f64]) -> f64 {
     let n = y.len().min(yhat.len()).max(1);
