@@ -95,16 +95,21 @@ pub fn signal_groups(vars: &[VarSpec]) -> Vec<(String, &'static str, Vec<&'stati
                 None => singles.push((unit, names)),
             }
         } else {
-            let what = desc.split([',', '(']).next().unwrap_or(desc).trim();
-            out.push((format!("{what} ({f}_*)"), unit, names));
+            // "Scheduled slope lambda2 = c/(eps + |e|), x (seed 000 eq. 26)" -> the part
+            // before the source and before the axis
+            let mut what = desc.split(" (seed").next().unwrap_or(desc);
+            if let Some(i) = what.rfind(", ") {
+                what = &what[..i];
+            }
+            out.push((
+                format!("{} ({f}_*) [{}]", what.trim(), display_unit(unit)),
+                unit,
+                names,
+            ));
         }
     }
     for (unit, names) in singles {
-        let title = if names.len() == 1 {
-            names[0].to_string()
-        } else {
-            names.join(", ")
-        };
+        let title = format!("{} [{}]", names.join(", "), display_unit(unit));
         out.push((title, unit, names));
     }
     out

@@ -14,6 +14,7 @@ use std::time::Instant;
 
 use anyhow::{Context, Result};
 use clap::Args;
+use rotorsim_model::health::{HealthMonitor, HealthWarning};
 use rotorsim_model::metrics::Metrics;
 use rotorsim_model::online_metrics::OnlineMetrics;
 use rotorsim_model::scenario::{self, Scenario, ScenarioSim};
@@ -101,6 +102,10 @@ pub struct Summary<'a> {
     pub wall_seconds: f64,
     pub sim_seconds_per_wall_second: f64,
     pub metrics: Option<&'a Metrics>,
+    /// Run-health warnings over the metrics window (model/src/health.rs): high
+    /// saturation share, attitude near the tilt limit, adapted estimates at their
+    /// bound or growing without limit. Empty for a healthy run.
+    pub warnings: Vec<HealthWarning>,
 }
 
 pub fn status_text(s: &StepStatus, t: f64) -> String {
@@ -219,6 +224,18 @@ pub fn write_run(
         &report::ERRORS,
     );
     let t_col = columns.iter().position(|c| c == "t");
+    let ctrl = &sim.closed_loop.controller;
+    let gain = |name: &str| {
+        let i = ctrl.gain_vars().iter().position(|v| v.name == name)?;
+        ctrl.gain(i)
+    };
+    let mut health = HealthMonitor::new(
+        &columns,
+        ctrl.signal_vars(),
+        gain,
+        s.controller.tilt_max,
+        (s.sim.metrics_start, s.sim.duration),
+    );
     let mut last_t = LastTime {
         col: t_col,
         t: None,
@@ -245,7 +262,11 @@ pub fn write_run(
     let ending = run_guarded(
         &mut sim,
         s.sim.log_every,
-        &mut (&mut csv, &mut online, (&mut plots, &mut last_t)),
+        &mut (
+            &mut csv,
+            &mut online,
+            (&mut plots, (&mut last_t, &mut health)),
+        ),
         |k| {
             if let Some(b) = &bar {
                 b.set_position(k);
@@ -314,6 +335,7 @@ pub fn write_run(
         wall_seconds: wall,
         sim_seconds_per_wall_second: t_end / wall.max(1e-9),
         metrics: m.as_ref(),
+        warnings: health.warnings(),
     };
     std::fs::write(
         out.join("metrics.json"),
@@ -326,7 +348,11 @@ pub fn write_run(
         m.as_ref(),
         &summary.status,
         sim.closed_loop.controller.signal_vars(),
-        &[],
+        &summary
+            .warnings
+            .iter()
+            .map(|w| w.message.clone())
+            .collect::<Vec<_>>(),
     );
     std::fs::write(out.join("report.html"), html)?;
     csv_result?;
@@ -365,6 +391,9 @@ fn print_table(s: &Summary) {
         "{} steps, {:.2} s wall, {:.0} simulated s per wall s",
         s.steps, s.wall_seconds, s.sim_seconds_per_wall_second
     );
+    for w in &s.warnings {
+        println!("warning: {}", w.message);
+    }
     let Some(m) = s.metrics else { return };
     println!(
         "window [{:.1}, {:.1}] s: position RMSE {:.4} m, max {:.4} m, saturation {:.2} % of the time",

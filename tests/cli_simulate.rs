@@ -63,10 +63,16 @@ fn default_simulate_writes_csv_metrics_and_report() {
         html.matches("<svg").count() >= 12,
         "expected the report's plots"
     );
+    // the controller's signals, one chart per family and unit (from its variable table)
     for title in [
-        "Sliding surfaces",
-        "Corrective terms",
-        "NN weight norms",
+        "Sliding surface s = e_dot + lambda e (sliding_surface_*) [m/s]",
+        "Sliding surface s = e_dot + lambda e (sliding_surface_*) [rad/s]",
+        "Corrective term k_hat T(Gamma^T chi_e) (u_cor_*) [N]",
+        "Corrective term k_hat T(Gamma^T chi_e) (u_cor_*) [N m]",
+        "Adapted slope lambda1 (weight of e_dot) (slope_lambda1_*) [1]",
+        "Frobenius norm of the output weights W (norm_W_*) [1]",
+        "Tracking errors, position",
+        "Horizontal path (top view, equal scale)",
         "Rotor speeds",
     ] {
         assert!(html.contains(title), "report lacks {title}");
@@ -202,6 +208,69 @@ fn the_terminal_table_gives_units() {
     // the report's table gives them too
     let html = std::fs::read_to_string(dir.path().join("report.html")).unwrap();
     assert!(html.contains("U2 [N m]") && html.contains("(N m)² s"));
+}
+
+/// Run health: a warning is printed, written to metrics.json and shown in the report,
+/// for a high saturation share, an attitude at the tilt limit and an adapted estimate
+/// held at its bound; a healthy run has none.
+#[test]
+fn run_health_warnings_are_printed_and_recorded() {
+    let cases = [
+        // rotors limited to 215 rad/s (hover 200): the mixer saturates most of the time
+        (
+            "preset = \"seed000\"\n[plant]\nomega_max = 215.0\n[sim]\nduration = 20.0\n",
+            "saturation",
+            None,
+        ),
+        // a 0.05 rad tilt limit on the circle: the attitude lives at the limit
+        (
+            "preset = \"circle\"\n[controller]\ntilt_max = 0.05\n[sim]\nduration = 12.0\n",
+            "tilt",
+            None,
+        ),
+        // ELM output weights projected onto ±1e-6: their norm sits at its bound
+        (
+            "preset = \"circle\"\n[controller]\nname = \"elm-smc\"\n[controller.elm-smc]\nbeta_max = 1e-6\n[sim]\nduration = 12.0\n",
+            "adapted_at_bound",
+            Some("elm_beta_norm_phi"),
+        ),
+        ("preset = \"hover\"\n[sim]\nduration = 8.0\n", "", None),
+    ];
+    for (toml, kind, signal) in cases {
+        let dir = tempfile::tempdir().unwrap();
+        let cfg = dir.path().join("case.toml");
+        std::fs::write(&cfg, toml).unwrap();
+        let out = simulate(dir.path(), &["--config", cfg.to_str().unwrap()]);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let text = String::from_utf8_lossy(&out.stdout).to_string();
+        let m: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(dir.path().join("metrics.json")).unwrap(),
+        )
+        .unwrap();
+        let warnings = m["warnings"].as_array().expect("metrics.json has warnings");
+        let html = std::fs::read_to_string(dir.path().join("report.html")).unwrap();
+        if kind.is_empty() {
+            assert!(warnings.is_empty(), "{toml}: {warnings:?}");
+            assert!(!text.contains("warning:") && !html.contains("Run health"));
+            continue;
+        }
+        let w = warnings
+            .iter()
+            .find(|w| w["kind"] == kind && signal.is_none_or(|s| w["signal"] == s))
+            .unwrap_or_else(|| panic!("{toml}: no {kind} warning in {warnings:?}"));
+        let msg = w["message"].as_str().unwrap();
+        assert!(text.contains(&format!("warning: {msg}")), "{text}");
+        assert!(html.contains("Run health"), "{kind}: report");
+        let first_words: String = msg.chars().take(30).collect();
+        assert!(
+            html.contains(&first_words),
+            "{kind}: report lacks {first_words}"
+        );
+    }
 }
 
 #[test]

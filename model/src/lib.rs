@@ -13,6 +13,7 @@ pub mod cosim;
 pub mod disturbance;
 pub mod dryden;
 pub mod endurance;
+pub mod health;
 pub mod ident;
 pub mod integrator;
 pub mod metrics;

@@ -19,6 +19,16 @@ pub struct VarSpec {
     /// May change while a simulation runs (takes effect at the next control step).
     pub tunable: bool,
     pub description: &'static str,
+    /// Set for a controller signal that is an adapted estimate (an adaptive gain, a
+    /// weight norm): the run-health checks watch it for drift and for its bound.
+    pub adapted: Option<Adapted>,
+}
+
+/// An adapted estimate's bound, if the controller enforces one: |value| ≤
+/// `factor` × the controller's own gain named `gain` (its projection bound).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Adapted {
+    pub bound: Option<(&'static str, f64)>,
 }
 
 impl VarSpec {
@@ -32,7 +42,21 @@ impl VarSpec {
             max: f64::INFINITY,
             tunable: false,
             description,
+            adapted: None,
         }
+    }
+
+    /// A controller signal that is an adapted estimate, bounded (when `bound` is
+    /// given) by `factor` × the gain `gain` of the controller's table.
+    pub const fn adapted(
+        name: &'static str,
+        unit: &'static str,
+        description: &'static str,
+        bound: Option<(&'static str, f64)>,
+    ) -> Self {
+        let mut v = Self::signal(name, unit, description);
+        v.adapted = Some(Adapted { bound });
+        v
     }
 }
 
@@ -190,6 +214,7 @@ macro_rules! param_table {
                     max: $max,
                     tunable: $crate::param_table!(@tunable $tun),
                     description: $desc,
+                    adapted: None,
                 }, )*
             ];
             fn get(&self, index: usize) -> Option<f64> {

@@ -49,20 +49,23 @@ const SIGNALS: &[VarSpec] = &[
     VarSpec::signal("f_hat_phi", "rad/s2", "BP-NN estimate f_hat, roll"),
     VarSpec::signal("f_hat_theta", "rad/s2", "BP-NN estimate, pitch"),
     VarSpec::signal("f_hat_psi", "rad/s2", "BP-NN estimate, yaw"),
-    VarSpec::signal(
+    VarSpec::adapted(
         "bp_beta_norm_phi",
         "rad/s2",
         "Norm of the output weights, roll",
+        Some(("beta_max", super::elm_smc::SQRT_HIDDEN)),
     ),
-    VarSpec::signal(
+    VarSpec::adapted(
         "bp_beta_norm_theta",
         "rad/s2",
         "Norm of the output weights, pitch",
+        Some(("beta_max", super::elm_smc::SQRT_HIDDEN)),
     ),
-    VarSpec::signal(
+    VarSpec::adapted(
         "bp_beta_norm_psi",
         "rad/s2",
         "Norm of the output weights, yaw",
+        Some(("beta_max", super::elm_smc::SQRT_HIDDEN)),
     ),
 ];
 

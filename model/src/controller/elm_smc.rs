@@ -48,6 +48,9 @@ param_table! {
 
 /// Hidden RBF nodes per attitude axis (seed 001 §5.1; number lost, ours).
 pub const HIDDEN: usize = 10;
+/// √HIDDEN: with every output weight projected onto ±beta_max, the norm of β is at
+/// most beta_max·√HIDDEN (the bound the run-health check watches).
+pub const SQRT_HIDDEN: f64 = 3.162_277_660_168_379_5;
 /// Network inputs per axis: [e/0.2 rad, ė/1 rad/s, ẏ/2 rad/s, ÿ_ref/10 rad/s²].
 pub const INPUTS: usize = 4;
 const INPUT_SCALE: [f64; INPUTS] = [0.2, 1.0, 2.0, 10.0];
@@ -89,20 +92,23 @@ const SIGNALS: &[VarSpec] = &[
     ),
     VarSpec::signal("f_hat_theta", "rad/s2", "ELM estimate, pitch"),
     VarSpec::signal("f_hat_psi", "rad/s2", "ELM estimate, yaw"),
-    VarSpec::signal(
+    VarSpec::adapted(
         "elm_beta_norm_phi",
         "rad/s2",
         "Norm of the ELM output weights beta, roll (seed 001 Fig. 6)",
+        Some(("beta_max", SQRT_HIDDEN)),
     ),
-    VarSpec::signal(
+    VarSpec::adapted(
         "elm_beta_norm_theta",
         "rad/s2",
         "Norm of the ELM output weights, pitch",
+        Some(("beta_max", SQRT_HIDDEN)),
     ),
-    VarSpec::signal(
+    VarSpec::adapted(
         "elm_beta_norm_psi",
         "rad/s2",
         "Norm of the ELM output weights, yaw",
+        Some(("beta_max", SQRT_HIDDEN)),
     ),
     VarSpec::signal(
         "lyapunov_P12",

@@ -147,35 +147,41 @@ const SIGNALS: &[VarSpec] = &[
     VarSpec::signal("dsc_surface_S2_phi", "rad/s", "Second surface S_2, roll"),
     VarSpec::signal("dsc_surface_S2_theta", "rad/s", "Second surface S_4, pitch"),
     VarSpec::signal("dsc_surface_S2_psi", "rad/s", "Second surface S_6, yaw"),
-    VarSpec::signal(
+    VarSpec::adapted(
         "fuzzy_weights_norm_x",
         "m/s2",
         "Norm of the fuzzy weights, X (seed 002 Fig. 12)",
+        None,
     ),
-    VarSpec::signal(
+    VarSpec::adapted(
         "fuzzy_weights_norm_y",
         "m/s2",
         "Norm of the fuzzy weights, Y",
+        None,
     ),
-    VarSpec::signal(
+    VarSpec::adapted(
         "fuzzy_weights_norm_z",
         "m/s2",
         "Norm of the fuzzy weights, Z",
+        None,
     ),
-    VarSpec::signal(
+    VarSpec::adapted(
         "fuzzy_weights_norm_phi",
         "rad/s2",
         "Norm of the fuzzy weights, roll",
+        None,
     ),
-    VarSpec::signal(
+    VarSpec::adapted(
         "fuzzy_weights_norm_theta",
         "rad/s2",
         "Norm of the fuzzy weights, pitch",
+        None,
     ),
-    VarSpec::signal(
+    VarSpec::adapted(
         "fuzzy_weights_norm_psi",
         "rad/s2",
         "Norm of the fuzzy weights, yaw",
+        None,
     ),
     VarSpec::signal(
         "U_X",

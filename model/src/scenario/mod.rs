@@ -131,6 +131,7 @@ pub const CONTROL_DT: VarSpec = VarSpec {
     max: 1.0,
     tunable: false,
     description: "Control period (controller rate = 1/control_dt)",
+    adapted: None,
 };
 
 /// Overlay `over` onto `base`, table by table. A table whose `kind` differs

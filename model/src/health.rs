@@ -1,0 +1,329 @@
+//! Run-health checks, computed row by row over the metrics window: the warnings a
+//! user should see next to the metrics, because a run can end "ok" and still be
+//! unsound.
+//!
+//! - **Saturation**: the mixer could not give the request (thrust clamped or torques
+//!   scaled, docs/model.md#mixer) for more than [`SATURATION_SHARE`] of the window.
+//! - **Tilt**: roll or pitch came within [`TILT_FRACTION`] of the tilt limit
+//!   `controller.tilt_max` (docs/model.md#virtual-control).
+//! - **Adapted estimates** (controller signals declared with [`VarSpec::adapted`]):
+//!   *at the bound*: |value| within [`BOUND_TOLERANCE`] of its projection bound (a
+//!   gain of the controller's own table) for at least [`AT_BOUND_SHARE`] of the
+//!   window; *growing without limit*: the largest |value| rises in every quarter of
+//!   the window, to at least [`GROWTH_RATIO`] times the first quarter's, and the rise
+//!   does not slow down (the last quarter's increase is at least half the second's),
+//!   which tells a drift (the paper laws' k̂) from an estimate that converges.
+//!
+//! Only the signals' declarations are read: no check knows a controller.
+
+use std::ops::ControlFlow;
+
+use serde::{Deserialize, Serialize};
+
+use crate::params::VarSpec;
+use crate::sink::RowSink;
+
+pub const SATURATION_SHARE: f64 = 0.10;
+pub const TILT_FRACTION: f64 = 0.9;
+pub const AT_BOUND_SHARE: f64 = 0.05;
+pub const BOUND_TOLERANCE: f64 = 1e-3;
+pub const GROWTH_RATIO: f64 = 1.5;
+
+/// One warning: its kind (`saturation`, `tilt`, `adapted_at_bound`,
+/// `adapted_growth`), the signal it is about, and the sentence shown.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct HealthWarning {
+    pub kind: String,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub signal: Option<String>,
+    pub message: String,
+}
+
+/// At most four decimals, in scientific notation outside [0.01, 1e5).
+fn num(v: f64) -> String {
+    if v == 0.0 || (0.01..1e5).contains(&v.abs()) {
+        format!("{}", (v * 1e4).round() / 1e4)
+    } else {
+        format!("{v:.3e}")
+    }
+}
+
+struct Watch {
+    name: &'static str,
+    unit: &'static str,
+    col: usize,
+    /// (gain name, bound value)
+    bound: Option<(&'static str, f64)>,
+    quarter_max: [f64; 4],
+    seen: [bool; 4],
+    at_bound: u64,
+    exceeded: bool,
+}
+
+/// A [`RowSink`] that accumulates the checks; [`HealthMonitor::warnings`] reads them.
+pub struct HealthMonitor {
+    t: Option<usize>,
+    phi: Option<usize>,
+    theta: Option<usize>,
+    saturated: Option<usize>,
+    window: (f64, f64),
+    tilt_max: f64,
+    rows: u64,
+    saturated_rows: u64,
+    tilt_peak: (f64, f64),
+    near_tilt: u64,
+    watches: Vec<Watch>,
+}
+
+impl HealthMonitor {
+    /// `columns` of the log; `signals` the controller's signal table (its columns
+    /// are looked up by name); `gain` the value of a gain of the controller's table
+    /// by name; `tilt_max` the tilt limit; the checks cover t in `window`.
+    pub fn new(
+        columns: &[String],
+        signals: &'static [VarSpec],
+        gain: impl Fn(&str) -> Option<f64>,
+        tilt_max: f64,
+        window: (f64, f64),
+    ) -> Self {
+        let col = |n: &str| columns.iter().position(|c| c == n);
+        let watches = signals
+            .iter()
+            .filter_map(|v| {
+                let a = v.adapted?;
+                Some(Watch {
+                    name: v.name,
+                    unit: v.unit,
+                    col: col(v.name)?,
+                    bound: a
+                        .bound
+                        .and_then(|(g, k)| gain(g).map(|x| (g, k * x)))
+                        .filter(|(_, b)| b.is_finite() && *b > 0.0),
+                    quarter_max: [0.0; 4],
+                    seen: [false; 4],
+                    at_bound: 0,
+                    exceeded: false,
+                })
+            })
+            .collect();
+        HealthMonitor {
+            t: col("t"),
+            phi: col("phi"),
+            theta: col("theta"),
+            saturated: col("saturated"),
+            window,
+            tilt_max,
+            rows: 0,
+            saturated_rows: 0,
+            tilt_peak: (0.0, f64::NAN),
+            near_tilt: 0,
+            watches,
+        }
+    }
+
+    /// The warnings of the rows seen so far.
+    pub fn warnings(&self) -> Vec<HealthWarning> {
+        let mut out = Vec::new();
+        if self.rows == 0 {
+            return out;
+        }
+        let share = |n: u64| n as f64 / self.rows as f64;
+        let sat = share(self.saturated_rows);
+        if sat > SATURATION_SHARE {
+            out.push(HealthWarning {
+                kind: "saturation".into(),
+                signal: None,
+                message: format!(
+                    "the mixer saturated {:.1} % of the metrics window (warning above {:.0} %): the controller asks for more thrust or torque than the rotors can give",
+                    100.0 * sat,
+                    100.0 * SATURATION_SHARE
+                ),
+            });
+        }
+        let (peak, at) = self.tilt_peak;
+        if peak >= TILT_FRACTION * self.tilt_max {
+            out.push(HealthWarning {
+                kind: "tilt".into(),
+                signal: None,
+                message: format!(
+                    "roll/pitch reached {peak:.3} rad at t = {at:.2} s, {:.0} % of the tilt limit {} rad; {:.1} % of the window above {:.0} % of it",
+                    100.0 * peak / self.tilt_max,
+                    self.tilt_max,
+                    100.0 * share(self.near_tilt),
+                    100.0 * TILT_FRACTION
+                ),
+            });
+        }
+        for w in &self.watches {
+            if let Some((gain, b)) = w.bound {
+                let s = share(w.at_bound);
+                if !w.exceeded && s >= AT_BOUND_SHARE {
+                    out.push(HealthWarning {
+                        kind: "adapted_at_bound".into(),
+                        signal: Some(w.name.into()),
+                        message: format!(
+                            "{} sits at its bound {} {} (from the gain {gain}) for {:.1} % of the metrics window: the projection, not the adaptation law, sets it",
+                            w.name, num(b), w.unit, 100.0 * s
+                        ),
+                    });
+                }
+            }
+            let m = w.quarter_max;
+            let rising = w.seen.iter().all(|s| *s) && m[0] < m[1] && m[1] < m[2] && m[2] < m[3];
+            if rising && m[3] >= GROWTH_RATIO * m[0] && m[3] - m[2] >= 0.5 * (m[1] - m[0]) {
+                out.push(HealthWarning {
+                    kind: "adapted_growth".into(),
+                    signal: Some(w.name.into()),
+                    message: format!(
+                        "{} grows without limit: its largest |value| in each quarter of the metrics window is {}, {}, {}, {} {}",
+                        w.name, num(m[0]), num(m[1]), num(m[2]), num(m[3]), w.unit
+                    ),
+                });
+            }
+        }
+        out
+    }
+}
+
+impl RowSink for HealthMonitor {
+    fn push(&mut self, row: &[f64]) -> ControlFlow<()> {
+        let t = self.t.map_or(f64::NAN, |c| row[c]);
+        let (t0, t1) = self.window;
+        if !(t >= t0 - 1e-12) {
+            return ControlFlow::Continue(());
+        }
+        self.rows += 1;
+        if self.saturated.is_some_and(|c| row[c] > 0.5) {
+            self.saturated_rows += 1;
+        }
+        let tilt = [self.phi, self.theta]
+            .iter()
+            .flatten()
+            .map(|&c| row[c].abs())
+            .fold(0.0, f64::max);
+        if tilt > self.tilt_peak.0 {
+            self.tilt_peak = (tilt, t);
+        }
+        if tilt >= TILT_FRACTION * self.tilt_max {
+            self.near_tilt += 1;
+        }
+        let q = if t1 > t0 {
+            (((t - t0) / (t1 - t0)) * 4.0).floor().clamp(0.0, 3.0) as usize
+        } else {
+            0
+        };
+        for w in &mut self.watches {
+            let v = row[w.col].abs();
+            if !v.is_finite() {
+                continue;
+            }
+            w.quarter_max[q] = w.quarter_max[q].max(v);
+            w.seen[q] = true;
+            if let Some((_, b)) = w.bound {
+                if v > b * (1.0 + BOUND_TOLERANCE) {
+                    w.exceeded = true;
+                } else if v >= b * (1.0 - BOUND_TOLERANCE) {
+                    w.at_bound += 1;
+                }
+            }
+        }
+        ControlFlow::Continue(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    static SIGNALS: &[VarSpec] = &[
+        VarSpec::adapted("k_hat", "N", "adaptive gain", Some(("k_max", 1.0))),
+        VarSpec::adapted("drift", "N", "drifting estimate", None),
+        VarSpec::adapted("settles", "N", "converging estimate", None),
+        VarSpec::signal("e", "m", "tracking error"),
+    ];
+
+    fn monitor(rows: impl Iterator<Item = [f64; 8]>) -> Vec<HealthWarning> {
+        let cols: Vec<String> = [
+            "t",
+            "phi",
+            "theta",
+            "saturated",
+            "k_hat",
+            "drift",
+            "settles",
+            "e",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+        let gain = |g: &str| (g == "k_max").then_some(2.0);
+        let mut m = HealthMonitor::new(&cols, SIGNALS, gain, 0.6, (0.0, 10.0));
+        for r in rows {
+            let _ = m.push(&r);
+        }
+        m.warnings()
+    }
+
+    #[test]
+    fn each_check_fires_on_its_case_and_only_on_it() {
+        let w = monitor((0..1000).map(|k| {
+            let t = k as f64 * 0.01;
+            [
+                t,
+                0.57 * (t * 0.5).sin(), // reaches 95 % of the tilt limit
+                0.0,
+                if k % 4 == 0 { 1.0 } else { 0.0 }, // 25 % saturated
+                (t).min(2.0),                       // at its bound 2.0 from t = 2 s
+                0.3 * t * t,                        // drifts faster and faster
+                1.0 - (-t).exp(),                   // converges
+                (t * 3.0).sin(),                    // not adapted: never watched
+            ]
+        }));
+        let kinds: Vec<(&str, Option<&str>)> = w
+            .iter()
+            .map(|x| (x.kind.as_str(), x.signal.as_deref()))
+            .collect();
+        assert!(kinds.contains(&("saturation", None)), "{w:#?}");
+        assert!(kinds.contains(&("tilt", None)), "{w:#?}");
+        assert!(
+            kinds.contains(&("adapted_at_bound", Some("k_hat"))),
+            "{w:#?}"
+        );
+        assert!(kinds.contains(&("adapted_growth", Some("drift"))), "{w:#?}");
+        assert!(
+            !kinds
+                .iter()
+                .any(|k| k.1 == Some("settles") || k.1 == Some("e")),
+            "{w:#?}"
+        );
+        assert_eq!(w.len(), 4, "{w:#?}");
+    }
+
+    #[test]
+    fn a_calm_run_has_no_warning() {
+        let w = monitor((0..1000).map(|k| {
+            let t = k as f64 * 0.01;
+            [t, 0.1, -0.1, 0.0, 1.0, 0.5, 0.5, 0.0]
+        }));
+        assert!(w.is_empty(), "{w:#?}");
+    }
+
+    #[test]
+    fn a_bound_that_is_exceeded_is_not_enforced() {
+        // the paper's laws: no projection, the value passes the gain's value
+        let w = monitor((0..1000).map(|k| {
+            let t = k as f64 * 0.01;
+            [
+                t,
+                0.0,
+                0.0,
+                0.0,
+                if t < 5.0 { 2.0 } else { 3.0 },
+                0.0,
+                0.0,
+                0.0,
+            ]
+        }));
+        assert!(!w.iter().any(|x| x.kind == "adapted_at_bound"), "{w:#?}");
+    }
+}
