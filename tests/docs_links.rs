@@ -104,3 +104,67 @@ fn nothing_points_outside_the_repository() {
         "references outside the repository: {bad:#?}"
     );
 }
+
+/// The README's shell and Python examples work in a fresh clone, in the order they
+/// are written: whatever a command needs (the venv, a built binary, the packaged FMUs,
+/// an input file) is made by an earlier command of the README, or is in the repository.
+#[test]
+fn readme_examples_run_in_order_in_a_fresh_clone() {
+    let readme = std::fs::read_to_string(root().join("README.md")).unwrap();
+    // the code lines of the sh and python blocks, in order
+    let mut lines: Vec<&str> = Vec::new();
+    let mut in_block = false;
+    for l in readme.lines() {
+        if let Some(lang) = l.strip_prefix("```") {
+            in_block = !in_block && (lang == "sh" || lang == "python");
+            continue;
+        }
+        if in_block {
+            lines.push(l);
+        }
+    }
+    assert!(lines.len() > 20, "{} example lines", lines.len());
+    let first = |pat: &str| lines.iter().position(|l| l.contains(pat));
+    // (what a line uses, the command that must come before it)
+    let needs = [
+        (".venv/bin/", "python3 -m venv .venv"),
+        ("target/release/rotorsim", "cargo build --release"),
+        ("\"target/fmu\"", "scripts/package-fmus.sh"),
+    ];
+    for (uses, maker) in needs {
+        let made = first(maker).unwrap_or_else(|| panic!("the README never runs `{maker}`"));
+        for (i, l) in lines.iter().enumerate() {
+            if l.contains(uses) && !l.contains(maker) {
+                assert!(made < i, "`{}` needs `{maker}` before it", l.trim());
+            }
+        }
+    }
+    // input files: in the repository, or written by an earlier example line
+    for (i, l) in lines.iter().enumerate() {
+        let words: Vec<&str> = l.split_whitespace().collect();
+        for w in words.windows(2) {
+            if !["--config", "--csv", "--campaign"].contains(&w[0]) {
+                continue;
+            }
+            let f = w[1];
+            let placeholder =
+                f.contains(['[', '<', ']']) || f.chars().all(|c| c.is_ascii_uppercase());
+            if placeholder || (w[0] == "--campaign" && !f.contains('/')) {
+                continue; // a placeholder or a built-in campaign name
+            }
+            let in_repo = root().join(f).exists();
+            let written = lines[..i].iter().any(|e| {
+                e.contains(&format!("> {f}"))
+                    || e.split_whitespace()
+                        .collect::<Vec<_>>()
+                        .windows(2)
+                        .any(|o| o[0] == "--out" && f.starts_with(&format!("{}/", o[1])))
+            });
+            assert!(
+                in_repo || written,
+                "`{}`: nothing before it makes {f}",
+                l.trim()
+            );
+        }
+    }
+}

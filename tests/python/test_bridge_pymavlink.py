@@ -179,6 +179,35 @@ def test_param_list_and_set_with_echo(gcs):
     assert e.param_value == pytest.approx(0.486)
 
 
+def test_refused_param_set_tells_the_ground_station_why(bridge, gcs):
+    """A refused PARAM_SET echoes the unchanged value and says why in a STATUSTEXT
+    (severity ERROR), as the bridge's log does."""
+    before = bridge.stats()["counters"]["rejected_values"]
+    gcs.mav.param_set_send(1, 1, b"RP_MASS", -2.0, mavlink.MAV_PARAM_TYPE_REAL32)
+    st = wait_msg(gcs, "STATUSTEXT", lambda t: t.text.startswith("RP_MASS"), timeout=5)
+    assert st is not None, "no STATUSTEXT for the refused PARAM_SET"
+    assert st.text == "RP_MASS=-2 refused: range [0.001, 1000]", st.text
+    assert st.severity == mavlink.MAV_SEVERITY_ERROR
+    e = wait_msg(gcs, "PARAM_VALUE", lambda p: p.param_id == "RP_MASS", timeout=5)
+    assert e is not None and e.param_value == pytest.approx(0.486)
+    # NaN, and a name the vehicle does not have
+    gcs.mav.param_set_send(1, 1, b"RC_FK_X", math.nan, mavlink.MAV_PARAM_TYPE_REAL32)
+    st = wait_msg(gcs, "STATUSTEXT", lambda t: t.text.startswith("RC_FK_X"), timeout=5)
+    assert st is not None and "not a number" in st.text, st
+    gcs.mav.param_set_send(1, 1, b"RP_MASX", 1.0, mavlink.MAV_PARAM_TYPE_REAL32)
+    st = wait_msg(gcs, "STATUSTEXT", lambda t: "RP_MASX" in t.text, timeout=5)
+    assert st is not None and st.text == "PARAM_SET: no parameter RP_MASX", st
+    # an accepted value sends no complaint
+    gcs.mav.param_set_send(1, 1, b"RP_MASS", 0.5, mavlink.MAV_PARAM_TYPE_REAL32)
+    e = wait_msg(gcs, "PARAM_VALUE", lambda p: p.param_id == "RP_MASS", timeout=5)
+    assert e is not None and e.param_value == pytest.approx(0.5)
+    # the counters reach --stats within its once-a-second rewrite
+    t0 = time.monotonic()
+    while bridge.stats()["counters"]["rejected_values"] < before + 3 and time.monotonic() - t0 < 5:
+        time.sleep(0.2)
+    assert bridge.stats()["counters"]["rejected_values"] == before + 3
+
+
 def _item(seq, cmd, lat, lon, alt, mission_type=0):
     return mavlink.MAVLink_mission_item_int_message(
         1, 1, seq, mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, cmd, 0, 1,

@@ -220,7 +220,11 @@ impl Vehicle {
     pub fn text(&mut self, severity: MavSeverity, s: &str) {
         self.emit(format!("rotorsim-bridge t={:.3}: {s}", self.t()));
         let mut text = [0u8; 50];
-        let n = s.len().min(50);
+        // at most 50 bytes, cut at a character boundary
+        let n = (0..=s.len().min(50))
+            .rev()
+            .find(|&k| s.is_char_boundary(k))
+            .unwrap_or(0);
         text[..n].copy_from_slice(&s.as_bytes()[..n]);
         self.send(
             None,

@@ -51,32 +51,46 @@ impl Vehicle {
         })
     }
 
+    /// PARAM_SET: applied and echoed, or refused with the unchanged value echoed and
+    /// the reason sent to the ground station as a STATUSTEXT (and logged).
     fn param_set(&mut self, s: &PARAM_SET_DATA) {
         let Ok(id) = s.param_id.to_str() else { return };
         let Some(i) = self.params.index_of(id) else {
-            self.log(&format!("PARAM_SET of unknown parameter {id:?}"));
+            inc(&self.counters.rejected_values);
+            self.text(
+                MavSeverity::MAV_SEVERITY_ERROR,
+                &format!("PARAM_SET: no parameter {id}"),
+            );
             return;
         };
         let v = self.params.decode_wire(i, s.param_value);
         let p = self.params.params[i].clone();
-        let ok = v.is_finite() && v >= p.min && v <= p.max && p.tunable;
-        let applied = ok
-            && match p.source {
-                Source::Own => true,
-                Source::Gain(k) => self.cl.controller.set_gain(k, v).is_ok(),
-                Source::Plant(k) => self.cl.plant.params.set_checked(k, v, "plant").is_ok(),
-            };
-        if applied {
-            self.params.params[i].value = v;
-            if id.starts_with("MPC_") {
-                self.apply_limits();
-            }
+        let refused: Option<String> = if !v.is_finite() {
+            Some(format!("{id}={v} refused: not a number"))
+        } else if v < p.min || v > p.max {
+            Some(format!("{id}={v} refused: range [{}, {}]", p.min, p.max))
+        } else if !p.tunable {
+            Some(format!("{id}={v} refused: fixed parameter"))
         } else {
-            inc(&self.counters.rejected_values);
-            self.text(
-                MavSeverity::MAV_SEVERITY_ERROR,
-                &format!("{id}: {v} rejected [{}, {}]", p.min, p.max),
-            );
+            let set = match p.source {
+                Source::Own => Ok(()),
+                Source::Gain(k) => self.cl.controller.set_gain(k, v),
+                Source::Plant(k) => self.cl.plant.params.set_checked(k, v, "plant"),
+            };
+            set.err()
+                .map(|e| format!("{id}={v} refused: {}", e.message))
+        };
+        match refused {
+            None => {
+                self.params.params[i].value = v;
+                if id.starts_with("MPC_") {
+                    self.apply_limits();
+                }
+            }
+            Some(why) => {
+                inc(&self.counters.rejected_values);
+                self.text(MavSeverity::MAV_SEVERITY_ERROR, &why);
+            }
         }
         // echo (new or unchanged) value to every link
         let pv = self.param_value(i);
@@ -125,6 +139,15 @@ mod tests {
         assert_eq!(set(&mut v, "MPC_XY_VEL_MAX", 1e9), Some(2.0));
         assert_eq!(v.pf.limits.v_max_xy, 2.0);
         assert_eq!(count(&v.counters.rejected_values), 2);
+        // a refusal tells the ground station why, as a STATUSTEXT
+        assert_eq!(set(&mut v, "RP_MASS", -2.0), Some(0.486));
+        let why: Vec<String> = sent(&v)
+            .filter_map(|m| match m {
+                MavMessage::STATUSTEXT(t) => Some(t.text.to_str().unwrap_or("").to_string()),
+                _ => None,
+            })
+            .collect();
+        assert_eq!(why, ["RP_MASS=-2 refused: range [0.001, 1000]"]);
         // a list request answers every parameter once, with its index
         v.out.clear();
         v.handle(inbound(
