@@ -4,10 +4,11 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-# 1. Debian packages: libtbb12 (ecospy), libclang-dev (bindgen for the `fmi` importer crate).
+# 1. Debian packages: libtbb12 (ecospy), libclang-dev (bindgen for the `fmi` importer crate),
+#    chromium (tests/html_pages.rs renders every HTML page headless).
 if command -v apt-get >/dev/null 2>&1; then
   need=""
-  for p in libtbb12 libclang-dev; do dpkg -s "$p" >/dev/null 2>&1 || need="$need $p"; done
+  for p in libtbb12 libclang-dev chromium; do dpkg -s "$p" >/dev/null 2>&1 || need="$need $p"; done
   if [ -n "$need" ]; then
     SUDO=""; [ "$(id -u)" = 0 ] || SUDO=sudo
     $SUDO apt-get update -qq
@@ -16,7 +17,7 @@ if command -v apt-get >/dev/null 2>&1; then
 fi
 
 # 2. Python virtual environment with pinned clients.
-if [ ! -x .venv/bin/python ] || ! .venv/bin/python -c "import fmpy, libcosimpy, ecospy, pymavlink, mavsdk, pytest, numpy" 2>/dev/null; then
+if [ ! -x .venv/bin/python ] || ! .venv/bin/python -c "import fmpy, libcosimpy, ecospy, pymavlink, mavsdk, pytest, numpy, pandas, pyarrow" 2>/dev/null; then
   python3 -m venv .venv
   .venv/bin/pip install -q --upgrade pip
   .venv/bin/pip install -q -r tests/python/requirements.txt

@@ -354,11 +354,18 @@ fn html_report(rows: &[Row], scenarios: &[rotorsim_model::Scenario]) -> String {
     for s in scenarios {
         let sr: Vec<&Row> = rows.iter().filter(|r| r.scenario == s.name).collect();
         let Some(first) = sr.first() else { continue };
+        let (what, unit) = if first.focus == Focus::Position {
+            ("3-D position error ‖(e_x, e_y, e_z)‖", "m")
+        } else {
+            ("attitude error ‖(e_φ, e_θ, e_ψ)‖", "rad")
+        };
         let _ = writeln!(
             body,
-            "<h2>{}</h2>\n<p>{}</p>\n<table><tr><th>controller</th><th>status</th><th>primary</th></tr>",
+            "<h2>{}</h2>\n<p>{}</p>\n<p><b>primary</b> = the figure of merit of this scenario: the RMS of the {what} over the metrics window [{:.1}, {:.1}] s, in {unit}, i.e. √(Σ RMSE²) over those axes (lower is better; an unstable run loses).</p>\n<table><tr><th>controller</th><th>status</th><th>primary [{unit}]</th></tr>",
             html_escape(&s.name),
-            html_escape(&s.description)
+            html_escape(&s.description),
+            s.sim.metrics_start,
+            s.sim.duration,
         );
         for r in &sr {
             let _ = writeln!(

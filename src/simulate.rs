@@ -24,7 +24,7 @@ use serde::Serialize;
 
 use crate::decimate::Decimator;
 use crate::report;
-use crate::trace_writer::CsvSink;
+use crate::trace_writer::{TraceFormat, TraceSink};
 
 #[derive(Args, Debug)]
 #[command(allow_negative_numbers = true)]
@@ -47,6 +47,14 @@ pub struct SimulateArgs {
     /// Print the metrics as JSON instead of a table.
     #[arg(long)]
     pub json: bool,
+    /// Log every N-th control step to the trace (overrides `[sim] log_every`; the
+    /// default 1 logs every step: 40,000 rows, 64 MB of CSV for seed000).
+    #[arg(long, value_name = "N")]
+    pub log_every: Option<u32>,
+    /// Trace file format: csv (trace.csv) or parquet (trace.parquet, float64 columns,
+    /// Snappy-compressed; pandas and polars read it).
+    #[arg(long, value_enum, default_value_t = TraceFormat::Csv)]
+    pub format: TraceFormat,
 }
 
 /// Load the scenario named by the arguments, with the command-line overrides.
@@ -178,23 +186,29 @@ fn install_signal_flags(stop: &Arc<AtomicBool>, which: &Arc<AtomicUsize>) -> Res
 }
 
 pub fn run(args: &SimulateArgs) -> Result<i32> {
-    let s = load_scenario(
+    let mut s = load_scenario(
         args.scenario.as_deref(),
         args.config.as_deref(),
         args.controller.as_deref(),
         args.duration,
     )?;
+    if let Some(n) = args.log_every {
+        s.sim.log_every = n;
+        s.validate()
+            .map_err(|e| anyhow::anyhow!("--log-every: {e}"))?;
+    }
     let out = args
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("out").join(&s.name));
-    write_run(&s, &out, |summary, rows| {
+    let trace = args.format.file_name();
+    write_run(&s, &out, args.format, |summary, rows| {
         if args.json {
             println!("{}", serde_json::to_string_pretty(summary)?);
         } else {
             print_table(summary);
             println!(
-                "wrote {}/{{trace.csv ({rows} rows), metrics.json, report.html, scenario.toml}}",
+                "wrote {}/{{{trace} ({rows} rows), metrics.json, report.html, scenario.toml}}",
                 out.display()
             );
         }
@@ -203,19 +217,21 @@ pub fn run(args: &SimulateArgs) -> Result<i32> {
 }
 
 /// Run `s` and write its files into `out` as they are produced: scenario.toml,
-/// trace.csv (streamed), metrics.json and report.html, also when the run stops
-/// early (crash, signal, panic, write error). `done` sees the summary and the
-/// number of trace rows; the result is the exit code.
+/// the trace (trace.csv or trace.parquet, streamed), metrics.json and report.html,
+/// also when the run stops early (crash, signal, panic, write error). `done` sees the
+/// summary and the number of trace rows; the result is the exit code.
 pub fn write_run(
     s: &Scenario,
     out: &Path,
+    format: TraceFormat,
     done: impl FnOnce(&Summary, u64) -> Result<()>,
 ) -> Result<i32> {
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     std::fs::write(out.join("scenario.toml"), s.to_toml())?;
     let mut sim = s.build().map_err(|e| anyhow::anyhow!("{e}"))?;
     let columns = sim.closed_loop.columns();
-    let mut csv = CsvSink::create(&out.join("trace.csv"), &columns)?;
+    let units = sim.closed_loop.units();
+    let mut csv = TraceSink::create(format, out, &columns, &units)?;
     let mut online = OnlineMetrics::new(&columns, s.sim.metrics_start);
     let mut plots = Decimator::new(
         &columns,

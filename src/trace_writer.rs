@@ -81,3 +81,167 @@ impl RowSink for CsvSink {
         }
     }
 }
+
+/// Rows per Parquet row group batch handed to the writer (memory stays bounded).
+const PARQUET_BATCH: usize = 8192;
+
+/// Streams rows to a Parquet file (Apache Arrow float64 columns, Snappy compression,
+/// each column's unit in its field metadata `unit`), for traces too large for CSV.
+/// pandas (`read_parquet`, with pyarrow) and polars read it directly.
+pub struct ParquetSink {
+    path: PathBuf,
+    schema: std::sync::Arc<arrow_schema::Schema>,
+    writer: Option<parquet::arrow::ArrowWriter<File>>,
+    buffer: Vec<Vec<f64>>,
+    rows: u64,
+    error: Option<anyhow::Error>,
+}
+
+impl ParquetSink {
+    /// Create the file for `columns` with their `units`.
+    pub fn create(path: &Path, columns: &[String], units: &[&str]) -> Result<Self> {
+        use arrow_schema::{DataType, Field, Schema};
+        let fields: Vec<Field> = columns
+            .iter()
+            .enumerate()
+            .map(|(i, c)| {
+                let unit = units.get(i).copied().unwrap_or("1").to_string();
+                Field::new(c, DataType::Float64, false).with_metadata(
+                    std::collections::HashMap::from([("unit".to_string(), unit)]),
+                )
+            })
+            .collect();
+        let schema = std::sync::Arc::new(Schema::new(fields));
+        let file = File::create(path).with_context(|| format!("creating {}", path.display()))?;
+        let props = parquet::file::properties::WriterProperties::builder()
+            .set_compression(parquet::basic::Compression::SNAPPY)
+            .build();
+        let writer = parquet::arrow::ArrowWriter::try_new(file, schema.clone(), Some(props))
+            .with_context(|| format!("creating {}", path.display()))?;
+        Ok(ParquetSink {
+            path: path.to_path_buf(),
+            schema,
+            writer: Some(writer),
+            buffer: vec![Vec::with_capacity(PARQUET_BATCH); columns.len()],
+            rows: 0,
+            error: None,
+        })
+    }
+
+    fn write_batch(&mut self) -> Result<()> {
+        if self.buffer.first().is_none_or(|c| c.is_empty()) {
+            return Ok(());
+        }
+        let arrays: Vec<arrow_array::ArrayRef> = self
+            .buffer
+            .iter_mut()
+            .map(|c| {
+                std::sync::Arc::new(arrow_array::Float64Array::from(std::mem::take(c)))
+                    as arrow_array::ArrayRef
+            })
+            .collect();
+        let batch = arrow_array::RecordBatch::try_new(self.schema.clone(), arrays)?;
+        if let Some(w) = self.writer.as_mut() {
+            w.write(&batch)?;
+        }
+        Ok(())
+    }
+
+    pub fn rows(&self) -> u64 {
+        self.rows
+    }
+
+    /// Write the buffered rows and the file footer; the first error, if any.
+    pub fn finish(mut self) -> Result<u64> {
+        if let Some(e) = self.error.take() {
+            return Err(e).with_context(|| format!("writing {}", self.path.display()));
+        }
+        self.write_batch()
+            .with_context(|| format!("writing {}", self.path.display()))?;
+        if let Some(w) = self.writer.take() {
+            w.close()
+                .with_context(|| format!("writing {}", self.path.display()))?;
+        }
+        Ok(self.rows)
+    }
+}
+
+impl RowSink for ParquetSink {
+    fn push(&mut self, row: &[f64]) -> ControlFlow<()> {
+        if self.error.is_some() {
+            return ControlFlow::Break(());
+        }
+        for (c, v) in self.buffer.iter_mut().zip(row) {
+            c.push(*v);
+        }
+        self.rows += 1;
+        if self.buffer[0].len() >= PARQUET_BATCH {
+            if let Err(e) = self.write_batch() {
+                self.error = Some(e);
+                return ControlFlow::Break(());
+            }
+        }
+        ControlFlow::Continue(())
+    }
+}
+
+/// The trace file of a run, in the format asked for.
+pub enum TraceSink {
+    Csv(CsvSink),
+    Parquet(ParquetSink),
+}
+
+/// `--format` of `simulate`.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum TraceFormat {
+    /// trace.csv: one text row per logged step (the default).
+    #[default]
+    Csv,
+    /// trace.parquet: float64 columns, Snappy-compressed.
+    Parquet,
+}
+
+impl TraceFormat {
+    pub fn file_name(self) -> &'static str {
+        match self {
+            TraceFormat::Csv => "trace.csv",
+            TraceFormat::Parquet => "trace.parquet",
+        }
+    }
+}
+
+impl TraceSink {
+    pub fn create(
+        format: TraceFormat,
+        dir: &Path,
+        columns: &[String],
+        units: &[&str],
+    ) -> Result<Self> {
+        let path = dir.join(format.file_name());
+        Ok(match format {
+            TraceFormat::Csv => TraceSink::Csv(CsvSink::create(&path, columns)?),
+            TraceFormat::Parquet => TraceSink::Parquet(ParquetSink::create(&path, columns, units)?),
+        })
+    }
+    pub fn rows(&self) -> u64 {
+        match self {
+            TraceSink::Csv(s) => s.rows(),
+            TraceSink::Parquet(s) => s.rows(),
+        }
+    }
+    pub fn finish(self) -> Result<u64> {
+        match self {
+            TraceSink::Csv(s) => s.finish(),
+            TraceSink::Parquet(s) => s.finish(),
+        }
+    }
+}
+
+impl RowSink for TraceSink {
+    fn push(&mut self, row: &[f64]) -> ControlFlow<()> {
+        match self {
+            TraceSink::Csv(s) => s.push(row),
+            TraceSink::Parquet(s) => s.push(row),
+        }
+    }
+}

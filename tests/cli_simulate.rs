@@ -273,6 +273,68 @@ fn run_health_warnings_are_printed_and_recorded() {
     }
 }
 
+/// --log-every thins the trace (the default keeps every step); --format parquet
+/// writes the same values as float64 columns with their units.
+#[test]
+fn log_every_and_parquet_trace() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = |sub: &str, extra: &[&str]| {
+        let out = dir.path().join(sub);
+        let o = simulate(
+            &out,
+            &[&["--scenario", "hover", "--duration", "6"], extra].concat(),
+        );
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        out
+    };
+    let rows = |p: &std::path::Path| std::fs::read_to_string(p).unwrap().lines().count() - 1;
+    let all = run("all", &[]);
+    let thin = run("thin", &["--log-every", "10"]);
+    assert_eq!(rows(&all.join("trace.csv")), 6000);
+    assert_eq!(rows(&thin.join("trace.csv")), 600);
+    let toml = std::fs::read_to_string(thin.join("scenario.toml")).unwrap();
+    assert!(toml.contains("log_every = 10"), "scenario.toml records it");
+    let o = simulate(&dir.path().join("bad"), &["--log-every", "0"]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("sim.log_every"));
+
+    let pq = run("pq", &["--format", "parquet"]);
+    assert!(!pq.join("trace.csv").exists());
+    let file = std::fs::File::open(pq.join("trace.parquet")).unwrap();
+    let reader =
+        parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder::try_new(file).unwrap();
+    let schema = reader.schema().clone();
+    let csv = std::fs::read_to_string(all.join("trace.csv")).unwrap();
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    let names: Vec<&str> = schema.fields().iter().map(|f| f.name().as_str()).collect();
+    assert_eq!(names, header);
+    let unit = |c: &str| schema.field_with_name(c).unwrap().metadata()["unit"].clone();
+    assert_eq!(unit("z_dot"), "m/s");
+    assert_eq!(unit("U2"), "N.m");
+    let mut values: Vec<Vec<f64>> = vec![Vec::new(); names.len()];
+    for batch in reader.build().unwrap() {
+        let batch = batch.unwrap();
+        for (j, col) in batch.columns().iter().enumerate() {
+            let a = col
+                .as_any()
+                .downcast_ref::<arrow_array::Float64Array>()
+                .unwrap();
+            values[j].extend(a.values().iter());
+        }
+    }
+    assert_eq!(values[0].len(), 6000);
+    for (k, line) in csv.lines().skip(1).enumerate() {
+        for (j, v) in line.split(',').enumerate() {
+            assert_eq!(
+                v.parse::<f64>().unwrap().to_bits(),
+                values[j][k].to_bits(),
+                "row {k} {}",
+                names[j]
+            );
+        }
+    }
+}
+
 #[test]
 fn a_diverged_run_exits_2() {
     // Constant angular disturbances of 1e300 rad/s²: the rates overflow within a

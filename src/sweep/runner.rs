@@ -392,8 +392,12 @@ pub fn replay(l: &Loaded, k: u64, controllers: &[String], out: &Path) -> Result<
         let mut s = sample.scenario.clone();
         s.controller.name = c.clone();
         let pass_col = header.iter().position(|h| h == "pass").unwrap_or(0);
-        crate::simulate::write_run(&s, &dir, |summary, _| {
-            println!(
+        crate::simulate::write_run(
+            &s,
+            &dir,
+            crate::trace_writer::TraceFormat::Csv,
+            |summary, _| {
+                println!(
                 "sample {k} {c}: {}, pass {}, position RMSE {} m; wrote {}/{{row.csv, trace.csv, metrics.json, report.html, scenario.toml}}",
                 summary.status,
                 rec[pass_col],
@@ -403,8 +407,9 @@ pub fn replay(l: &Loaded, k: u64, controllers: &[String], out: &Path) -> Result<
                     .unwrap_or_else(|| "-".into()),
                 dir.display()
             );
-            Ok(())
-        })?;
+                Ok(())
+            },
+        )?;
         // the sweep's own export of the sample (its seeds and overrides spelled out)
         std::fs::write(dir.join("scenario.toml"), super::export_toml(&s))?;
     }
