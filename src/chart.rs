@@ -313,7 +313,13 @@ pub fn render(c: &Chart) -> String {
         }
         let _ = root.present();
     }
-    svg.replacen("<svg ", "<svg class=\"chart\" ", 1)
+    // time charts scale to the page width; an equal-aspect chart keeps a bounded size
+    let class = if c.equal_aspect {
+        "chart-square"
+    } else {
+        "chart"
+    };
+    svg.replacen("<svg ", &format!("<svg class=\"{class}\" "), 1)
 }
 
 /// A time chart (or any x–y chart) of `series`.
@@ -324,7 +330,7 @@ pub fn line_chart(title: &str, x_label: &str, y_label: &str, series: &[Series]) 
 /// One self-contained HTML page; charts scale to the page width.
 pub fn page(title: &str, body: &str) -> String {
     format!(
-        "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>{t}</title>\n<style>body{{font-family:sans-serif;max-width:1200px;margin:2em auto;padding:0 1em;color:#222}}table{{border-collapse:collapse}}td,th{{border:1px solid #ccc;padding:2px 8px;text-align:right}}th{{background:#f4f4f4}}svg{{display:block;margin:1em 0}}svg.chart{{width:100%;height:auto}}code{{background:#f4f4f4}}</style></head><body>\n<h1>{t}</h1>\n{body}\n</body></html>\n",
+        "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>{t}</title>\n<style>body{{font-family:sans-serif;max-width:1200px;margin:2em auto;padding:0 1em;color:#222}}table{{border-collapse:collapse}}td,th{{border:1px solid #ccc;padding:2px 8px;text-align:right}}th{{background:#f4f4f4}}svg{{display:block;margin:1em 0}}svg.chart{{width:100%;height:auto}}svg.chart-square{{width:100%;max-width:760px;height:auto}}code{{background:#f4f4f4}}</style></head><body>\n<h1>{t}</h1>\n{body}\n</body></html>\n",
         t = escape(title)
     )
 }

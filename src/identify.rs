@@ -580,7 +580,9 @@ fn path_section(r: &SisoReport) -> String {
         &ls,
     ));
     // Training performance.
-    let curves: Vec<(String, Vec<f64>, Vec<f64>, Vec<f64>)> = r
+    // (method, epochs, log10 training MSE, log10 validation MSE)
+    type Curve = (String, Vec<f64>, Vec<f64>, Vec<f64>);
+    let curves: Vec<Curve> = r
         .narx
         .iter()
         .map(|n| {
@@ -693,7 +695,18 @@ fn bode_section(r: &SisoReport) -> String {
     let pts: Vec<_> = sp.excited().collect();
     let ew: Vec<f64> = pts.iter().map(|p| p.w.log10()).collect();
     let em: Vec<f64> = pts.iter().map(|p| p.mag_db).collect();
-    let ep: Vec<f64> = pts.iter().map(|p| p.phase_deg).collect();
+    // the data's phase is known modulo 360°: shown on the turn nearest the model's
+    let ep: Vec<f64> = pts
+        .iter()
+        .map(|p| {
+            let model = r.arx.discrete.response_at(p.w).arg().to_degrees();
+            let near = bode
+                .iter()
+                .min_by(|a, b| (a.w - p.w).abs().total_cmp(&(b.w - p.w).abs()))
+                .map_or(model, |b| b.phase_deg);
+            p.phase_deg - 360.0 * ((p.phase_deg - near) / 360.0).round()
+        })
+        .collect();
     let arx_label = if r.arx.status == ModelStatus::Ok {
         "arx".to_string()
     } else {

@@ -15,6 +15,9 @@ pub const PLOT_BUCKETS: usize = 1000;
 /// The (x, y) paths that the `simulate` report draws against each other.
 pub const PLOT_PATHS: [(&str, &str); 2] = [("x", "y"), ("x_ref", "y_ref")];
 
+/// A decimated series: (t, values).
+type Points = (Vec<f64>, Vec<f64>);
+
 /// (state, reference, unit) of the tracked axes.
 const AXES: [(&str, &str, &str); 6] = [
     ("x", "x_ref", "m"),
@@ -39,7 +42,12 @@ pub const ERRORS: [(&str, &str, &str); 6] = [
 /// A chart of the given columns against time, in one unit; absent columns are
 /// skipped. Reference columns (`*_ref`, `*_req`) are drawn dashed in black.
 fn trace_chart(plots: &Decimator, title: &str, unit: &str, cols: &[&str]) -> Option<String> {
-    let data: Vec<(String, (Vec<f64>, Vec<f64>))> = cols
+    trace_chart_as(plots, title, &axis_label(unit), cols)
+}
+
+/// [`trace_chart`] with the y axis labelled `y_label`.
+fn trace_chart_as(plots: &Decimator, title: &str, y_label: &str, cols: &[&str]) -> Option<String> {
+    let data: Vec<(String, Points)> = cols
         .iter()
         .filter_map(|c| plots.series(c).map(|v| (c.to_string(), v)))
         .collect();
@@ -56,7 +64,7 @@ fn trace_chart(plots: &Decimator, title: &str, unit: &str, cols: &[&str]) -> Opt
             }
         })
         .collect();
-    Some(line_chart(title, "t [s]", &axis_label(unit), &series))
+    Some(line_chart(title, "t [s]", y_label, &series))
 }
 
 /// "[m/s²]" for a y axis.
@@ -214,7 +222,12 @@ pub fn simulation_report(
     for (ax, r, unit) in AXES {
         charts.push((
             format!("{ax} and its reference"),
-            trace_chart(tr, &format!("{ax} and {r}"), unit, &[ax, r]),
+            trace_chart_as(
+                tr,
+                &format!("{ax} and {r}"),
+                &format!("{ax} [{unit}]"),
+                &[ax, r],
+            ),
         ));
         if ax == "z" || ax == "psi" {
             // the tracking errors, on their own scale: a 1 cm error is invisible
@@ -224,7 +237,7 @@ pub fn simulation_report(
             } else {
                 (&ERRORS[3..6], "rad", "attitude")
             };
-            let data: Vec<(&str, (Vec<f64>, Vec<f64>))> = names
+            let data: Vec<(&str, Points)> = names
                 .iter()
                 .filter_map(|(n, _, _)| tr.diff(n).map(|v| (*n, v)))
                 .collect();
@@ -238,7 +251,7 @@ pub fn simulation_report(
                     Some(line_chart(
                         &format!("{what} tracking errors"),
                         "t [s]",
-                        &axis_label(unit),
+                        &format!("e [{unit}]"),
                         &series,
                     )),
                 ));

@@ -189,7 +189,7 @@ impl RowSink for HealthMonitor {
     fn push(&mut self, row: &[f64]) -> ControlFlow<()> {
         let t = self.t.map_or(f64::NAN, |c| row[c]);
         let (t0, t1) = self.window;
-        if !(t >= t0 - 1e-12) {
+        if t.is_nan() || t < t0 - 1e-12 {
             return ControlFlow::Continue(());
         }
         self.rows += 1;

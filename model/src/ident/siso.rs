@@ -387,7 +387,7 @@ pub fn identify_siso(data: &SisoData, cfg: &SisoConfig) -> Result<SisoReport, Id
         .fold(0.0, f64::max);
     let arx_status = if diverged(&y_val, &y_sim_val) || diverged(&y_est, &y_sim_est) {
         ModelStatus::Diverged
-    } else if !(max_pole_modulus < 1.0) {
+    } else if max_pole_modulus.is_nan() || max_pole_modulus >= 1.0 {
         ModelStatus::Unstable
     } else {
         ModelStatus::Ok

@@ -52,7 +52,7 @@ impl SpectralEstimate {
 pub fn welch_frf(u: &[f64], y: &[f64], ts: f64) -> SpectralEstimate {
     let n = u.len().min(y.len());
     let l = n.min(MAX_SEGMENT);
-    if l < 4 || !(ts > 0.0) {
+    if l < 4 || ts.is_nan() || ts <= 0.0 {
         return SpectralEstimate {
             segment: l,
             segments: 0,
