@@ -18,15 +18,7 @@ pub const PLOT_PATHS: [(&str, &str); 2] = [("x", "y"), ("x_ref", "y_ref")];
 /// A decimated series: (t, values).
 type Points = (Vec<f64>, Vec<f64>);
 
-/// (state, reference, unit) of the tracked axes.
-const AXES: [(&str, &str, &str); 6] = [
-    ("x", "x_ref", "m"),
-    ("y", "y_ref", "m"),
-    ("z", "z_ref", "m"),
-    ("phi", "phi_ref", "rad"),
-    ("theta", "theta_ref", "rad"),
-    ("psi", "psi_ref", "rad"),
-];
+use rotorsim_model::metrics::AXES;
 
 /// The tracking errors e = reference − state that the report plots, as
 /// (name, reference, state) for the decimator.

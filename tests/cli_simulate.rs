@@ -14,6 +14,21 @@ fn simulate(out: &Path, extra: &[&str]) -> std::process::Output {
     c.output().expect("rotorsim runs")
 }
 
+/// `simulate --config <toml> --json` into `dir`, which must exit with 2 (a crashed or
+/// diverged run); the JSON summary it still prints.
+fn simulate_expecting_2(dir: &Path, toml: &str) -> serde_json::Value {
+    let cfg = dir.join("case.toml");
+    std::fs::write(&cfg, toml).unwrap();
+    let out = simulate(dir, &["--config", cfg.to_str().unwrap(), "--json"]);
+    assert_eq!(
+        out.status.code(),
+        Some(2),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).expect("--json still prints")
+}
+
 #[test]
 fn default_simulate_writes_csv_metrics_and_report() {
     let dir = tempfile::tempdir().unwrap();
@@ -340,20 +355,10 @@ fn a_diverged_run_exits_2() {
     // Constant angular disturbances of 1e300 rad/s²: the rates overflow within a
     // few steps and the state becomes non-finite.
     let dir = tempfile::tempdir().unwrap();
-    let cfg = dir.path().join("diverge.toml");
-    std::fs::write(
-        &cfg,
+    let v = simulate_expecting_2(
+        dir.path(),
         "preset = \"hover\"\n[disturbance]\nkind = \"constant\"\nvalue = [0.0, 0.0, 0.0, 1e300, 1e300, 1e300]\n[sim]\nduration = 1.0\nmetrics_start = 0.0\ninitial_position = [0.0, 0.0, 1.0]\n",
-    )
-    .unwrap();
-    let out = simulate(dir.path(), &["--config", cfg.to_str().unwrap(), "--json"]);
-    assert_eq!(
-        out.status.code(),
-        Some(2),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
     );
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert!(v["status"].as_str().unwrap().contains("diverged"), "{v}");
     assert!(dir.path().join("metrics.json").is_file());
 }
@@ -363,20 +368,10 @@ fn a_crash_exits_2_and_still_writes_every_file() {
     // Hover preset, but thrown at the ground at 20 m/s from 1 m: the vehicle hits
     // it above crash_speed long before the controller can brake.
     let dir = tempfile::tempdir().unwrap();
-    let cfg = dir.path().join("crash.toml");
-    std::fs::write(
-        &cfg,
+    let v = simulate_expecting_2(
+        dir.path(),
         "preset = \"hover\"\n[sim]\nduration = 3.0\nmetrics_start = 0.0\ninitial_position = [0.0, 0.0, 1.0]\ninitial_velocity = [0.0, 0.0, -20.0]\n",
-    )
-    .unwrap();
-    let out = simulate(dir.path(), &["--config", cfg.to_str().unwrap(), "--json"]);
-    assert_eq!(
-        out.status.code(),
-        Some(2),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
     );
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("--json still prints");
     let status = v["status"].as_str().unwrap();
     assert!(status.contains("crash"), "{status}");
     for f in ["trace.csv", "metrics.json", "report.html", "scenario.toml"] {

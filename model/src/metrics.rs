@@ -90,8 +90,8 @@ pub struct Metrics {
     pub finite: bool,
 }
 
-/// (state column, reference column, unit, band floor) per tracked axis.
-pub(crate) const AXES: [(&str, &str, &str); 6] = [
+/// (state column, reference column, unit) per tracked axis.
+pub const AXES: [(&str, &str, &str); 6] = [
     ("x", "x_ref", "m"),
     ("y", "y_ref", "m"),
     ("z", "z_ref", "m"),

@@ -6,6 +6,8 @@
 //! model's Bode diagram is only shown within it.
 
 use nalgebra::Complex;
+
+use super::tf::unwrap_deg;
 use serde::{Deserialize, Serialize};
 
 /// Longest Welch segment [samples].
@@ -104,18 +106,7 @@ pub fn welch_frf(u: &[f64], y: &[f64], ts: f64) -> SpectralEstimate {
         } else {
             Complex::new(f64::NAN, f64::NAN)
         };
-        let mut ph = h.arg().to_degrees();
-        if let (Some(p), true) = (prev_phase, ph.is_finite()) {
-            while ph - p > 180.0 {
-                ph -= 360.0;
-            }
-            while ph - p < -180.0 {
-                ph += 360.0;
-            }
-        }
-        if ph.is_finite() {
-            prev_phase = Some(ph);
-        }
+        let ph = unwrap_deg(&mut prev_phase, h.arg().to_degrees());
         let coh = if suu[k] > 0.0 && syy[k] > 0.0 {
             (syu[k].norm_sqr() / (suu[k] * syy[k])).clamp(0.0, 1.0)
         } else {
@@ -153,19 +144,7 @@ pub fn scale_by(est: &mut SpectralEstimate, f: impl Fn(f64) -> Complex<f64>) {
     for p in &mut est.points {
         let h = Complex::from_polar(10f64.powf(p.mag_db / 20.0), p.phase_deg.to_radians()) * f(p.w);
         p.mag_db = 20.0 * h.norm().max(1e-300).log10();
-        let mut ph = h.arg().to_degrees();
-        if let Some(q) = prev_phase {
-            while ph - q > 180.0 {
-                ph -= 360.0;
-            }
-            while ph - q < -180.0 {
-                ph += 360.0;
-            }
-        }
-        if ph.is_finite() {
-            prev_phase = Some(ph);
-        }
-        p.phase_deg = ph;
+        p.phase_deg = unwrap_deg(&mut prev_phase, h.arg().to_degrees());
     }
 }
 

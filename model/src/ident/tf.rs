@@ -93,6 +93,25 @@ pub fn roots(p: &[f64]) -> Vec<Complex<f64>> {
     out
 }
 
+/// Phase unwrapping along a frequency axis: `ph` [deg] moved by whole turns to within
+/// 180° of the previous finite phase, which it then becomes (a non-finite phase is
+/// returned as it is and not remembered).
+pub fn unwrap_deg(prev: &mut Option<f64>, mut ph: f64) -> f64 {
+    if !ph.is_finite() {
+        return ph;
+    }
+    if let Some(p) = *prev {
+        while ph - p > 180.0 {
+            ph -= 360.0;
+        }
+        while ph - p < -180.0 {
+            ph += 360.0;
+        }
+    }
+    *prev = Some(ph);
+    ph
+}
+
 /// Discrete-time transfer function H(z) = num(z)/den(z), descending powers of z,
 /// `den[0] = 1`, sampling time `ts`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -202,16 +221,7 @@ impl DiscreteTf {
         for i in 0..n {
             let w = w_min * (w_max / w_min).powf(i as f64 / (n - 1) as f64);
             let h = self.response_at(w);
-            let mut ph = h.arg().to_degrees();
-            if let Some(p) = prev_phase {
-                while ph - p > 180.0 {
-                    ph -= 360.0;
-                }
-                while ph - p < -180.0 {
-                    ph += 360.0;
-                }
-            }
-            prev_phase = Some(ph);
+            let ph = unwrap_deg(&mut prev_phase, h.arg().to_degrees());
             out.push(BodePoint {
                 w,
                 mag_db: 20.0 * h.norm().max(1e-300).log10(),
