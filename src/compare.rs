@@ -12,13 +12,18 @@ use anyhow::{bail, Context, Result};
 use rayon::prelude::*;
 use rotorsim_model::compare::{self, Focus, Row};
 
-use crate::report::{line_chart, page, Series};
+use crate::chart::{line_chart, page, Series};
 
 #[derive(clap::Args, Debug)]
+#[command(allow_negative_numbers = true)]
 pub struct CompareArgs {
-    /// Scenario preset to run (repeatable); default: hover and every seed preset.
+    /// Scenario preset to run (repeatable); default (without --config): hover and
+    /// every seed preset.
     #[arg(long = "scenario", value_name = "NAME")]
     pub scenarios: Vec<String>,
+    /// Scenario TOML file to run (repeatable), next to the presets of --scenario.
+    #[arg(long = "config", value_name = "FILE")]
+    pub configs: Vec<PathBuf>,
     /// Comma-separated registry names; default: the whole registry.
     #[arg(long, value_delimiter = ',', value_name = "A,B,...")]
     pub controllers: Vec<String>,
@@ -37,16 +42,7 @@ pub struct CompareArgs {
 const PLOT_EVERY: usize = 20;
 
 pub fn run(args: &CompareArgs) -> Result<i32> {
-    let names: Vec<String> = if args.scenarios.is_empty() {
-        compare::default_scenarios()
-            .iter()
-            .map(|s| s.to_string())
-            .collect()
-    } else {
-        args.scenarios.clone()
-    };
-    let refs: Vec<&str> = names.iter().map(|s| s.as_str()).collect();
-    let scenarios = compare::scenarios(&refs).map_err(anyhow::Error::msg)?;
+    let scenarios = chosen_scenarios(args)?;
     let controllers: Vec<String> = if args.controllers.is_empty() {
         rotorsim_model::controller::names()
             .map(String::from)
@@ -57,10 +53,12 @@ pub fn run(args: &CompareArgs) -> Result<i32> {
     for c in &controllers {
         if rotorsim_model::controller::lookup(c).is_none() {
             bail!(
-                "unknown controller `{c}`; known: {}",
-                rotorsim_model::controller::names()
-                    .collect::<Vec<_>>()
-                    .join(", ")
+                "{}",
+                rotorsim_model::params::unknown_name_message(
+                    "controller",
+                    c,
+                    rotorsim_model::controller::names()
+                )
             );
         }
     }
@@ -123,6 +121,43 @@ pub fn run(args: &CompareArgs) -> Result<i32> {
         args.out.display()
     );
     Ok(0)
+}
+
+/// The presets of --scenario, then the files of --config (default: hover and every
+/// seed preset). Names must differ: the tables and plots are keyed by them.
+fn chosen_scenarios(args: &CompareArgs) -> Result<Vec<rotorsim_model::Scenario>> {
+    let names: Vec<String> = if args.scenarios.is_empty() && args.configs.is_empty() {
+        compare::default_scenarios()
+            .iter()
+            .map(|s| s.to_string())
+            .collect()
+    } else {
+        args.scenarios.clone()
+    };
+    let refs: Vec<&str> = names.iter().map(|s| s.as_str()).collect();
+    let mut scenarios = compare::scenarios(&refs).map_err(|e| {
+        match refs.iter().find(|n| n.ends_with(".toml")) {
+            Some(f) => anyhow::anyhow!("{e}\n(a scenario file goes in --config: --config {f})"),
+            None => anyhow::Error::msg(e),
+        }
+    })?;
+    for path in &args.configs {
+        scenarios.push(crate::simulate::load_scenario(
+            None,
+            Some(path),
+            None,
+            None,
+        )?);
+    }
+    for (i, a) in scenarios.iter().enumerate() {
+        if scenarios[..i].iter().any(|b| b.name == a.name) {
+            bail!(
+                "two scenarios are named `{}`; give each file its own top-level `name = \"...\"`",
+                a.name
+            );
+        }
+    }
+    Ok(scenarios)
 }
 
 const AXES: [&str; 6] = ["x", "y", "z", "phi", "theta", "psi"];
@@ -319,11 +354,18 @@ fn html_report(rows: &[Row], scenarios: &[rotorsim_model::Scenario]) -> String {
     for s in scenarios {
         let sr: Vec<&Row> = rows.iter().filter(|r| r.scenario == s.name).collect();
         let Some(first) = sr.first() else { continue };
+        let (what, unit) = if first.focus == Focus::Position {
+            ("3-D position error ‖(e_x, e_y, e_z)‖", "m")
+        } else {
+            ("attitude error ‖(e_φ, e_θ, e_ψ)‖", "rad")
+        };
         let _ = writeln!(
             body,
-            "<h2>{}</h2>\n<p>{}</p>\n<table><tr><th>controller</th><th>status</th><th>primary</th></tr>",
+            "<h2>{}</h2>\n<p>{}</p>\n<p><b>primary</b> = the figure of merit of this scenario: the RMS of the {what} over the metrics window [{:.1}, {:.1}] s, in {unit}, i.e. √(Σ RMSE²) over those axes (lower is better; an unstable run loses).</p>\n<table><tr><th>controller</th><th>status</th><th>primary [{unit}]</th></tr>",
             html_escape(&s.name),
-            html_escape(&s.description)
+            html_escape(&s.description),
+            s.sim.metrics_start,
+            s.sim.duration,
         );
         for r in &sr {
             let _ = writeln!(
@@ -351,24 +393,24 @@ fn html_report(rows: &[Row], scenarios: &[rotorsim_model::Scenario]) -> String {
                 .collect();
             let mut series: Vec<Series> = cols
                 .iter()
-                .map(|(l, t, y, _)| Series {
-                    label: l.clone(),
-                    x: t,
-                    y,
-                    dashed: false,
-                })
+                .map(|(l, t, y, _)| Series::solid(l.clone(), t, y))
                 .collect();
             // the position reference is common; attitude references are each
             // controller's own (the first is drawn for orientation)
             if let Some((_, t, _, r)) = cols.first() {
-                series.push(Series {
-                    label: format!("{a} reference"),
-                    x: t,
-                    y: r,
-                    dashed: true,
-                });
+                series.push(Series::reference(format!("{a} reference (dashed)"), t, r));
             }
-            body += &line_chart(&format!("{} — {a}", s.name), "t [s]", a, &series);
+            let unit = if first.focus == Focus::Position {
+                "m"
+            } else {
+                "rad"
+            };
+            body += &line_chart(
+                &format!("{} — {a}", s.name),
+                "t [s]",
+                &format!("{a} [{unit}]"),
+                &series,
+            );
             body += "\n";
         }
     }

@@ -14,6 +14,7 @@ use std::time::Instant;
 
 use anyhow::{Context, Result};
 use clap::Args;
+use rotorsim_model::health::{HealthMonitor, HealthWarning};
 use rotorsim_model::metrics::Metrics;
 use rotorsim_model::online_metrics::OnlineMetrics;
 use rotorsim_model::scenario::{self, Scenario, ScenarioSim};
@@ -23,9 +24,10 @@ use serde::Serialize;
 
 use crate::decimate::Decimator;
 use crate::report;
-use crate::trace_writer::CsvSink;
+use crate::trace_writer::{TraceFormat, TraceSink};
 
 #[derive(Args, Debug)]
+#[command(allow_negative_numbers = true)]
 pub struct SimulateArgs {
     /// Built-in preset (see `rotorsim scenarios`); default `seed000`.
     #[arg(long, conflicts_with = "config")]
@@ -45,6 +47,14 @@ pub struct SimulateArgs {
     /// Print the metrics as JSON instead of a table.
     #[arg(long)]
     pub json: bool,
+    /// Log every N-th control step to the trace (overrides `[sim] log_every`; the
+    /// default 1 logs every step: 40,000 rows, 64 MB of CSV for seed000).
+    #[arg(long, value_name = "N")]
+    pub log_every: Option<u32>,
+    /// Trace file format: csv (trace.csv) or parquet (trace.parquet, float64 columns,
+    /// Snappy-compressed; pandas and polars read it).
+    #[arg(long, value_enum, default_value_t = TraceFormat::Csv)]
+    pub format: TraceFormat,
 }
 
 /// Load the scenario named by the arguments, with the command-line overrides.
@@ -61,10 +71,11 @@ pub fn load_scenario(
             Scenario::from_toml(&text).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?
         }
         (Some(name), None) => scenario::preset(name).ok_or_else(|| {
-            anyhow::anyhow!(
-                "unknown scenario `{name}`; known: {}",
-                scenario::preset_names().collect::<Vec<_>>().join(", ")
-            )
+            anyhow::anyhow!(rotorsim_model::params::unknown_name_message(
+                "scenario",
+                name,
+                scenario::preset_names()
+            ))
         })?,
         (None, None) => scenario::preset("seed000").expect("seed000 preset exists"),
     };
@@ -99,6 +110,10 @@ pub struct Summary<'a> {
     pub wall_seconds: f64,
     pub sim_seconds_per_wall_second: f64,
     pub metrics: Option<&'a Metrics>,
+    /// Run-health warnings over the metrics window (model/src/health.rs): high
+    /// saturation share, attitude near the tilt limit, adapted estimates at their
+    /// bound or growing without limit. Empty for a healthy run.
+    pub warnings: Vec<HealthWarning>,
 }
 
 pub fn status_text(s: &StepStatus, t: f64) -> String {
@@ -171,23 +186,29 @@ fn install_signal_flags(stop: &Arc<AtomicBool>, which: &Arc<AtomicUsize>) -> Res
 }
 
 pub fn run(args: &SimulateArgs) -> Result<i32> {
-    let s = load_scenario(
+    let mut s = load_scenario(
         args.scenario.as_deref(),
         args.config.as_deref(),
         args.controller.as_deref(),
         args.duration,
     )?;
+    if let Some(n) = args.log_every {
+        s.sim.log_every = n;
+        s.validate()
+            .map_err(|e| anyhow::anyhow!("--log-every: {e}"))?;
+    }
     let out = args
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("out").join(&s.name));
-    write_run(&s, &out, |summary, rows| {
+    let trace = args.format.file_name();
+    write_run(&s, &out, args.format, |summary, rows| {
         if args.json {
             println!("{}", serde_json::to_string_pretty(summary)?);
         } else {
             print_table(summary);
             println!(
-                "wrote {}/{{trace.csv ({rows} rows), metrics.json, report.html, scenario.toml}}",
+                "wrote {}/{{{trace} ({rows} rows), metrics.json, report.html, scenario.toml}}",
                 out.display()
             );
         }
@@ -196,22 +217,41 @@ pub fn run(args: &SimulateArgs) -> Result<i32> {
 }
 
 /// Run `s` and write its files into `out` as they are produced: scenario.toml,
-/// trace.csv (streamed), metrics.json and report.html, also when the run stops
-/// early (crash, signal, panic, write error). `done` sees the summary and the
-/// number of trace rows; the result is the exit code.
+/// the trace (trace.csv or trace.parquet, streamed), metrics.json and report.html,
+/// also when the run stops early (crash, signal, panic, write error). `done` sees the
+/// summary and the number of trace rows; the result is the exit code.
 pub fn write_run(
     s: &Scenario,
     out: &Path,
+    format: TraceFormat,
     done: impl FnOnce(&Summary, u64) -> Result<()>,
 ) -> Result<i32> {
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     std::fs::write(out.join("scenario.toml"), s.to_toml())?;
     let mut sim = s.build().map_err(|e| anyhow::anyhow!("{e}"))?;
     let columns = sim.closed_loop.columns();
-    let mut csv = CsvSink::create(&out.join("trace.csv"), &columns)?;
+    let units = sim.closed_loop.units();
+    let mut csv = TraceSink::create(format, out, &columns, &units)?;
     let mut online = OnlineMetrics::new(&columns, s.sim.metrics_start);
-    let mut plots = Decimator::new(&columns, report::PLOT_BUCKETS, &report::PLOT_PATHS);
+    let mut plots = Decimator::new(
+        &columns,
+        report::PLOT_BUCKETS,
+        &report::PLOT_PATHS,
+        &report::ERRORS,
+    );
     let t_col = columns.iter().position(|c| c == "t");
+    let ctrl = &sim.closed_loop.controller;
+    let gain = |name: &str| {
+        let i = ctrl.gain_vars().iter().position(|v| v.name == name)?;
+        ctrl.gain(i)
+    };
+    let mut health = HealthMonitor::new(
+        &columns,
+        ctrl.signal_vars(),
+        gain,
+        s.controller.tilt_max,
+        (s.sim.metrics_start, s.sim.duration),
+    );
     let mut last_t = LastTime {
         col: t_col,
         t: None,
@@ -238,7 +278,11 @@ pub fn write_run(
     let ending = run_guarded(
         &mut sim,
         s.sim.log_every,
-        &mut (&mut csv, &mut online, (&mut plots, &mut last_t)),
+        &mut (
+            &mut csv,
+            &mut online,
+            (&mut plots, (&mut last_t, &mut health)),
+        ),
         |k| {
             if let Some(b) = &bar {
                 b.set_position(k);
@@ -307,12 +351,25 @@ pub fn write_run(
         wall_seconds: wall,
         sim_seconds_per_wall_second: t_end / wall.max(1e-9),
         metrics: m.as_ref(),
+        warnings: health.warnings(),
     };
     std::fs::write(
         out.join("metrics.json"),
         serde_json::to_string_pretty(&summary)?,
     )?;
-    let html = report::simulation_report(s, steps, &plots, m.as_ref(), &summary.status);
+    let html = report::simulation_report(
+        s,
+        steps,
+        &plots,
+        m.as_ref(),
+        &summary.status,
+        sim.closed_loop.controller.signal_vars(),
+        &summary
+            .warnings
+            .iter()
+            .map(|w| w.message.clone())
+            .collect::<Vec<_>>(),
+    );
     std::fs::write(out.join("report.html"), html)?;
     csv_result?;
     done(&summary, rows)?;
@@ -350,6 +407,9 @@ fn print_table(s: &Summary) {
         "{} steps, {:.2} s wall, {:.0} simulated s per wall s",
         s.steps, s.wall_seconds, s.sim_seconds_per_wall_second
     );
+    for w in &s.warnings {
+        println!("warning: {}", w.message);
+    }
     let Some(m) = s.metrics else { return };
     println!(
         "window [{:.1}, {:.1}] s: position RMSE {:.4} m, max {:.4} m, saturation {:.2} % of the time",
@@ -360,14 +420,15 @@ fn print_table(s: &Summary) {
         (100.0 * m.saturation_fraction).abs()
     );
     println!(
-        "{:<6} {:>11} {:>11} {:>11} {:>10} {:>10}",
-        "axis", "RMSE", "MVTE", "max|e|", "settle s", "overshoot%"
+        "{:<6} {:<4} {:>11} {:>11} {:>11} {:>10} {:>13}",
+        "axis", "unit", "RMSE", "MVTE", "max|e|", "settle [s]", "overshoot [%]"
     );
     for a in &m.axes {
         let opt = |o: Option<f64>| o.map(|v| format!("{v:.2}")).unwrap_or_else(|| "-".into());
         println!(
-            "{:<6} {:>11.3e} {:>11.3e} {:>11.3e} {:>10} {:>10}",
+            "{:<6} {:<4} {:>11.3e} {:>11.3e} {:>11.3e} {:>10} {:>13}",
             a.axis,
+            report::display_unit(&a.unit),
             a.rmse,
             a.mvte,
             a.max_abs,
@@ -375,11 +436,15 @@ fn print_table(s: &Summary) {
             opt(a.overshoot_pct)
         );
     }
-    println!("{:<6} {:>12} {:>12}", "input", "effort", "chattering/s");
+    println!(
+        "{:<6} {:<4} {:<22} {:<19}",
+        "input", "unit", "effort ∫u² dt", "chattering (TV/s)"
+    );
     for c in &m.controls {
+        let (unit, effort, chat) = report::control_units(&c.signal);
         println!(
-            "{:<6} {:>12.4e} {:>12.4e}",
-            c.signal, c.effort, c.chattering
+            "{:<6} {:<4} {:>11.4e} {:<10} {:>11.4e} {:<7}",
+            c.signal, unit, c.effort, effort, c.chattering, chat
         );
     }
 }

@@ -14,6 +14,21 @@ fn simulate(out: &Path, extra: &[&str]) -> std::process::Output {
     c.output().expect("rotorsim runs")
 }
 
+/// `simulate --config <toml> --json` into `dir`, which must exit with 2 (a crashed or
+/// diverged run); the JSON summary it still prints.
+fn simulate_expecting_2(dir: &Path, toml: &str) -> serde_json::Value {
+    let cfg = dir.join("case.toml");
+    std::fs::write(&cfg, toml).unwrap();
+    let out = simulate(dir, &["--config", cfg.to_str().unwrap(), "--json"]);
+    assert_eq!(
+        out.status.code(),
+        Some(2),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).expect("--json still prints")
+}
+
 #[test]
 fn default_simulate_writes_csv_metrics_and_report() {
     let dir = tempfile::tempdir().unwrap();
@@ -63,10 +78,16 @@ fn default_simulate_writes_csv_metrics_and_report() {
         html.matches("<svg").count() >= 12,
         "expected the report's plots"
     );
+    // the controller's signals, one chart per family and unit (from its variable table)
     for title in [
-        "Sliding surfaces",
-        "Corrective terms",
-        "NN weight norms",
+        "Sliding surface s = e_dot + lambda e (sliding_surface_*) [m/s]",
+        "Sliding surface s = e_dot + lambda e (sliding_surface_*) [rad/s]",
+        "Corrective term k_hat T(Gamma^T chi_e) (u_cor_*) [N]",
+        "Corrective term k_hat T(Gamma^T chi_e) (u_cor_*) [N m]",
+        "Adapted slope lambda1 (weight of e_dot) (slope_lambda1_*) [1]",
+        "Frobenius norm of the output weights W (norm_W_*) [1]",
+        "Tracking errors, position",
+        "Horizontal path (top view, equal scale)",
         "Rotor speeds",
     ] {
         assert!(html.contains(title), "report lacks {title}");
@@ -129,6 +150,217 @@ fn bad_input_is_named_and_exits_nonzero() {
     let out = simulate(dir.path(), &["--scenario", "nope"]);
     assert_eq!(out.status.code(), Some(1), "unknown scenario is bad input");
     assert!(String::from_utf8_lossy(&out.stderr).contains("unknown scenario"));
+    let out = simulate(dir.path(), &["--scenario", "hovr"]);
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("(did you mean `hover`?)"), "{err}");
+    let out = simulate(dir.path(), &["--controller", "dual-nn"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("(did you mean `dual-nn-smc`?)"), "{err}");
+}
+
+/// Exit codes: 0 ok (and --help, --version), 1 bad input of any kind (clap usage
+/// errors included, whose own default is 2), 2 a crashed or diverged run.
+#[test]
+fn usage_errors_exit_1_like_every_other_bad_input() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = dir.path().join("x.toml");
+    std::fs::write(&cfg, "preset = \"hover\"\n").unwrap();
+    let cfg = cfg.to_str().unwrap();
+    let cases: &[(&[&str], &str)] = &[
+        (&["simulate", "--duration", "-5"], "sim.duration"),
+        (&["simulate", "--duration=-5"], "sim.duration"),
+        (&["simulate", "--duration", "abc"], "--duration"),
+        (
+            &["simulate", "--scenario", "hover", "--config", cfg],
+            "cannot be used with",
+        ),
+        (&["simulate", "--no-such-flag"], "--no-such-flag"),
+        (&["no-such-command"], "no-such-command"),
+        (&["compare", "--controllers"], "--controllers"),
+        (&["identify", "--snr-db", "x"], "--snr-db"),
+    ];
+    for (args, named) in cases {
+        let out = rotorsim()
+            .args(*args)
+            .arg("--out")
+            .arg(dir.path().join("o"))
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{args:?}: {err}");
+        assert!(err.contains(named), "{args:?} should name {named}: {err}");
+    }
+    for flag in ["--help", "--version"] {
+        let out = rotorsim().arg(flag).output().unwrap();
+        assert_eq!(out.status.code(), Some(0), "{flag}");
+        assert!(!out.stdout.is_empty(), "{flag} prints to stdout");
+    }
+    let out = rotorsim().args(["simulate", "--help"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(0));
+}
+
+#[test]
+fn the_terminal_table_gives_units() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = simulate(dir.path(), &["--scenario", "hover", "--duration", "6"]);
+    assert!(out.status.success());
+    let text = String::from_utf8_lossy(&out.stdout);
+    let row = |name: &str| {
+        text.lines()
+            .find(|l| l.split_whitespace().next() == Some(name))
+            .unwrap_or_else(|| panic!("no {name} row:\n{text}"))
+            .to_string()
+    };
+    assert!(row("axis").contains("unit") && row("axis").contains("settle [s]"));
+    assert_eq!(row("x").split_whitespace().nth(1), Some("m"), "{text}");
+    assert_eq!(row("psi").split_whitespace().nth(1), Some("rad"), "{text}");
+    assert!(row("U1").contains(" N ") && row("U1").contains("N² s") && row("U1").contains("N/s"));
+    assert!(
+        row("U3").contains("(N m)² s") && row("U3").contains("N m/s"),
+        "{text}"
+    );
+    // the report's table gives them too
+    let html = std::fs::read_to_string(dir.path().join("report.html")).unwrap();
+    assert!(html.contains("U2 [N m]") && html.contains("(N m)² s"));
+}
+
+/// Run health: a warning is printed, written to metrics.json and shown in the report,
+/// for a high saturation share, an attitude at the tilt limit and an adapted estimate
+/// held at its bound; a healthy run has none.
+#[test]
+fn run_health_warnings_are_printed_and_recorded() {
+    let cases = [
+        // rotors limited to 215 rad/s (hover 200): the mixer saturates most of the time
+        (
+            "preset = \"seed000\"\n[plant]\nomega_max = 215.0\n[sim]\nduration = 20.0\n",
+            "saturation",
+            None,
+        ),
+        // a 0.05 rad tilt limit on the circle: the attitude lives at the limit
+        (
+            "preset = \"circle\"\n[controller]\ntilt_max = 0.05\n[sim]\nduration = 12.0\n",
+            "tilt",
+            None,
+        ),
+        // ELM output weights projected onto ±1e-6: their norm sits at its bound
+        (
+            "preset = \"circle\"\n[controller]\nname = \"elm-smc\"\n[controller.elm-smc]\nbeta_max = 1e-6\n[sim]\nduration = 12.0\n",
+            "adapted_at_bound",
+            Some("elm_beta_norm_phi"),
+        ),
+        ("preset = \"hover\"\n[sim]\nduration = 8.0\n", "", None),
+    ];
+    for (toml, kind, signal) in cases {
+        let dir = tempfile::tempdir().unwrap();
+        let cfg = dir.path().join("case.toml");
+        std::fs::write(&cfg, toml).unwrap();
+        let out = simulate(dir.path(), &["--config", cfg.to_str().unwrap()]);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let text = String::from_utf8_lossy(&out.stdout).to_string();
+        let m: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(dir.path().join("metrics.json")).unwrap(),
+        )
+        .unwrap();
+        let warnings = m["warnings"].as_array().expect("metrics.json has warnings");
+        let html = std::fs::read_to_string(dir.path().join("report.html")).unwrap();
+        if kind.is_empty() {
+            assert!(warnings.is_empty(), "{toml}: {warnings:?}");
+            assert!(!text.contains("warning:") && !html.contains("Run health"));
+            continue;
+        }
+        let w = warnings
+            .iter()
+            .find(|w| w["kind"] == kind && signal.is_none_or(|s| w["signal"] == s))
+            .unwrap_or_else(|| panic!("{toml}: no {kind} warning in {warnings:?}"));
+        let msg = w["message"].as_str().unwrap();
+        assert!(text.contains(&format!("warning: {msg}")), "{text}");
+        assert!(html.contains("Run health"), "{kind}: report");
+        let first_words: String = msg.chars().take(30).collect();
+        assert!(
+            html.contains(&first_words),
+            "{kind}: report lacks {first_words}"
+        );
+    }
+}
+
+/// --log-every thins the trace (the default keeps every step); --format parquet
+/// writes the same values as float64 columns with their units.
+#[test]
+fn log_every_and_parquet_trace() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = |sub: &str, extra: &[&str]| {
+        let out = dir.path().join(sub);
+        let o = simulate(
+            &out,
+            &[&["--scenario", "hover", "--duration", "6"], extra].concat(),
+        );
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        out
+    };
+    let rows = |p: &std::path::Path| std::fs::read_to_string(p).unwrap().lines().count() - 1;
+    let all = run("all", &[]);
+    let thin = run("thin", &["--log-every", "10"]);
+    assert_eq!(rows(&all.join("trace.csv")), 6000);
+    assert_eq!(rows(&thin.join("trace.csv")), 600);
+    let toml = std::fs::read_to_string(thin.join("scenario.toml")).unwrap();
+    assert!(toml.contains("log_every = 10"), "scenario.toml records it");
+    let o = simulate(&dir.path().join("bad"), &["--log-every", "0"]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("sim.log_every"));
+
+    let pq = run("pq", &["--format", "parquet"]);
+    assert!(!pq.join("trace.csv").exists());
+    let file = std::fs::File::open(pq.join("trace.parquet")).unwrap();
+    let reader =
+        parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder::try_new(file).unwrap();
+    let schema = reader.schema().clone();
+    let csv = std::fs::read_to_string(all.join("trace.csv")).unwrap();
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    let names: Vec<&str> = schema.fields().iter().map(|f| f.name().as_str()).collect();
+    assert_eq!(names, header);
+    let unit = |c: &str| schema.field_with_name(c).unwrap().metadata()["unit"].clone();
+    assert_eq!(unit("z_dot"), "m/s");
+    assert_eq!(unit("U2"), "N.m");
+    let mut values: Vec<Vec<f64>> = vec![Vec::new(); names.len()];
+    for batch in reader.build().unwrap() {
+        let batch = batch.unwrap();
+        for (j, col) in batch.columns().iter().enumerate() {
+            let a = col
+                .as_any()
+                .downcast_ref::<arrow_array::Float64Array>()
+                .unwrap();
+            values[j].extend(a.values().iter());
+        }
+    }
+    assert_eq!(values[0].len(), 6000);
+    for (k, line) in csv.lines().skip(1).enumerate() {
+        for (j, v) in line.split(',').enumerate() {
+            assert_eq!(
+                v.parse::<f64>().unwrap().to_bits(),
+                values[j][k].to_bits(),
+                "row {k} {}",
+                names[j]
+            );
+        }
+    }
+}
+
+#[test]
+fn a_diverged_run_exits_2() {
+    // Constant angular disturbances of 1e300 rad/s²: the rates overflow within a
+    // few steps and the state becomes non-finite.
+    let dir = tempfile::tempdir().unwrap();
+    let v = simulate_expecting_2(
+        dir.path(),
+        "preset = \"hover\"\n[disturbance]\nkind = \"constant\"\nvalue = [0.0, 0.0, 0.0, 1e300, 1e300, 1e300]\n[sim]\nduration = 1.0\nmetrics_start = 0.0\ninitial_position = [0.0, 0.0, 1.0]\n",
+    );
+    assert!(v["status"].as_str().unwrap().contains("diverged"), "{v}");
+    assert!(dir.path().join("metrics.json").is_file());
 }
 
 #[test]
@@ -136,20 +368,10 @@ fn a_crash_exits_2_and_still_writes_every_file() {
     // Hover preset, but thrown at the ground at 20 m/s from 1 m: the vehicle hits
     // it above crash_speed long before the controller can brake.
     let dir = tempfile::tempdir().unwrap();
-    let cfg = dir.path().join("crash.toml");
-    std::fs::write(
-        &cfg,
+    let v = simulate_expecting_2(
+        dir.path(),
         "preset = \"hover\"\n[sim]\nduration = 3.0\nmetrics_start = 0.0\ninitial_position = [0.0, 0.0, 1.0]\ninitial_velocity = [0.0, 0.0, -20.0]\n",
-    )
-    .unwrap();
-    let out = simulate(dir.path(), &["--config", cfg.to_str().unwrap(), "--json"]);
-    assert_eq!(
-        out.status.code(),
-        Some(2),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
     );
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("--json still prints");
     let status = v["status"].as_str().unwrap();
     assert!(status.contains("crash"), "{status}");
     for f in ["trace.csv", "metrics.json", "report.html", "scenario.toml"] {

@@ -19,6 +19,16 @@ pub struct VarSpec {
     /// May change while a simulation runs (takes effect at the next control step).
     pub tunable: bool,
     pub description: &'static str,
+    /// Set for a controller signal that is an adapted estimate (an adaptive gain, a
+    /// weight norm): the run-health checks watch it for drift and for its bound.
+    pub adapted: Option<Adapted>,
+}
+
+/// An adapted estimate's bound, if the controller enforces one: |value| ≤
+/// `factor` × the controller's own gain named `gain` (its projection bound).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Adapted {
+    pub bound: Option<(&'static str, f64)>,
 }
 
 impl VarSpec {
@@ -32,7 +42,21 @@ impl VarSpec {
             max: f64::INFINITY,
             tunable: false,
             description,
+            adapted: None,
         }
+    }
+
+    /// A controller signal that is an adapted estimate, bounded (when `bound` is
+    /// given) by `factor` × the gain `gain` of the controller's table.
+    pub const fn adapted(
+        name: &'static str,
+        unit: &'static str,
+        description: &'static str,
+        bound: Option<(&'static str, f64)>,
+    ) -> Self {
+        let mut v = Self::signal(name, unit, description);
+        v.adapted = Some(Adapted { bound });
+        v
     }
 }
 
@@ -54,6 +78,41 @@ impl fmt::Display for ParamError {
 }
 
 impl std::error::Error for ParamError {}
+
+/// The candidate closest to a misspelt `word`, if one is close enough to be a
+/// likely typo (Jaro–Winkler similarity ≥ 0.8, as clap suggests; a candidate equal
+/// up to case wins outright).
+pub fn did_you_mean<'a>(
+    word: &str,
+    candidates: impl IntoIterator<Item = &'a str>,
+) -> Option<&'a str> {
+    let mut best: Option<(f64, &'a str)> = None;
+    for c in candidates {
+        let score = if c.eq_ignore_ascii_case(word) {
+            2.0
+        } else {
+            strsim::jaro_winkler(word, c)
+        };
+        if score >= 0.8 && best.is_none_or(|(b, _)| score > b) {
+            best = Some((score, c));
+        }
+    }
+    best.map(|(_, c)| c)
+}
+
+/// "unknown controller `pdd` (did you mean `pd`?); known: a, b, c": the message for
+/// a name that is not among `known`.
+pub fn unknown_name_message<'a>(
+    what: &str,
+    name: &str,
+    known: impl IntoIterator<Item = &'a str>,
+) -> String {
+    let list: Vec<&str> = known.into_iter().collect();
+    let hint = did_you_mean(name, list.iter().copied())
+        .map(|s| format!(" (did you mean `{s}`?)"))
+        .unwrap_or_default();
+    format!("unknown {what} `{name}`{hint}; known: {}", list.join(", "))
+}
 
 /// Check one value against its declaration.
 pub fn check(spec: &VarSpec, prefix: &str, v: f64) -> Result<(), ParamError> {
@@ -155,6 +214,7 @@ macro_rules! param_table {
                     max: $max,
                     tunable: $crate::param_table!(@tunable $tun),
                     description: $desc,
+                    adapted: None,
                 }, )*
             ];
             fn get(&self, index: usize) -> Option<f64> {

@@ -1,4 +1,4 @@
-//! ELM-assisted sliding-mode control (seed 001, SPEC §4).
+//! ELM-assisted sliding-mode control (seed 001, docs/model.md#seed-001-controllers).
 //!
 //! Outer loop: PD position control with small-angle inversion and backstepping
 //! altitude ([`super::position_loop::seed001_outer`], seed 001 eq. 17–21).
@@ -20,7 +20,7 @@ use super::parts::rbf::RbfLayer;
 
 pub const NAME: &str = "elm-smc";
 pub const SUMMARY: &str = "ELM-assisted SMC: PD position, backstepping altitude, RBF-ELM attitude with Lyapunov-adapted output weights";
-pub const SOURCE: &str = "seed 001, SPEC §4";
+pub const SOURCE: &str = "seed 001 (docs/model.md#seed-001-controllers)";
 /// This controller's `[controller.<name>]` table.
 pub type Gains = ElmSmcGains;
 
@@ -48,6 +48,9 @@ param_table! {
 
 /// Hidden RBF nodes per attitude axis (seed 001 §5.1; number lost, ours).
 pub const HIDDEN: usize = 10;
+/// √HIDDEN: with every output weight projected onto ±beta_max, the norm of β is at
+/// most beta_max·√HIDDEN (the bound the run-health check watches).
+pub const SQRT_HIDDEN: f64 = 3.162_277_660_168_379_5;
 /// Network inputs per axis: [e/0.2 rad, ė/1 rad/s, ẏ/2 rad/s, ÿ_ref/10 rad/s²].
 pub const INPUTS: usize = 4;
 const INPUT_SCALE: [f64; INPUTS] = [0.2, 1.0, 2.0, 10.0];
@@ -89,20 +92,23 @@ const SIGNALS: &[VarSpec] = &[
     ),
     VarSpec::signal("f_hat_theta", "rad/s2", "ELM estimate, pitch"),
     VarSpec::signal("f_hat_psi", "rad/s2", "ELM estimate, yaw"),
-    VarSpec::signal(
+    VarSpec::adapted(
         "elm_beta_norm_phi",
         "rad/s2",
         "Norm of the ELM output weights beta, roll (seed 001 Fig. 6)",
+        Some(("beta_max", SQRT_HIDDEN)),
     ),
-    VarSpec::signal(
+    VarSpec::adapted(
         "elm_beta_norm_theta",
         "rad/s2",
         "Norm of the ELM output weights, pitch",
+        Some(("beta_max", SQRT_HIDDEN)),
     ),
-    VarSpec::signal(
+    VarSpec::adapted(
         "elm_beta_norm_psi",
         "rad/s2",
         "Norm of the ELM output weights, yaw",
+        Some(("beta_max", SQRT_HIDDEN)),
     ),
     VarSpec::signal(
         "lyapunov_P12",

@@ -1,4 +1,4 @@
-//! System identification (SPEC §6 "Identification", seed 003 ch. 3–5): excitation
+//! System identification (docs/model.md#identification, seed 003 ch. 3–5): excitation
 //! signals, ARX least squares, NN-NARX trained by Levenberg–Marquardt, transfer
 //! functions, free-run validation, and the four TRMS identification experiments.
 //! Pure computation, no I/O.
@@ -8,6 +8,7 @@ pub mod lm;
 pub mod narx;
 pub mod signals;
 pub mod siso;
+pub mod spectrum;
 pub mod tf;
 pub mod trms_paths;
 pub mod validate;

@@ -93,6 +93,25 @@ pub fn roots(p: &[f64]) -> Vec<Complex<f64>> {
     out
 }
 
+/// Phase unwrapping along a frequency axis: `ph` [deg] moved by whole turns to within
+/// 180° of the previous finite phase, which it then becomes (a non-finite phase is
+/// returned as it is and not remembered).
+pub fn unwrap_deg(prev: &mut Option<f64>, mut ph: f64) -> f64 {
+    if !ph.is_finite() {
+        return ph;
+    }
+    if let Some(p) = *prev {
+        while ph - p > 180.0 {
+            ph -= 360.0;
+        }
+        while ph - p < -180.0 {
+            ph += 360.0;
+        }
+    }
+    *prev = Some(ph);
+    ph
+}
+
 /// Discrete-time transfer function H(z) = num(z)/den(z), descending powers of z,
 /// `den[0] = 1`, sampling time `ts`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -121,7 +140,7 @@ pub struct BodePoint {
 }
 
 impl DiscreteTf {
-    /// From the ARX polynomials of seed 003 §5.1 / SPEC §6 in Matlab's convention
+    /// From the ARX polynomials of seed 003 §5.1 (docs/model.md#identification) in Matlab's convention
     /// A(q) y = B(q) u, A = 1 + a1 q⁻¹ + … + a_na q⁻ⁿᵃ,
     /// B = q⁻ⁿᵏ (b1 + b2 q⁻¹ + … + b_nb q⁻⁽ⁿᵇ⁻¹⁾). Multiplying by zⁿ, n = max(na, nk+nb−1),
     /// gives the positive-power form.
@@ -185,24 +204,24 @@ impl DiscreteTf {
     /// Frequency response H(e^{jωTs}) on `n` log-spaced ω from `w_min` to the Nyquist
     /// frequency π/Ts; phase unwrapped.
     pub fn bode(&self, w_min: f64, n: usize) -> Vec<BodePoint> {
-        let w_max = std::f64::consts::PI / self.ts;
+        self.bode_between(w_min, std::f64::consts::PI / self.ts, n)
+    }
+
+    /// H(e^{jωTs}) at the angular frequency `w` [rad/s].
+    pub fn response_at(&self, w: f64) -> Complex<f64> {
+        let z = Complex::from_polar(1.0, w * self.ts);
+        polyval(&self.num, z) / polyval(&self.den, z)
+    }
+
+    /// Frequency response on `n` log-spaced ω from `w_min` to `w_max`; phase unwrapped.
+    pub fn bode_between(&self, w_min: f64, w_max: f64, n: usize) -> Vec<BodePoint> {
         let n = n.max(2);
         let mut out: Vec<BodePoint> = Vec::with_capacity(n);
         let mut prev_phase: Option<f64> = None;
         for i in 0..n {
             let w = w_min * (w_max / w_min).powf(i as f64 / (n - 1) as f64);
-            let z = Complex::from_polar(1.0, w * self.ts);
-            let h = polyval(&self.num, z) / polyval(&self.den, z);
-            let mut ph = h.arg().to_degrees();
-            if let Some(p) = prev_phase {
-                while ph - p > 180.0 {
-                    ph -= 360.0;
-                }
-                while ph - p < -180.0 {
-                    ph += 360.0;
-                }
-            }
-            prev_phase = Some(ph);
+            let h = self.response_at(w);
+            let ph = unwrap_deg(&mut prev_phase, h.arg().to_degrees());
             out.push(BodePoint {
                 w,
                 mag_db: 20.0 * h.norm().max(1e-300).log10(),
@@ -215,7 +234,7 @@ impl DiscreteTf {
     /// Continuous-time equivalent by the inverse Tustin (bilinear) map
     /// z = (1 + s Ts/2)/(1 − s Ts/2), i.e. Matlab `d2c(sys, 'tustin')`.
     ///
-    /// Named choice (SPEC §6 continuous transfer function): Tustin rather than the
+    /// Named choice (docs/model.md#identification, continuous model): Tustin rather than the
     /// matrix-logarithm ZOH inverse, because it is defined for every discrete model
     /// (poles at z = 0 from the input delay map to s = −2/Ts; a ZOH inverse has no
     /// finite image for them, and negative real poles have no real logarithm). The
