@@ -9,14 +9,7 @@ use std::process::Command;
 /// Files that still carry "SPEC §n" references because they are being edited
 /// elsewhere at the same time; each is to be converted with the mapping of the
 /// docs/model.md sections, then removed from this list.
-const PENDING: &[&str] = &[
-    "model/src/controller/dual_nn_smc.rs",
-    "model/src/controller/parts/robust_adaptive.rs",
-    "model/src/controller/parts/position_loop.rs",
-    "model/src/controller/parts/lyapunov.rs",
-    // generated from the dual-NN SMC's gain table
-    "docs/results.md",
-];
+const PENDING: &[&str] = &[];
 
 fn root() -> &'static Path {
     Path::new(env!("CARGO_MANIFEST_DIR"))

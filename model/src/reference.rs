@@ -675,14 +675,12 @@ mod tests {
 
     #[test]
     fn waypoint_yaw_turns_the_shortest_way_and_stays_continuous() {
-        // 3.14 -> -1.57 rad is a turn of +1.57 rad (through ±π), not -4.71
-        let r = route(vec![[0.0, 0.0, 1.0, 3.14], [0.0, 0.0, 1.0, -1.57]]);
+        // 3.1 -> -1.6 rad is a turn of +1.58 rad (through ±π), not -4.7
+        let (from, to) = (3.1, -1.6);
+        let r = route(vec![[0.0, 0.0, 1.0, from], [0.0, 0.0, 1.0, to]]);
         let end = r.sample(60.0);
-        assert!(
-            (end.yaw - (3.14 + 2.0 * std::f64::consts::PI - 4.71)).abs() < 1e-9,
-            "{}",
-            end.yaw
-        );
+        let turn = to - from + 2.0 * std::f64::consts::PI;
+        assert!((end.yaw - (from + turn)).abs() < 1e-9, "{}", end.yaw);
         let mut last = r.sample(0.0).yaw;
         for k in 1..=4000 {
             let y = r.sample(k as f64 * 1e-3).yaw;

@@ -1,4 +1,4 @@
-//! Dual-neural-network adaptive sliding-mode controller (seed 000 §III–V, SPEC §3).
+//! Dual-neural-network adaptive sliding-mode controller (seed 000 §III–V, docs/model.md#dual-nn-smc).
 //!
 //! Two MIMO subsystems, translation (x, y, z → Ux, Uy, Uz) and rotation
 //! (φ, θ, ψ → U2, U3, U4). In each, an equivalent-control network (one hidden
@@ -9,7 +9,7 @@
 //! - `1`, the paper's exact laws. k̂̇ = F_k s T(·) is never negative while s ≠ 0, so
 //!   k̂ drifts up for as long as the vehicle flies; the corrective term's stiffness
 //!   k̂·λ2 (λ2 = c/ε) then rings through the attitude loop's lag and the loop diverges
-//!   after a few minutes (SPEC §3).
+//!   after a few minutes (docs/model.md#dual-nn-smc).
 //! - `0` (default), the same laws and Table 2 gains with standard robust-adaptive
 //!   modifications, each a gain of the table (see [`super::robust_adaptive`]):
 //!   σ-modification and projection of k̂, projection of λ̂1, norm-ball projection of
@@ -37,12 +37,12 @@ use crate::param_table;
 
 pub const NAME: &str = "dual-nn-smc";
 pub const SUMMARY: &str = "Dual-neural-network adaptive sliding-mode control";
-pub const SOURCE: &str = "seed 000 (Boudjedir et al. 2012), SPEC §3";
+pub const SOURCE: &str = "seed 000 (Boudjedir et al. 2012), docs/model.md#dual-nn-smc";
 /// This controller's `[controller.<name>]` table.
 pub type Gains = DualNnSmcGains;
 
 param_table! {
-    /// Table 2 of seed 000 (SPEC §3). Per-axis gains are named after the axis.
+    /// Table 2 of seed 000 (docs/model.md#dual-nn-smc). Per-axis gains are named after the axis.
     pub struct DualNnSmcGains {
         fw_trans: "1" = 10.0, [0.0, 1e6], tunable, "F_W, output-weight learning rate, translation network (seed 000 Table 2)";
         fv_trans: "1" = 10.0, [0.0, 1e6], tunable, "F_V, hidden-weight learning rate, translation network (seed 000 Table 2)";
@@ -82,7 +82,7 @@ param_table! {
         kappa_gamma_psi: "1" = 0.5, [0.0, 1e6], tunable, "kappa_Gamma, slope e-modification, yaw (seed 000 Table 2)";
         init_weight: "1" = 0.1, [0.0, 10.0], fixed, "Initial hidden weights V drawn uniformly in [-init_weight, init_weight] from the seed; W starts at 0 (not in seed 000)";
         k_hat0: "1" = 0.0, [0.0, 1e6], fixed, "Initial corrective gain k_hat of every axis (not in seed 000)";
-        adaptation: "1" = 0.0, [0.0, 1.0], fixed, "Adaptation laws: 0 = robust default (the modifications below, SPEC §3), 1 = the paper's exact laws (seed 000 eq. 4, 18, 24-26; k_hat drifts and the run crashes after a few minutes); values >= 0.5 select the paper's laws";
+        adaptation: "1" = 0.0, [0.0, 1.0], fixed, "Adaptation laws: 0 = robust default (the modifications below, docs/model.md#robust-default-laws), 1 = the paper's exact laws (seed 000 eq. 4, 18, 24-26; k_hat drifts and the run crashes after a few minutes); values >= 0.5 select the paper's laws";
         sigma_k: "1" = 0.0001, [0.0, 1e3], tunable, "Robust: sigma-modification of the corrective gain, k_hat' = F_k (s T - sigma_k k_hat) (Ioannou & Sun, Robust Adaptive Control, 8.4.1); 0 = off";
         k_max_trans: "N" = 30.0, [0.0, 1e6], tunable, "Robust: projection of k_hat x, y, z onto [0, k_max_trans] (Ioannou & Sun 4.6)";
         k_max_rot: "N.m" = 1.0, [0.0, 1e6], tunable, "Robust: projection of k_hat roll, pitch, yaw onto [0, k_max_rot] (Ioannou & Sun 4.6)";
@@ -107,20 +107,20 @@ param_table! {
 
 /// Hidden neurons per equivalent-control network (seed 000 §IV: 3).
 pub const HIDDEN: usize = 3;
-/// Network inputs: per axis [e, e_dot, y_d, y_d_dot, y_d_ddot] (SPEC §3, F_V = 10 I15).
+/// Network inputs: per axis [e, e_dot, y_d, y_d_dot, y_d_ddot] (docs/model.md#dual-nn-smc, F_V = 10 I15).
 pub const INPUTS: usize = 15;
 /// Internal signals per axis, see [`SIGNALS`].
 const PER_AXIS: usize = 7;
 
 macro_rules! axis_signals {
-    ($( $ax:literal : $len:literal, $rate:literal, $force:literal; )* extra: [$($extra:expr),* $(,)?]) => {
+    ($( $ax:literal : $len:literal, $rate:literal, $force:literal, $kmax:literal; )* extra: [$($extra:expr),* $(,)?]) => {
         &[ $(
             VarSpec::signal(concat!("e_", $ax), $len, concat!("Tracking error e = y_d - y, ", $ax, " (seed 000 eq. 6)")),
             VarSpec::signal(concat!("sliding_surface_", $ax), $rate, concat!("Sliding surface s = e_dot + lambda e, ", $ax, " (seed 000 eq. 7)")),
             VarSpec::signal(concat!("u_eq_", $ax), $force, concat!("Equivalent control from the NN, ", $ax, " (seed 000 eq. 14)")),
             VarSpec::signal(concat!("u_cor_", $ax), $force, concat!("Corrective term k_hat T(Gamma^T chi_e), ", $ax, " (seed 000 eq. 19)")),
-            VarSpec::signal(concat!("corrective_gain_", $ax), $force, concat!("Adaptive corrective gain k_hat, ", $ax, " (seed 000 eq. 24)")),
-            VarSpec::signal(concat!("slope_lambda1_", $ax), "1", concat!("Adapted slope lambda1 (weight of e_dot), ", $ax, " (seed 000 eq. 25)")),
+            VarSpec::adapted(concat!("corrective_gain_", $ax), $force, concat!("Adaptive corrective gain k_hat, ", $ax, " (seed 000 eq. 24)"), Some(($kmax, 1.0))),
+            VarSpec::adapted(concat!("slope_lambda1_", $ax), "1", concat!("Adapted slope lambda1 (weight of e_dot), ", $ax, " (seed 000 eq. 25)"), Some(("lambda1_max", 1.0))),
             VarSpec::signal(concat!("slope_lambda2_", $ax), "1/s", concat!("Scheduled slope lambda2 = c/(eps + |e|), ", $ax, " (seed 000 eq. 26)")),
         )* $($extra),* ]
     };
@@ -128,32 +128,36 @@ macro_rules! axis_signals {
 
 /// All internal signals: 7 per axis (x, y, z, φ, θ, ψ), then the norms and Ux..Uz.
 const SIGNALS: &[VarSpec] = axis_signals! {
-    "x": "m", "m/s", "N";
-    "y": "m", "m/s", "N";
-    "z": "m", "m/s", "N";
-    "phi": "rad", "rad/s", "N.m";
-    "theta": "rad", "rad/s", "N.m";
-    "psi": "rad", "rad/s", "N.m";
+    "x": "m", "m/s", "N", "k_max_trans";
+    "y": "m", "m/s", "N", "k_max_trans";
+    "z": "m", "m/s", "N", "k_max_trans";
+    "phi": "rad", "rad/s", "N.m", "k_max_rot";
+    "theta": "rad", "rad/s", "N.m", "k_max_rot";
+    "psi": "rad", "rad/s", "N.m", "k_max_rot";
     extra: [
-    VarSpec::signal(
+    VarSpec::adapted(
         "norm_W_trans",
         "1",
         "Frobenius norm of the output weights W, translation network",
+        Some(("w_max_trans", 1.0)),
     ),
-    VarSpec::signal(
+    VarSpec::adapted(
         "norm_V_trans",
         "1",
         "Frobenius norm of the hidden weights V, translation network",
+        Some(("v_max", 1.0)),
     ),
-    VarSpec::signal(
+    VarSpec::adapted(
         "norm_W_rot",
         "1",
         "Frobenius norm of the output weights W, rotation network",
+        Some(("w_max_rot", 1.0)),
     ),
-    VarSpec::signal(
+    VarSpec::adapted(
         "norm_V_rot",
         "1",
         "Frobenius norm of the hidden weights V, rotation network",
+        Some(("v_max", 1.0)),
     ),
     VarSpec::signal("Ux", "N", "Virtual control Ux (seed 000 eq. 3)"),
     VarSpec::signal("Uy", "N", "Virtual control Uy (seed 000 eq. 3)"),
@@ -314,7 +318,7 @@ fn sigmoid(x: f64) -> f64 {
     1.0 / (1.0 + (-x).exp())
 }
 
-/// Settings of the robust laws of one subsystem (SPEC §3); `None` where the
+/// Settings of the robust laws of one subsystem (docs/model.md#robust-default-laws); `None` where the
 /// paper's exact laws are used.
 #[derive(Clone, Copy)]
 struct Robust {
@@ -337,7 +341,7 @@ struct Forward {
     u: [f64; 3],
 }
 
-/// eq. 26 scheduled slope λ2 = c/(ε + |e|); the robust laws cap it (SPEC §3: the
+/// eq. 26 scheduled slope λ2 = c/(ε + |e|); the robust laws cap it (docs/model.md#robust-default-laws: the
 /// corrective term acts near e = 0 as a spring of stiffness k̂·λ2).
 #[inline]
 fn slope_lambda2(g: &AxisGains, e: f64, robust: Option<&Robust>) -> f64 {
@@ -556,7 +560,7 @@ impl Controller for DualNnSmc {
         let mut u_xyz = ft.u;
         let mut tilt_limited = false;
         let (u_vec, yaw_eq4) = if robust.is_some() {
-            // nominal feed-forward m (ẍ_d, ÿ_d, g + z̈_d) (SPEC §3): the network and
+            // nominal feed-forward m (ẍ_d, ÿ_d, g + z̈_d) (docs/model.md#robust-default-laws): the network and
             // the corrective term only learn the rest, instead of carrying gravity
             let m = g.feedforward * self.nominal.mass;
             u_xyz[0] += m * sp.acc[0];
@@ -573,7 +577,7 @@ impl Controller for DualNnSmc {
         } else {
             (u_xyz, sp.yaw)
         };
-        // eq. 4: thrust and attitude references, guarded (SPEC §2)
+        // eq. 4: thrust and attitude references, guarded (docs/model.md#virtual-control)
         let mut cmd = attitude_from_virtual(u_vec, yaw_eq4, self.common.tilt_max);
         if robust.is_some() && g.vertical_thrust >= 0.5 && cmd.thrust >= MIN_THRUST {
             // altitude priority: U1 = Uz/(cφ cθ) at the measured attitude (eq. 3

@@ -1,4 +1,4 @@
-//! Continuous Lyapunov equation AᵀP + PA = −Q (seed 001 eq. 35, SPEC §4), solved
+//! Continuous Lyapunov equation AᵀP + PA = −Q (seed 001 eq. 35, docs/model.md#seed-001-controllers), solved
 //! with nalgebra through the Kronecker form (I ⊗ Aᵀ + Aᵀ ⊗ I) vec P = −vec Q.
 //! Meant for the small matrices of the controllers (n <= 16).
 

@@ -55,7 +55,7 @@ pub fn seed001_outer(
 }
 
 /// The attitude-reference stage every cascaded controller shares: the position
-/// loop's φ_d, θ_d through critically damped command filters (SPEC §3 choice 3)
+/// loop's φ_d, θ_d through critically damped command filters (docs/model.md#command-filter)
 /// and the yaw set-point, or the set-point's attitude override (seed 001 attitude
 /// tasks). Remembers the last reference for logs.
 #[derive(Clone, Debug, Serialize, Deserialize)]

@@ -1,5 +1,5 @@
 //! Standard robust-adaptive-control modifications used by the dual-NN SMC's
-//! default laws (SPEC §3, "why the paper's laws drift, ring and crash").
+//! default laws (docs/model.md#robust-default-laws).
 //!
 //! Each helper is one named modification:
 //! - [`project_interval`]: parameter projection of a scalar estimate onto a
@@ -40,7 +40,7 @@ pub fn project_ball(w: &mut [f64], max: f64) -> f64 {
     n
 }
 
-/// Thrust-vector tilt limit: Uz is clamped to ≥ 0 (SPEC §3 choice 1) and kept;
+/// Thrust-vector tilt limit: Uz is clamped to ≥ 0 (docs/model.md#virtual-control) and kept;
 /// the horizontal part (Ux, Uy) is scaled down to at most Uz·tan θ_max, so the
 /// thrust vector leans at most θ_max from the vertical. Returns the limited
 /// vector and whether a limit acted.
