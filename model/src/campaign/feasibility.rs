@@ -19,10 +19,7 @@ const CHECK_DT: f64 = 0.01;
 /// flight: π/2 where it would need a downward force or more than the rotors' thrust.
 pub fn required_tilt(s: &Scenario) -> f64 {
     let p = &s.plant;
-    let reference = s.reference.from_initial_pose({
-        let (q, a) = (s.sim.initial_position, s.sim.initial_attitude);
-        [q[0], q[1], q[2], a[2]]
-    });
+    let reference = s.reference.from_initial_pose(s.sim.initial_pose());
     let thrust_max = 4.0 * p.kp * p.omega_max * p.omega_max;
     let n = (s.sim.duration / CHECK_DT).ceil() as u64;
     let mut worst: f64 = 0.0;

@@ -88,6 +88,12 @@ impl Default for SimSettings {
 }
 
 impl SimSettings {
+    /// The initial pose [x, y, z, yaw] a waypoint route starts from.
+    pub fn initial_pose(&self) -> [f64; 4] {
+        let p = self.initial_position;
+        [p[0], p[1], p[2], self.initial_attitude[2]]
+    }
+
     pub fn initial_state(&self) -> [f64; 12] {
         let mut x = [0.0; 12];
         x[0..3].copy_from_slice(&self.initial_position);

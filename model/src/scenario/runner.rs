@@ -31,10 +31,7 @@ impl Scenario {
             closed_loop: ClosedLoop::new(plant, self.plant.clone(), ctrl, self.sim.control_dt, n)
                 .with_quantizer(self.sim.quantizer.as_ref()),
             base_params: self.plant.clone(),
-            reference: self.reference.from_initial_pose({
-                let (p, a) = (self.sim.initial_position, self.sim.initial_attitude);
-                [p[0], p[1], p[2], a[2]]
-            }),
+            reference: self.reference.from_initial_pose(self.sim.initial_pose()),
             disturbance: self.disturbance.clone(),
             disturbance_state: self.disturbance.state(&self.plant),
             events,
