@@ -1,16 +1,6 @@
 //! `rotorsim`: the command-line program.
 
-mod ablation;
-mod bridge_cmd;
-mod chart;
-mod compare;
-mod decimate;
-mod identify;
-mod report;
-mod seed_claims;
-mod simulate;
-mod sweep;
-mod trace_writer;
+use rotorsim::{bridge_cmd, compare, identify, simulate, sweep};
 
 use clap::{Parser, Subcommand};
 

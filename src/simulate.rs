@@ -216,29 +216,30 @@ pub fn run(args: &SimulateArgs) -> Result<i32> {
     })
 }
 
-/// Run `s` and write its files into `out` as they are produced: scenario.toml,
-/// the trace (trace.csv or trace.parquet, streamed), metrics.json and report.html,
-/// also when the run stops early (crash, signal, panic, write error). `done` sees the
-/// summary and the number of trace rows; the result is the exit code.
-pub fn write_run(
+/// What one observed run gives: how it ended, the online metrics and the
+/// run-health warnings over the metrics window, and where the trace stopped.
+pub struct Outcome {
+    pub ending: Ending,
+    pub wall_seconds: f64,
+    pub t_end: f64,
+    pub steps: u64,
+    pub metrics: Option<Metrics>,
+    pub warnings: Vec<HealthWarning>,
+    /// Time of the last logged row (None when no row was logged).
+    pub last_row_t: Option<f64>,
+}
+
+/// Run `sim` (built from `s`) to its end through [`run_guarded`], with the online
+/// metrics and the health monitor beside `sink`. Every front end that runs one
+/// scenario (the CLI's files, the Python module's columns) goes through here.
+pub fn observe_run<S: RowSink>(
     s: &Scenario,
-    out: &Path,
-    format: TraceFormat,
-    done: impl FnOnce(&Summary, u64) -> Result<()>,
-) -> Result<i32> {
-    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
-    std::fs::write(out.join("scenario.toml"), s.to_toml())?;
-    let mut sim = s.build().map_err(|e| anyhow::anyhow!("{e}"))?;
+    sim: &mut ScenarioSim,
+    sink: &mut S,
+    progress: impl FnMut(u64) -> ControlFlow<()>,
+) -> Outcome {
     let columns = sim.closed_loop.columns();
-    let units = sim.closed_loop.units();
-    let mut csv = TraceSink::create(format, out, &columns, &units)?;
     let mut online = OnlineMetrics::new(&columns, s.sim.metrics_start);
-    let mut plots = Decimator::new(
-        &columns,
-        report::PLOT_BUCKETS,
-        &report::PLOT_PATHS,
-        &report::ERRORS,
-    );
     let t_col = columns.iter().position(|c| c == "t");
     let ctrl = &sim.closed_loop.controller;
     let gain = |name: &str| {
@@ -256,6 +257,92 @@ pub fn write_run(
         col: t_col,
         t: None,
     };
+    let start = Instant::now();
+    let ending = run_guarded(
+        sim,
+        s.sim.log_every,
+        &mut (sink, &mut online, (&mut last_t, &mut health)),
+        progress,
+    );
+    Outcome {
+        ending,
+        wall_seconds: start.elapsed().as_secs_f64(),
+        t_end: sim.closed_loop.time(),
+        steps: sim.closed_loop.steps,
+        metrics: online.finish(),
+        warnings: health.warnings(),
+        last_row_t: last_t.t,
+    }
+}
+
+impl Outcome {
+    /// Status text, the reason of an early end and the exit code, for every
+    /// ending but `Stopped` (whose reason only the caller knows).
+    pub fn status(&self) -> (String, Option<String>, i32) {
+        match &self.ending {
+            Ending::Completed => ("ok".to_string(), None, 0),
+            Ending::Vehicle(st) => {
+                let why = match st {
+                    StepStatus::Crashed { .. } => "vehicle crashed",
+                    _ => "state diverged",
+                };
+                (status_text(st, self.t_end), Some(why.to_string()), 2)
+            }
+            Ending::Stopped => ("failed".to_string(), Some("stopped".to_string()), 1),
+            Ending::Panicked(msg) => (
+                "panicked".to_string(),
+                Some(format!("panic: {msg}")),
+                EXIT_PANICKED,
+            ),
+        }
+    }
+
+    /// The summary that `metrics.json` holds, with the given status.
+    pub fn summary<'a>(
+        &'a self,
+        s: &'a Scenario,
+        status: String,
+        stopped_reason: Option<String>,
+    ) -> Summary<'a> {
+        let completed = matches!(self.ending, Ending::Completed);
+        Summary {
+            scenario: &s.name,
+            controller: &s.controller.name,
+            status,
+            stopped_reason,
+            last_row_t: if completed { None } else { self.last_row_t },
+            t_end: self.t_end,
+            steps: self.steps,
+            wall_seconds: self.wall_seconds,
+            sim_seconds_per_wall_second: self.t_end / self.wall_seconds.max(1e-9),
+            metrics: self.metrics.as_ref(),
+            warnings: self.warnings.clone(),
+        }
+    }
+}
+
+/// Run `s` and write its files into `out` as they are produced: scenario.toml,
+/// the trace (trace.csv or trace.parquet, streamed), metrics.json and report.html,
+/// also when the run stops early (crash, signal, panic, write error). `done` sees the
+/// summary and the number of trace rows; the result is the exit code.
+pub fn write_run(
+    s: &Scenario,
+    out: &Path,
+    format: TraceFormat,
+    done: impl FnOnce(&Summary, u64) -> Result<()>,
+) -> Result<i32> {
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    std::fs::write(out.join("scenario.toml"), s.to_toml())?;
+    let mut sim = s.build().map_err(|e| anyhow::anyhow!("{e}"))?;
+    let columns = sim.closed_loop.columns();
+    let units = sim.closed_loop.units();
+    let mut csv = TraceSink::create(format, out, &columns, &units)?;
+    let mut plots = Decimator::new(
+        &columns,
+        report::PLOT_BUCKETS,
+        &report::PLOT_PATHS,
+        &report::ERRORS,
+    );
 
     let stop = Arc::new(AtomicBool::new(false));
     let which = Arc::new(AtomicUsize::new(0));
@@ -274,44 +361,24 @@ pub fn write_run(
     } else {
         None
     };
-    let start = Instant::now();
-    let ending = run_guarded(
-        &mut sim,
-        s.sim.log_every,
-        &mut (
-            &mut csv,
-            &mut online,
-            (&mut plots, (&mut last_t, &mut health)),
-        ),
-        |k| {
-            if let Some(b) = &bar {
-                b.set_position(k);
-                b.set_message(format!("{:.1} s", k as f64 * s.sim.control_dt));
-            }
-            if stop.load(Ordering::Relaxed) {
-                ControlFlow::Break(())
-            } else {
-                ControlFlow::Continue(())
-            }
-        },
-    );
-    let wall = start.elapsed().as_secs_f64();
+    let outcome = observe_run(s, &mut sim, &mut (&mut csv, &mut plots), |k| {
+        if let Some(b) = &bar {
+            b.set_position(k);
+            b.set_message(format!("{:.1} s", k as f64 * s.sim.control_dt));
+        }
+        if stop.load(Ordering::Relaxed) {
+            ControlFlow::Break(())
+        } else {
+            ControlFlow::Continue(())
+        }
+    });
     if let Some(b) = bar {
         b.finish_and_clear();
     }
-    let t_end = sim.closed_loop.time();
-    let steps = sim.closed_loop.steps;
+    let steps = outcome.steps;
     let rows = csv.rows();
     let csv_result = csv.finish();
-    let (status, reason, code) = match &ending {
-        Ending::Completed => ("ok".to_string(), None, 0),
-        Ending::Vehicle(st) => {
-            let why = match st {
-                StepStatus::Crashed { .. } => "vehicle crashed",
-                _ => "state diverged",
-            };
-            (status_text(st, t_end), Some(why.to_string()), 2)
-        }
+    let (status, reason, code) = match &outcome.ending {
         Ending::Stopped => match which.load(Ordering::Relaxed) as i32 {
             signal_hook::consts::SIGINT => (
                 "interrupted".to_string(),
@@ -332,27 +399,9 @@ pub fn write_run(
                 1,
             ),
         },
-        Ending::Panicked(msg) => (
-            "panicked".to_string(),
-            Some(format!("panic: {msg}")),
-            EXIT_PANICKED,
-        ),
+        _ => outcome.status(),
     };
-    let m = online.finish();
-    let completed = matches!(ending, Ending::Completed);
-    let summary = Summary {
-        scenario: &s.name,
-        controller: &s.controller.name,
-        status,
-        stopped_reason: reason,
-        last_row_t: if completed { None } else { last_t.t },
-        t_end,
-        steps,
-        wall_seconds: wall,
-        sim_seconds_per_wall_second: t_end / wall.max(1e-9),
-        metrics: m.as_ref(),
-        warnings: health.warnings(),
-    };
+    let summary = outcome.summary(s, status, reason);
     std::fs::write(
         out.join("metrics.json"),
         serde_json::to_string_pretty(&summary)?,
@@ -361,7 +410,7 @@ pub fn write_run(
         s,
         steps,
         &plots,
-        m.as_ref(),
+        outcome.metrics.as_ref(),
         &summary.status,
         sim.closed_loop.controller.signal_vars(),
         &summary

@@ -15,7 +15,8 @@ use clap::Args;
 use rotorsim_model::campaign::{Campaign, Sampler};
 use rotorsim_model::scenario::{self, Scenario};
 
-pub use report::results_section_of;
+pub use report::{results_section_of, Summary};
+pub use runner::{append_rows, begin, run_pair, Pending};
 
 /// Built-in campaigns: (name, file text).
 pub const BUILTIN: &[(&str, &str)] = &[
@@ -90,11 +91,25 @@ pub struct Loaded {
 }
 
 fn load(args: &SweepArgs) -> Result<Loaded> {
-    let src = args.campaign.clone().unwrap_or_default();
-    let (text, dir) = match BUILTIN.iter().find(|(n, _)| *n == src) {
-        Some((_, t)) => (t.to_string(), None),
+    load_source(&args.campaign.clone().unwrap_or_default(), args.samples)
+}
+
+/// A built-in campaign or a campaign file, with its base scenario resolved
+/// (relative to the file) and `samples` overriding the file's.
+pub fn load_source(src: &str, samples: Option<i64>) -> Result<Loaded> {
+    let (text, dir) = campaign_text(src)?;
+    let c = parse(src, &text, samples)?;
+    let base = resolve_base(&c.base, dir.as_deref())
+        .map_err(|e| anyhow::anyhow!("{src}: campaign field `base`: {e}"))?;
+    prepared(c, &base, src)
+}
+
+/// The text of a built-in campaign or campaign file, and the file's folder.
+pub fn campaign_text(src: &str) -> Result<(String, Option<PathBuf>)> {
+    match BUILTIN.iter().find(|(n, _)| *n == src) {
+        Some((_, t)) => Ok((t.to_string(), None)),
         None => {
-            let p = Path::new(&src);
+            let p = Path::new(src);
             if !p.exists() {
                 bail!(
                     "unknown campaign `{src}`: not a built-in ({}) and no such file",
@@ -102,25 +117,67 @@ fn load(args: &SweepArgs) -> Result<Loaded> {
                 );
             }
             let t = std::fs::read_to_string(p).with_context(|| format!("reading {src}"))?;
-            (t, p.parent().map(Path::to_path_buf))
+            Ok((t, p.parent().map(Path::to_path_buf)))
         }
-    };
-    let mut c = Campaign::from_toml(&text).map_err(|e| anyhow::anyhow!("{src}: {e}"))?;
-    if let Some(n) = args.samples {
+    }
+}
+
+/// The campaign self-contained, for workers that may not see its files: its
+/// text, and the text of its base scenario when the base is a file (None for a
+/// preset). [`load_parts`] gives back the same [`Loaded`].
+pub fn portable(src: &str) -> Result<(String, Option<String>)> {
+    let (text, dir) = campaign_text(src)?;
+    let c = parse(src, &text, None)?;
+    if scenario::preset(&c.base).is_some() {
+        return Ok((text, None));
+    }
+    let p = base_path(&c.base, dir.as_deref());
+    let base = std::fs::read_to_string(&p)
+        .with_context(|| format!("{src}: campaign field `base`: reading {}", p.display()))?;
+    Ok((text, Some(base)))
+}
+
+/// The [`Loaded`] campaign of [`portable`]'s parts.
+pub fn load_parts(
+    src: &str,
+    text: &str,
+    base_text: Option<&str>,
+    samples: Option<i64>,
+) -> Result<Loaded> {
+    let c = parse(src, text, samples)?;
+    let base = match base_text {
+        None => resolve_base(&c.base, None),
+        Some(t) => Scenario::from_toml(t).map_err(|e| anyhow::anyhow!("{}: {e}", c.base)),
+    }
+    .map_err(|e| anyhow::anyhow!("{src}: campaign field `base`: {e}"))?;
+    prepared(c, &base, src)
+}
+
+fn parse(src: &str, text: &str, samples: Option<i64>) -> Result<Campaign> {
+    let mut c = Campaign::from_toml(text).map_err(|e| anyhow::anyhow!("{src}: {e}"))?;
+    if let Some(n) = samples {
         c = c
             .with_samples(n)
             .map_err(|e| anyhow::anyhow!("--samples: {e}"))?;
     }
-    let base = resolve_base(&c.base, dir.as_deref())
-        .map_err(|e| anyhow::anyhow!("{src}: campaign field `base`: {e}"))?;
-    let sampler = c
-        .prepare(&base)
-        .map_err(|e| anyhow::anyhow!("{src}: {e}"))?;
+    Ok(c)
+}
+
+fn prepared(c: Campaign, base: &Scenario, src: &str) -> Result<Loaded> {
+    let sampler = c.prepare(base).map_err(|e| anyhow::anyhow!("{src}: {e}"))?;
     Ok(Loaded {
         campaign: c,
         sampler,
-        source: src,
+        source: src.to_string(),
     })
+}
+
+/// A base that is a file: relative to the campaign file's folder.
+fn base_path(base: &str, dir: Option<&Path>) -> PathBuf {
+    match dir {
+        Some(d) if Path::new(base).is_relative() => d.join(base),
+        _ => PathBuf::from(base),
+    }
 }
 
 /// A preset name, or a scenario file (relative to the campaign file).
@@ -128,10 +185,7 @@ fn resolve_base(base: &str, dir: Option<&Path>) -> Result<Scenario> {
     if let Some(s) = scenario::preset(base) {
         return Ok(s);
     }
-    let p = match dir {
-        Some(d) if Path::new(base).is_relative() => d.join(base),
-        _ => PathBuf::from(base),
-    };
+    let p = base_path(base, dir);
     if !p.exists() {
         bail!(
             "`{base}` is neither a preset ({}) nor a file",
@@ -187,23 +241,37 @@ pub fn run(args: &SweepArgs) -> Result<i32> {
     if code != 0 {
         return Ok(code);
     }
-    let rows = runner::read_rows(&out.join("samples.csv"))?;
-    let summary = report::summarize(&l, &rows);
+    finish(&l, &out, args.results.as_deref(), true)?;
+    Ok(0)
+}
+
+/// A finished campaign in `out`: samples.csv in (sample, controller) order,
+/// summary.json and report.html written (and the robustness section of
+/// `results`, when given); the summary, printed when `print`.
+pub fn finish(l: &Loaded, out: &Path, results: Option<&Path>, print: bool) -> Result<Summary> {
+    let csv_path = out.join("samples.csv");
+    runner::sort_rows(l, &csv_path)?;
+    let rows = runner::read_rows(&csv_path)?;
+    let summary = report::summarize(l, &rows);
     std::fs::write(
         out.join("summary.json"),
         serde_json::to_string_pretty(&summary)?,
     )?;
-    std::fs::write(out.join("report.html"), report::html(&l, &rows, &summary))?;
-    report::print(&summary);
-    if let Some(path) = &args.results {
-        report::write_results_section(path, &l, &summary)?;
+    std::fs::write(out.join("report.html"), report::html(l, &rows, &summary))?;
+    if print {
+        report::print(&summary);
+    }
+    if let Some(path) = results {
+        report::write_results_section(path, l, &summary)?;
         eprintln!("wrote the robustness section of {}", path.display());
     }
-    eprintln!(
-        "wrote {}/{{samples.csv, summary.json, report.html}}",
-        out.display()
-    );
-    Ok(0)
+    if print {
+        eprintln!(
+            "wrote {}/{{samples.csv, summary.json, report.html}}",
+            out.display()
+        );
+    }
+    Ok(summary)
 }
 
 fn check_index(k: u64, c: &Campaign) -> Result<()> {

@@ -201,20 +201,29 @@ impl Sink {
     }
 }
 
-/// Run (or resume) the campaign into `out/samples.csv`. 0 when complete, 130
-/// when interrupted by SIGINT (the file then holds every finished row).
-pub fn campaign(l: &Loaded, args: &SweepArgs, out: &Path) -> Result<i32> {
+/// The (sample, controller) pairs of a campaign still to run in `out`, once
+/// `out/samples.csv` exists with its header (created, or checked against this
+/// campaign for `resume`), with the finished pairs and their (runs, passes) per
+/// controller.
+pub struct Pending {
+    pub jobs: Vec<(u64, usize)>,
+    pub done: HashSet<(u64, usize)>,
+    pub tally: Vec<(u64, u64)>,
+}
+
+/// Create `out/samples.csv` (and `campaign.id`), or with `resume` check that
+/// they hold this campaign and skip its finished pairs.
+pub fn begin(l: &Loaded, out: &Path, resume: bool) -> Result<Pending> {
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let csv_path = out.join("samples.csv");
     let id_path = out.join("campaign.id");
     let id = format!("{:#?}\n", l.campaign);
     let header = header(l);
     let nc = l.campaign.controllers.len();
-    let total = l.campaign.samples * nc as u64;
     let mut done: HashSet<(u64, usize)> = HashSet::new();
     let mut tally = vec![(0u64, 0u64); nc];
     if csv_path.exists() {
-        if !args.resume {
+        if !resume {
             bail!(
                 "{} exists: pass --resume to continue that campaign, or choose another --out",
                 csv_path.display()
@@ -256,6 +265,33 @@ pub fn campaign(l: &Loaded, args: &SweepArgs, out: &Path) -> Result<i32> {
         .flat_map(|k| (0..nc).map(move |c| (k, c)))
         .filter(|j| !done.contains(j))
         .collect();
+    Ok(Pending { jobs, done, tally })
+}
+
+/// Append finished records to `out/samples.csv`, written as the local run
+/// writes them (for a backend whose workers return records).
+pub fn append_rows(out: &Path, records: &[Vec<String>]) -> Result<()> {
+    let file = OpenOptions::new()
+        .append(true)
+        .open(out.join("samples.csv"))
+        .with_context(|| format!("opening {}/samples.csv", out.display()))?;
+    let mut w = csv::WriterBuilder::new()
+        .has_headers(false)
+        .from_writer(file);
+    for r in records {
+        w.write_record(r)?;
+    }
+    w.flush()?;
+    Ok(())
+}
+
+/// Run (or resume) the campaign into `out/samples.csv`. 0 when complete, 130
+/// when interrupted by SIGINT (the file then holds every finished row).
+pub fn campaign(l: &Loaded, args: &SweepArgs, out: &Path) -> Result<i32> {
+    let Pending { jobs, done, tally } = begin(l, out, args.resume)?;
+    let csv_path = out.join("samples.csv");
+    let nc = l.campaign.controllers.len();
+    let total = l.campaign.samples * nc as u64;
     let file = OpenOptions::new().append(true).open(&csv_path)?;
     let bar = if !args.quiet && std::io::stderr().is_terminal() {
         let b = indicatif::ProgressBar::new(total);
@@ -345,9 +381,13 @@ pub fn campaign(l: &Loaded, args: &SweepArgs, out: &Path) -> Result<i32> {
         );
         return Ok(130);
     }
-    // every run is in: put the rows in (sample, controller) order, so the file
-    // is the same whatever the threads, interruptions and resumes
-    let mut rows = read_rows(&csv_path)?;
+    Ok(0)
+}
+
+/// Every run is in: put the rows in (sample, controller) order, so the file
+/// is the same whatever the threads, backends, interruptions and resumes.
+pub fn sort_rows(l: &Loaded, csv_path: &Path) -> Result<()> {
+    let mut rows = read_rows(csv_path)?;
     let ctrl = |name: &str| {
         l.campaign
             .controllers
@@ -358,8 +398,7 @@ pub fn campaign(l: &Loaded, args: &SweepArgs, out: &Path) -> Result<i32> {
     rows.records
         .sort_by_key(|r| (r[0].parse::<u64>().unwrap_or(u64::MAX), ctrl(&r[1])));
     rows.records.dedup_by(|a, b| a[0] == b[0] && a[1] == b[1]);
-    write_all(&csv_path, &rows)?;
-    Ok(0)
+    write_all(csv_path, &rows)
 }
 
 /// User + system CPU time of this process [s] (to report throughput on a shared machine).

@@ -1,0 +1,16 @@
+//! The `rotorsim` front-end library: what the command-line program does, as
+//! functions that other front ends (the Python module in `python/`) call too.
+//! Each command's arguments are its clap struct; the pure simulation is in
+//! `rotorsim_model`.
+
+pub mod ablation;
+pub mod bridge_cmd;
+pub mod chart;
+pub mod compare;
+pub mod decimate;
+pub mod identify;
+pub mod report;
+pub mod seed_claims;
+pub mod simulate;
+pub mod sweep;
+pub mod trace_writer;
