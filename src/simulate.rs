@@ -79,6 +79,17 @@ pub fn load_scenario(
         })?,
         (None, None) => scenario::preset("seed000").expect("seed000 preset exists"),
     };
+    set_controller_and_duration(&mut s, controller, duration)?;
+    Ok(s)
+}
+
+/// `--controller` and `--duration` on a loaded scenario (a run shorter than the
+/// metrics transient is measured whole), then the scenario's validation.
+pub fn set_controller_and_duration(
+    s: &mut Scenario,
+    controller: Option<&str>,
+    duration: Option<f64>,
+) -> Result<()> {
     if let Some(c) = controller {
         s.controller.name = c.to_string();
     }
@@ -90,7 +101,7 @@ pub fn load_scenario(
         }
     }
     s.validate().map_err(|e| anyhow::anyhow!("{e}"))?;
-    Ok(s)
+    Ok(())
 }
 
 /// What `simulate --json` prints and `metrics.json` holds.

@@ -241,6 +241,15 @@ pub struct LastStep {
     pub attitude_ref: [f64; 3],
 }
 
+/// A command given from outside the controller ([`ClosedLoop::step_command`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Command {
+    /// Total thrust U1 [N] and torques U2..U4 [N·m] (seed 000 eq. 2), through the mixer.
+    Wrench([f64; 4]),
+    /// Rotor-speed commands [rad/s], clamped to [0, omega_max].
+    RotorSpeeds([f64; 4]),
+}
+
 /// Plant + controller + mixer, stepped at the control rate.
 #[derive(Clone)]
 pub struct ClosedLoop {
@@ -358,6 +367,52 @@ impl ClosedLoop {
         }
     }
 
+    /// One control period from an update instant with the command given from
+    /// outside instead of the controller's (a learning agent's action): a wrench
+    /// through [quantizer and] the mixer, or rotor-speed commands clamped to
+    /// [0, omega_max]; then the plant, as in [`ClosedLoop::step`].
+    pub fn step_command(
+        &mut self,
+        command: &Command,
+        setpoint: &Setpoint,
+        disturbance: &[f64; 6],
+    ) -> StepStatus {
+        debug_assert_eq!(self.rest, 0.0, "step starts at an update instant");
+        let state = self.plant.state();
+        let (u, mix) = match command {
+            Command::Wrench(u) => (*u, self.mix(u)),
+            Command::RotorSpeeds(w) => {
+                let p = &self.mixer_params;
+                let omega = w.map(|w| w.clamp(0.0, p.omega_max));
+                let w2 = omega.map(|w| w * w);
+                let wrench = crate::quadrotor::mixer(p, &w2);
+                let mix = MixOutput {
+                    omega,
+                    wrench,
+                    torque_scale: 1.0,
+                    saturated: omega != *w,
+                };
+                (wrench, mix)
+            }
+        };
+        // no attitude reference: the command did not come from an attitude loop
+        self.finish_update(state, setpoint, disturbance, u, mix, [f64::NAN; 3]);
+        self.plant.advance(
+            &self.last.mix.omega,
+            disturbance,
+            self.control_dt,
+            self.substeps,
+        )
+    }
+
+    /// Wrench request through [the quantizer and] the mixer with saturation.
+    fn mix(&mut self, u: &[f64; 4]) -> MixOutput {
+        match self.quantizer.as_mut() {
+            Some(q) => inverse_mixer(&self.mixer_params, &q.apply(u)),
+            None => inverse_mixer(&self.mixer_params, u),
+        }
+    }
+
     /// The controller update at the instant `t0 + steps·control_dt`:
     /// controller, [quantizer], mixer with saturation. Its command is held until
     /// the next update.
@@ -370,10 +425,22 @@ impl ClosedLoop {
             setpoint,
             state: &state,
         });
-        let mix = match self.quantizer.as_mut() {
-            Some(q) => inverse_mixer(&self.mixer_params, &q.apply(&u)),
-            None => inverse_mixer(&self.mixer_params, &u),
-        };
+        let mix = self.mix(&u);
+        let attitude_ref = self.controller.attitude_reference();
+        self.finish_update(state, setpoint, disturbance, u, mix, attitude_ref);
+    }
+
+    /// Record an update's command (held until the next one) and count the step.
+    fn finish_update(
+        &mut self,
+        state: [f64; 12],
+        setpoint: &Setpoint,
+        disturbance: &[f64; 6],
+        u: [f64; 4],
+        mix: MixOutput,
+        attitude_ref: [f64; 3],
+    ) {
+        let t = self.t0 + self.steps as f64 * self.control_dt;
         if mix.saturated {
             self.saturated_steps += 1;
         }
@@ -384,7 +451,7 @@ impl ClosedLoop {
             disturbance: *disturbance,
             u_request: u,
             mix,
-            attitude_ref: self.controller.attitude_reference(),
+            attitude_ref,
         };
         self.steps += 1;
     }

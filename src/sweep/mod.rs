@@ -16,7 +16,7 @@ use rotorsim_model::campaign::{Campaign, Sampler};
 use rotorsim_model::scenario::{self, Scenario};
 
 pub use report::{results_section_of, Summary};
-pub use runner::{append_rows, begin, run_pair, Pending};
+pub use runner::{append_rows, begin, campaign as run_campaign, run_pair, Pending};
 
 /// Built-in campaigns: (name, file text).
 pub const BUILTIN: &[(&str, &str)] = &[

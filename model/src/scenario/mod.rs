@@ -142,7 +142,9 @@ pub const CONTROL_DT: VarSpec = VarSpec {
 
 /// Overlay `over` onto `base`, table by table. A table whose `kind` differs
 /// from the base's replaces it whole (a circle's fields do not leak into a step).
-fn merge(base: &mut toml::Value, over: toml::Value) {
+/// Every front end that layers scenario values (a file on its preset, Python
+/// overrides on a file) merges with this.
+pub fn merge(base: &mut toml::Value, over: toml::Value) {
     match (base, over) {
         (toml::Value::Table(b), toml::Value::Table(o)) => {
             let kind_changes =

@@ -9,7 +9,7 @@ use crate::integrator::substeps;
 use crate::quadrotor::QuadParams;
 use crate::reference::Reference;
 use crate::sink::RowSink;
-use crate::stepper::{ClosedLoop, QuadPlant, StepStatus};
+use crate::stepper::{ClosedLoop, Command, QuadPlant, StepStatus};
 
 use super::{ConfigError, ParamChange, Scenario};
 
@@ -67,6 +67,20 @@ impl ScenarioSim {
     /// One control period. Events due at or before the step's start apply first;
     /// reference and disturbance are sampled at the start and held (ZOH).
     pub fn step(&mut self) -> StepStatus {
+        let (sp, d) = self.inputs();
+        self.closed_loop.step(&sp, &d)
+    }
+
+    /// One control period with the command given from outside (the controller is
+    /// not called); events, reference and disturbance as in [`ScenarioSim::step`].
+    pub fn step_command(&mut self, command: &Command) -> StepStatus {
+        let (sp, d) = self.inputs();
+        self.closed_loop.step_command(command, &sp, &d)
+    }
+
+    /// At the start of a control period: apply the events due, and sample the
+    /// set-point and the disturbance (held over the period).
+    fn inputs(&mut self) -> (Setpoint, [f64; 6]) {
         let t = self.closed_loop.time();
         while let Some(ev) = self.events.get(self.next_event) {
             if ev.t > t + 1e-12 {
@@ -84,7 +98,7 @@ impl ScenarioSim {
             self.closed_loop.control_dt,
             &v,
         );
-        self.closed_loop.step(&sp, &d)
+        (sp, d)
     }
 }
 

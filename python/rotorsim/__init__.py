@@ -1,0 +1,361 @@
+"""rotorsim in Python: the Rust simulator's native module.
+
+Quadrotor and Twin Rotor MIMO System plants, neural-network adaptive sliding-mode
+controllers from the literature next to classic baselines, scenario presets,
+comparisons, TRMS identification and Monte Carlo campaigns, locally or on Ray.
+
+    >>> import rotorsim
+    >>> r = rotorsim.simulate("hover", duration=2.0)
+    >>> r.status
+    'ok'
+    >>> r.trace["z"][-1]            # numpy array per trace column  # doctest: +SKIP
+    1.0000...
+
+Every function returns the data the `rotorsim` command-line program writes
+(its JSON and CSV files), computed by the same Rust code. Bad input raises
+``ValueError`` naming the field (``TypeError`` for a value of the wrong type);
+a vehicle that crashes or diverges is a status, not an exception; an internal
+error (a Rust panic) raises ``RuntimeError`` and leaves the interpreter running.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import tempfile
+from dataclasses import dataclass, field
+from typing import Any, Dict, List, Mapping, Optional, Sequence, Union
+
+import numpy as np
+
+from . import _native
+
+__version__ = _native.__version__
+
+__all__ = [
+    "Result",
+    "simulate",
+    "scenarios",
+    "scenario_toml",
+    "controllers",
+    "compare",
+    "identify",
+    "sweep",
+    "campaigns",
+    "Controller",
+]
+
+ScenarioSource = Union[str, "os.PathLike[str]", Mapping[str, Any], None]
+
+
+@dataclass
+class Result:
+    """One run: the trace as named numpy columns, its metrics and status.
+
+    Attributes:
+        trace: column name -> float64 array (``t`` first), as trace.csv holds it.
+        units: column name -> unit (SI; ``rad``, ``m/s`` ...).
+        summary: what ``metrics.json`` of ``rotorsim simulate`` holds.
+        metrics: ``summary["metrics"]`` (None when the run ended before the
+            metrics window).
+        status: ``"ok"``, or why the run ended early (``"crashed at t = ..."``,
+            ``"diverged ..."``, ``"panicked"``).
+        scenario_toml: the complete scenario that ran, as TOML
+            (``rotorsim simulate --config`` reproduces it).
+    """
+
+    trace: Dict[str, np.ndarray]
+    units: Dict[str, str]
+    summary: Dict[str, Any]
+    scenario_toml: str
+    metrics: Optional[Dict[str, Any]] = field(init=False)
+    status: str = field(init=False)
+
+    def __post_init__(self) -> None:
+        self.metrics = self.summary.get("metrics")
+        self.status = self.summary["status"]
+
+    @property
+    def ok(self) -> bool:
+        """True when the whole duration ran."""
+        return self.status == "ok"
+
+    def to_pandas(self):
+        """The trace as a pandas DataFrame (pandas must be installed)."""
+        import pandas as pd
+
+        return pd.DataFrame(self.trace, copy=False)
+
+    def __repr__(self) -> str:
+        rows = len(next(iter(self.trace.values()))) if self.trace else 0
+        return (
+            f"Result(scenario={self.summary.get('scenario')!r}, "
+            f"controller={self.summary.get('controller')!r}, status={self.status!r}, "
+            f"rows={rows})"
+        )
+
+
+def _source(scenario: ScenarioSource) -> Any:
+    if isinstance(scenario, os.PathLike):
+        return os.fspath(scenario)
+    if scenario is None or isinstance(scenario, (str, dict)):
+        return scenario
+    if isinstance(scenario, Mapping):
+        return dict(scenario)
+    raise TypeError(
+        f"scenario: expected a preset name, a TOML path or a dict, got {type(scenario).__name__}"
+    )
+
+
+def simulate(
+    scenario: ScenarioSource = None,
+    controller: Optional[str] = None,
+    duration: Optional[float] = None,
+    overrides: Optional[Mapping[str, Any]] = None,
+) -> Result:
+    """Run one scenario, as ``rotorsim simulate`` does, and keep its trace in memory.
+
+    Args:
+        scenario: a preset name (see :func:`scenarios`), a path to a scenario TOML
+            file, or a dict with a scenario file's tables (``{"preset": "hover",
+            "sim": {"duration": 5.0}}``). Default ``seed000``.
+        controller: a registry name (see :func:`controllers`); default the
+            scenario's.
+        duration: simulated seconds; default the scenario's.
+        overrides: values merged into the scenario, nested
+            (``{"plant": {"mass": 2.0}}``) or dotted (``{"plant.mass": 2.0}``).
+
+    Returns:
+        A :class:`Result`. The trace columns are bit for bit those of the CLI's
+        trace for the same scenario.
+
+    Raises:
+        ValueError: an unknown preset, controller or field, or a bad value
+            (the message names the field).
+        TypeError: a value of a type no scenario field takes.
+        KeyboardInterrupt: Ctrl-C during the run.
+    """
+    if duration is not None and not isinstance(duration, (int, float)):
+        raise TypeError(f"duration: expected a number, got {type(duration).__name__}")
+    if overrides is not None and not isinstance(overrides, Mapping):
+        raise TypeError(f"overrides: expected a dict, got {type(overrides).__name__}")
+    cols, units, arrays, summary, toml = _native.simulate(
+        _source(scenario),
+        controller,
+        None if duration is None else float(duration),
+        None if overrides is None else dict(overrides),
+    )
+    return Result(
+        trace=dict(zip(cols, arrays)),
+        units=dict(zip(cols, units)),
+        summary=json.loads(summary),
+        scenario_toml=toml,
+    )
+
+
+def scenarios() -> List[Dict[str, str]]:
+    """The built-in scenario presets: ``[{"name", "summary"}]``."""
+    return _native.scenarios()
+
+
+def scenario_toml(name: str) -> str:
+    """A preset as a complete scenario file (``rotorsim scenarios --show NAME``)."""
+    return _native.scenario_toml(name)
+
+
+def controllers() -> List[Dict[str, str]]:
+    """The controller registry, in order: ``[{"name", "summary", "source"}]``."""
+    return _native.controllers()
+
+
+def campaigns() -> List[Dict[str, Any]]:
+    """The built-in sweep campaigns: ``[{"name", "samples", "controllers", "description"}]``."""
+    return [
+        {"name": n, "samples": s, "controllers": c, "description": d}
+        for n, s, c, d in _native.campaigns()
+    ]
+
+
+def _out_dir(out: Optional[Union[str, "os.PathLike[str]"]], prefix: str) -> str:
+    if out is None:
+        return tempfile.mkdtemp(prefix=f"rotorsim-{prefix}-")
+    return os.fspath(out)
+
+
+def _number(text: str) -> Any:
+    if text == "":
+        return None
+    try:
+        return float(text)
+    except ValueError:
+        return text
+
+
+def _read_csv(path: str) -> List[Dict[str, Any]]:
+    with open(path, newline="") as f:
+        return [{k: _number(v) for k, v in row.items()} for row in csv.DictReader(f)]
+
+
+def compare(
+    scenarios: Optional[Sequence[str]] = None,
+    controllers: Optional[Sequence[str]] = None,
+    configs: Optional[Sequence[Union[str, "os.PathLike[str]"]]] = None,
+    out: Optional[Union[str, "os.PathLike[str]"]] = None,
+    jobs: Optional[int] = None,
+) -> Dict[str, Any]:
+    """Controllers x scenarios in parallel, as ``rotorsim compare``.
+
+    Args:
+        scenarios: preset names (default: hover and every seed preset, unless
+            ``configs`` is given).
+        controllers: registry names (default: the whole registry).
+        configs: scenario TOML files, next to the presets.
+        out: folder for compare.md, compare.csv, compare.html and timing.md
+            (default: a new temporary folder).
+        jobs: worker threads (default: one per core).
+
+    Returns:
+        ``{"out": folder, "rows": [...]}``: the rows of compare.csv, numbers as
+        floats (an empty cell as None).
+    """
+    out = _out_dir(out, "compare")
+    argv = ["--out", out]
+    for s in scenarios or []:
+        argv += ["--scenario", str(s)]
+    for c in configs or []:
+        argv += ["--config", os.fspath(c)]
+    if controllers:
+        argv += ["--controllers", ",".join(controllers)]
+    if jobs is not None:
+        argv += ["--jobs", str(int(jobs))]
+    code = _native.compare(argv)
+    return {"out": out, "exit_code": code, "rows": _read_csv(os.path.join(out, "compare.csv"))}
+
+
+def identify(
+    out: Optional[Union[str, "os.PathLike[str]"]] = None,
+    csv: Optional[Union[str, "os.PathLike[str]"]] = None,
+    input: Optional[str] = None,
+    output: Optional[str] = None,
+    seed: int = 3,
+    snr_db: float = 25.0,
+    **options: Any,
+) -> Dict[str, Any]:
+    """TRMS identification (ARX and NN-NARX) or a CSV column pair, as
+    ``rotorsim identify``; the content of identify.json.
+
+    Other ``rotorsim identify`` options are keywords with ``_`` for ``-``
+    (``ts=0.01``, ``val_fraction=0.3``, ``integrating=True``, ``preset="manual"``,
+    ``snr_reference="0dBW"``).
+    """
+    out = _out_dir(out, "identify")
+    argv = ["--out", out, "--force", "--seed", str(int(seed)), "--snr-db", repr(float(snr_db))]
+    if csv is not None:
+        argv += ["--csv", os.fspath(csv)]
+    if input is not None:
+        argv += ["--input", input]
+    if output is not None:
+        argv += ["--output", output]
+    argv += _options(options)
+    summary = json.loads(_native.identify(argv))
+    return summary
+
+
+def _options(options: Mapping[str, Any]) -> List[str]:
+    argv: List[str] = []
+    for k, v in options.items():
+        flag = "--" + k.replace("_", "-")
+        if v is True:
+            argv.append(flag)
+        elif v is False or v is None:
+            continue
+        else:
+            argv += [flag, str(v)]
+    return argv
+
+
+def sweep(
+    campaign: Union[str, "os.PathLike[str]"],
+    backend: str = "local",
+    samples: Optional[int] = None,
+    out: Optional[Union[str, "os.PathLike[str]"]] = None,
+    resume: bool = False,
+    threads: Optional[int] = None,
+    chunk_size: Optional[int] = None,
+    results: Optional[Union[str, "os.PathLike[str]"]] = None,
+) -> Dict[str, Any]:
+    """A Monte Carlo campaign, as ``rotorsim sweep``: samples x controllers.
+
+    Args:
+        campaign: a built-in campaign name (see :func:`campaigns`) or a campaign
+            TOML file.
+        backend: ``"local"`` (a thread pool in this process) or ``"ray"`` (Ray
+            tasks, on the cluster of ``ray.init()``; initialised locally when
+            Ray is not yet).
+        samples: overrides the campaign's sample count.
+        out: the campaign folder (default: a new temporary folder). It receives
+            samples.csv, summary.json and report.html, the same files for both
+            backends.
+        resume: continue an interrupted campaign in ``out``, skipping its
+            finished (sample, controller) pairs.
+        threads: local backend: worker threads (default every core).
+        chunk_size: Ray backend: (sample, controller) pairs per task (default:
+            about four tasks per CPU of the cluster).
+        results: also write the robustness section of this results file.
+
+    Returns:
+        summary.json's content, with ``"out"`` the campaign folder. A campaign
+        interrupted by Ctrl-C raises KeyboardInterrupt; its finished rows stay
+        in samples.csv for ``resume=True``.
+    """
+    out = _out_dir(out, "sweep")
+    campaign = os.fspath(campaign)
+    if backend == "local":
+        argv = ["--campaign", campaign, "--out", out, "--quiet"]
+        if samples is not None:
+            argv += ["--samples", str(int(samples))]
+        if resume:
+            argv.append("--resume")
+        if threads is not None:
+            argv += ["--threads", str(int(threads))]
+        if results is not None:
+            argv += ["--results", os.fspath(results)]
+        code, summary = _native.sweep_local(argv)
+        if code == 130:
+            raise KeyboardInterrupt(f"sweep interrupted; finished rows are in {out}/samples.csv")
+        if code != 0:
+            raise RuntimeError(f"sweep ended with exit code {code}")
+    elif backend == "ray":
+        from . import _ray
+
+        summary = _ray.sweep(campaign, out, samples, resume, chunk_size, results)
+    else:
+        raise ValueError(f"backend: expected 'local' or 'ray', got {backend!r}")
+    s = json.loads(summary)
+    s["out"] = out
+    return s
+
+
+class Controller:
+    """A registry controller on its own, for scripted policies and tests.
+
+    ``Controller("pd", scenario=env.scenario_toml)`` builds it for that
+    scenario's vehicle and control period; ``update(t, state, setpoint)`` gives
+    the U1..U4 it requests (``env.setpoint()`` is the 12-value reference).
+    """
+
+    def __init__(self, name: str, scenario: ScenarioSource = None, overrides: Optional[Mapping[str, Any]] = None):
+        self._core = _native.ControllerCore(name, _source(scenario), None if overrides is None else dict(overrides))
+        self.name: str = self._core.name
+
+    def update(self, t: float, state: Any, setpoint: Any) -> np.ndarray:
+        u = self._core.update(
+            float(t),
+            np.ascontiguousarray(state, dtype=np.float64),
+            np.ascontiguousarray(setpoint, dtype=np.float64),
+        )
+        return np.asarray(u)
+
+    def reset(self) -> None:
+        self._core.reset()

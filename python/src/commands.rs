@@ -1,0 +1,187 @@
+//! `compare`, `identify` and `sweep`: the CLI's commands, their arguments parsed
+//! by the CLI's own clap definitions (so defaults and checks are the CLI's), and
+//! the pieces of a sweep that another backend (Ray) schedules itself.
+
+use clap::{Args, Parser};
+use pyo3::prelude::*;
+use rotorsim::sweep;
+
+use crate::{guarded, value_error};
+
+#[derive(Parser)]
+#[command(no_binary_name = true)]
+struct Argv<A: Args> {
+    #[command(flatten)]
+    args: A,
+}
+
+fn parse<A: Args>(argv: Vec<String>) -> PyResult<A> {
+    Argv::<A>::try_parse_from(argv)
+        .map(|a| a.args)
+        .map_err(|e| value_error(anyhow::anyhow!("{}", e.render().to_string().trim())))
+}
+
+/// `rotorsim compare` with these arguments; its exit code (the files are in --out).
+#[pyfunction]
+fn compare(py: Python<'_>, argv: Vec<String>) -> PyResult<i32> {
+    guarded(|| {
+        let args: rotorsim::compare::CompareArgs = parse(argv)?;
+        py.detach(|| rotorsim::compare::run(&args))
+            .map_err(value_error)
+    })
+}
+
+/// `rotorsim identify` with these arguments (--out given); identify.json's text.
+#[pyfunction]
+fn identify(py: Python<'_>, argv: Vec<String>) -> PyResult<String> {
+    guarded(|| {
+        let args: rotorsim::identify::IdentifyArgs = parse(argv)?;
+        let out = args
+            .out
+            .clone()
+            .ok_or_else(|| value_error(anyhow::anyhow!("identify: --out is required here")))?;
+        py.detach(|| rotorsim::identify::run(&args))
+            .map_err(value_error)?;
+        std::fs::read_to_string(out.join("identify.json"))
+            .map_err(|e| value_error(anyhow::anyhow!("reading identify.json: {e}")))
+    })
+}
+
+/// The local sweep backend: `rotorsim sweep` with these arguments (--out given)
+/// on a rayon pool; (exit code, summary.json's text or "" when interrupted).
+#[pyfunction]
+fn sweep_local(py: Python<'_>, argv: Vec<String>) -> PyResult<(i32, String)> {
+    guarded(|| {
+        let args: sweep::SweepArgs = parse(argv)?;
+        let out = args
+            .out
+            .clone()
+            .ok_or_else(|| value_error(anyhow::anyhow!("sweep: --out is required here")))?;
+        let src = args.campaign.clone().unwrap_or_default();
+        py.detach(|| -> anyhow::Result<(i32, String)> {
+            let l = sweep::load_source(&src, args.samples)?;
+            let code = sweep::run_campaign(&l, &args, &out)?;
+            if code != 0 {
+                return Ok((code, String::new()));
+            }
+            let s = sweep::finish(&l, &out, args.results.as_deref(), false)?;
+            Ok((0, serde_json::to_string(&s)?))
+        })
+        .map_err(value_error)
+    })
+}
+
+/// Plan a sweep for a backend that schedules its own workers: create or resume
+/// `out/samples.csv`; (campaign text, base scenario text or None, controllers,
+/// pending (sample, controller index) pairs).
+#[pyfunction]
+#[pyo3(signature = (campaign, out, samples=None, resume=false))]
+#[allow(clippy::type_complexity)]
+fn sweep_plan(
+    campaign: &str,
+    out: &str,
+    samples: Option<i64>,
+    resume: bool,
+) -> PyResult<(String, Option<String>, Vec<String>, Vec<(u64, usize)>)> {
+    guarded(|| {
+        let l = sweep::load_source(campaign, samples).map_err(value_error)?;
+        let (text, base) = sweep::portable(campaign).map_err(value_error)?;
+        let p = sweep::begin(&l, std::path::Path::new(out), resume).map_err(value_error)?;
+        Ok((text, base, l.campaign.controllers.clone(), p.jobs))
+    })
+}
+
+/// Run these (sample, controller index) pairs of a portable campaign in this
+/// worker; their samples.csv records, in the given order.
+#[pyfunction]
+#[pyo3(signature = (source, text, base, samples, jobs))]
+fn sweep_run_pairs(
+    py: Python<'_>,
+    source: &str,
+    text: &str,
+    base: Option<&str>,
+    samples: Option<i64>,
+    jobs: Vec<(u64, usize)>,
+) -> PyResult<Vec<Vec<String>>> {
+    guarded(|| {
+        let l = sweep::load_parts(source, text, base, samples).map_err(value_error)?;
+        let nc = l.campaign.controllers.len();
+        if let Some((k, c)) = jobs
+            .iter()
+            .find(|(k, c)| *c >= nc || *k >= l.campaign.samples)
+        {
+            return Err(value_error(anyhow::anyhow!(
+                "pair (sample {k}, controller {c}) is outside the campaign ({} samples, {nc} controllers)",
+                l.campaign.samples
+            )));
+        }
+        Ok(py.detach(|| {
+            jobs.iter()
+                .map(|&(k, c)| sweep::run_pair(&l, k, &l.campaign.controllers[c]).0)
+                .collect()
+        }))
+    })
+}
+
+/// Append records returned by [`sweep_run_pairs`] to `out/samples.csv`.
+#[pyfunction]
+fn sweep_append(out: &str, records: Vec<Vec<String>>) -> PyResult<()> {
+    guarded(|| sweep::append_rows(std::path::Path::new(out), &records).map_err(value_error))
+}
+
+/// Finish a campaign whose pairs are all in `out/samples.csv`: sort it, write
+/// summary.json and report.html; summary.json's text.
+#[pyfunction]
+#[pyo3(signature = (campaign, out, samples=None, results=None))]
+fn sweep_finish(
+    campaign: &str,
+    out: &str,
+    samples: Option<i64>,
+    results: Option<&str>,
+) -> PyResult<String> {
+    guarded(|| {
+        let l = sweep::load_source(campaign, samples).map_err(value_error)?;
+        let pending = sweep::begin(&l, std::path::Path::new(out), true).map_err(value_error)?;
+        if !pending.jobs.is_empty() {
+            return Err(value_error(anyhow::anyhow!(
+                "{out}/samples.csv lacks {} of the campaign's runs",
+                pending.jobs.len()
+            )));
+        }
+        let s = sweep::finish(
+            &l,
+            std::path::Path::new(out),
+            results.map(std::path::Path::new),
+            false,
+        )
+        .map_err(value_error)?;
+        serde_json::to_string(&s).map_err(|e| value_error(e.into()))
+    })
+}
+
+/// The built-in campaigns: [(name, samples, controllers, description)].
+#[pyfunction]
+fn campaigns() -> PyResult<Vec<(String, u64, Vec<String>, String)>> {
+    guarded(|| {
+        sweep::BUILTIN
+            .iter()
+            .map(|(name, text)| {
+                let c = rotorsim_model::campaign::Campaign::from_toml(text)
+                    .map_err(|e| value_error(anyhow::anyhow!("{name}: {e}")))?;
+                Ok((name.to_string(), c.samples, c.controllers, c.description))
+            })
+            .collect()
+    })
+}
+
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(compare, m)?)?;
+    m.add_function(wrap_pyfunction!(identify, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep_local, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep_plan, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep_run_pairs, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep_append, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep_finish, m)?)?;
+    m.add_function(wrap_pyfunction!(campaigns, m)?)?;
+    Ok(())
+}

@@ -1,0 +1,144 @@
+//! Python values to scenario TOML: a preset name, a TOML file or a dict, with
+//! overrides (nested or dotted keys) merged in. Type errors name the key.
+
+use std::path::Path;
+
+use pyo3::exceptions::PyTypeError;
+use pyo3::prelude::*;
+use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
+use rotorsim_model::scenario::{self, Scenario};
+
+/// A Python value as TOML; `path` names it in errors.
+pub fn to_toml(v: &Bound<'_, PyAny>, path: &str) -> PyResult<toml::Value> {
+    if v.is_instance_of::<PyBool>() {
+        return Ok(toml::Value::Boolean(v.extract()?));
+    }
+    if v.is_instance_of::<PyInt>() {
+        return v.extract::<i64>().map(toml::Value::Integer).map_err(|_| {
+            PyTypeError::new_err(format!("`{path}`: integer out of the 64-bit range"))
+        });
+    }
+    if v.is_instance_of::<PyFloat>() {
+        return Ok(toml::Value::Float(v.extract()?));
+    }
+    if v.is_instance_of::<PyString>() {
+        return Ok(toml::Value::String(v.extract()?));
+    }
+    if let Ok(d) = v.cast::<PyDict>() {
+        return table(d, path).map(toml::Value::Table);
+    }
+    if v.is_instance_of::<PyList>() || v.is_instance_of::<PyTuple>() {
+        let mut out = Vec::new();
+        for (i, x) in v.try_iter()?.enumerate() {
+            out.push(to_toml(&x?, &format!("{path}[{i}]"))?);
+        }
+        return Ok(toml::Value::Array(out));
+    }
+    // numpy scalars and other numbers: anything float() accepts
+    if let Ok(f) = v.call_method0("__float__").and_then(|f| f.extract::<f64>()) {
+        return Ok(toml::Value::Float(f));
+    }
+    Err(PyTypeError::new_err(format!(
+        "`{path}`: a {} is not a scenario value (expected a number, string, bool, list or dict)",
+        v.get_type().name()?
+    )))
+}
+
+/// A dict as a TOML table; a dotted key (`"sim.duration"`) is a nested one.
+pub fn table(d: &Bound<'_, PyDict>, path: &str) -> PyResult<toml::Table> {
+    let mut t = toml::Table::new();
+    for (k, v) in d.iter() {
+        let key: String = k.extract().map_err(|_| {
+            PyTypeError::new_err(format!("`{path}`: every key must be a string, got {k}"))
+        })?;
+        let full = if path.is_empty() {
+            key.clone()
+        } else {
+            format!("{path}.{key}")
+        };
+        let mut parts: Vec<&str> = key.split('.').collect();
+        let last = parts.pop().unwrap_or_default();
+        let value = to_toml(&v, &full)?;
+        let mut nested = toml::Table::new();
+        nested.insert(last.to_string(), value);
+        for p in parts.into_iter().rev() {
+            let mut up = toml::Table::new();
+            up.insert(p.to_string(), toml::Value::Table(nested));
+            nested = up;
+        }
+        merge(&mut t, nested);
+    }
+    Ok(t)
+}
+
+/// The scenario files' merge (a table whose `kind` changes is replaced whole).
+pub fn merge(into: &mut toml::Table, from: toml::Table) {
+    let mut v = toml::Value::Table(std::mem::take(into));
+    scenario::merge(&mut v, toml::Value::Table(from));
+    if let toml::Value::Table(t) = v {
+        *into = t;
+    }
+}
+
+/// The scenario a Python caller names: a preset name, a path to a TOML file, the
+/// text of one, or a
+/// dict (a scenario file's tables, `preset` optional), with `overrides` merged
+/// in. A preset without overrides is the preset itself, as `--scenario` gives it.
+pub fn scenario(
+    source: Option<&Bound<'_, PyAny>>,
+    overrides: Option<&Bound<'_, PyDict>>,
+) -> PyResult<anyhow::Result<Scenario>> {
+    let over = overrides.map(|d| table(d, "")).transpose()?;
+    let mut t = match source {
+        None => preset_table("seed000"),
+        Some(v) if v.is_instance_of::<PyString>() => {
+            let name: String = v.extract()?;
+            if scenario::preset(&name).is_some() {
+                if over.is_none() {
+                    return Ok(Ok(scenario::preset(&name).expect("checked")));
+                }
+                preset_table(&name)
+            } else if name.contains('\n') || name.contains('=') {
+                // scenario file text, as `Result.scenario_toml` or a file holds it
+                match name.parse::<toml::Table>() {
+                    Ok(t) => t,
+                    Err(e) => return Ok(Err(anyhow::anyhow!("scenario text: TOML syntax: {e}"))),
+                }
+            } else if Path::new(&name).is_file() {
+                let text = match std::fs::read_to_string(&name) {
+                    Ok(t) => t,
+                    Err(e) => return Ok(Err(anyhow::anyhow!("reading {name}: {e}"))),
+                };
+                match text.parse::<toml::Table>() {
+                    Ok(t) => t,
+                    Err(e) => return Ok(Err(anyhow::anyhow!("{name}: TOML syntax: {e}"))),
+                }
+            } else {
+                return Ok(Err(anyhow::anyhow!(
+                    "scenario `{name}` is neither a preset ({}) nor a file",
+                    scenario::preset_names().collect::<Vec<_>>().join(", ")
+                )));
+            }
+        }
+        Some(v) => match v.cast::<PyDict>() {
+            Ok(d) => table(d, "")?,
+            Err(_) => {
+                return Err(PyTypeError::new_err(format!(
+                    "scenario: expected a preset name, a TOML path or a dict, got a {}",
+                    v.get_type().name()?
+                )))
+            }
+        },
+    };
+    if let Some(o) = over {
+        merge(&mut t, o);
+    }
+    Ok(Scenario::from_toml(&t.to_string()).map_err(|e| anyhow::anyhow!("{e}")))
+}
+
+fn preset_table(name: &str) -> toml::Table {
+    let mut t = toml::Table::new();
+    t.insert("preset".into(), toml::Value::String(name.into()));
+    t.insert("name".into(), toml::Value::String(name.into()));
+    t
+}
