@@ -17,7 +17,7 @@ if command -v apt-get >/dev/null 2>&1; then
 fi
 
 # 2. Python virtual environment with pinned clients.
-if [ ! -x .venv/bin/python ] || ! .venv/bin/python -c "import fmpy, libcosimpy, ecospy, pymavlink, mavsdk, pytest, numpy, pandas, pyarrow" 2>/dev/null; then
+if [ ! -x .venv/bin/python ] || ! .venv/bin/python -c "import fmpy, libcosimpy, ecospy, pymavlink, mavsdk, pytest, numpy, pandas, pyarrow, gymnasium, ray, maturin" 2>/dev/null; then
   python3 -m venv .venv
   .venv/bin/pip install -q --upgrade pip
   .venv/bin/pip install -q -r tests/python/requirements.txt
@@ -32,11 +32,15 @@ cargo build --release --workspace --all-targets
 cargo test --release --workspace
 scripts/behaviour-hashes.sh
 
-# 4. Packaging steps the Python tests use (FMUs into target/fmu/).
+# 4. Packaging steps the Python tests use: the Python module `rotorsim` as an abi3
+#    wheel (maturin), installed into the venv; the FMUs into target/fmu/.
+.venv/bin/maturin build --release -m python/Cargo.toml -o target/wheels
+.venv/bin/pip install -q --force-reinstall --no-deps target/wheels/rotorsim-*-abi3-*.whl
 # FMU-PACKAGE-HOOK
 [ -x scripts/package-fmus.sh ] && scripts/package-fmus.sh
 
-# 5. Python client tests (fmpy, libcosimpy, ecospy, pymavlink, MAVSDK, MAVProxy).
+# 5. Python client tests (fmpy, libcosimpy, ecospy, pymavlink, MAVSDK, MAVProxy,
+#    the rotorsim module with gymnasium and a local Ray instance).
 if ls tests/python/test_*.py >/dev/null 2>&1; then
   .venv/bin/python -m pytest -q tests/python
 fi

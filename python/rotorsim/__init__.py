@@ -250,7 +250,7 @@ def identify(
     ``snr_reference="0dBW"``).
     """
     out = _out_dir(out, "identify")
-    argv = ["--out", out, "--force", "--seed", str(int(seed)), "--snr-db", repr(float(snr_db))]
+    argv = ["--out", out, "--force", "--seed", str(seed), "--snr-db", str(snr_db)]
     if csv is not None:
         argv += ["--csv", os.fspath(csv)]
     if input is not None:

@@ -1,0 +1,120 @@
+"""The Gymnasium environments: the env checker, a scripted PD hover through
+the module, determinism, domain randomization and bad actions."""
+
+import numpy as np
+import pytest
+import gymnasium as gym
+from gymnasium.utils.env_checker import check_env
+
+import rotorsim
+import rotorsim.gym
+
+
+@pytest.mark.parametrize("env_id", ["rotorsim/Hover-v0", "rotorsim/Track-v0"])
+@pytest.mark.parametrize("action", ["rotor", "wrench"])
+def test_check_env_passes(env_id, action):
+    env = gym.make(env_id, action=action)
+    check_env(env.unwrapped, skip_render_check=True)
+    obs, _ = env.reset(seed=3)
+    assert obs.shape == (20,) and env.observation_space.contains(obs)
+    env.close()
+
+
+def test_a_scripted_pd_keeps_hover_within_5_cm_for_10_s():
+    env = gym.make("rotorsim/Hover-v0", action="wrench")
+    u = env.unwrapped
+    pd = rotorsim.Controller("pd", scenario=u.scenario_toml)
+    obs, _ = env.reset(seed=11)
+    worst, steps, total = 0.0, 0, 0.0
+    while True:
+        a = pd.update(u.time, obs[:12], u.setpoint())
+        obs, r, terminated, truncated, _ = env.step(a)
+        worst = max(worst, float(np.linalg.norm(obs[12:15])))
+        total += r
+        steps += 1
+        assert not terminated
+        if truncated:
+            break
+    assert steps == 10000 and u.time == pytest.approx(10.0)
+    assert worst < 0.05, worst
+    assert total < 0  # the reward is a cost
+
+
+def test_zero_rotor_action_is_about_hover_and_falls_when_cut():
+    env = rotorsim.gym.HoverEnv()
+    obs, _ = env.reset(seed=0)
+    for _ in range(200):
+        obs, *_ = env.step(np.zeros(4))
+    assert abs(obs[8]) < 0.5  # near hover speed: small vertical velocity after 0.2 s
+    env.reset(seed=0)
+    for k in range(5000):
+        obs, r, terminated, truncated, _ = env.step(-np.ones(4))
+        if terminated:
+            break
+    assert terminated and r == rotorsim._native.CRASH_REWARD
+
+
+def test_same_seed_same_episode():
+    def run(seed):
+        env = rotorsim.gym.HoverEnv(campaign="seed000-uncertainty")
+        obs, _ = env.reset(seed=seed)
+        out = [obs]
+        for k in range(300):
+            obs, *_ = env.step(np.full(4, 0.01 * np.sin(k)))
+            out.append(obs)
+        return np.array(out)
+
+    a, b, c = run(5), run(5), run(6)
+    assert np.array_equal(a, b)
+    assert not np.array_equal(a, c)
+
+
+def test_domain_randomization_draws_the_campaign():
+    env = rotorsim.gym.HoverEnv(campaign="seed000-uncertainty", init_noise=(0, 0, 0, 0))
+    falls = []
+    for seed in range(4):
+        env.reset(seed=seed)
+        for _ in range(100):
+            obs, *_ = env.step(np.zeros(4))
+        falls.append(obs[8])
+    # the mass differs per reset, so the same rotor speeds climb or sink differently
+    assert len(set(np.round(falls, 9))) == 4
+
+
+def test_vector_env_matches_its_single_vehicles_and_autoresets():
+    n = 8
+    envs = gym.make_vec("rotorsim/Hover-v0", num_envs=n, vectorization_mode="vector_entry_point")
+    obs, _ = envs.reset(seed=2)
+    assert obs.shape == (n, 20)
+    assert envs.action_space.shape == (n, 4)
+    for _ in range(50):
+        obs, r, te, tr, _ = envs.step(np.zeros((n, 4)))
+    assert r.shape == (n,) and te.dtype == bool
+    # cut the rotors of vehicle 0: it terminates, and the next step resets it
+    a = np.zeros((n, 4))
+    a[0] = -1
+    for _ in range(5000):
+        obs, r, te, tr, _ = envs.step(a)
+        if te[0]:
+            break
+    assert te[0] and not te[1:].any()
+    obs, r, te, tr, _ = envs.step(a)
+    assert r[0] == 0.0 and not te[0]
+    assert np.linalg.norm(obs[0, 12:15]) < 0.1  # back near the hover point
+
+
+def test_bad_actions_raise():
+    env = rotorsim.gym.HoverEnv()
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match="finite"):
+        env.step(np.array([0.0, np.nan, 0.0, 0.0]))
+    with pytest.raises(ValueError):
+        env.step(np.zeros(3))
+    with pytest.raises(ValueError, match="action"):
+        rotorsim.gym.HoverEnv(action="thrust")
+    with pytest.raises(ValueError, match="campaign"):
+        rotorsim.gym.HoverEnv(campaign="no-such")
+    with pytest.raises(ValueError, match="init_noise"):
+        rotorsim.gym.HoverEnv(init_noise=(-1, 0, 0, 0))
+    obs, *_ = env.step(np.zeros(4))
+    assert np.isfinite(obs).all()

@@ -1,0 +1,187 @@
+"""The Python package `rotorsim` (PyO3 native module) against the CLI.
+
+Python results must equal the CLI's bit for bit; bad input raises clear
+exceptions and never crashes the interpreter.
+"""
+
+import json
+import math
+import os
+import re
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pyarrow.parquet as pq
+import pytest
+
+import rotorsim
+
+ROOT = Path(__file__).resolve().parents[2]
+CLI = ROOT / "target" / "release" / "rotorsim"
+
+
+def cli(*args, cwd=None):
+    r = subprocess.run([str(CLI), *args], capture_output=True, text=True, timeout=300, cwd=cwd)
+    return r
+
+
+def same_bits(a, b):
+    a = np.ascontiguousarray(a, dtype=np.float64)
+    b = np.ascontiguousarray(b, dtype=np.float64)
+    return a.shape == b.shape and np.array_equal(a.view(np.int64), b.view(np.int64))
+
+
+def cli_trace(tmp_path, *args):
+    out = tmp_path / "cli"
+    r = cli("simulate", *args, "--format", "parquet", "--out", str(out), "--json")
+    assert r.returncode == 0, r.stderr
+    table = pq.read_table(out / "trace.parquet")
+    metrics = json.loads((out / "metrics.json").read_text())
+    return {c: table.column(c).to_numpy() for c in table.column_names}, metrics
+
+
+def assert_same_run(py, trace, metrics):
+    assert list(py.trace) == list(trace), "column names and order"
+    for c in trace:
+        assert same_bits(py.trace[c], trace[c]), f"column {c} differs"
+    assert py.metrics == metrics["metrics"]
+    for k in ["scenario", "controller", "status", "t_end", "steps", "warnings"]:
+        assert py.summary[k] == metrics[k], k
+
+
+def test_seed000_equals_the_cli_bit_for_bit(tmp_path):
+    trace, metrics = cli_trace(tmp_path, "--scenario", "seed000")
+    r = rotorsim.simulate("seed000")
+    assert r.status == "ok" and r.ok
+    assert len(r.trace["t"]) == 40000
+    assert_same_run(r, trace, metrics)
+    assert r.units["t"] == "s" and r.units["z"] == "m"
+    # the scenario that ran, as TOML, runs again to the same trace
+    again = rotorsim.simulate(r.scenario_toml)
+    assert same_bits(again.trace["x"], r.trace["x"])
+
+
+def test_a_dict_with_overrides_equals_the_cli_config(tmp_path):
+    cfg = tmp_path / "s.toml"
+    cfg.write_text(
+        'preset = "circle"\n[plant]\nmass = 0.6\n[sim]\nduration = 6.0\nmetrics_start = 1.0\n'
+    )
+    trace, metrics = cli_trace(tmp_path, "--config", str(cfg), "--controller", "backstepping-smc")
+    r = rotorsim.simulate(
+        {"preset": "circle", "plant": {"mass": 0.6}},
+        controller="backstepping-smc",
+        overrides={"sim.duration": 6.0, "sim": {"metrics_start": 1.0}},
+    )
+    # the CLI names a file's scenario "<preset>+file"
+    assert r.summary["scenario"] == "circle+file"
+    assert_same_run(r, trace, metrics)
+    # the file path itself is a scenario source too
+    p = rotorsim.simulate(cfg, controller="backstepping-smc")
+    assert same_bits(p.trace["y"], trace["y"])
+
+
+def test_controller_and_duration_like_the_cli(tmp_path):
+    trace, metrics = cli_trace(tmp_path, "--scenario", "hover", "--controller", "lqr", "--duration", "3")
+    r = rotorsim.simulate("hover", controller="lqr", duration=3)
+    assert_same_run(r, trace, metrics)
+    assert r.trace["t"][-1] == pytest.approx(3.0 - 0.001)
+
+
+def test_lists_equal_the_cli():
+    names = [line.split()[0] for line in cli("scenarios").stdout.splitlines()]
+    assert [s["name"] for s in rotorsim.scenarios()] == names
+    ctrl = [line.split()[1] for line in cli("controllers").stdout.splitlines()]
+    assert [c["name"] for c in rotorsim.controllers()] == ctrl
+    assert rotorsim.scenario_toml("hover") == cli("scenarios", "--show", "hover").stdout.rstrip("\n") + "\n" or \
+        rotorsim.scenario_toml("hover").strip() == cli("scenarios", "--show", "hover").stdout.strip()
+    listed = cli("sweep", "--list").stdout
+    for c in rotorsim.campaigns():
+        assert c["name"] in listed
+
+
+def test_compare_returns_the_cli_table(tmp_path):
+    out = tmp_path / "py"
+    res = rotorsim.compare(scenarios=["hover"], controllers=["pd", "lqr"], out=out)
+    assert res["exit_code"] == 0
+    assert [(r["scenario"], r["controller"]) for r in res["rows"]] == [("hover", "pd"), ("hover", "lqr")]
+    assert all(r["status"] == "ok" for r in res["rows"])
+    r = cli("compare", "--scenario", "hover", "--controllers", "pd,lqr", "--out", str(tmp_path / "cli"))
+    assert r.returncode == 0, r.stderr
+    assert (out / "compare.csv").read_text() == (tmp_path / "cli" / "compare.csv").read_text()
+
+
+def test_identify_returns_identify_json(tmp_path):
+    trace_dir = tmp_path / "run"
+    r = cli("simulate", "--scenario", "hover", "--duration", "4", "--out", str(trace_dir))
+    assert r.returncode == 0, r.stderr
+    csv = trace_dir / "trace.csv"
+    py = rotorsim.identify(out=tmp_path / "py", csv=csv, input="U1", output="z_dot", integrating=False)
+    r = cli("identify", "--csv", str(csv), "--input", "U1", "--output", "z_dot", "--out", str(tmp_path / "cli"))
+    assert r.returncode == 0, r.stderr
+    assert py == json.loads((tmp_path / "cli" / "identify.json").read_text())
+
+
+def test_a_crash_is_a_status_not_an_exception():
+    # rotors too weak to carry the vehicle, released at 3 m: it falls and hits the ground
+    r = rotorsim.simulate(
+        "hover", overrides={"plant.omega_max": 100.0, "sim.initial_position": [0.0, 0.0, 3.0]}
+    )
+    assert r.status.startswith("crashed at t = "), r.status
+    assert r.summary["stopped_reason"] == "vehicle crashed"
+    assert len(r.trace["t"]) > 0 and r.trace["t"][-1] < 20.0
+
+
+@pytest.mark.parametrize(
+    "kwargs, exc, pattern",
+    [
+        ({"scenario": "no-such-preset"}, ValueError, r"neither a preset .*hover"),
+        ({"scenario": "hover", "controller": "no-such"}, ValueError, r"controller.*no-such"),
+        ({"scenario": "hover", "overrides": {"plant.mass": float("nan")}}, ValueError, r"plant\.mass"),
+        ({"scenario": "hover", "overrides": {"plant.mass": -1.0}}, ValueError, r"plant\.mass"),
+        ({"scenario": "hover", "overrides": {"plant.no_such_field": 1.0}}, ValueError, r"no_such_field"),
+        ({"scenario": "hover", "overrides": {"sim.duration": "long"}}, ValueError, r"sim\.duration"),
+        ({"scenario": "hover", "overrides": {"plant.mass": object()}}, TypeError, r"plant\.mass"),
+        ({"scenario": "hover", "overrides": {1: 2}}, TypeError, r"key must be a string"),
+        ({"scenario": 42}, TypeError, r"scenario"),
+        ({"scenario": "hover", "duration": float("nan")}, ValueError, r"duration"),
+        ({"scenario": "hover", "duration": "3"}, TypeError, r"duration"),
+        ({"scenario": "[plant\nmass = ="}, ValueError, r"TOML"),
+    ],
+)
+def test_bad_input_raises_a_clear_exception(kwargs, exc, pattern):
+    with pytest.raises(exc, match=pattern):
+        rotorsim.simulate(**kwargs)
+    # the interpreter and the module still work
+    assert rotorsim.simulate("hover", duration=0.5).ok
+
+
+def test_bad_arguments_of_the_commands():
+    with pytest.raises(ValueError, match="unknown campaign"):
+        rotorsim.sweep("no-such-campaign")
+    with pytest.raises(ValueError, match="backend"):
+        rotorsim.sweep("robustness", backend="spark")
+    with pytest.raises(ValueError, match="controller"):
+        rotorsim.compare(scenarios=["hover"], controllers=["nope"])
+    with pytest.raises(ValueError, match="--seed"):
+        rotorsim.identify(seed="x")
+
+
+def test_a_rust_panic_becomes_an_exception():
+    with pytest.raises(RuntimeError, match="Rust panic.*injected"):
+        rotorsim._native._panic_guard_selftest("injected")
+    assert rotorsim.simulate("hover", duration=0.5).ok
+
+
+def test_the_readme_example_runs():
+    text = (ROOT / "README.md").read_text()
+    m = re.search(r"<!-- python-example -->\s*```python\n(.*?)```", text, re.S)
+    assert m, "README.md has a Python example marked <!-- python-example -->"
+    exec(compile(m.group(1), "README.md", "exec"), {})
+
+
+def test_the_type_stubs_cover_the_native_module():
+    stub = (ROOT / "python" / "rotorsim" / "_native.pyi").read_text()
+    for name in dir(rotorsim._native):
+        if not name.startswith("__"):
+            assert re.search(rf"\b{name}\b", stub), f"_native.pyi lacks {name}"
