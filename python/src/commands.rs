@@ -161,6 +161,7 @@ fn sweep_finish(
 
 /// The built-in campaigns: [(name, samples, controllers, description)].
 #[pyfunction]
+#[allow(clippy::type_complexity)]
 fn campaigns() -> PyResult<Vec<(String, u64, Vec<String>, String)>> {
     guarded(|| {
         sweep::BUILTIN

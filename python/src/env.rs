@@ -88,7 +88,13 @@ impl EnvCore {
             None => self.base.clone(),
         };
         let [np, na, nv, nr] = self.init_noise;
-        let mut u = |a: f64| if a > 0.0 { self.rng.gen_range(-a..=a) } else { 0.0 };
+        let mut u = |a: f64| {
+            if a > 0.0 {
+                self.rng.gen_range(-a..=a)
+            } else {
+                0.0
+            }
+        };
         for i in 0..3 {
             s.sim.initial_position[i] += u(np);
             s.sim.initial_attitude[i] += u(na);
@@ -114,7 +120,9 @@ impl EnvCore {
             Action::Wrench => Command::Wrench([a[0], a[1], a[2], a[3]]),
             Action::Rotor => {
                 let w = self.base.plant.omega_max;
-                Command::RotorSpeeds(std::array::from_fn(|i| (a[i].clamp(-1.0, 1.0) + 1.0) * 0.5 * w))
+                Command::RotorSpeeds(std::array::from_fn(|i| {
+                    (a[i].clamp(-1.0, 1.0) + 1.0) * 0.5 * w
+                }))
             }
         }
     }
@@ -134,7 +142,13 @@ fn observe(sim: &ScenarioSim, out: &mut [f64]) {
 }
 
 /// One step of one vehicle: (reward, terminated, truncated).
-fn step_vehicle(v: &mut Vehicle, cmd: &Command, max_pos: f64, max_tilt: f64, out: &mut [f64]) -> (f64, bool, bool) {
+fn step_vehicle(
+    v: &mut Vehicle,
+    cmd: &Command,
+    max_pos: f64,
+    max_tilt: f64,
+    out: &mut [f64],
+) -> (f64, bool, bool) {
     let sim = v.sim.get_mut().unwrap_or_else(|p| p.into_inner());
     let status = sim.step_command(cmd);
     v.steps += 1;
@@ -177,21 +191,34 @@ impl EnvCore {
             let action = match action {
                 "rotor" => Action::Rotor,
                 "wrench" => Action::Wrench,
-                other => return Err(bad(format!("action: expected 'rotor' or 'wrench', got {other:?}"))),
+                other => {
+                    return Err(bad(format!(
+                        "action: expected 'rotor' or 'wrench', got {other:?}"
+                    )))
+                }
             };
             if n == 0 {
                 return Err(bad("num_envs: must be >= 1".into()));
             }
-            for (name, v) in ["position", "attitude", "velocity", "rates"].iter().zip(init_noise) {
+            for (name, v) in ["position", "attitude", "velocity", "rates"]
+                .iter()
+                .zip(init_noise)
+            {
                 if !(v.is_finite() && v >= 0.0) {
-                    return Err(bad(format!("init_noise.{name}: must be finite and >= 0, got {v}")));
+                    return Err(bad(format!(
+                        "init_noise.{name}: must be finite and >= 0, got {v}"
+                    )));
                 }
             }
             if !(max_position_error.is_finite() && max_position_error > 0.0) {
-                return Err(bad(format!("max_position_error: must be finite and > 0, got {max_position_error}")));
+                return Err(bad(format!(
+                    "max_position_error: must be finite and > 0, got {max_position_error}"
+                )));
             }
             if !(max_tilt.is_finite() && max_tilt > 0.0) {
-                return Err(bad(format!("max_tilt: must be finite and > 0, got {max_tilt}")));
+                return Err(bad(format!(
+                    "max_tilt: must be finite and > 0, got {max_tilt}"
+                )));
             }
             let sampler = match campaign {
                 None => None,
@@ -205,7 +232,9 @@ impl EnvCore {
                     })?)
                 }
             };
-            let first = base.build().map_err(|e| value_error(anyhow::anyhow!("{e}")))?;
+            let first = base
+                .build()
+                .map_err(|e| value_error(anyhow::anyhow!("{e}")))?;
             let vehicles = (0..n)
                 .map(|_| Vehicle {
                     sim: Mutex::new(first.clone()),
@@ -277,7 +306,10 @@ impl EnvCore {
             let mut obs = Array2::<f64>::zeros((n, OBS_DIM));
             for i in 0..n {
                 self.reset_vehicle(i).map_err(value_error)?;
-                let sim = self.vehicles[i].sim.get_mut().unwrap_or_else(|p| p.into_inner());
+                let sim = self.vehicles[i]
+                    .sim
+                    .get_mut()
+                    .unwrap_or_else(|p| p.into_inner());
                 observe(sim, obs.row_mut(i).as_slice_mut().expect("row"));
             }
             Ok(obs.into_pyarray(py))
@@ -302,22 +334,26 @@ impl EnvCore {
             let a = actions.as_array();
             let n = self.vehicles.len();
             if a.shape() != [n, 4] {
-                return Err(bad(format!("actions: expected shape ({n}, 4), got {:?}", a.shape())));
+                return Err(bad(format!(
+                    "actions: expected shape ({n}, 4), got {:?}",
+                    a.shape()
+                )));
             }
             if let Some(((i, j), v)) = a.indexed_iter().find(|(_, v)| !v.is_finite()) {
                 return Err(bad(format!("actions[{i}, {j}]: must be finite, got {v}")));
             }
-            let cmds: Vec<Command> = a.rows().into_iter().map(|r| self.command(&[r[0], r[1], r[2], r[3]])).collect();
+            let cmds: Vec<Command> = a
+                .rows()
+                .into_iter()
+                .map(|r| self.command(&[r[0], r[1], r[2], r[3]]))
+                .collect();
             let mut obs = Array2::<f64>::zeros((n, OBS_DIM));
             let mut rew = Array1::<f64>::zeros(n);
             let mut term = Array1::<bool>::from_elem(n, false);
             let mut trunc = Array1::<bool>::from_elem(n, false);
-            let mut fresh = vec![false; n];
-            for i in 0..n {
-                if self.vehicles[i].ended {
-                    self.reset_vehicle(i).map_err(value_error)?;
-                    fresh[i] = true;
-                }
+            let fresh: Vec<bool> = self.vehicles.iter().map(|v| v.ended).collect();
+            for (i, _) in fresh.iter().enumerate().filter(|(_, f)| **f) {
+                self.reset_vehicle(i).map_err(value_error)?;
             }
             let (mp, mt) = (self.max_position_error, self.max_tilt);
             let one = |(((v, o), c), fresh): (((&mut Vehicle, &mut [f64]), &Command), &bool)| {
@@ -353,7 +389,12 @@ impl EnvCore {
                 term[i] = te;
                 trunc[i] = tr;
             }
-            Ok((obs.into_pyarray(py), rew.into_pyarray(py), term.into_pyarray(py), trunc.into_pyarray(py)))
+            Ok((
+                obs.into_pyarray(py),
+                rew.into_pyarray(py),
+                term.into_pyarray(py),
+                trunc.into_pyarray(py),
+            ))
         })
     }
 
@@ -365,7 +406,9 @@ impl EnvCore {
     /// The set-point of vehicle i now: x, y, z, yaw, their rates and accelerations
     /// (12 values, the order of the trace's reference columns).
     fn setpoint<'py>(&self, py: Python<'py>, i: usize) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        let r = self.with_sim(i, |s| setpoint_signals(&s.setpoint_at(s.closed_loop.time())))?;
+        let r = self.with_sim(i, |s| {
+            setpoint_signals(&s.setpoint_at(s.closed_loop.time()))
+        })?;
         Ok(PyArray1::from_slice(py, &r))
     }
 
@@ -408,13 +451,15 @@ impl ControllerCore {
         guarded(|| {
             let mut s = crate::value::scenario(scenario, overrides)?.map_err(value_error)?;
             s.controller.name = name.to_string();
-            s.validate().map_err(|e| value_error(anyhow::anyhow!("{e}")))?;
+            s.validate()
+                .map_err(|e| value_error(anyhow::anyhow!("{e}")))?;
             let ctx = ControllerContext {
                 nominal: s.plant.clone(),
                 control_dt: s.sim.control_dt,
                 seed: s.sim.seed,
             };
-            let ctrl = controller::build(&s.controller, &ctx).map_err(|e| value_error(anyhow::anyhow!("{e}")))?;
+            let ctrl = controller::build(&s.controller, &ctx)
+                .map_err(|e| value_error(anyhow::anyhow!("{e}")))?;
             Ok(ControllerCore {
                 ctrl: Mutex::new(ctrl),
                 control_dt: s.sim.control_dt,
@@ -458,7 +503,10 @@ impl ControllerCore {
 
     /// Back to the controller's initial state.
     fn reset(&mut self) {
-        self.ctrl.get_mut().unwrap_or_else(|p| p.into_inner()).init();
+        self.ctrl
+            .get_mut()
+            .unwrap_or_else(|p| p.into_inner())
+            .init();
     }
 
     /// Registry name.
