@@ -6,6 +6,12 @@
 #   scripts/behaviour-hashes.sh           check against tests/golden/behaviour.sha256
 #   scripts/behaviour-hashes.sh --record  rewrite that file (a deliberate change of
 #                                         behaviour; say why in the commit message)
+#   scripts/behaviour-hashes.sh --no-compare
+#                                         check the trace and identification only: the
+#                                         test command does this, because its test
+#                                         compare_cli::committed_results_md_is_what_compare_produces_today
+#                                         already runs the full comparison and checks it
+#                                         against docs/results.md line for line
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bin=target/release/rotorsim
@@ -13,12 +19,20 @@ bin=target/release/rotorsim
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 
+files="sim/trace.csv results.md identify.json"
 "$bin" simulate --out "$tmp/sim" >/dev/null
-"$bin" compare --results "$tmp/results.md" --out "$tmp/compare" >/dev/null
+if [ "${1:-}" = "--no-compare" ]; then
+  files="sim/trace.csv identify.json"
+else
+  "$bin" compare --results "$tmp/results.md" --out "$tmp/compare" >/dev/null
+fi
 "$bin" identify --json --out "$tmp/identify" >"$tmp/identify.json"
 
-( cd "$tmp" && sha256sum sim/trace.csv results.md identify.json ) >"$tmp/now.sha256"
+( cd "$tmp" && sha256sum $files ) >"$tmp/now.sha256"
 golden=tests/golden/behaviour.sha256
+if [ "${1:-}" = "--no-compare" ]; then
+  grep -v ' results.md$' "$golden" >"$tmp/golden" && golden="$tmp/golden"
+fi
 if [ "${1:-}" = "--record" ]; then
   cp "$tmp/now.sha256" "$golden"
   cat "$golden"
@@ -29,4 +43,4 @@ if ! diff -u "$golden" "$tmp/now.sha256"; then
   echo "(if the change is deliberate, run $0 --record and say why in the commit)" >&2
   exit 1
 fi
-echo "behaviour hashes match $golden"
+echo "behaviour hashes match tests/golden/behaviour.sha256 ($files)"

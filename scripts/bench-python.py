@@ -32,13 +32,16 @@ def best(f, n=5):
 
 
 def bench_simulate():
-    with tempfile.TemporaryDirectory() as d:
-        cli = best(lambda: subprocess.run(
-            [str(CLI), "simulate", "--scenario", "seed000", "--out", d, "--json"],
-            check=True, capture_output=True))
+    cli = {}
+    for fmt in ("csv", "parquet"):
+        with tempfile.TemporaryDirectory() as d:
+            cli[fmt] = best(lambda: subprocess.run(
+                [str(CLI), "simulate", "--scenario", "seed000", "--out", d, "--json", "--format", fmt],
+                check=True, capture_output=True))
     py = best(lambda: rotorsim.simulate("seed000"))
-    print(f"simulate seed000 (40 s at 1 kHz, 40,000 trace rows): CLI {cli:.3f} s "
-          f"(trace.csv + report), Python {py:.3f} s (numpy columns): ratio {py / cli:.2f}")
+    print(f"simulate seed000 (40 s at 1 kHz, 40,000 trace rows): CLI {cli['csv']:.3f} s with trace.csv, "
+          f"{cli['parquet']:.3f} s with trace.parquet (each + report); Python {py:.3f} s (numpy columns): "
+          f"{py / cli['csv']:.2f}x and {py / cli['parquet']:.2f}x the CLI's wall time")
 
 
 def bench_env():

@@ -30,7 +30,8 @@ cargo fmt --all --check
 cargo clippy --release --workspace --all-targets -- -D warnings
 cargo build --release --workspace --all-targets
 cargo test --release --workspace
-scripts/behaviour-hashes.sh
+# (the comparison's part of the fingerprint is checked by tests/compare_cli.rs above)
+scripts/behaviour-hashes.sh --no-compare
 
 # 4. Packaging steps the Python tests use: the Python module `rotorsim` as an abi3
 #    wheel (maturin), installed into the venv; the FMUs into target/fmu/.

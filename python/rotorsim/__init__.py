@@ -327,7 +327,10 @@ def sweep(
         if code != 0:
             raise RuntimeError(f"sweep ended with exit code {code}")
     elif backend == "ray":
-        from . import _ray
+        try:
+            from . import _ray
+        except ImportError as e:
+            raise ImportError(f"backend='ray' needs the ray package (pip install ray): {e}") from e
 
         summary = _ray.sweep(campaign, out, samples, resume, chunk_size, results)
     else:

@@ -64,6 +64,24 @@ TRACK: Dict[str, Any] = {"preset": "circle", "name": "track-v0", "controller": {
 _NOISE = {"hover": (0.02, 0.02, 0.0, 0.0), "track": (0.0, 0.0, 0.0, 0.0)}
 
 
+def _core(n: int, scenario: Any, overrides: Optional[Mapping[str, Any]], action: str,
+          campaign: Optional[str], init_noise: Sequence[float], max_position_error: float,
+          max_tilt: float, render_mode: Optional[str]) -> Any:
+    if render_mode is not None:
+        raise ValueError("render_mode: rotorsim environments do not render")
+    return _native.EnvCore(
+        HOVER if scenario is None else scenario,
+        None if overrides is None else dict(overrides),
+        n,
+        action,
+        campaign,
+        [float(v) for v in init_noise],
+        float(max_position_error),
+        float(max_tilt),
+        0,
+    )
+
+
 def _spaces(core: Any) -> Tuple[spaces.Box, spaces.Box]:
     low, high = core.action_bounds()
     action = spaces.Box(np.array(low), np.array(high), dtype=np.float64)
@@ -97,19 +115,8 @@ class RotorsimEnv(gymnasium.Env):
         max_tilt: float = 1.2,
         render_mode: Optional[str] = None,
     ) -> None:
-        if render_mode is not None:
-            raise ValueError("render_mode: rotorsim environments do not render")
-        self._core = _native.EnvCore(
-            HOVER if scenario is None else scenario,
-            None if overrides is None else dict(overrides),
-            1,
-            action,
-            campaign,
-            [float(v) for v in init_noise],
-            float(max_position_error),
-            float(max_tilt),
-            0,
-        )
+        self._core = _core(1, scenario, overrides, action, campaign, init_noise,
+                           max_position_error, max_tilt, render_mode)
         self.action_space, self.observation_space = _spaces(self._core)
         self.control_dt: float = self._core.control_dt
         self.scenario_toml: str = self._core.scenario_toml
@@ -159,19 +166,8 @@ class RotorsimVecEnv(VectorEnv):
         max_tilt: float = 1.2,
         render_mode: Optional[str] = None,
     ) -> None:
-        if render_mode is not None:
-            raise ValueError("render_mode: rotorsim environments do not render")
-        self._core = _native.EnvCore(
-            HOVER if scenario is None else scenario,
-            None if overrides is None else dict(overrides),
-            int(num_envs),
-            action,
-            campaign,
-            [float(v) for v in init_noise],
-            float(max_position_error),
-            float(max_tilt),
-            0,
-        )
+        self._core = _core(int(num_envs), scenario, overrides, action, campaign, init_noise,
+                           max_position_error, max_tilt, render_mode)
         self.num_envs = int(num_envs)
         self.single_action_space, self.single_observation_space = _spaces(self._core)
         self.action_space = batch_space(self.single_action_space, self.num_envs)

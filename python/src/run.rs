@@ -48,7 +48,8 @@ fn simulate<'py>(
         let mut sim = s.build().map_err(|e| value_error(anyhow::anyhow!("{e}")))?;
         let columns = sim.closed_loop.columns();
         let units = sim.closed_loop.units();
-        let rows = (sim.total_steps / s.sim.log_every.max(1) as u64 + 2) as usize;
+        // room for the whole trace up front (up to a million rows; it grows beyond)
+        let rows = (sim.total_steps / s.sim.log_every.max(1) as u64 + 2).min(1 << 20) as usize;
         let mut trace = Columns(vec![Vec::with_capacity(rows); columns.len()]);
         // The run holds no Python object: it runs with the interpreter released and
         // looks for Ctrl-C (SIGINT) every 1000 steps.

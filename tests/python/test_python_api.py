@@ -185,3 +185,18 @@ def test_the_type_stubs_cover_the_native_module():
     for name in dir(rotorsim._native):
         if not name.startswith("__"):
             assert re.search(rf"\b{name}\b", stub), f"_native.pyi lacks {name}"
+
+
+def test_ctrl_c_stops_a_long_run_with_keyboard_interrupt():
+    import signal
+    import threading
+    import time
+
+    timer = threading.Timer(0.3, lambda: os.kill(os.getpid(), signal.SIGINT))
+    t = time.monotonic()
+    timer.start()
+    with pytest.raises(KeyboardInterrupt):
+        # about 20 s of work uninterrupted; a row per second keeps the trace small
+        rotorsim.simulate("hover", duration=3600.0, overrides={"sim.log_every": 1000})
+    assert time.monotonic() - t < 5.0
+    assert rotorsim.simulate("hover", duration=0.5).ok
