@@ -406,7 +406,7 @@ pub fn seed000_section(rows: &[rotorsim_model::compare::Row]) -> String {
     };
     let _ = writeln!(
         d,
-        "\n- Claim (3): **{verdict}**; one deterministic run per variant.\n- Claim (4): judged on the campaign `seed000-gains` at the end of this page (`cargo run --release -- sweep --campaign seed000-gains --results docs/results.md`, 200 samples): supported if the Wilson 95 % lower bound of its success rate (RMSE ≤ 5 cm, twice the nominal 2.5 cm) is at least 95 %, partly if the median RMSE stays within 5 cm, not supported otherwise.\n"
+        "\n- Claim (3): **{verdict}**; one deterministic run per variant.\n- Claim (4): its verdict is computed with the campaign `seed000-gains` at the end of this page (`cargo run --release -- sweep --campaign seed000-gains --results docs/results.md`, 200 samples; a pass is an RMSE ≤ 5 cm, twice the nominal 2.5 cm), by the rule in the campaign's `[claim]` table.\n"
     );
     d
 }

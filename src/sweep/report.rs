@@ -550,6 +550,22 @@ are counted apart, with how many still passed (docs/sweep.md).\n",
             infeasible_text(c)
         );
     }
+    if let (Some(rule), Some(c)) = (&l.campaign.claim, s.controllers.first()) {
+        let median = c.position_rmse.as_ref().map(|q| q.p50);
+        let _ = writeln!(
+            sec,
+            "\n{}. Rule: supported when the Wilson 95 % lower bound of `{}`'s success rate is at least {:.0} %, \
+else partly supported when its median RMSE is at most {} cm, else not supported. \
+Here the lower bound is {:.1} % and the median {} cm: **{}**.",
+            rule.text,
+            c.controller,
+            100.0 * rule.supported_min_success,
+            100.0 * rule.partly_max_median_rmse,
+            100.0 * c.wilson95[0],
+            cm(median),
+            rule.verdict(c.wilson95[0], median)
+        );
+    }
     let _ = writeln!(sec, "{end}");
     let text = std::fs::read_to_string(path).unwrap_or_default();
     let new = match (text.find(&begin), text.find(&end)) {

@@ -110,6 +110,31 @@ impl PassRule {
     }
 }
 
+/// `[claim]`: a paper's claim the campaign tests, and the rule that gives its
+/// verdict from the first controller's figures.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ClaimRule {
+    /// The claim, in the campaign author's words (with its seed and section).
+    pub text: String,
+    /// Supported when the Wilson 95 % lower bound of the success rate is at least this.
+    pub supported_min_success: f64,
+    /// Otherwise partly supported when the median position RMSE [m] is at most this.
+    pub partly_max_median_rmse: f64,
+}
+
+impl ClaimRule {
+    /// The verdict from the success rate's Wilson lower bound and the median RMSE.
+    pub fn verdict(&self, wilson_low: f64, median_rmse: Option<f64>) -> &'static str {
+        if wilson_low >= self.supported_min_success {
+            "supported"
+        } else if median_rmse.is_some_and(|m| m <= self.partly_max_median_rmse) {
+            "partly supported"
+        } else {
+            "not supported"
+        }
+    }
+}
+
 /// A parsed campaign file.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Campaign {
@@ -125,6 +150,51 @@ pub struct Campaign {
     pub vary: Vec<Vary>,
     pub reference: Option<Families>,
     pub pass: PassRule,
+    pub claim: Option<ClaimRule>,
+}
+
+/// `[claim]`: text, supported_min_success (a share in [0, 1]), partly_max_median_rmse [m].
+fn parse_claim(v: &toml::Value) -> Result<ClaimRule, ConfigError> {
+    let Some(tab) = v.as_table() else {
+        return err("claim", "expects a table");
+    };
+    let mut text = None;
+    let (mut sup, mut partly) = (None, None);
+    for (k, x) in tab {
+        let field = format!("claim.{k}");
+        match k.as_str() {
+            "text" => match x.as_str() {
+                Some(s) => text = Some(s.to_string()),
+                None => return err(field, format!("must be a string, got {x}")),
+            },
+            "supported_min_success" => match as_f64(x).filter(|v| (0.0..=1.0).contains(v)) {
+                Some(v) => sup = Some(v),
+                None => return err(field, format!("must be a number in [0, 1], got {x}")),
+            },
+            "partly_max_median_rmse" => match as_f64(x).filter(|v| *v >= 0.0) {
+                Some(v) => partly = Some(v),
+                None => return err(field, format!("must be a number >= 0, got {x}")),
+            },
+            other => {
+                return err(
+                    field,
+                    format!("unknown key `{other}`; expected text, supported_min_success, partly_max_median_rmse"),
+                )
+            }
+        }
+    }
+    let need = |o: Option<f64>, k: &str| o.ok_or_else(|| ConfigError {
+        field: format!("claim.{k}"),
+        message: "is required".into(),
+    });
+    Ok(ClaimRule {
+        text: text.ok_or_else(|| ConfigError {
+            field: "claim.text".into(),
+            message: "is required".into(),
+        })?,
+        supported_min_success: need(sup, "supported_min_success")?,
+        partly_max_median_rmse: need(partly, "partly_max_median_rmse")?,
+    })
 }
 
 /// Parse `plant.mass` or `disturbance.parts[1].accel`.
@@ -510,10 +580,11 @@ impl Campaign {
                 }
             }
         }
+        let claim = t.remove("claim").map(|v| parse_claim(&v)).transpose()?;
         if let Some(k) = t.keys().next() {
             return err(
                 k.clone(),
-                "unknown key; expected name, description, base, controllers, samples, seed, [set], [vary], [reference], [pass]",
+                "unknown key; expected name, description, base, controllers, samples, seed, [set], [vary], [reference], [pass], [claim]",
             );
         }
         let c = Campaign {
@@ -527,6 +598,7 @@ impl Campaign {
             vary,
             reference,
             pass,
+            claim,
         };
         c.with_samples(samples)
     }
