@@ -183,10 +183,12 @@ fn parse_claim(v: &toml::Value) -> Result<ClaimRule, ConfigError> {
             }
         }
     }
-    let need = |o: Option<f64>, k: &str| o.ok_or_else(|| ConfigError {
-        field: format!("claim.{k}"),
-        message: "is required".into(),
-    });
+    let need = |o: Option<f64>, k: &str| {
+        o.ok_or_else(|| ConfigError {
+            field: format!("claim.{k}"),
+            message: "is required".into(),
+        })
+    };
     Ok(ClaimRule {
         text: text.ok_or_else(|| ConfigError {
             field: "claim.text".into(),

@@ -131,3 +131,25 @@ fn feasibility_flags_what_no_controller_can_fly() {
         .iter()
         .any(|(k, v)| k == "feasible" && v.as_bool().is_some()));
 }
+
+#[test]
+fn a_claim_table_gives_its_verdict_and_bad_claims_name_the_field() {
+    let with = |claim: &str| Campaign::from_toml(&format!("{TEXT}\n[claim]\n{claim}"));
+    let c =
+        with("text = \"x\"\nsupported_min_success = 0.95\npartly_max_median_rmse = 0.05").unwrap();
+    let rule = c.claim.unwrap();
+    assert_eq!(rule.verdict(0.96, Some(0.2)), "supported");
+    assert_eq!(rule.verdict(0.67, Some(0.028)), "partly supported");
+    assert_eq!(rule.verdict(0.67, Some(0.08)), "not supported");
+    assert_eq!(rule.verdict(0.67, None), "not supported");
+    assert!(Campaign::from_toml(TEXT).unwrap().claim.is_none());
+    let e = with("text = \"x\"\nsupported_min_success = 1.5\npartly_max_median_rmse = 0.05")
+        .unwrap_err();
+    assert_eq!(e.field, "claim.supported_min_success");
+    let e = with("text = \"x\"\npartly_max_median_rmse = 0.05").unwrap_err();
+    assert_eq!(e.field, "claim.supported_min_success");
+    let e =
+        with("text = \"x\"\nsupported_min_success = 0.9\npartly_max_median_rmse = 0.05\nextra = 1")
+            .unwrap_err();
+    assert_eq!(e.field, "claim.extra");
+}
