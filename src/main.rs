@@ -1,6 +1,7 @@
 //! `rotorsim`: the command-line program.
 
 mod ablation;
+mod autopilot_cmd;
 mod bridge_cmd;
 mod chart;
 mod compare;
@@ -46,6 +47,8 @@ enum Command {
     Sweep(sweep::SweepArgs),
     /// Run the MAVLink bridge: a PX4-compatible simulated quadrotor (see docs/bridge.md).
     Bridge(bridge_cmd::BridgeArgs),
+    /// PX4's simulator MAVLink API in lockstep on the plant (see docs/autopilot-sim.md).
+    Px4Sim(autopilot_cmd::Px4SimArgs),
 }
 
 /// Exit code for bad input of any kind: a usage error, a bad value, an unreadable
@@ -68,6 +71,7 @@ fn main() {
         Command::Compare(args) => compare::run(&args),
         Command::Identify(args) => identify::run(&args).map(|_| 0),
         Command::Bridge(args) => bridge_cmd::run(&args),
+        Command::Px4Sim(args) => autopilot_cmd::run_px4(&args),
         Command::Sweep(args) => sweep::run(&args),
         Command::Scenarios { show: Some(name) } => match rotorsim_model::scenario::preset(&name) {
             Some(s) => {

@@ -196,6 +196,43 @@ impl Parser {
         ok
     }
 
+    /// Parse the complete frames at the start of a byte stream (TCP). Returns
+    /// the number of bytes consumed: an incomplete frame at the end stays in
+    /// the caller's buffer for the next read. Drops are counted as for datagrams.
+    pub fn parse_stream(&mut self, buf: &[u8], c: &Counters, out: &mut Vec<Inbound>) -> usize {
+        c.bytes.fetch_add(buf.len() as u64, Relaxed);
+        let mut i = 0;
+        while i < buf.len() {
+            let b = buf[i];
+            if b != STX_V1 && b != STX_V2 {
+                inc(&c.junk_bytes);
+                i += 1;
+                continue;
+            }
+            match self.parse_frame(0, &buf[i..]) {
+                Ok((len, inbound)) => {
+                    inc(&c.frames_ok);
+                    out.push(inbound);
+                    i += len;
+                }
+                // not all of it has arrived yet
+                Err((_, Drop::Truncated)) => break,
+                Err((len, why)) => {
+                    match why {
+                        Drop::BadCrc => inc(&c.drop_bad_crc),
+                        Drop::UnknownMsg => inc(&c.drop_unknown_msg),
+                        Drop::BadPayload => inc(&c.drop_bad_payload),
+                        Drop::BadSignature => inc(&c.drop_bad_signature),
+                        Drop::IncompatFlags => inc(&c.drop_incompat_flags),
+                        Drop::Truncated => {}
+                    }
+                    i += len.max(1);
+                }
+            }
+        }
+        i
+    }
+
     /// Parse one frame at the start of `b` (b[0] is an STX). Ok: (frame length, frame).
     fn parse_frame(&mut self, link: usize, b: &[u8]) -> Result<(usize, Inbound), (usize, Drop)> {
         let v2 = b[0] == STX_V2;

@@ -71,6 +71,12 @@ pub fn rates_enu_to_ned(r: [f64; 3]) -> [f64; 3] {
     [r[0], -r[1], -r[2]]
 }
 
+/// Body FRD torque (or any body vector) → the plant's body FLU: x kept, y and z negated.
+#[inline]
+pub fn frd_to_flu(v: [f64; 3]) -> [f64; 3] {
+    [v[0], -v[1], -v[2]]
+}
+
 /// Rotation matrix body FRD -> local NED of NED ZYX Euler angles (roll, pitch,
 /// yaw): `v_ned = R v_frd`.
 pub fn rot_body_to_ned(a: [f64; 3]) -> [[f64; 3]; 3] {

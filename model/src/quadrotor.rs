@@ -89,6 +89,31 @@ pub mod ix {
 }
 
 impl QuadParams {
+    /// An Iris-like airframe that PX4's and ArduPilot's default multicopter gains
+    /// can fly: mass, inertia, rotor thrust and moment constants and the rotor
+    /// speed limit are those of the 3DR Iris model PX4 SITL flies in Gazebo Classic
+    /// (PX4-SITL_gazebo-classic `models/iris/iris.sdf`: mass 1.5 kg, inertia
+    /// 0.029125 / 0.029125 / 0.055225 kg m², `motorConstant` 5.84e-6, `momentConstant`
+    /// 0.06, so kd = 0.06 · 5.84e-6; `maxRotVelocity` 1100 rad/s; `timeConstantUp`
+    /// 0.0125 s as the motor lag). The arm length is the plant's plus-frame arm that
+    /// realises the Iris's X-frame wrench (rotors at ±0.13 m forward, ±0.22 m / ±0.20 m
+    /// sideways; `rotorsim-autopilot`'s airframe map); the rotor inertia Jr and the
+    /// drag coefficients keep the seed-000 values (the Iris model has no linear drag).
+    pub fn iris() -> Self {
+        QuadParams {
+            mass: 1.5,
+            arm_length: 0.22,
+            kp: 5.84e-6,
+            kd: 0.06 * 5.84e-6,
+            ixx: 0.029125,
+            iyy: 0.029125,
+            izz: 0.055225,
+            omega_max: 1100.0,
+            motor_tau: 0.0125,
+            ..QuadParams::default()
+        }
+    }
+
     /// Rotor speed at which the four rotors carry the weight: sqrt(m g / (4 kp)).
     pub fn hover_omega(&self) -> f64 {
         (self.mass * self.g / (4.0 * self.kp)).sqrt()
@@ -305,6 +330,18 @@ pub fn ground_contact(p: &QuadParams, x: &mut [f64; NX]) -> Contact {
         Contact::Crashed { impact_speed }
     } else {
         Contact::OnGround
+    }
+}
+
+/// The named airframes: `seed000` (seed 000 Table 1, the default) and `iris`.
+pub const AIRFRAMES: [&str; 2] = ["seed000", "iris"];
+
+/// The airframe named `name` (one of [`AIRFRAMES`]).
+pub fn airframe(name: &str) -> Option<QuadParams> {
+    match name {
+        "seed000" => Some(QuadParams::default()),
+        "iris" => Some(QuadParams::iris()),
+        _ => None,
     }
 }
 

@@ -43,7 +43,7 @@ mod offboard;
 mod orbit;
 mod param_protocol;
 mod security;
-mod sensors;
+pub mod sensors;
 mod streams;
 mod system;
 mod telemetry;

@@ -15,7 +15,7 @@
 
 use mavlink::dialects::common::*;
 use mavlink::MessageData;
-use rotorsim_model::quadrotor;
+use rotorsim_model::{quadrotor, QuadPlant};
 
 use super::Vehicle;
 use crate::frames;
@@ -50,34 +50,44 @@ fn f32s(v: [f64; 3]) -> [f32; 3] {
     v.map(|x| x as f32)
 }
 
+/// NED Euler angles (roll, pitch, yaw) and body FRD rates of a plant state.
+pub fn attitude_and_body_rates(s: &[f64; 12]) -> ([f64; 3], [f64; 3]) {
+    let att = frames::euler_enu_to_ned([s[3], s[4], s[5]]);
+    let rates = frames::rates_enu_to_ned([s[9], s[10], s[11]]);
+    (att, frames::euler_rates_to_body(att, rates))
+}
+
+/// Acceleration of the plant in NED [m/s²] under the rotor-speed command
+/// `omega_cmd` (0 resting on the ground).
+pub fn acceleration_ned(p: &QuadPlant, omega_cmd: &[f64; 4]) -> [f64; 3] {
+    if p.on_ground {
+        return [0.0; 3];
+    }
+    let dx = quadrotor::derivatives(&p.params, &p.x, omega_cmd, &[0.0; 6]);
+    frames::enu_to_ned([dx[6], dx[7], dx[8]])
+}
+
+/// The true IMU of a plant (body FRD) under `omega_cmd`, with the earth
+/// magnetic field `field_ned` [gauss].
+pub fn true_imu(p: &QuadPlant, omega_cmd: &[f64; 4], field_ned: [f64; 3]) -> Imu {
+    let (att, gyro) = attitude_and_body_rates(&p.state());
+    let a = acceleration_ned(p, omega_cmd);
+    let g = p.params.g;
+    Imu {
+        acc: frames::ned_to_body(att, [a[0], a[1], a[2] - g]),
+        gyro,
+        mag: frames::ned_to_body(att, field_ned),
+    }
+}
+
 impl Vehicle {
     /// NED Euler angles (roll, pitch, yaw) and body FRD rates of the plant.
     pub(super) fn attitude_and_body_rates(&self) -> ([f64; 3], [f64; 3]) {
-        let s = self.cl.plant.state();
-        let att = frames::euler_enu_to_ned([s[3], s[4], s[5]]);
-        let rates = frames::rates_enu_to_ned([s[9], s[10], s[11]]);
-        (att, frames::euler_rates_to_body(att, rates))
-    }
-
-    /// Acceleration of the plant in NED [m/s²] (0 resting on the ground).
-    fn acceleration_ned(&self) -> [f64; 3] {
-        let p = &self.cl.plant;
-        if p.on_ground {
-            return [0.0; 3];
-        }
-        let dx = quadrotor::derivatives(&p.params, &p.x, &self.cl.last.mix.omega, &[0.0; 6]);
-        frames::enu_to_ned([dx[6], dx[7], dx[8]])
+        attitude_and_body_rates(&self.cl.plant.state())
     }
 
     pub(super) fn imu(&self) -> Imu {
-        let (att, gyro) = self.attitude_and_body_rates();
-        let a = self.acceleration_ned();
-        let g = self.cl.plant.params.g;
-        Imu {
-            acc: frames::ned_to_body(att, [a[0], a[1], a[2] - g]),
-            gyro,
-            mag: frames::ned_to_body(att, EARTH_FIELD_NED),
-        }
+        true_imu(&self.cl.plant, &self.cl.last.mix.omega, EARTH_FIELD_NED)
     }
 
     /// Altitude AMSL [m].

@@ -1,0 +1,144 @@
+//! The airframe map: from an autopilot's motor outputs to the plant's rotor speeds.
+//!
+//! PX4 and ArduPilot fly a quadrotor **X** with the same motor order (PX4
+//! `quad_x`, ArduPilot `QUAD/X`): motor 1 front-right, 2 rear-left (both turning
+//! counter-clockwise seen from above), 3 front-left, 4 rear-right (clockwise).
+//! The plant of seed 000 eq. 1–2 is a **plus** frame. The map turns the X rotors'
+//! speeds into the wrench an X frame with the rotor positions of
+//! [`AirframeMap`] produces (thrust `kp ω²` per rotor, reaction torque `kd ω²`),
+//! rewrites it in the plant's body frame ([`frames::frd_to_flu`]) and realises it
+//! on the plus frame with the plant's inverse mixer (docs/model.md#mixer). The
+//! rigid-body response is the X frame's; only the rotor gyroscopic term (tiny)
+//! and the saturation boundary follow the plus frame.
+//!
+//! Motor outputs: PX4's HIL_ACTUATOR_CONTROLS `u` in 0..1 gives
+//! `ω = omega_idle + omega_scale·u` when armed and 0 when disarmed (Gazebo
+//! Classic's iris: `zero_position_armed` 100, `input_scaling` 1000); ArduPilot's
+//! PWM gives `u = (pwm − 1000)/1000` and `ω = (omega_idle + omega_scale)·u`
+//! (ArduPilot applies its own spin-when-armed).
+
+use rotorsim_bridge::frames;
+use rotorsim_model::param_table;
+use rotorsim_model::quadrotor::{inverse_mixer, QuadParams};
+
+param_table! {
+    /// Geometry and output scaling of the X airframe the autopilot flies
+    /// (defaults: the Iris of PX4-SITL_gazebo-classic `models/iris`).
+    pub struct AirframeMap {
+        front_x: "m" = 0.13, [0.0, 10.0], fixed, "Forward offset of the front rotors (Iris rotor_0/rotor_2 at x = 0.13 m)";
+        front_y: "m" = 0.22, [0.0, 10.0], fixed, "Sideways offset of the front rotors (Iris: 0.22 m)";
+        rear_x: "m" = 0.13, [0.0, 10.0], fixed, "Rearward offset of the rear rotors (Iris: 0.13 m)";
+        rear_y: "m" = 0.20, [0.0, 10.0], fixed, "Sideways offset of the rear rotors (Iris: 0.20 m)";
+        omega_idle: "rad/s" = 100.0, [0.0, 1e5], fixed, "Rotor speed at output 0 when armed (Gazebo Classic iris zero_position_armed)";
+        omega_scale: "rad/s" = 1000.0, [1.0, 1e5], fixed, "Rotor speed per unit output (Gazebo Classic iris input_scaling)";
+    }
+}
+
+/// Turning direction of motors 1..4: +1 counter-clockwise seen from above, whose
+/// reaction torque on the body is clockwise, i.e. positive yaw in FRD.
+pub const SPIN: [f64; 4] = [1.0, 1.0, -1.0, -1.0];
+
+impl AirframeMap {
+    /// Rotor positions (x forward, y right) in body FRD [m], motors 1..4.
+    pub fn positions(&self) -> [[f64; 2]; 4] {
+        [
+            [self.front_x, self.front_y],
+            [-self.rear_x, -self.rear_y],
+            [self.front_x, -self.front_y],
+            [-self.rear_x, self.rear_y],
+        ]
+    }
+
+    /// Total thrust [N] and body FRD torque [N m] of the X rotors at `omega`.
+    pub fn wrench_frd(&self, p: &QuadParams, omega: &[f64; 4]) -> (f64, [f64; 3]) {
+        let pos = self.positions();
+        let mut t = 0.0;
+        let mut tau = [0.0; 3];
+        for i in 0..4 {
+            let w2 = omega[i] * omega[i];
+            let f = p.kp * w2;
+            t += f;
+            // r × (0, 0, −f) in FRD
+            tau[0] -= pos[i][1] * f;
+            tau[1] += pos[i][0] * f;
+            tau[2] += SPIN[i] * p.kd * w2;
+        }
+        (t, tau)
+    }
+
+    /// The plant (plus-frame) rotor speeds that produce the X rotors' wrench.
+    pub fn plant_rotor_speeds(&self, p: &QuadParams, omega_x: &[f64; 4]) -> [f64; 4] {
+        let (t, tau) = self.wrench_frd(p, omega_x);
+        let [u2, u3, u4] = frames::frd_to_flu(tau);
+        inverse_mixer(p, &[t, u2, u3, u4]).omega
+    }
+
+    /// PX4's motor outputs `u` (0..1) → X rotor speeds [rad/s].
+    pub fn px4_rotor_speeds(&self, u: &[f64; 4], armed: bool) -> [f64; 4] {
+        if !armed {
+            return [0.0; 4];
+        }
+        u.map(|u| self.omega_idle + self.omega_scale * u.clamp(0.0, 1.0))
+    }
+
+    /// ArduPilot's PWM [µs] → X rotor speeds [rad/s].
+    pub fn ardupilot_rotor_speeds(&self, pwm: &[u16; 4]) -> [f64; 4] {
+        pwm.map(|p| {
+            let u = ((p as f64 - 1000.0) / 1000.0).clamp(0.0, 1.0);
+            (self.omega_idle + self.omega_scale) * u
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn equal_rotors_give_pure_thrust_and_the_plus_frame_carries_it() {
+        let p = QuadParams::iris();
+        let m = AirframeMap::default();
+        let w = p.hover_omega();
+        let (t, tau) = m.wrench_frd(&p, &[w; 4]);
+        assert!((t - p.mass * p.g).abs() < 1e-9, "{t}");
+        assert!(tau.iter().all(|x| x.abs() < 1e-12), "{tau:?}");
+        let plant = m.plant_rotor_speeds(&p, &[w; 4]);
+        assert!(plant.iter().all(|x| (x - w).abs() < 1e-6), "{plant:?}");
+        // hover at 0..1 output of PX4's map: about 0.69
+        let u = (w - m.omega_idle) / m.omega_scale;
+        assert!((0.6..0.75).contains(&u), "{u}");
+    }
+
+    #[test]
+    fn differential_outputs_give_the_torque_signs_of_an_x_frame() {
+        let p = QuadParams::iris();
+        let m = AirframeMap::default();
+        let w = p.hover_omega();
+        // left motors (2 rear-left, 3 front-left) faster: roll right (positive FRD roll)
+        let (_, tau) = m.wrench_frd(&p, &[w, w + 10.0, w + 10.0, w]);
+        assert!(tau[0] > 0.0);
+        // front motors (1, 3) faster: nose up (positive FRD pitch)
+        let (_, tau) = m.wrench_frd(&p, &[w + 10.0, w, w + 10.0, w]);
+        assert!(tau[1] > 0.0 && tau[0].abs() < 1e-3);
+        // counter-clockwise motors (1, 2) faster: yaw right (positive FRD yaw)
+        let (_, tau) = m.wrench_frd(&p, &[w + 10.0, w + 10.0, w, w]);
+        assert!(tau[2] > 0.0);
+        // the plus-frame speeds reproduce the wrench exactly (no saturation here)
+        let wx = [w + 20.0, w - 5.0, w + 3.0, w - 11.0];
+        let plant = m.plant_rotor_speeds(&p, &wx);
+        let (t, tau) = m.wrench_frd(&p, &wx);
+        let want = [t, tau[0], -tau[1], -tau[2]];
+        let got = rotorsim_model::quadrotor::mixer(&p, &plant.map(|x| x * x));
+        for i in 0..4 {
+            assert!((got[i] - want[i]).abs() < 1e-9, "{got:?} {want:?}");
+        }
+    }
+
+    #[test]
+    fn output_scaling() {
+        let m = AirframeMap::default();
+        assert_eq!(m.px4_rotor_speeds(&[0.0, 1.0, 0.5, 2.0], true), [100.0, 1100.0, 600.0, 1100.0]);
+        assert_eq!(m.px4_rotor_speeds(&[1.0; 4], false), [0.0; 4]);
+        assert_eq!(m.ardupilot_rotor_speeds(&[1000, 2000, 1500, 900]), [0.0, 1100.0, 550.0, 0.0]);
+    }
+}

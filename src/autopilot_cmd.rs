@@ -1,0 +1,113 @@
+//! `rotorsim px4-sim` and `rotorsim ardupilot-sim`: the plant under a real
+//! autopilot's SITL (docs/autopilot-sim.md).
+
+use std::net::{IpAddr, SocketAddr};
+use std::path::PathBuf;
+use std::time::Duration;
+
+use anyhow::{anyhow, Context};
+use clap::Args;
+use rotorsim_autopilot::airframe::AirframeMap;
+use rotorsim_autopilot::sensors::SensorParams;
+use rotorsim_autopilot::px4;
+use rotorsim_model::params::{unknown_name_message, ParamTable};
+use rotorsim_model::quadrotor::{self, QuadParams};
+
+/// Options both front ends share.
+#[derive(Args, Debug)]
+pub struct CommonArgs {
+    /// Vehicle instance N (PX4 `-i N` / ArduPilot `-I N`): selects the port.
+    #[arg(long, default_value_t = 0)]
+    pub instance: u16,
+    /// Port to listen on instead of the instance's.
+    #[arg(long)]
+    pub port: Option<u16>,
+    /// Local address to listen on.
+    #[arg(long, default_value = "127.0.0.1")]
+    pub bind_ip: IpAddr,
+    /// Airframe of the plant: seed000 or iris.
+    #[arg(long, default_value = "iris")]
+    pub airframe: String,
+    /// Seed of the sensor noise.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Sensors without noise or random walk (exact functions of the true state).
+    #[arg(long)]
+    pub no_sensor_noise: bool,
+    /// Set a sensor parameter, NAME=VALUE (repeatable; see docs/autopilot-sim.md).
+    #[arg(long = "sensor")]
+    pub sensor: Vec<String>,
+    /// Stop after this much simulated time [s] (default: when the peer leaves).
+    #[arg(long)]
+    pub duration: Option<f64>,
+}
+
+impl CommonArgs {
+    fn plant(&self) -> anyhow::Result<QuadParams> {
+        quadrotor::airframe(&self.airframe).ok_or_else(|| {
+            anyhow!(unknown_name_message(
+                "airframe",
+                &self.airframe,
+                quadrotor::AIRFRAMES
+            ))
+        })
+    }
+
+    fn sensors(&self) -> anyhow::Result<SensorParams> {
+        let mut p = SensorParams::default();
+        for kv in &self.sensor {
+            let (k, v) = kv
+                .split_once('=')
+                .ok_or_else(|| anyhow!("--sensor `{kv}`: expected NAME=VALUE"))?;
+            let i = SensorParams::index_of(k).ok_or_else(|| {
+                anyhow!(unknown_name_message(
+                    "sensor parameter",
+                    k,
+                    SensorParams::VARS.iter().map(|v| v.name)
+                ))
+            })?;
+            let v: f64 = v
+                .parse()
+                .with_context(|| format!("--sensor {k}: `{v}` is not a number"))?;
+            p.set_checked(i, v, "sensor")?;
+        }
+        Ok(if self.no_sensor_noise {
+            p.noiseless()
+        } else {
+            p
+        })
+    }
+
+    fn bind(&self, default_port: u16) -> SocketAddr {
+        SocketAddr::new(self.bind_ip, self.port.unwrap_or(default_port))
+    }
+}
+
+#[derive(Args, Debug)]
+pub struct Px4SimArgs {
+    #[command(flatten)]
+    pub common: CommonArgs,
+    /// Write the messages the simulator sends as a .tlog (simulated-time stamps).
+    #[arg(long)]
+    pub tlog: Option<PathBuf>,
+    /// Report a peer silent this long [s] (and keep waiting).
+    #[arg(long, default_value_t = 1.0)]
+    pub lost_after: f64,
+}
+
+pub fn run_px4(a: &Px4SimArgs) -> anyhow::Result<i32> {
+    let c = &a.common;
+    if !(a.lost_after > 0.0 && a.lost_after.is_finite()) {
+        anyhow::bail!("--lost-after must be a positive number of seconds");
+    }
+    let mut sim = px4::Px4Sim::new(c.plant()?, AirframeMap::default(), c.sensors()?, c.seed);
+    let cfg = px4::ServeConfig {
+        bind: c.bind(px4::port(c.instance)),
+        lost_after: Duration::from_secs_f64(a.lost_after),
+        duration: c.duration,
+        tlog: a.tlog.clone(),
+    };
+    let summary = px4::serve(&mut sim, &cfg, &mut std::io::stderr())?;
+    println!("{}", serde_json::to_string(&summary)?);
+    Ok(0)
+}
