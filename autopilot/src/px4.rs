@@ -57,6 +57,8 @@ pub struct Px4Stats {
     /// Actuator messages dropped for a non-finite or out-of-range control.
     pub actuator_rejected: u64,
     pub lost_peer_reports: u64,
+    /// Lockstep replies to an older sensor message than the latest (taken, no step).
+    pub stale_replies: u64,
     pub heartbeats_rx: u64,
     pub crashes: u64,
 }
@@ -350,6 +352,9 @@ impl Link {
             return Ok(false);
         }
         self.buf.extend_from_slice(&chunk[..n]);
+        self.counters
+            .bytes
+            .fetch_add(n as u64, std::sync::atomic::Ordering::Relaxed);
         let mut out = Vec::new();
         let used = self.parser.parse_stream(&self.buf, &self.counters, &mut out);
         self.buf.drain(..used);
@@ -362,13 +367,25 @@ impl Link {
     }
 }
 
-/// Handle pending messages until an actuator message has been applied (true).
+/// What [`drain`] found.
+#[derive(PartialEq)]
+enum Drained {
+    Nothing,
+    /// An actuator message (applied, or rejected and counted).
+    Reply,
+    /// A lockstep reply stamped with an older sensor time than the latest sent
+    /// (sensor messages queued while free-running): its outputs are taken, but
+    /// the latest sensor message still awaits its reply.
+    Stale,
+}
+
+/// Handle pending messages until an actuator message has been taken.
 fn drain(
     sim: &mut Px4Sim,
     link: &mut Link,
     lockstep: &mut bool,
     log: &mut dyn Write,
-) -> std::io::Result<bool> {
+) -> std::io::Result<Drained> {
     while let Some(m) = link.pending.pop_front() {
         match &m {
             MavMessage::HIL_ACTUATOR_CONTROLS(a) => {
@@ -383,7 +400,13 @@ fn drain(
                     *lockstep = true;
                     let _ = writeln!(log, "px4-sim: lockstep from t = {} us", sim.time_us());
                 }
-                return Ok(true);
+                // PX4 stamps its reply with its lockstep clock, the time of the
+                // sensor message it answers
+                if *lockstep && a.time_usec != 0 && a.time_usec < sim.time_us() {
+                    sim.stats.stale_replies += 1;
+                    return Ok(Drained::Stale);
+                }
+                return Ok(Drained::Reply);
             }
             other => {
                 if let Some(reply) = sim.handle_other(other) {
@@ -392,7 +415,7 @@ fn drain(
             }
         }
     }
-    Ok(false)
+    Ok(Drained::Nothing)
 }
 
 /// Serve one PX4 connection on `cfg.bind` until it closes (or `cfg.duration`).
@@ -421,16 +444,22 @@ pub fn serve(sim: &mut Px4Sim, cfg: &ServeConfig, log: &mut dyn Write) -> anyhow
     let max_ticks = cfg.duration.map(|d| (d / PX4_DT).round() as u64);
     let free_start = Instant::now();
     let mut free_ticks = 0u64;
+    let mut send = true;
     'run: loop {
         if max_ticks.is_some_and(|m| sim.ticks >= m) {
             break;
         }
-        link.send(&sim.outgoing(), sim.time_us())?;
+        if send {
+            link.send(&sim.outgoing(), sim.time_us())?;
+        }
+        send = true;
         if lockstep {
             // exactly one step per reply; wait for it
             let got = loop {
-                if drain(sim, &mut link, &mut lockstep, log)? {
-                    break Wait::Reply;
+                match drain(sim, &mut link, &mut lockstep, log)? {
+                    Drained::Reply => break Wait::Reply,
+                    Drained::Stale => continue, // more may be queued
+                    Drained::Nothing => {}
                 }
                 link.stream.set_read_timeout(Some(cfg.lost_after))?;
                 match link.fill() {
@@ -458,9 +487,17 @@ pub fn serve(sim: &mut Px4Sim, cfg: &ServeConfig, log: &mut dyn Write) -> anyhow
             free_ticks += 1;
             let deadline = free_start + Duration::from_micros(free_ticks * STEP_US);
             loop {
-                if drain(sim, &mut link, &mut lockstep, log)? && lockstep {
-                    sim.stats.lockstep_steps += 1;
-                    break;
+                match drain(sim, &mut link, &mut lockstep, log)? {
+                    Drained::Stale => {
+                        // wait (in lockstep) for the reply to the latest sensor message
+                        send = false;
+                        continue 'run;
+                    }
+                    Drained::Reply if lockstep => {
+                        sim.stats.lockstep_steps += 1;
+                        break;
+                    }
+                    _ => {}
                 }
                 let now = Instant::now();
                 if now >= deadline {

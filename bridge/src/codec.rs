@@ -198,9 +198,9 @@ impl Parser {
 
     /// Parse the complete frames at the start of a byte stream (TCP). Returns
     /// the number of bytes consumed: an incomplete frame at the end stays in
-    /// the caller's buffer for the next read. Drops are counted as for datagrams.
+    /// the caller's buffer for the next read. Drops are counted as for datagrams
+    /// (the caller counts the bytes it reads).
     pub fn parse_stream(&mut self, buf: &[u8], c: &Counters, out: &mut Vec<Inbound>) -> usize {
-        c.bytes.fetch_add(buf.len() as u64, Relaxed);
         let mut i = 0;
         while i < buf.len() {
             let b = buf[i];

@@ -1,0 +1,63 @@
+"""`rotorsim px4-sim` under the PX4 stand-in (autopilot_standin.py): lockstep,
+the protocol invariants, the sensors at rest, a 2 m hold from the sensor
+messages, landing, and bad input. One flight carries every check (CI time)."""
+
+import math
+
+import autopilot_standin as s
+
+HOME = (473977420, 85455940)
+
+
+def test_px4_standin_takes_off_holds_2m_and_lands_in_lockstep():
+    with s.Server("px4-sim", "--seed", "3") as srv:
+        rec = s.fly_px4(srv.port, bad_input=True, lost_peer=True, first_reply_delay=0.05)
+        summ = srv.summary()
+    st = summ["stats"]
+    times = rec["sensor_times"]
+    # lockstep: every step 4000 us, one step per reply, never a sensor message ahead of its reply
+    assert all(b - a == 4000 for a, b in zip(times, times[1:]))
+    assert rec["ahead"] == 0 and rec["peeks"] >= 10
+    assert st["steps"] == len(times) == rec["replies"]
+    assert st["lockstep_steps"] + st["stale_replies"] == rec["replies"]
+    # the 50 ms first-reply delay queued free-running sensor messages: answered, none stepped twice
+    assert st["stale_replies"] >= 5
+    assert rec["groups_ok"]
+    # PX4's SET_MESSAGE_INTERVAL for the ground truth: accepted, 200 Hz on the 4 ms grid
+    assert (511, 0) in rec["acks"]
+    hsq = rec["hsq_times"]
+    rate = (len(hsq) - 1) / ((hsq[-1] - hsq[0]) * 1e-6)
+    assert abs(rate - 200.0) < 1.0, rate
+    # sensors at rest (noise on): accel (0, 0, -g) FRD, ISA pressure at 488 m, GPS at home, mag strength
+    n = len(rec["rest_acc"])
+    mean = [sum(a[i] for a in rec["rest_acc"]) / n for i in range(3)]
+    assert abs(mean[2] + 9.81) < 0.02 and abs(mean[0]) < 0.02 and abs(mean[1]) < 0.02, mean
+    baro = sum(rec["rest_baro"]) / len(rec["rest_baro"])
+    assert abs(baro - 955.98) < 0.01, baro
+    mag = [math.sqrt(sum(x * x for x in m)) for m in rec["rest_mag"]]
+    assert abs(sum(mag) / len(mag) - 0.48) < 0.02
+    _, lat, lon, alt = rec["gps"][0]
+    assert abs(lat - HOME[0]) < 20 and abs(lon - HOME[1]) < 30 and abs(alt - 488000) < 300
+    # the flight (ground truth): hold 2 m within 0.2 m for 20 s, then land without a crash
+    t1, t2 = rec["phases"]
+    t0 = rec["t_start"]
+    hold = [a for (t, a, _, _) in rec["truth"] if t1 + 2.0 <= (t - t0) * 1e-6 <= t2]
+    assert len(hold) >= 20 * 200
+    assert max(abs(a - 2.0) for a in hold) < 0.2, (min(hold), max(hold))
+    assert abs(rec["truth"][-1][1]) < 0.02 and st["crashes"] == 0
+    # bad input: corrupt and truncated frames dropped and counted, the NaN control rejected
+    assert summ["frames"]["drop_bad_crc"] >= 2 and st["actuator_rejected"] == rec["bad_sent"]["nan"] == 1
+    # the 1.3 s silence was reported once and waited out
+    assert st["lost_peer_reports"] == 1
+    speedup = summ["lockstep_sim_s"] / rec["wall_s"]
+    print(f"px4-sim lockstep: {summ['lockstep_sim_s']:.1f} s simulated in {summ['lockstep_wall_s']:.2f} s "
+          f"(x{summ['speedup']:.1f} real time, including the stand-in and its 1.3 s pause; x{speedup:.1f} overall)")
+
+
+def test_px4_sim_rejects_an_unknown_airframe_and_sensor_parameter():
+    import subprocess
+    r = subprocess.run([str(s.BIN), "px4-sim", "--airframe", "irs"], capture_output=True, text=True, timeout=10)
+    assert r.returncode == 1 and "unknown airframe `irs` (did you mean `iris`?)" in r.stderr
+    r = subprocess.run([str(s.BIN), "px4-sim", "--sensor", "gyro_noise_density=-1"],
+                       capture_output=True, text=True, timeout=10)
+    assert r.returncode == 1 and "sensor.gyro_noise_density" in r.stderr
