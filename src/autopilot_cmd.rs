@@ -9,7 +9,7 @@ use anyhow::{anyhow, Context};
 use clap::Args;
 use rotorsim_autopilot::airframe::AirframeMap;
 use rotorsim_autopilot::sensors::SensorParams;
-use rotorsim_autopilot::px4;
+use rotorsim_autopilot::{ardupilot, px4};
 use rotorsim_model::params::{unknown_name_message, ParamTable};
 use rotorsim_model::quadrotor::{self, QuadParams};
 
@@ -108,6 +108,31 @@ pub fn run_px4(a: &Px4SimArgs) -> anyhow::Result<i32> {
         tlog: a.tlog.clone(),
     };
     let summary = px4::serve(&mut sim, &cfg, &mut std::io::stderr())?;
+    println!("{}", serde_json::to_string(&summary)?);
+    Ok(0)
+}
+
+#[derive(Args, Debug)]
+pub struct ArduSimArgs {
+    #[command(flatten)]
+    pub common: CommonArgs,
+    /// Report a peer silent this long [s] (and keep waiting).
+    #[arg(long, default_value_t = 1.0)]
+    pub lost_after: f64,
+}
+
+pub fn run_ardupilot(a: &ArduSimArgs) -> anyhow::Result<i32> {
+    let c = &a.common;
+    if !(a.lost_after > 0.0 && a.lost_after.is_finite()) {
+        anyhow::bail!("--lost-after must be a positive number of seconds");
+    }
+    let mut sim = ardupilot::ArduSim::new(c.plant()?, AirframeMap::default(), c.sensors()?, c.seed);
+    let cfg = ardupilot::ServeConfig {
+        bind: c.bind(ardupilot::port(c.instance)),
+        lost_after: Duration::from_secs_f64(a.lost_after),
+        duration: c.duration,
+    };
+    let summary = ardupilot::serve(&mut sim, &cfg, &mut std::io::stderr())?;
     println!("{}", serde_json::to_string(&summary)?);
     Ok(0)
 }

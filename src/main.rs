@@ -49,6 +49,8 @@ enum Command {
     Bridge(bridge_cmd::BridgeArgs),
     /// PX4's simulator MAVLink API in lockstep on the plant (see docs/autopilot-sim.md).
     Px4Sim(autopilot_cmd::Px4SimArgs),
+    /// ArduPilot's JSON SITL backend on the plant (see docs/autopilot-sim.md).
+    ArdupilotSim(autopilot_cmd::ArduSimArgs),
 }
 
 /// Exit code for bad input of any kind: a usage error, a bad value, an unreadable
@@ -72,6 +74,7 @@ fn main() {
         Command::Identify(args) => identify::run(&args).map(|_| 0),
         Command::Bridge(args) => bridge_cmd::run(&args),
         Command::Px4Sim(args) => autopilot_cmd::run_px4(&args),
+        Command::ArdupilotSim(args) => autopilot_cmd::run_ardupilot(&args),
         Command::Sweep(args) => sweep::run(&args),
         Command::Scenarios { show: Some(name) } => match rotorsim_model::scenario::preset(&name) {
             Some(s) => {

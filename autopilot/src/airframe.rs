@@ -137,8 +137,14 @@ mod tests {
     #[test]
     fn output_scaling() {
         let m = AirframeMap::default();
-        assert_eq!(m.px4_rotor_speeds(&[0.0, 1.0, 0.5, 2.0], true), [100.0, 1100.0, 600.0, 1100.0]);
+        assert_eq!(
+            m.px4_rotor_speeds(&[0.0, 1.0, 0.5, 2.0], true),
+            [100.0, 1100.0, 600.0, 1100.0]
+        );
         assert_eq!(m.px4_rotor_speeds(&[1.0; 4], false), [0.0; 4]);
-        assert_eq!(m.ardupilot_rotor_speeds(&[1000, 2000, 1500, 900]), [0.0, 1100.0, 550.0, 0.0]);
+        assert_eq!(
+            m.ardupilot_rotor_speeds(&[1000, 2000, 1500, 900]),
+            [0.0, 1100.0, 550.0, 0.0]
+        );
     }
 }

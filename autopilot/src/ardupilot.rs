@@ -1,0 +1,376 @@
+//! `rotorsim ardupilot-sim`: ArduPilot's JSON SITL backend (`--model JSON`,
+//! ArduPilot `libraries/SITL/SIM_JSON.cpp` and its `examples/JSON/readme.md`)
+//! on the model crate's plant.
+//!
+//! - The physics listens on UDP `9002 + 10·instance` and answers the sender.
+//! - ArduPilot sends a binary servo packet per frame: magic 18458, frame_rate
+//!   (u16), frame_count (u32) and 16 PWM values (u16, µs), 40 bytes; with
+//!   `SERVO_32_ENABLE` magic 29569 and 32 PWM values, 72 bytes. Little endian.
+//! - Each new frame advances the plant by exactly 1/frame_rate and is answered by
+//!   one JSON line: `timestamp` [s], `imu.gyro` [rad/s] and `imu.accel_body`
+//!   [m/s², specific force] in body FRD, `position` and `velocity` in NED [m,
+//!   m/s] from home, `attitude` (roll, pitch, yaw) [rad] and `quaternion`
+//!   [w, x, y, z]. ArduPilot derives its GPS, baro and mag from these.
+//! - A repeated frame_count (ArduPilot resends when no reply comes) is answered
+//!   again without stepping; a smaller one (SITL restarted) resets the vehicle.
+//! - A packet with a wrong magic, a wrong size or a zero frame rate is dropped
+//!   and counted.
+//! - Motors 1..4 (PWM channels 1..4) are the X airframe's ([`crate::airframe`]).
+
+use std::net::{SocketAddr, UdpSocket};
+use std::time::{Duration, Instant};
+
+use rotorsim_bridge::frames;
+use rotorsim_bridge::vehicle::sensors::attitude_and_body_rates;
+use rotorsim_model::integrator::substeps;
+use rotorsim_model::quadrotor::QuadParams;
+use rotorsim_model::{QuadPlant, StepStatus};
+use serde::Serialize;
+
+use crate::airframe::AirframeMap;
+use crate::sensors::{ned_pos_vel, SensorModel, SensorParams};
+
+pub const MAGIC_16: u16 = 18458;
+pub const MAGIC_32: u16 = 29569;
+/// Longest RK4 step [s] (the bridge's integration step).
+const INTEGRATION_DT: f64 = 0.001;
+
+/// UDP port of instance `n` (ArduPilot: 9002 + 10·instance).
+pub fn port(instance: u16) -> u16 {
+    9002 + 10 * instance
+}
+
+/// One servo packet.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ServoPacket {
+    pub frame_rate: u16,
+    pub frame_count: u32,
+    pub pwm: Vec<u16>,
+}
+
+/// Why a packet was dropped.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum BadPacket {
+    /// Shorter than its magic's layout, or not that length.
+    Size {
+        magic: u16,
+        len: usize,
+    },
+    Magic(u16),
+    /// frame_rate 0.
+    Rate,
+}
+
+impl std::fmt::Display for BadPacket {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            BadPacket::Size { magic, len } => {
+                write!(f, "servo packet of {len} bytes for magic {magic}")
+            }
+            BadPacket::Magic(m) => write!(
+                f,
+                "servo packet magic {m} (expected {MAGIC_16} or {MAGIC_32})"
+            ),
+            BadPacket::Rate => write!(f, "servo packet frame_rate 0"),
+        }
+    }
+}
+
+/// Parse a servo packet (little endian).
+pub fn parse_servo(b: &[u8]) -> Result<ServoPacket, BadPacket> {
+    if b.len() < 2 {
+        return Err(BadPacket::Size {
+            magic: 0,
+            len: b.len(),
+        });
+    }
+    let u16_at = |i: usize| u16::from_le_bytes([b[i], b[i + 1]]);
+    let magic = u16_at(0);
+    let channels = match magic {
+        MAGIC_16 => 16,
+        MAGIC_32 => 32,
+        m => return Err(BadPacket::Magic(m)),
+    };
+    if b.len() != 8 + 2 * channels {
+        return Err(BadPacket::Size {
+            magic,
+            len: b.len(),
+        });
+    }
+    let frame_rate = u16_at(2);
+    if frame_rate == 0 {
+        return Err(BadPacket::Rate);
+    }
+    Ok(ServoPacket {
+        frame_rate,
+        frame_count: u32::from_le_bytes([b[4], b[5], b[6], b[7]]),
+        pwm: (0..channels).map(|i| u16_at(8 + 2 * i)).collect(),
+    })
+}
+
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct ArduStats {
+    pub frames: u64,
+    pub duplicates: u64,
+    pub resets: u64,
+    /// Frames ArduPilot sent that never arrived (gaps in frame_count).
+    pub missed: u64,
+    pub bad_magic: u64,
+    pub bad_size: u64,
+    pub bad_rate: u64,
+    pub lost_peer_reports: u64,
+    pub crashes: u64,
+}
+
+/// The pure simulator state (no I/O).
+pub struct ArduSim {
+    params: QuadParams,
+    pub plant: QuadPlant,
+    pub map: AirframeMap,
+    pub sensors: SensorModel,
+    /// Simulated time [µs], the sum of the frames' whole-microsecond steps.
+    pub t_us: u64,
+    last_frame: Option<u32>,
+    last_reply: String,
+    omega_plant: [f64; 4],
+    pub stats: ArduStats,
+}
+
+impl ArduSim {
+    pub fn new(params: QuadParams, map: AirframeMap, sensors: SensorParams, seed: u64) -> Self {
+        ArduSim {
+            plant: QuadPlant::new(params.clone(), &[0.0; 12]),
+            params,
+            map,
+            sensors: SensorModel::new(sensors, seed),
+            t_us: 0,
+            last_frame: None,
+            last_reply: String::new(),
+            omega_plant: [0.0; 4],
+            stats: ArduStats::default(),
+        }
+    }
+
+    /// Handle one datagram: the JSON line to send back, or the reason it was dropped.
+    pub fn handle(&mut self, b: &[u8]) -> Result<&str, BadPacket> {
+        let pkt = parse_servo(b).inspect_err(|e| match e {
+            BadPacket::Size { .. } => self.stats.bad_size += 1,
+            BadPacket::Magic(_) => self.stats.bad_magic += 1,
+            BadPacket::Rate => self.stats.bad_rate += 1,
+        })?;
+        match self.last_frame {
+            Some(last) if pkt.frame_count == last => {
+                self.stats.duplicates += 1;
+                return Ok(&self.last_reply);
+            }
+            Some(last) if pkt.frame_count < last => {
+                // SITL restarted: start the vehicle again
+                self.stats.resets += 1;
+                self.plant = QuadPlant::new(self.params.clone(), &[0.0; 12]);
+                self.t_us = 0;
+            }
+            Some(last) => self.stats.missed += (pkt.frame_count - last - 1) as u64,
+            None => {}
+        }
+        self.last_frame = Some(pkt.frame_count);
+        self.stats.frames += 1;
+        let pwm = [pkt.pwm[0], pkt.pwm[1], pkt.pwm[2], pkt.pwm[3]];
+        let omega_x = self.map.ardupilot_rotor_speeds(&pwm);
+        self.omega_plant = self.map.plant_rotor_speeds(&self.plant.params, &omega_x);
+        let step_us = (1e6 / pkt.frame_rate as f64).round() as u64;
+        let dt = step_us as f64 * 1e-6;
+        let st = self.plant.advance(
+            &self.omega_plant,
+            &[0.0; 6],
+            dt,
+            substeps(dt, INTEGRATION_DT),
+        );
+        if matches!(st, StepStatus::Crashed { .. }) {
+            self.stats.crashes += 1;
+        }
+        self.t_us += step_us;
+        self.last_reply = self.reply(dt);
+        Ok(&self.last_reply)
+    }
+
+    fn reply(&mut self, dt: f64) -> String {
+        let imu = self.sensors.imu(&self.plant, &self.omega_plant, dt);
+        let s = self.plant.state();
+        let (att, _) = attitude_and_body_rates(&s);
+        let (pos, vel) = ned_pos_vel(&s);
+        let q = frames::euler_to_quat(att);
+        // the layout SIM_JSON's parser reads: "key":value, vectors as "[a, b, c]"
+        let v3 = |v: [f64; 3]| format!("[{:?}, {:?}, {:?}]", v[0], v[1], v[2]);
+        format!(
+            "{{\"timestamp\":{:?},\"imu\":{{\"gyro\":{},\"accel_body\":{}}},\"position\":{},\"velocity\":{},\"attitude\":{},\"quaternion\":[{:?}, {:?}, {:?}, {:?}]}}\n",
+            self.t_us as f64 * 1e-6,
+            v3(imu.gyro),
+            v3(imu.acc),
+            v3(pos),
+            v3(vel),
+            v3(att),
+            q[0],
+            q[1],
+            q[2],
+            q[3]
+        )
+    }
+}
+
+/// Settings of [`serve`].
+pub struct ServeConfig {
+    pub bind: SocketAddr,
+    pub lost_after: Duration,
+    /// Stop after this much simulated time [s] (None: run until killed).
+    pub duration: Option<f64>,
+}
+
+#[derive(Debug, Serialize)]
+pub struct Summary {
+    pub sim_time_s: f64,
+    pub wall_s: f64,
+    pub speedup: f64,
+    pub stats: ArduStats,
+}
+
+/// Serve ArduPilot on `cfg.bind`; `log` gets the progress lines.
+pub fn serve(
+    sim: &mut ArduSim,
+    cfg: &ServeConfig,
+    log: &mut dyn std::io::Write,
+) -> anyhow::Result<Summary> {
+    let sock = UdpSocket::bind(cfg.bind)?;
+    writeln!(log, "ardupilot-sim: listening on {}", sock.local_addr()?)?;
+    sock.set_read_timeout(Some(cfg.lost_after))?;
+    let mut buf = [0u8; 2048];
+    let mut start: Option<Instant> = None;
+    loop {
+        let (n, from) = match sock.recv_from(&mut buf) {
+            Ok(x) => x,
+            Err(e)
+                if matches!(
+                    e.kind(),
+                    std::io::ErrorKind::WouldBlock | std::io::ErrorKind::TimedOut
+                ) =>
+            {
+                if start.is_some() {
+                    sim.stats.lost_peer_reports += 1;
+                    writeln!(
+                        log,
+                        "ardupilot-sim: lost peer: no servo packet for {:.1} s at t = {} us; waiting",
+                        cfg.lost_after.as_secs_f64(),
+                        sim.t_us
+                    )?;
+                }
+                continue;
+            }
+            Err(e) => return Err(e.into()),
+        };
+        start.get_or_insert_with(Instant::now);
+        match sim.handle(&buf[..n]) {
+            Ok(line) => {
+                sock.send_to(line.as_bytes(), from)?;
+            }
+            Err(e) => writeln!(log, "ardupilot-sim: dropped: {e}")?,
+        }
+        if cfg
+            .duration
+            .is_some_and(|d| sim.t_us as f64 * 1e-6 >= d - 1e-9)
+        {
+            break;
+        }
+    }
+    let wall = start.map_or(0.0, |s| s.elapsed().as_secs_f64());
+    let sim_time_s = sim.t_us as f64 * 1e-6;
+    Ok(Summary {
+        sim_time_s,
+        wall_s: wall,
+        speedup: if wall > 0.0 { sim_time_s / wall } else { 0.0 },
+        stats: sim.stats.clone(),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn packet(magic: u16, rate: u16, count: u32, pwm: &[u16]) -> Vec<u8> {
+        let mut b = Vec::new();
+        b.extend_from_slice(&magic.to_le_bytes());
+        b.extend_from_slice(&rate.to_le_bytes());
+        b.extend_from_slice(&count.to_le_bytes());
+        for p in pwm {
+            b.extend_from_slice(&p.to_le_bytes());
+        }
+        b
+    }
+
+    fn sim() -> ArduSim {
+        ArduSim::new(
+            QuadParams::iris(),
+            AirframeMap::default(),
+            SensorParams::default().noiseless(),
+            1,
+        )
+    }
+
+    #[test]
+    fn both_layouts_parse_and_bad_packets_are_named() {
+        let p = parse_servo(&packet(MAGIC_16, 400, 7, &[1500; 16])).unwrap();
+        assert_eq!((p.frame_rate, p.frame_count, p.pwm.len()), (400, 7, 16));
+        assert_eq!(packet(MAGIC_16, 400, 7, &[1500; 16]).len(), 40);
+        let p = parse_servo(&packet(MAGIC_32, 1000, 1, &[1100; 32])).unwrap();
+        assert_eq!(p.pwm.len(), 32);
+        assert_eq!(
+            parse_servo(&packet(1234, 400, 1, &[1000; 16])),
+            Err(BadPacket::Magic(1234))
+        );
+        let mut t = packet(MAGIC_16, 400, 1, &[1000; 16]);
+        t.truncate(30);
+        assert_eq!(
+            parse_servo(&t),
+            Err(BadPacket::Size {
+                magic: MAGIC_16,
+                len: 30
+            })
+        );
+        assert_eq!(
+            parse_servo(&packet(MAGIC_16, 0, 1, &[1000; 16])),
+            Err(BadPacket::Rate)
+        );
+    }
+
+    #[test]
+    fn one_step_per_new_frame_of_its_rate_and_duplicates_answered_again() {
+        let mut s = sim();
+        let line = s
+            .handle(&packet(MAGIC_16, 400, 1, &[1000; 16]))
+            .unwrap()
+            .to_string();
+        let v: serde_json::Value = serde_json::from_str(&line).unwrap();
+        assert_eq!(v["timestamp"], 0.0025);
+        // at rest: specific force (0, 0, -g) FRD, at home
+        assert_eq!(v["imu"]["accel_body"][2].as_f64().unwrap(), -9.81);
+        assert_eq!(v["position"][2], 0.0);
+        let again = s
+            .handle(&packet(MAGIC_16, 400, 1, &[1000; 16]))
+            .unwrap()
+            .to_string();
+        assert_eq!(line, again);
+        assert_eq!(s.stats.duplicates, 1);
+        s.handle(&packet(MAGIC_16, 1000, 3, &[1000; 16])).unwrap();
+        assert_eq!((s.t_us, s.stats.missed), (3500, 1));
+        assert!(s
+            .handle(&packet(MAGIC_16 + 1, 400, 4, &[1000; 16]))
+            .is_err());
+        assert_eq!((s.t_us, s.stats.bad_magic), (3500, 1));
+        // full throttle climbs; a smaller frame count resets
+        for k in 4..404 {
+            s.handle(&packet(MAGIC_16, 400, k, &[1900; 16])).unwrap();
+        }
+        assert!(s.plant.x[2] > 0.5, "{}", s.plant.x[2]);
+        s.handle(&packet(MAGIC_16, 400, 0, &[1000; 16])).unwrap();
+        assert_eq!((s.stats.resets, s.t_us), (1, 2500));
+        assert_eq!(s.plant.x[2], 0.0);
+    }
+}

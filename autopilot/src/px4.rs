@@ -194,24 +194,26 @@ impl Px4Sim {
             let mg = |a: f64| (a / g * 1000.0).round() as i16;
             let cms = |v: f64| (v * 100.0).round() as i16;
             let speed = (vel[0].hypot(vel[1]) * 100.0).round() as u16;
-            out.push(MavMessage::HIL_STATE_QUATERNION(HIL_STATE_QUATERNION_DATA {
-                time_usec: t,
-                attitude_quaternion: frames::euler_to_quat(att).map(|x| x as f32),
-                rollspeed: f(w[0]),
-                pitchspeed: f(w[1]),
-                yawspeed: f(w[2]),
-                lat: (lat * 1e7).round() as i32,
-                lon: (lon * 1e7).round() as i32,
-                alt: (alt * 1000.0).round() as i32,
-                vx: cms(vel[0]),
-                vy: cms(vel[1]),
-                vz: cms(vel[2]),
-                ind_airspeed: speed,
-                true_airspeed: speed,
-                xacc: mg(true_acc[0]),
-                yacc: mg(true_acc[1]),
-                zacc: mg(true_acc[2]),
-            }));
+            out.push(MavMessage::HIL_STATE_QUATERNION(
+                HIL_STATE_QUATERNION_DATA {
+                    time_usec: t,
+                    attitude_quaternion: frames::euler_to_quat(att).map(|x| x as f32),
+                    rollspeed: f(w[0]),
+                    pitchspeed: f(w[1]),
+                    yawspeed: f(w[2]),
+                    lat: (lat * 1e7).round() as i32,
+                    lon: (lon * 1e7).round() as i32,
+                    alt: (alt * 1000.0).round() as i32,
+                    vx: cms(vel[0]),
+                    vy: cms(vel[1]),
+                    vz: cms(vel[2]),
+                    ind_airspeed: speed,
+                    true_airspeed: speed,
+                    xacc: mg(true_acc[0]),
+                    yacc: mg(true_acc[1]),
+                    zacc: mg(true_acc[2]),
+                },
+            ));
         }
         if due(t, 1_000_000) {
             out.push(MavMessage::HEARTBEAT(HEARTBEAT_DATA {
@@ -356,7 +358,9 @@ impl Link {
             .bytes
             .fetch_add(n as u64, std::sync::atomic::Ordering::Relaxed);
         let mut out = Vec::new();
-        let used = self.parser.parse_stream(&self.buf, &self.counters, &mut out);
+        let used = self
+            .parser
+            .parse_stream(&self.buf, &self.counters, &mut out);
         self.buf.drain(..used);
         for i in out {
             if let Decoded::Msg(m) = i.msg {
@@ -392,8 +396,7 @@ fn drain(
                 if let Err(e) = sim.apply(a) {
                     let _ = writeln!(log, "px4-sim: dropped: {e}");
                 }
-                if a
-                    .flags
+                if a.flags
                     .contains(HilActuatorControlsFlags::HIL_ACTUATOR_CONTROLS_FLAGS_LOCKSTEP)
                     && !*lockstep
                 {
@@ -531,7 +534,11 @@ pub fn serve(sim: &mut Px4Sim, cfg: &ServeConfig, log: &mut dyn Write) -> anyhow
         sim_time_s: sim.ticks as f64 * PX4_DT,
         lockstep_sim_s,
         lockstep_wall_s: wall,
-        speedup: if wall > 0.0 { lockstep_sim_s / wall } else { 0.0 },
+        speedup: if wall > 0.0 {
+            lockstep_sim_s / wall
+        } else {
+            0.0
+        },
         stats: sim.stats.clone(),
         frames: link.counters.snapshot(),
     })

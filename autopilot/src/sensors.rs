@@ -164,11 +164,7 @@ impl SensorModel {
     pub fn record(&mut self, t_us: u64, pos_ned: [f64; 3], vel_ned: [f64; 3]) {
         self.history.push_back((t_us, Fix { pos_ned, vel_ned }));
         let keep = (self.p.gps_delay * 1e6) as u64 + 1_000_000;
-        while self
-            .history
-            .front()
-            .is_some_and(|(t, _)| t + keep < t_us)
-        {
+        while self.history.front().is_some_and(|(t, _)| t + keep < t_us) {
             self.history.pop_front();
         }
     }
@@ -251,7 +247,9 @@ mod tests {
         };
         let mut s = SensorModel::new(sp.clone(), 7);
         let n = 20_000;
-        let xs: Vec<f64> = (0..n).map(|_| s.imu(&plant, &[0.0; 4], 0.004).gyro[0]).collect();
+        let xs: Vec<f64> = (0..n)
+            .map(|_| s.imu(&plant, &[0.0; 4], 0.004).gyro[0])
+            .collect();
         let sd = (xs.iter().map(|x| x * x).sum::<f64>() / n as f64).sqrt();
         let want = sp.gyro_noise_density / 0.004f64.sqrt();
         assert!((sd / want - 1.0).abs() < 0.03, "{sd} vs {want}");

@@ -418,3 +418,101 @@ class Server:
             except subprocess.TimeoutExpired:
                 self.proc.kill()
                 self.proc.wait(timeout=5)
+
+
+MAGIC_16, MAGIC_32 = 18458, 29569
+
+
+def servo_packet(rate, count, pwm, magic=MAGIC_16):
+    n = 16 if magic == MAGIC_16 else 32
+    pwm = list(pwm) + [1000] * (n - len(pwm))
+    return struct.pack(f"<HHI{n}H", magic, rate, count, *pwm)
+
+
+def fly_ardupilot(port, rate=400, bad_input=False, fast_window=(12.0, 13.0), channels=16):
+    """Fly the take-off / hold / land profile against ardupilot-sim on `port` as
+    ArduPilot's SITL does (one servo packet per frame, resent when no reply comes);
+    runs until the simulator stops answering (its --duration)."""
+    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    sock.bind(("127.0.0.1", 0))
+    dest = ("127.0.0.1", port)
+    ctl = Cascade(hold_s=22.0)
+    magic = MAGIC_16 if channels == 16 else MAGIC_32
+    rec = {"steps_ok": True, "truth": [], "rest_acc": [], "resent": 0, "bad": {}, "dup_same": None,
+           "rates": set(), "landed_at": None}
+    count = 0
+    last_ts = None
+    pwm = [1000] * 4
+    t_wall = time.monotonic()
+
+    def exchange(pkt, timeout=0.5, tries=10):
+        for _ in range(tries):
+            sock.sendto(pkt, dest)
+            r, _, _ = select.select([sock], [], [], timeout)
+            if r:
+                return sock.recv(65536)
+            rec["resent"] += 1  # ArduPilot resends the same frame when no reply comes
+        return None
+
+    def silent(pkt):
+        sock.sendto(pkt, dest)
+        r, _, _ = select.select([sock], [], [], 0.05)
+        return not r
+
+    while True:
+        count += 1
+        t = last_ts or 0.0
+        fr = 1000 if fast_window[0] <= t < fast_window[1] else rate
+        rec["rates"].add(fr)
+        # the 32-channel layout (SERVO_32_ENABLE) in the fast window too
+        mg = MAGIC_32 if fast_window[0] <= t < fast_window[1] else magic
+        rec.setdefault("magics", set()).add(mg)
+        pkt = servo_packet(fr, count, pwm, mg)
+        if bad_input and count == 2000:
+            rec["bad"]["magic_silent"] = silent(servo_packet(fr, count, pwm, magic=12345)[:40])
+            rec["bad"]["truncated_silent"] = silent(pkt[:30])
+            rec["bad"]["zero_rate_silent"] = silent(servo_packet(0, count, pwm, magic))
+        data = exchange(pkt, tries=1 if ctl.done else 10)
+        if data is None:
+            break
+        line = data.decode().strip().splitlines()[-1]
+        j = json.loads(line)
+        if bad_input and count == 3000:
+            # a duplicate frame (ArduPilot's resend): answered again, time unchanged
+            again = json.loads(exchange(pkt).decode())
+            rec["dup_same"] = again == j
+        ts = j["timestamp"]
+        if last_ts is not None and round((ts - last_ts) * 1e6) != round(1e6 / fr):
+            rec["steps_ok"] = False
+        last_ts = ts
+        gyro, acc = j["imu"]["gyro"], j["imu"]["accel_body"]
+        pos, vel = j["position"], j["velocity"]
+        rec["truth"].append((ts, -pos[2]))
+        dt = 1.0 / fr
+        if ts < 0.8:
+            rec["rest_acc"].append(acc)
+        if ctl.q is None:
+            # ArduPilot's compass is derived from the attitude it is given: the yaw
+            a = np.array(acc)
+            roll = math.atan2(-a[1], -a[2])
+            pitch = math.atan2(a[0], math.hypot(a[1], a[2]))
+            ctl.q = quat_from_euler(roll, pitch, j["attitude"][2])
+            ctl.yaw0 = j["attitude"][2]
+            continue
+        ctl.predict(gyro, acc, dt)
+        # ArduPilot derives its baro from the position and its GPS (5 Hz) from position and velocity
+        ctl.correct_vertical(pos[2], dt)
+        if count % int(fr / 5) == 0:
+            ctl.correct_horizontal(pos, vel)
+        omega = ctl.control(ts, gyro)
+        if ctl.done and rec["landed_at"] is None:
+            rec["landed_at"] = ts
+        if ctl.armed:
+            pwm = [int(round(1000 + 1000 * max(0.0, min(1.0, w / (OMEGA_IDLE + OMEGA_SCALE))))) for w in omega]
+        else:
+            pwm = [1000] * 4
+    rec["wall_s"] = time.monotonic() - t_wall
+    rec["phases"] = ctl.phase_times()
+    rec["frames"] = count
+    sock.close()
+    return rec
