@@ -74,6 +74,26 @@ pub struct BridgeArgs {
     /// Seed of the controller's random initialisation.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
+    /// PX4 SITL instance N (`px4 -i N`): system id N + 1, the API link to
+    /// 14540 + N from local port 14580 + N, the GCS link to 14550 from local port
+    /// 18570 + N, its own AUTOPILOT_VERSION uid. Replaces --api and --gcs.
+    #[arg(long)]
+    pub instance: Option<u8>,
+    /// Run this many vehicles in one process: instances --instance (default 0)
+    /// to --instance + N - 1, each with its own plant, controller and links
+    /// (--stats FILE becomes FILE.<instance>).
+    #[arg(long, default_value_t = 1)]
+    pub count: u8,
+}
+
+/// PX4's port and id scheme for instance `n` (px4-rc.mavlink, px4-rc.simulator).
+pub fn px4_instance(cfg: &mut BridgeConfig, n: u8) {
+    let ip = cfg.bind_ip;
+    cfg.system_id = n + 1;
+    cfg.remotes[0] = SocketAddr::new(ip, 14540 + n as u16);
+    cfg.remotes[1] = SocketAddr::new(ip, 14550);
+    cfg.local_ports = vec![14580 + n as u16, 18570 + n as u16];
+    cfg.seed = cfg.seed.wrapping_add(n as u64);
 }
 
 fn parse_key(hex: &str) -> anyhow::Result<[u8; 32]> {
@@ -155,9 +175,52 @@ pub fn config(args: &BridgeArgs) -> anyhow::Result<BridgeConfig> {
 }
 
 pub fn run(args: &BridgeArgs) -> anyhow::Result<i32> {
-    let cfg = config(args)?;
+    if args.count == 0 {
+        bail!("--count must be at least 1");
+    }
+    let first = args.instance.unwrap_or(0);
+    if args.instance.is_none() && args.count == 1 {
+        return run_one(config(args)?, Arc::new(AtomicBool::new(false)));
+    }
+    if first as usize + args.count as usize > 255 {
+        bail!("--instance + --count must be at most 255 (system ids up to 255)");
+    }
+    let stop = Arc::new(AtomicBool::new(false));
+    let mut threads = Vec::new();
+    for n in first..first + args.count {
+        let mut cfg = config(args)?;
+        px4_instance(&mut cfg, n);
+        if args.count > 1 {
+            cfg.stats = cfg
+                .stats
+                .map(|p| PathBuf::from(format!("{}.{n}", p.display())));
+        }
+        let stop = stop.clone();
+        threads.push(
+            std::thread::Builder::new()
+                .name(format!("vehicle-{n}"))
+                .spawn(move || run_one(cfg, stop))?,
+        );
+    }
+    let mut code = 0;
+    for t in threads {
+        match t.join() {
+            Ok(Ok(c)) => code = code.max(c),
+            Ok(Err(e)) => {
+                // one vehicle failing stops the fleet
+                stop.store(true, std::sync::atomic::Ordering::SeqCst);
+                return Err(e);
+            }
+            Err(_) => bail!("a vehicle thread panicked"),
+        }
+    }
+    Ok(code)
+}
+
+fn run_one(cfg: BridgeConfig, stop: Arc<AtomicBool>) -> anyhow::Result<i32> {
     eprintln!(
-        "rotorsim-bridge: controller {} at {} Hz, speed {}x, signing {}",
+        "rotorsim-bridge: system {}: controller {} at {} Hz, speed {}x, signing {}",
+        cfg.system_id,
         cfg.controller,
         cfg.rate_hz,
         cfg.speed,
@@ -167,7 +230,7 @@ pub fn run(args: &BridgeArgs) -> anyhow::Result<i32> {
             "off (allow-list)"
         }
     );
-    let report = rotorsim_bridge::run(cfg, Arc::new(AtomicBool::new(false)))?;
+    let report = rotorsim_bridge::run(cfg, stop)?;
     let t = &report.timing;
     eprintln!(
         "rotorsim-bridge: stopped after {:.1} s, {} ticks; jitter p50 {:.0} us, p99 {:.0} us, max {:.0} us",

@@ -357,8 +357,19 @@ impl Parser {
 
 /// Encode one message as MAVLink 2 from (1, 1), signed when `signing` is given.
 pub fn encode(msg: &MavMessage, seq: u8, signing: Option<&SigningData>, out: &mut Vec<u8>) {
+    encode_as(SYSTEM_ID, msg, seq, signing, out)
+}
+
+/// [`encode`] from system `sysid` (PX4 instance N is system N + 1), component 1.
+pub fn encode_as(
+    sysid: u8,
+    msg: &MavMessage,
+    seq: u8,
+    signing: Option<&SigningData>,
+    out: &mut Vec<u8>,
+) {
     let header = mavlink::MavHeader {
-        system_id: SYSTEM_ID as u32,
+        system_id: sysid as u32,
         component_id: COMPONENT_ID,
         sequence: seq,
     };
@@ -382,6 +393,19 @@ pub fn encode_raw_ack(
     signing: Option<&SigningData>,
     out: &mut Vec<u8>,
 ) {
+    encode_raw_ack_as(SYSTEM_ID, command, result, target, seq, signing, out)
+}
+
+/// [`encode_raw_ack`] from system `sysid`.
+pub fn encode_raw_ack_as(
+    sysid: u8,
+    command: u16,
+    result: u8,
+    target: (u8, u8),
+    seq: u8,
+    signing: Option<&SigningData>,
+    out: &mut Vec<u8>,
+) {
     use mavlink::dialects::common::{MavCmd, MavResult, COMMAND_ACK_DATA};
     let msg = MavMessage::COMMAND_ACK(COMMAND_ACK_DATA {
         command: MavCmd::MAV_CMD_NAV_WAYPOINT,
@@ -392,7 +416,7 @@ pub fn encode_raw_ack(
         target_component: target.1,
     });
     let header = mavlink::MavHeader {
-        system_id: SYSTEM_ID as u32,
+        system_id: sysid as u32,
         component_id: COMPONENT_ID,
         sequence: seq,
     };

@@ -55,6 +55,11 @@ pub struct BridgeConfig {
     pub duration: Option<f64>,
     pub seed: u64,
     pub queue: usize,
+    /// MAVLink system id (PX4 instance N: N + 1).
+    pub system_id: u8,
+    /// Local UDP port of each link (PX4 instance N: API 14580 + N, GCS 18570 + N);
+    /// empty: ephemeral ports.
+    pub local_ports: Vec<u16>,
     /// Ask for SCHED_FIFO real-time priority for the control thread (needs
     /// CAP_SYS_NICE; falls back to normal scheduling with a note).
     pub realtime: bool,
@@ -85,6 +90,8 @@ impl Default for BridgeConfig {
             duration: None,
             seed: 1,
             queue: 4096,
+            system_id: 1,
+            local_ports: Vec::new(),
             realtime: true,
         }
     }
@@ -129,6 +136,7 @@ impl BridgeConfig {
     /// The vehicle's part of the configuration.
     pub fn vehicle_config(&self) -> VehicleConfig {
         VehicleConfig {
+            system_id: self.system_id,
             home: self.home,
             security: Security {
                 signing: self.signing_key.is_some(),
@@ -178,9 +186,10 @@ pub fn run(cfg: BridgeConfig, stop: Arc<AtomicBool>) -> anyhow::Result<Report> {
 
     // sockets are bound here so that a bad address fails before the loop starts
     let mut std_sockets = Vec::new();
-    for r in &cfg.remotes {
-        let s = std::net::UdpSocket::bind(SocketAddr::new(cfg.bind_ip, 0))
-            .with_context(|| format!("binding a UDP socket on {}", cfg.bind_ip))?;
+    for (i, r) in cfg.remotes.iter().enumerate() {
+        let local = SocketAddr::new(cfg.bind_ip, cfg.local_ports.get(i).copied().unwrap_or(0));
+        let s = std::net::UdpSocket::bind(local)
+            .with_context(|| format!("binding a UDP socket on {local}"))?;
         s.set_nonblocking(true)?;
         set_rcvbuf(&s, 8 << 20);
         eprintln!(
@@ -199,6 +208,7 @@ pub fn run(cfg: BridgeConfig, stop: Arc<AtomicBool>) -> anyhow::Result<Report> {
         let key = cfg.signing_key;
         let max_ts = max_ts.clone();
         let realtime = cfg.realtime;
+        let sysid = cfg.system_id;
         std::thread::Builder::new()
             .name("bridge-net".into())
             .spawn(move || -> anyhow::Result<()> {
@@ -235,6 +245,7 @@ pub fn run(cfg: BridgeConfig, stop: Arc<AtomicBool>) -> anyhow::Result<Report> {
                             counters.clone(),
                             stop.clone(),
                             max_ts.clone(),
+                            sysid,
                         )));
                     }
                     drop(in_tx);
@@ -456,6 +467,7 @@ async fn link_task(
     counters: Arc<Counters>,
     stop: Arc<AtomicBool>,
     max_ts: Arc<std::sync::atomic::AtomicU64>,
+    sysid: u8,
 ) {
     // peers: the configured remote plus every address that sent us a valid frame
     // in the last 10 s (PX4 answers on the socket a client talks to)
@@ -488,10 +500,10 @@ async fn link_task(
                 let Some(m) = m else { break };
                 enc.clear();
                 match m.as_ref() {
-                    OutMsg::Msg(msg) => codec::encode(msg, seq, out_sign.as_ref(), &mut enc),
-                    OutMsg::RawAck { command, result, target } => {
-                        codec::encode_raw_ack(*command, *result, *target, seq, out_sign.as_ref(), &mut enc)
-                    }
+                    OutMsg::Msg(msg) => codec::encode_as(sysid, msg, seq, out_sign.as_ref(), &mut enc),
+                    OutMsg::RawAck { command, result, target } => codec::encode_raw_ack_as(
+                        sysid, *command, *result, *target, seq, out_sign.as_ref(), &mut enc,
+                    ),
                 }
                 seq = seq.wrapping_add(1);
                 let now = Instant::now();

@@ -169,8 +169,8 @@ pub const PX4_PARAMS: &[(&str, Kind, f64, f64, f64, &str)] = &[
         Kind::Int32,
         1.0,
         1.0,
-        1.0,
-        "MAVLink system id (fixed)",
+        255.0,
+        "MAVLink system id (set at start: --instance N gives N + 1; a write has no effect)",
     ),
     (
         "BAT1_N_CELLS",

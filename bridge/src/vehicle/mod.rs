@@ -28,7 +28,7 @@ use rotorsim_model::params::ParamTable;
 use rotorsim_model::quadrotor::QuadParams;
 use rotorsim_model::ClosedLoop;
 
-use crate::codec::{inc, Counters, Decoded, Inbound, COMPONENT_ID, SYSTEM_ID};
+use crate::codec::{inc, Counters, Decoded, Inbound, COMPONENT_ID};
 use crate::frames::{self, Home};
 use crate::params::ParamStore;
 use crate::prefilter::{AxisTarget, Prefilter};
@@ -81,6 +81,8 @@ pub enum GcsLoss {
 
 #[derive(Clone, Debug)]
 pub struct VehicleConfig {
+    /// MAVLink system id (PX4 instance N: N + 1).
+    pub system_id: u8,
     pub home: Home,
     pub security: Security,
     pub gcs_loss: GcsLoss,
@@ -191,6 +193,7 @@ impl Vehicle {
             GcsLoss::Land => 3.0,
         };
         v.params.set_own("NAV_DLL_ACT", dll);
+        v.params.set_own("MAV_SYS_ID", v.cfg.system_id as f64);
         v.apply_limits();
         v.text(
             MavSeverity::MAV_SEVERITY_INFO,
@@ -309,7 +312,8 @@ impl Vehicle {
     pub fn handle(&mut self, m: Inbound) {
         let from = (m.sysid, m.compid);
         let link = m.link;
-        if m.sysid == SYSTEM_ID && m.compid == COMPONENT_ID {
+        let me = self.cfg.system_id;
+        if m.sysid == me && m.compid == COMPONENT_ID {
             return; // our own echo
         }
         if is_state_changing(m.msgid) && !self.authorized(&m) {
@@ -321,7 +325,7 @@ impl Vehicle {
                 target_system,
                 ..
             } => {
-                if target_system == SYSTEM_ID || target_system == 0 {
+                if target_system == me || target_system == 0 {
                     inc(&self.counters.commands);
                     inc(&self.counters.commands_unsupported);
                     self.raw_ack(link, command, MavResult::MAV_RESULT_UNSUPPORTED, from);
@@ -331,7 +335,7 @@ impl Vehicle {
             Decoded::Msg(b) => *b,
         };
         if let Some(ts) = msg.target_system_id() {
-            if ts != SYSTEM_ID && ts != 0 {
+            if ts != me && ts != 0 {
                 inc(&self.counters.drop_not_for_us);
                 return;
             }

@@ -5,7 +5,7 @@ use mavlink::dialects::common::*;
 use mavlink::MessageData;
 
 use super::Vehicle;
-use crate::codec::{inc, Decoded, Inbound, SYSTEM_ID};
+use crate::codec::{inc, Decoded, Inbound};
 
 /// Who may send state-changing messages.
 #[derive(Clone, Debug)]
@@ -84,7 +84,7 @@ impl Vehicle {
             }
         ));
         if let Some((cmd, ts)) = command {
-            if ts == SYSTEM_ID || ts == 0 {
+            if ts == self.cfg.system_id || ts == 0 {
                 self.raw_ack(
                     m.link,
                     cmd,

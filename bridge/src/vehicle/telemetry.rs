@@ -123,7 +123,8 @@ impl Vehicle {
                 | C::MAV_PROTOCOL_CAPABILITY_MAVLINK2
                 | C::MAV_PROTOCOL_CAPABILITY_SET_ATTITUDE_TARGET
                 | C::MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_LOCAL_NED,
-            uid: 0x726f_746f_7273_696d, // "rotorsim"
+            // "rotorsim", plus the instance: each vehicle of a fleet has its own
+            uid: 0x726f_746f_7273_696d + (self.cfg.system_id as u64 - 1),
             flight_sw_version: sw,
             middleware_sw_version: sw,
             os_sw_version: 0,
