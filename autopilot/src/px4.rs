@@ -325,7 +325,8 @@ struct Link {
     parser: Parser,
     counters: Counters,
     buf: Vec<u8>,
-    pending: std::collections::VecDeque<MavMessage>,
+    /// Decoded messages with their sender (system, component).
+    pending: std::collections::VecDeque<(u8, u8, MavMessage)>,
     seq: u8,
     tlog: Option<std::io::BufWriter<std::fs::File>>,
 }
@@ -343,6 +344,29 @@ impl Link {
             }
         }
         self.stream.write_all(&bytes)
+    }
+
+    /// Record a message taken from the peer (re-encoded with its sender's ids,
+    /// sequence 0) when a .tlog is written.
+    fn record_in(
+        &mut self,
+        sysid: u8,
+        compid: u8,
+        m: &MavMessage,
+        t_us: u64,
+    ) -> std::io::Result<()> {
+        if let Some(w) = &mut self.tlog {
+            let mut raw = mavlink::MAVLinkV2MessageRaw::new();
+            let header = mavlink::MavHeader {
+                system_id: sysid as u32,
+                component_id: compid,
+                sequence: 0,
+            };
+            raw.serialize_message(header, m);
+            w.write_all(&t_us.to_be_bytes())?;
+            w.write_all(raw.raw_bytes())?;
+        }
+        Ok(())
     }
 
     /// Read what has arrived (blocking up to the socket's timeout) into `pending`.
@@ -364,7 +388,7 @@ impl Link {
         self.buf.drain(..used);
         for i in out {
             if let Decoded::Msg(m) = i.msg {
-                self.pending.push_back(*m);
+                self.pending.push_back((i.sysid, i.compid, *m));
             }
         }
         Ok(true)
@@ -390,7 +414,8 @@ fn drain(
     lockstep: &mut bool,
     log: &mut dyn Write,
 ) -> std::io::Result<Drained> {
-    while let Some(m) = link.pending.pop_front() {
+    while let Some((sysid, compid, m)) = link.pending.pop_front() {
+        link.record_in(sysid, compid, &m, sim.time_us())?;
         match &m {
             MavMessage::HIL_ACTUATOR_CONTROLS(a) => {
                 if let Err(e) = sim.apply(a) {

@@ -61,3 +61,36 @@ def test_px4_sim_rejects_an_unknown_airframe_and_sensor_parameter():
     r = subprocess.run([str(s.BIN), "px4-sim", "--sensor", "gyro_noise_density=-1"],
                        capture_output=True, text=True, timeout=10)
     assert r.returncode == 1 and "sensor.gyro_noise_density" in r.stderr
+
+
+def test_px4_tlog_is_a_tlog_pymavlink_reads():
+    """A 2 s exchange recorded with --tlog. With ROTORSIM_WRITE_GOLDEN=1 it is
+    written to tests/golden/px4_lockstep.tlog, the golden file the Rust replay
+    test (autopilot/tests/golden_tlog.rs) checks the simulator against."""
+    import os
+    import tempfile
+    from pathlib import Path
+
+    from pymavlink import mavutil
+
+    golden = s.REPO / "tests" / "golden" / "px4_lockstep.tlog"
+    with tempfile.TemporaryDirectory() as d:
+        path = golden if os.environ.get("ROTORSIM_WRITE_GOLDEN") == "1" else Path(d) / "run.tlog"
+        with s.Server("px4-sim", "--seed", "3", "--duration", "2", "--tlog", str(path)) as srv:
+            s.fly_px4(srv.port)
+            summ = srv.summary()
+        st = summ["stats"]
+        if path == golden:
+            # the replay needs lockstep from the first step
+            assert st["lockstep_steps"] == st["steps"] and st["stale_replies"] == 0, st
+        m = mavutil.mavlink_connection(str(path))
+        kinds, stamps = {}, []
+        while (x := m.recv_match()) is not None:
+            kinds[x.get_type()] = kinds.get(x.get_type(), 0) + 1
+            if x.get_type() == "HIL_SENSOR":
+                # the .tlog stamp is the simulated time
+                stamps.append((round(x._timestamp * 1e6), x.time_usec))
+        assert kinds["HIL_SENSOR"] == st["steps"] == 500
+        assert kinds["HIL_ACTUATOR_CONTROLS"] == st["actuator_msgs"]
+        assert kinds["HIL_GPS"] == 10 and kinds["HEARTBEAT"] >= 3 and kinds["COMMAND_ACK"] == 1
+        assert all(abs(a - b) <= 1 for a, b in stamps)
