@@ -256,4 +256,24 @@ mod tests {
         let mut a = SensorModel::new(sp.clone(), 7);
         assert_eq!(a.imu(&plant, &[0.0; 4], 0.004).gyro[0], xs[0]);
     }
+
+    #[test]
+    fn the_docs_table_lists_every_sensor_parameter_as_declared() {
+        use rotorsim_model::params::ParamTable;
+        let doc = include_str!("../../docs/autopilot-sim.md");
+        for v in SensorParams::VARS {
+            let row = doc
+                .lines()
+                .find(|l| l.starts_with(&format!("| `{}` |", v.name)))
+                .unwrap_or_else(|| panic!("docs/autopilot-sim.md has no row for {}", v.name));
+            let cells: Vec<&str> = row.split('|').map(str::trim).collect();
+            assert_eq!(cells[2], v.unit, "{}", v.name);
+            let d: f64 = cells[3].parse().unwrap();
+            assert!(
+                (d - v.start).abs() <= 1e-12 * v.start.abs().max(1.0),
+                "{}",
+                v.name
+            );
+        }
+    }
 }
