@@ -51,7 +51,7 @@ fn the_simulator_reproduces_the_recorded_exchange() {
     );
     let mut seq = 0u8;
     let mut next = 0;
-    let mut expect = |sim: &Px4Sim, msg: &MavMessage, next: &mut usize, seq: &mut u8| {
+    let expect = |sim: &Px4Sim, msg: &MavMessage, next: &mut usize, seq: &mut u8| {
         let mut bytes = Vec::new();
         codec::encode(msg, *seq, None, &mut bytes);
         *seq = seq.wrapping_add(1);
@@ -70,10 +70,7 @@ fn the_simulator_reproduces_the_recorded_exchange() {
             expect(&sim, &m, &mut next, &mut seq);
         }
         // the peer's messages up to its actuator reply
-        loop {
-            let Some((_, frame)) = log.get(next) else {
-                break;
-            };
+        while let Some((_, frame)) = log.get(next) {
             next += 1;
             match decode(frame) {
                 MavMessage::HIL_ACTUATOR_CONTROLS(a) => {
