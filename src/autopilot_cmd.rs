@@ -83,6 +83,14 @@ impl CommonArgs {
     }
 }
 
+/// `--lost-after` as a duration (a positive number of seconds).
+fn lost_after(s: f64) -> anyhow::Result<Duration> {
+    if !(s > 0.0 && s.is_finite()) {
+        anyhow::bail!("--lost-after must be a positive number of seconds");
+    }
+    Ok(Duration::from_secs_f64(s))
+}
+
 #[derive(Args, Debug)]
 pub struct Px4SimArgs {
     #[command(flatten)]
@@ -97,13 +105,10 @@ pub struct Px4SimArgs {
 
 pub fn run_px4(a: &Px4SimArgs) -> anyhow::Result<i32> {
     let c = &a.common;
-    if !(a.lost_after > 0.0 && a.lost_after.is_finite()) {
-        anyhow::bail!("--lost-after must be a positive number of seconds");
-    }
     let mut sim = px4::Px4Sim::new(c.plant()?, AirframeMap::default(), c.sensors()?, c.seed);
     let cfg = px4::ServeConfig {
         bind: c.bind(px4::port(c.instance)),
-        lost_after: Duration::from_secs_f64(a.lost_after),
+        lost_after: lost_after(a.lost_after)?,
         duration: c.duration,
         tlog: a.tlog.clone(),
     };
@@ -123,13 +128,10 @@ pub struct ArduSimArgs {
 
 pub fn run_ardupilot(a: &ArduSimArgs) -> anyhow::Result<i32> {
     let c = &a.common;
-    if !(a.lost_after > 0.0 && a.lost_after.is_finite()) {
-        anyhow::bail!("--lost-after must be a positive number of seconds");
-    }
     let mut sim = ardupilot::ArduSim::new(c.plant()?, AirframeMap::default(), c.sensors()?, c.seed);
     let cfg = ardupilot::ServeConfig {
         bind: c.bind(ardupilot::port(c.instance)),
-        lost_after: Duration::from_secs_f64(a.lost_after),
+        lost_after: lost_after(a.lost_after)?,
         duration: c.duration,
     };
     let summary = ardupilot::serve(&mut sim, &cfg, &mut std::io::stderr())?;

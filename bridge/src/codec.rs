@@ -154,6 +154,32 @@ impl Parser {
     ) -> usize {
         inc(&c.datagrams);
         c.bytes.fetch_add(buf.len() as u64, Relaxed);
+        let (_, ok) = self.scan(link, buf, c, out, false);
+        if ok == 0 {
+            inc(&c.datagrams_dropped);
+        }
+        ok
+    }
+
+    /// Parse the complete frames at the start of a byte stream (TCP). Returns
+    /// the number of bytes consumed: an incomplete frame at the end stays in
+    /// the caller's buffer for the next read. Drops are counted as for datagrams
+    /// (the caller counts the bytes it reads).
+    pub fn parse_stream(&mut self, buf: &[u8], c: &Counters, out: &mut Vec<Inbound>) -> usize {
+        self.scan(0, buf, c, out, true).0
+    }
+
+    /// The frames of `buf`: (bytes consumed, valid frames). In a `stream` an
+    /// incomplete frame ends the scan (the rest has not arrived yet); in a
+    /// datagram it is dropped as truncated.
+    fn scan(
+        &mut self,
+        link: usize,
+        buf: &[u8],
+        c: &Counters,
+        out: &mut Vec<Inbound>,
+        stream: bool,
+    ) -> (usize, usize) {
         let mut i = 0;
         let mut ok = 0;
         while i < buf.len() {
@@ -176,6 +202,7 @@ impl Parser {
                     ok += 1;
                     i += len;
                 }
+                Err((_, Drop::Truncated)) if stream => break,
                 Err((len, why)) => {
                     match why {
                         Drop::Truncated => inc(&c.drop_truncated),
@@ -190,47 +217,7 @@ impl Parser {
                 }
             }
         }
-        if ok == 0 {
-            inc(&c.datagrams_dropped);
-        }
-        ok
-    }
-
-    /// Parse the complete frames at the start of a byte stream (TCP). Returns
-    /// the number of bytes consumed: an incomplete frame at the end stays in
-    /// the caller's buffer for the next read. Drops are counted as for datagrams
-    /// (the caller counts the bytes it reads).
-    pub fn parse_stream(&mut self, buf: &[u8], c: &Counters, out: &mut Vec<Inbound>) -> usize {
-        let mut i = 0;
-        while i < buf.len() {
-            let b = buf[i];
-            if b != STX_V1 && b != STX_V2 {
-                inc(&c.junk_bytes);
-                i += 1;
-                continue;
-            }
-            match self.parse_frame(0, &buf[i..]) {
-                Ok((len, inbound)) => {
-                    inc(&c.frames_ok);
-                    out.push(inbound);
-                    i += len;
-                }
-                // not all of it has arrived yet
-                Err((_, Drop::Truncated)) => break,
-                Err((len, why)) => {
-                    match why {
-                        Drop::BadCrc => inc(&c.drop_bad_crc),
-                        Drop::UnknownMsg => inc(&c.drop_unknown_msg),
-                        Drop::BadPayload => inc(&c.drop_bad_payload),
-                        Drop::BadSignature => inc(&c.drop_bad_signature),
-                        Drop::IncompatFlags => inc(&c.drop_incompat_flags),
-                        Drop::Truncated => {}
-                    }
-                    i += len.max(1);
-                }
-            }
-        }
-        i
+        (i, ok)
     }
 
     /// Parse one frame at the start of `b` (b[0] is an STX). Ok: (frame length, frame).
@@ -549,5 +536,28 @@ mod tests {
             Decoded::UnknownCommand { command, .. } => assert_eq!(*command, 31999),
             m => panic!("{m:?}"),
         }
+    }
+
+    #[test]
+    fn a_stream_keeps_an_incomplete_frame_and_resyncs_after_a_bad_one() {
+        let c = Counters::default();
+        let mut p = Parser::new(None, 0);
+        let mut a = Vec::new();
+        encode_as(3, &hb(), 0, None, &mut a);
+        let mut bad = a.clone();
+        *bad.last_mut().unwrap() ^= 0xFF;
+        // a bad frame, a good one, and half of a third
+        let mut buf = [bad, a.clone(), a[..5].to_vec()].concat();
+        let mut out = Vec::new();
+        let used = p.parse_stream(&buf, &c, &mut out);
+        assert_eq!((out.len(), out[0].sysid), (1, 3));
+        assert_eq!(used, buf.len() - 5);
+        assert_eq!(c.snapshot().drop_bad_crc, 1);
+        // the rest arrives
+        buf.drain(..used);
+        buf.extend_from_slice(&a[5..]);
+        out.clear();
+        assert_eq!(p.parse_stream(&buf, &c, &mut out), a.len());
+        assert_eq!(out.len(), 1);
     }
 }
