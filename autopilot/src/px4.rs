@@ -56,6 +56,8 @@ pub struct Px4Stats {
     pub actuator_msgs: u64,
     /// Actuator messages dropped for a non-finite or out-of-range control.
     pub actuator_rejected: u64,
+    /// Actuator frames dropped for a bad CRC or payload (each answers its step).
+    pub actuator_malformed: u64,
     pub lost_peer_reports: u64,
     /// Lockstep replies to an older sensor message than the latest (taken, no step).
     pub stale_replies: u64,
@@ -320,13 +322,20 @@ enum Wait {
     Closed,
 }
 
+/// What arrived from the peer, in order.
+enum Taken {
+    /// A decoded message and its sender (system, component).
+    Msg(u8, u8, Box<MavMessage>),
+    /// A whole HIL_ACTUATOR_CONTROLS frame dropped for a bad CRC or payload.
+    MalformedActuator,
+}
+
 struct Link {
     stream: TcpStream,
     parser: Parser,
     counters: Counters,
     buf: Vec<u8>,
-    /// Decoded messages with their sender (system, component).
-    pending: std::collections::VecDeque<(u8, u8, MavMessage)>,
+    pending: std::collections::VecDeque<Taken>,
     seq: u8,
     tlog: Option<std::io::BufWriter<std::fs::File>>,
 }
@@ -382,13 +391,25 @@ impl Link {
             .bytes
             .fetch_add(n as u64, std::sync::atomic::Ordering::Relaxed);
         let mut out = Vec::new();
-        let used = self
-            .parser
-            .parse_stream(&self.buf, &self.counters, &mut out);
+        let mut dropped = Vec::new();
+        let used = self.parser.parse_stream_noting_drops(
+            &self.buf,
+            &self.counters,
+            &mut out,
+            &mut dropped,
+        );
         self.buf.drain(..used);
+        // (the order of a dropped frame among good ones does not matter: one
+        // step per reply either way)
+        for _ in dropped
+            .iter()
+            .filter(|&&id| id == HIL_ACTUATOR_CONTROLS_DATA::ID)
+        {
+            self.pending.push_back(Taken::MalformedActuator);
+        }
         for i in out {
             if let Decoded::Msg(m) = i.msg {
-                self.pending.push_back((i.sysid, i.compid, *m));
+                self.pending.push_back(Taken::Msg(i.sysid, i.compid, m));
             }
         }
         Ok(true)
@@ -414,7 +435,19 @@ fn drain(
     lockstep: &mut bool,
     log: &mut dyn Write,
 ) -> std::io::Result<Drained> {
-    while let Some((sysid, compid, m)) = link.pending.pop_front() {
+    while let Some(taken) = link.pending.pop_front() {
+        let (sysid, compid, m) = match taken {
+            Taken::Msg(s, c, m) => (s, c, *m),
+            Taken::MalformedActuator => {
+                // the peer's reply, unreadable: the step goes on with the previous outputs
+                sim.stats.actuator_malformed += 1;
+                let _ = writeln!(log, "px4-sim: dropped: malformed HIL_ACTUATOR_CONTROLS");
+                if *lockstep {
+                    return Ok(Drained::Reply);
+                }
+                continue;
+            }
+        };
         link.record_in(sysid, compid, &m, sim.time_us())?;
         match &m {
             MavMessage::HIL_ACTUATOR_CONTROLS(a) => {

@@ -154,7 +154,7 @@ impl Parser {
     ) -> usize {
         inc(&c.datagrams);
         c.bytes.fetch_add(buf.len() as u64, Relaxed);
-        let (_, ok) = self.scan(link, buf, c, out, false);
+        let (_, ok) = self.scan(link, buf, c, out, false, None);
         if ok == 0 {
             inc(&c.datagrams_dropped);
         }
@@ -166,7 +166,19 @@ impl Parser {
     /// the caller's buffer for the next read. Drops are counted as for datagrams
     /// (the caller counts the bytes it reads).
     pub fn parse_stream(&mut self, buf: &[u8], c: &Counters, out: &mut Vec<Inbound>) -> usize {
-        self.scan(0, buf, c, out, true).0
+        self.scan(0, buf, c, out, true, None).0
+    }
+
+    /// [`Parser::parse_stream`], also noting the message id (from its header) of
+    /// every whole frame dropped for a bad CRC or payload.
+    pub fn parse_stream_noting_drops(
+        &mut self,
+        buf: &[u8],
+        c: &Counters,
+        out: &mut Vec<Inbound>,
+        dropped: &mut Vec<u32>,
+    ) -> usize {
+        self.scan(0, buf, c, out, true, Some(dropped)).0
     }
 
     /// The frames of `buf`: (bytes consumed, valid frames). In a `stream` an
@@ -179,6 +191,7 @@ impl Parser {
         c: &Counters,
         out: &mut Vec<Inbound>,
         stream: bool,
+        mut dropped: Option<&mut Vec<u32>>,
     ) -> (usize, usize) {
         let mut i = 0;
         let mut ok = 0;
@@ -204,6 +217,16 @@ impl Parser {
                 }
                 Err((_, Drop::Truncated)) if stream => break,
                 Err((len, why)) => {
+                    if let (Some(d), Drop::BadCrc | Drop::BadPayload) =
+                        (dropped.as_deref_mut(), why)
+                    {
+                        let h = &buf[i..];
+                        d.push(if h[0] == STX_V2 {
+                            u32::from_le_bytes([h[7], h[8], h[9], 0])
+                        } else {
+                            h[5] as u32
+                        });
+                    }
                     match why {
                         Drop::Truncated => inc(&c.drop_truncated),
                         Drop::BadCrc => inc(&c.drop_bad_crc),
@@ -553,7 +576,13 @@ mod tests {
         assert_eq!((out.len(), out[0].sysid), (1, 3));
         assert_eq!(used, buf.len() - 5);
         assert_eq!(c.snapshot().drop_bad_crc, 1);
-        // the rest arrives
+        let mut ids = Vec::new();
+        let mut q = Parser::new(None, 0);
+        let mut bad = a.clone();
+        bad[12] ^= 0x55;
+        q.parse_stream_noting_drops(&bad, &c, &mut out, &mut ids);
+        assert_eq!(ids, [0]); // HEARTBEAT
+                              // the rest arrives
         buf.drain(..used);
         buf.extend_from_slice(&a[5..]);
         out.clear();

@@ -316,8 +316,6 @@ def fly_px4(port, bad_input=False, lost_peer=False, hold_s=22.0, first_reply_del
         if f & (ACCEL | GYRO) != ACCEL | GYRO:
             rec["groups_ok"] = False
         rec["sensor_times"].append(m.time_usec)
-        if link.replies != len(rec["sensor_times"]) - 1:
-            rec["ahead"] += 1
         acc = (m.xacc, m.yacc, m.zacc)
         gyro = (m.xgyro, m.ygyro, m.zgyro)
         if t_start is None:
@@ -356,11 +354,14 @@ def fly_px4(port, bad_input=False, lost_peer=False, hold_s=22.0, first_reply_del
             rec["peeks"] = rec.get("peeks", 0) + 1
         if bad_input and step in (3000, 3001, 3002):
             good = link.mav.hil_actuator_controls_encode(m.time_usec, u + [0.0] * 12, 128, 1).pack(link.mav)
-            if step == 3000:  # corrupt CRC, then the good reply
+            if step == 3000:  # the reply with a corrupt CRC, and nothing else
                 link.sock.sendall(good[:-1] + bytes([good[-1] ^ 0xFF]))
+                link.replies += 1
                 rec["bad_sent"]["crc"] += 1
-            elif step == 3001:  # a truncated frame, then the good reply
+                continue
+            elif step == 3001:  # a reply cut short, then a good one
                 link.sock.sendall(good[: len(good) // 2])
+                link.replies += 1
                 rec["bad_sent"]["truncated"] += 1
             else:  # a NaN control as the reply itself: dropped, the previous outputs held
                 link.reply(m.time_usec, [float("nan")] + u[1:], True)

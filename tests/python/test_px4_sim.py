@@ -18,7 +18,9 @@ def test_px4_standin_takes_off_holds_2m_and_lands_in_lockstep():
     # lockstep: every step 4000 us, one step per reply, never a sensor message ahead of its reply
     assert all(b - a == 4000 for a, b in zip(times, times[1:]))
     assert rec["ahead"] == 0 and rec["peeks"] >= 10
-    assert st["steps"] == len(times) == rec["replies"]
+    # one step per sensor message; every reply frame (the cut-short one and its
+    # successor at step 3001 included) either stepped or was a stale one
+    assert st["steps"] == len(times) == rec["replies"] - rec["bad_sent"]["truncated"]
     assert st["lockstep_steps"] + st["stale_replies"] == rec["replies"]
     # the 50 ms first-reply delay queued free-running sensor messages: answered, none stepped twice
     assert st["stale_replies"] >= 5
@@ -45,8 +47,10 @@ def test_px4_standin_takes_off_holds_2m_and_lands_in_lockstep():
     assert len(hold) >= 20 * 200
     assert max(abs(a - 2.0) for a in hold) < 0.2, (min(hold), max(hold))
     assert abs(rec["truth"][-1][1]) < 0.02 and st["crashes"] == 0
-    # bad input: corrupt and truncated frames dropped and counted, the NaN control rejected
-    assert summ["frames"]["drop_bad_crc"] >= 2 and st["actuator_rejected"] == rec["bad_sent"]["nan"] == 1
+    # bad input, dropped and counted, lockstep going on: a reply with a bad CRC and one cut
+    # short each answer their step with the previous outputs; a NaN control is rejected
+    assert summ["frames"]["drop_bad_crc"] == 2 and st["actuator_malformed"] == 2
+    assert st["actuator_rejected"] == rec["bad_sent"]["nan"] == 1
     # the 1.3 s silence was reported once and waited out
     assert st["lost_peer_reports"] == 1
     speedup = summ["lockstep_sim_s"] / rec["wall_s"]
