@@ -674,6 +674,15 @@ mod tests {
     }
 
     #[test]
+    fn instance_ports_follow_px4_and_ardupilot() {
+        assert_eq!((port(0), port(3)), (4560, 4563));
+        assert_eq!(
+            (crate::ardupilot::port(0), crate::ardupilot::port(2)),
+            (9002, 9022)
+        );
+    }
+
+    #[test]
     fn bad_controls_are_dropped_and_the_previous_outputs_held() {
         let mut s = sim();
         s.apply(&controls(0.7, true)).unwrap();

@@ -517,3 +517,30 @@ def fly_ardupilot(port, rate=400, bad_input=False, fast_window=(12.0, 13.0), cha
     rec["frames"] = count
     sock.close()
     return rec
+
+
+def main():
+    """Measure the speed-up of both front ends under their stand-ins (the figures
+    of docs/autopilot-sim.md): `.venv/bin/python tests/python/autopilot_standin.py`."""
+    import resource
+
+    cpu0 = 0.0
+    for sub, fly, kind, extra in [
+        ("px4-sim", fly_px4, socket.SOCK_STREAM, []),
+        ("ardupilot-sim", fly_ardupilot, socket.SOCK_DGRAM, ["--duration", "36"]),
+    ]:
+        with Server(sub, "--seed", "3", *extra, kind=kind) as srv:
+            rec = fly(srv.port)
+            summ = srv.summary()
+        ru = resource.getrusage(resource.RUSAGE_CHILDREN)
+        cpu = ru.ru_utime + ru.ru_stime
+        sim_s = summ.get("lockstep_sim_s", summ["sim_time_s"])
+        steps = summ["stats"].get("lockstep_steps", summ["stats"].get("frames"))
+        print(f"{sub}: {sim_s:.1f} s simulated ({steps} steps) in {rec['wall_s']:.2f} s wall with the stand-in: "
+              f"x{sim_s / rec['wall_s']:.1f} real time; simulator CPU {cpu - cpu0:.3f} s "
+              f"({(cpu - cpu0) / steps * 1e6:.1f} us per step)")
+        cpu0 = cpu
+
+
+if __name__ == "__main__":
+    main()
