@@ -37,9 +37,12 @@ pub struct CommonArgs {
     /// Set a sensor parameter, NAME=VALUE (repeatable; see docs/autopilot-sim.md).
     #[arg(long = "sensor")]
     pub sensor: Vec<String>,
-    /// Stop after this much simulated time [s] (default: when the peer leaves).
+    /// Stop after this much simulated time [s] (default: px4-sim when PX4 leaves, ardupilot-sim never).
     #[arg(long)]
     pub duration: Option<f64>,
+    /// Report a peer silent this long [s] (and keep waiting).
+    #[arg(long, default_value_t = 1.0)]
+    pub lost_after: f64,
 }
 
 impl CommonArgs {
@@ -98,9 +101,6 @@ pub struct Px4SimArgs {
     /// Write the messages the simulator sends as a .tlog (simulated-time stamps).
     #[arg(long)]
     pub tlog: Option<PathBuf>,
-    /// Report a peer silent this long [s] (and keep waiting).
-    #[arg(long, default_value_t = 1.0)]
-    pub lost_after: f64,
 }
 
 pub fn run_px4(a: &Px4SimArgs) -> anyhow::Result<i32> {
@@ -108,7 +108,7 @@ pub fn run_px4(a: &Px4SimArgs) -> anyhow::Result<i32> {
     let mut sim = px4::Px4Sim::new(c.plant()?, AirframeMap::default(), c.sensors()?, c.seed);
     let cfg = px4::ServeConfig {
         bind: c.bind(px4::port(c.instance)),
-        lost_after: lost_after(a.lost_after)?,
+        lost_after: lost_after(c.lost_after)?,
         duration: c.duration,
         tlog: a.tlog.clone(),
     };
@@ -121,9 +121,6 @@ pub fn run_px4(a: &Px4SimArgs) -> anyhow::Result<i32> {
 pub struct ArduSimArgs {
     #[command(flatten)]
     pub common: CommonArgs,
-    /// Report a peer silent this long [s] (and keep waiting).
-    #[arg(long, default_value_t = 1.0)]
-    pub lost_after: f64,
 }
 
 pub fn run_ardupilot(a: &ArduSimArgs) -> anyhow::Result<i32> {
@@ -131,7 +128,7 @@ pub fn run_ardupilot(a: &ArduSimArgs) -> anyhow::Result<i32> {
     let mut sim = ardupilot::ArduSim::new(c.plant()?, AirframeMap::default(), c.sensors()?, c.seed);
     let cfg = ardupilot::ServeConfig {
         bind: c.bind(ardupilot::port(c.instance)),
-        lost_after: lost_after(a.lost_after)?,
+        lost_after: lost_after(c.lost_after)?,
         duration: c.duration,
     };
     let summary = ardupilot::serve(&mut sim, &cfg, &mut std::io::stderr())?;

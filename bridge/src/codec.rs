@@ -394,20 +394,9 @@ pub fn encode_as(
     out.extend_from_slice(raw.raw_bytes());
 }
 
-/// COMMAND_ACK for a command id outside the dialect (the typed message cannot hold it).
+/// COMMAND_ACK for a command id outside the dialect (the typed message cannot
+/// hold it), from system `sysid`, component 1.
 pub fn encode_raw_ack(
-    command: u16,
-    result: u8,
-    target: (u8, u8),
-    seq: u8,
-    signing: Option<&SigningData>,
-    out: &mut Vec<u8>,
-) {
-    encode_raw_ack_as(SYSTEM_ID, command, result, target, seq, signing, out)
-}
-
-/// [`encode_raw_ack`] from system `sysid`.
-pub fn encode_raw_ack_as(
     sysid: u8,
     command: u16,
     result: u8,
@@ -521,7 +510,7 @@ mod tests {
         let c = Counters::default();
         let mut p = Parser::new(None, 0);
         let mut buf = Vec::new();
-        encode_raw_ack(31999, 3, (255, 0), 0, None, &mut buf);
+        encode_raw_ack(SYSTEM_ID, 31999, 3, (255, 0), 0, None, &mut buf);
         // our typed parser cannot hold command 31999, so check the frame by hand
         let plen = buf[1] as usize;
         assert_eq!(u16::from_le_bytes([buf[10], buf[11]]), 31999);

@@ -501,7 +501,7 @@ async fn link_task(
                 enc.clear();
                 match m.as_ref() {
                     OutMsg::Msg(msg) => codec::encode_as(sysid, msg, seq, out_sign.as_ref(), &mut enc),
-                    OutMsg::RawAck { command, result, target } => codec::encode_raw_ack_as(
+                    OutMsg::RawAck { command, result, target } => codec::encode_raw_ack(
                         sysid, *command, *result, *target, seq, out_sign.as_ref(), &mut enc,
                     ),
                 }
