@@ -5,11 +5,15 @@ offboard position leg at the same time. Runs at 2x real time (--speed 2)."""
 
 import asyncio
 import math
+import select
+import socket
 import subprocess
 import tempfile
+import time
 from pathlib import Path
 
 from bridge_helper import BIN, destroy, until
+from pymavlink.dialects.v20 import common as mavlink2
 from mavsdk.asyncio import ComponentType, Configuration, Mavsdk
 from mavsdk.asyncio.plugins.action import ActionAsync
 from mavsdk.asyncio.plugins.info import InfoAsync
@@ -61,14 +65,50 @@ async def fly(n, seen):
         await destroy(mavsdk)
 
 
+def heartbeats(socks, want, timeout=10.0, extra=0.6):
+    """For each socket, {system id: source port} of the HEARTBEATs it received:
+    until every socket has `want[i]` systems, then `extra` seconds more for a
+    stray one to show."""
+    mav = mavlink2.MAVLink(None)
+    found = [{} for _ in socks]
+    t0 = time.monotonic()
+    t_end = t0 + timeout
+    while (left := t_end - time.monotonic()) > 0:
+        ready, _, _ = select.select(socks, [], [], left)
+        for u in ready:
+            data, (_, port) = u.recvfrom(65536)
+            for m in mav.parse_buffer(data) or []:
+                if m.get_type() == "HEARTBEAT":
+                    found[socks.index(u)][m.get_srcSystem()] = port
+        if all(len(f) >= w for f, w in zip(found, want)):
+            t_end = min(t_end, time.monotonic() + extra)
+    return found
+
+
 def test_three_vehicles_fly_offboard_at_once():
     with tempfile.TemporaryDirectory() as d:
         stats = Path(d) / "stats.json"
         log = open(Path(d) / "bridge.log", "w")
+        def listen(port):
+            u = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+            u.bind(("127.0.0.1", port))
+            return u
+
+        # PX4's GCS port, shared by the fleet (QGroundControl would listen here),
+        # and each vehicle's API port
+        gcs = listen(14550)
+        api = [listen(14540 + n) for n in range(COUNT)]
         proc = subprocess.Popen([str(BIN), "bridge", "--count", str(COUNT), "--speed", "2",
                                  "--no-realtime", "--stats", str(stats)],
                                 stdout=log, stderr=subprocess.STDOUT)
         try:
+            # every vehicle on the shared GCS port, each from its own 18570 + N
+            got = heartbeats([gcs, *api], [COUNT] + [1] * COUNT)
+            assert got[0] == {n + 1: 18570 + n for n in range(COUNT)}
+            # the API link of vehicle N goes only to 14540 + N, from 14580 + N
+            assert got[1:] == [{n + 1: 14580 + n} for n in range(COUNT)]
+            for u in [gcs, *api]:
+                u.close()
             seen = {}
 
             async def all_of_them():
