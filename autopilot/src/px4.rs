@@ -511,7 +511,22 @@ pub fn serve(sim: &mut Px4Sim, cfg: &ServeConfig, log: &mut dyn Write) -> anyhow
             break;
         }
         if send {
-            link.send(&sim.outgoing(), sim.time_us())?;
+            match link.send(&sim.outgoing(), sim.time_us()) {
+                Ok(()) => {}
+                // PX4 went away (shut down): the run ends as when it closes
+                Err(e)
+                    if matches!(
+                        e.kind(),
+                        ErrorKind::BrokenPipe
+                            | ErrorKind::ConnectionReset
+                            | ErrorKind::ConnectionAborted
+                    ) =>
+                {
+                    writeln!(log, "px4-sim: peer gone: {e}")?;
+                    break;
+                }
+                Err(e) => return Err(e.into()),
+            }
         }
         send = true;
         if lockstep {
