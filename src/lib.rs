@@ -4,6 +4,7 @@
 //! `rotorsim_model`.
 
 pub mod ablation;
+pub mod autopilot_cmd;
 pub mod bridge_cmd;
 pub mod chart;
 pub mod compare;

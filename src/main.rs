@@ -1,6 +1,6 @@
 //! `rotorsim`: the command-line program.
 
-use rotorsim::{bridge_cmd, compare, identify, simulate, sweep};
+use rotorsim::{autopilot_cmd, bridge_cmd, compare, identify, simulate, sweep};
 
 use clap::{Parser, Subcommand};
 
@@ -36,6 +36,10 @@ enum Command {
     Sweep(sweep::SweepArgs),
     /// Run the MAVLink bridge: a PX4-compatible simulated quadrotor (see docs/bridge.md).
     Bridge(bridge_cmd::BridgeArgs),
+    /// PX4's simulator MAVLink API in lockstep on the plant (see docs/autopilot-sim.md).
+    Px4Sim(autopilot_cmd::Px4SimArgs),
+    /// ArduPilot's JSON SITL backend on the plant (see docs/autopilot-sim.md).
+    ArdupilotSim(autopilot_cmd::ArduSimArgs),
 }
 
 /// Exit code for bad input of any kind: a usage error, a bad value, an unreadable
@@ -58,6 +62,8 @@ fn main() {
         Command::Compare(args) => compare::run(&args),
         Command::Identify(args) => identify::run(&args).map(|_| 0),
         Command::Bridge(args) => bridge_cmd::run(&args),
+        Command::Px4Sim(args) => autopilot_cmd::run_px4(&args),
+        Command::ArdupilotSim(args) => autopilot_cmd::run_ardupilot(&args),
         Command::Sweep(args) => sweep::run(&args),
         Command::Scenarios { show: Some(name) } => match rotorsim_model::scenario::preset(&name) {
             Some(s) => {

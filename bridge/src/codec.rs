@@ -154,6 +154,45 @@ impl Parser {
     ) -> usize {
         inc(&c.datagrams);
         c.bytes.fetch_add(buf.len() as u64, Relaxed);
+        let (_, ok) = self.scan(link, buf, c, out, false, None);
+        if ok == 0 {
+            inc(&c.datagrams_dropped);
+        }
+        ok
+    }
+
+    /// Parse the complete frames at the start of a byte stream (TCP). Returns
+    /// the number of bytes consumed: an incomplete frame at the end stays in
+    /// the caller's buffer for the next read. Drops are counted as for datagrams
+    /// (the caller counts the bytes it reads).
+    pub fn parse_stream(&mut self, buf: &[u8], c: &Counters, out: &mut Vec<Inbound>) -> usize {
+        self.scan(0, buf, c, out, true, None).0
+    }
+
+    /// [`Parser::parse_stream`], also noting the message id (from its header) of
+    /// every whole frame dropped for a bad CRC or payload.
+    pub fn parse_stream_noting_drops(
+        &mut self,
+        buf: &[u8],
+        c: &Counters,
+        out: &mut Vec<Inbound>,
+        dropped: &mut Vec<u32>,
+    ) -> usize {
+        self.scan(0, buf, c, out, true, Some(dropped)).0
+    }
+
+    /// The frames of `buf`: (bytes consumed, valid frames). In a `stream` an
+    /// incomplete frame ends the scan (the rest has not arrived yet); in a
+    /// datagram it is dropped as truncated.
+    fn scan(
+        &mut self,
+        link: usize,
+        buf: &[u8],
+        c: &Counters,
+        out: &mut Vec<Inbound>,
+        stream: bool,
+        mut dropped: Option<&mut Vec<u32>>,
+    ) -> (usize, usize) {
         let mut i = 0;
         let mut ok = 0;
         while i < buf.len() {
@@ -176,7 +215,18 @@ impl Parser {
                     ok += 1;
                     i += len;
                 }
+                Err((_, Drop::Truncated)) if stream => break,
                 Err((len, why)) => {
+                    if let (Some(d), Drop::BadCrc | Drop::BadPayload) =
+                        (dropped.as_deref_mut(), why)
+                    {
+                        let h = &buf[i..];
+                        d.push(if h[0] == STX_V2 {
+                            u32::from_le_bytes([h[7], h[8], h[9], 0])
+                        } else {
+                            h[5] as u32
+                        });
+                    }
                     match why {
                         Drop::Truncated => inc(&c.drop_truncated),
                         Drop::BadCrc => inc(&c.drop_bad_crc),
@@ -190,10 +240,7 @@ impl Parser {
                 }
             }
         }
-        if ok == 0 {
-            inc(&c.datagrams_dropped);
-        }
-        ok
+        (i, ok)
     }
 
     /// Parse one frame at the start of `b` (b[0] is an STX). Ok: (frame length, frame).
@@ -320,8 +367,19 @@ impl Parser {
 
 /// Encode one message as MAVLink 2 from (1, 1), signed when `signing` is given.
 pub fn encode(msg: &MavMessage, seq: u8, signing: Option<&SigningData>, out: &mut Vec<u8>) {
+    encode_as(SYSTEM_ID, msg, seq, signing, out)
+}
+
+/// [`encode`] from system `sysid` (PX4 instance N is system N + 1), component 1.
+pub fn encode_as(
+    sysid: u8,
+    msg: &MavMessage,
+    seq: u8,
+    signing: Option<&SigningData>,
+    out: &mut Vec<u8>,
+) {
     let header = mavlink::MavHeader {
-        system_id: SYSTEM_ID as u32,
+        system_id: sysid as u32,
         component_id: COMPONENT_ID,
         sequence: seq,
     };
@@ -336,8 +394,10 @@ pub fn encode(msg: &MavMessage, seq: u8, signing: Option<&SigningData>, out: &mu
     out.extend_from_slice(raw.raw_bytes());
 }
 
-/// COMMAND_ACK for a command id outside the dialect (the typed message cannot hold it).
+/// COMMAND_ACK for a command id outside the dialect (the typed message cannot
+/// hold it), from system `sysid`, component 1.
 pub fn encode_raw_ack(
+    sysid: u8,
     command: u16,
     result: u8,
     target: (u8, u8),
@@ -355,7 +415,7 @@ pub fn encode_raw_ack(
         target_component: target.1,
     });
     let header = mavlink::MavHeader {
-        system_id: SYSTEM_ID as u32,
+        system_id: sysid as u32,
         component_id: COMPONENT_ID,
         sequence: seq,
     };
@@ -450,7 +510,7 @@ mod tests {
         let c = Counters::default();
         let mut p = Parser::new(None, 0);
         let mut buf = Vec::new();
-        encode_raw_ack(31999, 3, (255, 0), 0, None, &mut buf);
+        encode_raw_ack(SYSTEM_ID, 31999, 3, (255, 0), 0, None, &mut buf);
         // our typed parser cannot hold command 31999, so check the frame by hand
         let plen = buf[1] as usize;
         assert_eq!(u16::from_le_bytes([buf[10], buf[11]]), 31999);
@@ -488,5 +548,34 @@ mod tests {
             Decoded::UnknownCommand { command, .. } => assert_eq!(*command, 31999),
             m => panic!("{m:?}"),
         }
+    }
+
+    #[test]
+    fn a_stream_keeps_an_incomplete_frame_and_resyncs_after_a_bad_one() {
+        let c = Counters::default();
+        let mut p = Parser::new(None, 0);
+        let mut a = Vec::new();
+        encode_as(3, &hb(), 0, None, &mut a);
+        let mut bad = a.clone();
+        *bad.last_mut().unwrap() ^= 0xFF;
+        // a bad frame, a good one, and half of a third
+        let mut buf = [bad, a.clone(), a[..5].to_vec()].concat();
+        let mut out = Vec::new();
+        let used = p.parse_stream(&buf, &c, &mut out);
+        assert_eq!((out.len(), out[0].sysid), (1, 3));
+        assert_eq!(used, buf.len() - 5);
+        assert_eq!(c.snapshot().drop_bad_crc, 1);
+        let mut ids = Vec::new();
+        let mut q = Parser::new(None, 0);
+        let mut bad = a.clone();
+        bad[12] ^= 0x55;
+        q.parse_stream_noting_drops(&bad, &c, &mut out, &mut ids);
+        assert_eq!(ids, [0]); // HEARTBEAT
+                              // the rest arrives
+        buf.drain(..used);
+        buf.extend_from_slice(&a[5..]);
+        out.clear();
+        assert_eq!(p.parse_stream(&buf, &c, &mut out), a.len());
+        assert_eq!(out.len(), 1);
     }
 }
