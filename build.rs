@@ -122,6 +122,7 @@ fn causality(c: Causality) -> &'static str {
         Causality::Parameter => "parameter",
         Causality::Input => "input",
         Causality::Output => "output",
+        Causality::Local => "local",
     }
 }
 
@@ -160,7 +161,14 @@ fn header(info: &ModelInfo, version: &str) -> String {
         info.token(),
         esc(info.description),
         env!("CARGO_PKG_VERSION"),
-        if version == "2.0" { " numberOfEventIndicators=\"0\"" } else { "" },
+        if version == "2.0" {
+            format!(
+                " numberOfEventIndicators=\"{}\"",
+                info.me.as_ref().map_or(0, |m| m.indicators.len())
+            )
+        } else {
+            String::new()
+        },
     )
 }
 
@@ -172,8 +180,51 @@ fn experiment(info: &ModelInfo) -> String {
     )
 }
 
+/// `derivative="vr"` of a state derivative (Model Exchange), else nothing.
+fn derivative_of(info: &ModelInfo, i: usize) -> String {
+    let Some(me) = &info.me else {
+        return String::new();
+    };
+    match me.derivatives.iter().position(|&d| d == i) {
+        Some(k) => format!(" derivative=\"{}\"", me.states[k] + 1),
+        None => String::new(),
+    }
+}
+
+/// Whether variable `i` carries a start value (not computed).
+fn has_start(info: &ModelInfo, i: usize) -> bool {
+    !matches!(info.vars[i].causality, Causality::Output | Causality::Local)
+}
+
+/// The initial unknowns: the outputs, and with Model Exchange the continuous
+/// states and their derivatives (FMI 2.0 §3.2, FMI 3.0 §2.4.8), in index order.
+fn initial_unknowns(info: &ModelInfo) -> Vec<usize> {
+    let mut set: BTreeSet<usize> = (0..info.vars.len())
+        .filter(|&i| info.vars[i].causality == Causality::Output)
+        .collect();
+    if let Some(me) = &info.me {
+        set.extend(me.states.iter().chain(&me.derivatives).copied());
+    }
+    set.into_iter().collect()
+}
+
+fn vr_list(indices: &[usize]) -> String {
+    indices
+        .iter()
+        .map(|i| (i + 1).to_string())
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
 fn fmi2(info: &ModelInfo) -> String {
     let mut s = header(info, "2.0");
+    if info.me.is_some() {
+        let _ = writeln!(
+            s,
+            "  <ModelExchange modelIdentifier=\"{}\" completedIntegratorStepNotNeeded=\"true\" canBeInstantiatedOnlyOncePerProcess=\"false\" canNotUseMemoryManagementFunctions=\"true\" canGetAndSetFMUstate=\"true\" canSerializeFMUstate=\"true\" providesDirectionalDerivative=\"true\"/>",
+            info.name
+        );
+    }
     let _ = writeln!(
         s,
         "  <CoSimulation modelIdentifier=\"{}\" canHandleVariableCommunicationStepSize=\"true\" canInterpolateInputs=\"false\" maxOutputDerivativeOrder=\"0\" canRunAsynchronuously=\"false\" canBeInstantiatedOnlyOncePerProcess=\"false\" canNotUseMemoryManagementFunctions=\"true\" canGetAndSetFMUstate=\"true\" canSerializeFMUstate=\"true\" providesDirectionalDerivative=\"false\"/>",
@@ -198,10 +249,16 @@ fn fmi2(info: &ModelInfo) -> String {
             s.push_str(" initial=\"exact\"");
         }
         s.push_str(">\n      ");
-        let start = v.causality != Causality::Output;
+        let start = has_start(info, i);
         match v.kind {
             Kind::Real => {
-                let _ = write!(s, "<Real unit=\"{}\"{}", esc(v.unit), range(v.min, v.max));
+                let _ = write!(
+                    s,
+                    "<Real unit=\"{}\"{}{}",
+                    esc(v.unit),
+                    range(v.min, v.max),
+                    derivative_of(info, i)
+                );
                 if start {
                     let _ = write!(s, " start=\"{}\"", num(v.start));
                 }
@@ -231,8 +288,22 @@ fn fmi2(info: &ModelInfo) -> String {
     for i in &outputs {
         let _ = writeln!(s, "      <Unknown index=\"{}\"/>", i + 1);
     }
-    s.push_str("    </Outputs>\n    <InitialUnknowns>\n");
-    for i in &outputs {
+    s.push_str("    </Outputs>\n");
+    if let Some(me) = &info.me {
+        s.push_str("    <Derivatives>\n");
+        for (d, deps) in me.derivatives.iter().zip(&me.dependencies) {
+            // FMI 2.0 dependencies are variable indices (= value references here).
+            let _ = writeln!(
+                s,
+                "      <Unknown index=\"{}\" dependencies=\"{}\"/>",
+                d + 1,
+                vr_list(deps)
+            );
+        }
+        s.push_str("    </Derivatives>\n");
+    }
+    s.push_str("    <InitialUnknowns>\n");
+    for i in initial_unknowns(info) {
         let _ = writeln!(s, "      <Unknown index=\"{}\"/>", i + 1);
     }
     s.push_str("    </InitialUnknowns>\n  </ModelStructure>\n</fmiModelDescription>\n");
@@ -241,6 +312,13 @@ fn fmi2(info: &ModelInfo) -> String {
 
 fn fmi3(info: &ModelInfo) -> String {
     let mut s = header(info, "3.0");
+    if info.me.is_some() {
+        let _ = writeln!(
+            s,
+            "  <ModelExchange modelIdentifier=\"{}\" needsCompletedIntegratorStep=\"false\" providesEvaluateDiscreteStates=\"false\" canBeInstantiatedOnlyOncePerProcess=\"false\" canGetAndSetFMUState=\"true\" canSerializeFMUState=\"true\" providesDirectionalDerivatives=\"true\" providesAdjointDerivatives=\"true\"/>",
+            info.name
+        );
+    }
     let _ = writeln!(
         s,
         "  <CoSimulation modelIdentifier=\"{}\" canHandleVariableCommunicationStepSize=\"true\" canGetAndSetFMUState=\"true\" canSerializeFMUState=\"true\" providesDirectionalDerivatives=\"false\" providesAdjointDerivatives=\"false\" canBeInstantiatedOnlyOncePerProcess=\"false\" maxOutputDerivativeOrder=\"0\" providesIntermediateUpdate=\"false\" canReturnEarlyAfterIntermediateUpdate=\"false\" hasEventMode=\"false\" providesEvaluateDiscreteStates=\"false\"/>",
@@ -274,15 +352,16 @@ fn fmi3(info: &ModelInfo) -> String {
             Kind::Real => {
                 let _ = write!(
                     s,
-                    " declaredType=\"{}\"{}",
+                    " declaredType=\"{}\"{}{}",
                     esc(&type_name(v.unit)),
-                    range(v.min, v.max)
+                    range(v.min, v.max),
+                    derivative_of(info, i)
                 );
             }
             Kind::Integer => s += &int_range(v.min, v.max),
             Kind::Boolean => {}
         }
-        if v.causality != Causality::Output {
+        if has_start(info, i) {
             match v.kind {
                 Kind::Real => {
                     let _ = write!(s, " start=\"{}\"", num(v.start));
@@ -304,8 +383,23 @@ fn fmi3(info: &ModelInfo) -> String {
     for i in &outputs {
         let _ = writeln!(s, "    <Output valueReference=\"{}\"/>", i + 1);
     }
-    for i in &outputs {
+    if let Some(me) = &info.me {
+        for (d, deps) in me.derivatives.iter().zip(&me.dependencies) {
+            let _ = writeln!(
+                s,
+                "    <ContinuousStateDerivative valueReference=\"{}\" dependencies=\"{}\"/>",
+                d + 1,
+                vr_list(deps)
+            );
+        }
+    }
+    for i in initial_unknowns(info) {
         let _ = writeln!(s, "    <InitialUnknown valueReference=\"{}\"/>", i + 1);
+    }
+    if let Some(me) = &info.me {
+        for i in &me.indicators {
+            let _ = writeln!(s, "    <EventIndicator valueReference=\"{}\"/>", i + 1);
+        }
     }
     s.push_str("  </ModelStructure>\n</fmiModelDescription>\n");
     s

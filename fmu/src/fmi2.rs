@@ -1,12 +1,14 @@
-//! The FMI 2.0 co-simulation entry points (complete common + CS function set;
-//! Model Exchange functions log and return `fmi2Error`). Types from `fmi-sys`.
+//! The FMI 2.0 entry points (complete common, co-simulation and Model Exchange
+//! function set; Model Exchange for the models that declare it). Types from
+//! `fmi-sys`.
 //! Each function only names its arguments and hands them to [`crate::glue`].
 #![allow(non_snake_case, clippy::missing_safety_doc)]
 
 use fmi_sys::fmi2::*;
 
 use crate::glue::{
-    self, entry, fmu_state_fns, instance_fns, no_variable_fns, unsupported_fns, Instance, Logger,
+    self, entry, fmu_state_fns, instance_fns, no_variable_fns, put, slice, slice_mut,
+    unsupported_fns, Instance, Logger,
 };
 
 #[no_mangle]
@@ -57,9 +59,10 @@ pub unsafe extern "C" fn fmi2Instantiate(
             env: std::ptr::null_mut(),
         },
     };
-    let refusal = (fmuType != fmi2Type_fmi2CoSimulation)
-        .then_some("fmi2Instantiate: only fmi2CoSimulation is supported");
-    glue::instantiate(instanceName, fmuGUID, logger, loggingOn != 0, refusal)
+    let me = fmuType == fmi2Type_fmi2ModelExchange;
+    let refusal =
+        (fmuType != fmi2Type_fmi2CoSimulation && !me).then_some("fmi2Instantiate: unknown fmuType");
+    glue::instantiate(instanceName, fmuGUID, logger, loggingOn != 0, me, refusal)
 }
 
 #[no_mangle]
@@ -258,20 +261,108 @@ unsupported_fns! { fmi2Component, "not supported (maxOutputDerivativeOrder=0)";
     fmi2GetRealOutputDerivatives(_vr: *const fmi2ValueReference, _nvr: usize, _order: *const fmi2Integer, _value: *mut fmi2Real);
 }
 
-unsupported_fns! { fmi2Component, "not supported (providesDirectionalDerivative=false)";
-    fmi2GetDirectionalDerivative(_vUnknown_ref: *const fmi2ValueReference, _nUnknown: usize, _vKnown_ref: *const fmi2ValueReference, _nKnown: usize, _dvKnown: *const fmi2Real, _dvUnknown: *mut fmi2Real);
+/// Directional derivatives of the state derivatives (and states) with respect
+/// to the states and inputs (Model Exchange, FMI 2.0 §3.2.1).
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetDirectionalDerivative(
+    c: fmi2Component,
+    vUnknown_ref: *const fmi2ValueReference,
+    nUnknown: usize,
+    vKnown_ref: *const fmi2ValueReference,
+    nKnown: usize,
+    dvKnown: *const fmi2Real,
+    dvUnknown: *mut fmi2Real,
+) -> fmi2Status {
+    const F: &str = "fmi2GetDirectionalDerivative";
+    entry(c, F, |inst| {
+        match (
+            slice(vUnknown_ref, nUnknown),
+            slice(vKnown_ref, nKnown),
+            slice(dvKnown, nKnown),
+            slice_mut(dvUnknown, nUnknown),
+        ) {
+            (Some(u), Some(k), Some(seed), Some(out)) => {
+                inst.directional_derivative(F, u, k, seed, out)
+            }
+            _ => inst.error(&format!("{F}: NULL argument")),
+        }
+    })
 }
 
-// Model Exchange functions: exported (hosts bind every symbol), not supported.
-unsupported_fns! { fmi2Component, "Model Exchange is not supported (co-simulation FMU)";
-    fmi2EnterEventMode();
-    fmi2NewDiscreteStates(fmi2eventInfo: *mut fmi2EventInfo);
-    fmi2EnterContinuousTimeMode();
-    fmi2CompletedIntegratorStep(noSetFMUStatePriorToCurrentPoint: fmi2Boolean, enterEventMode: *mut fmi2Boolean, terminateSimulation: *mut fmi2Boolean);
-    fmi2SetTime(time: fmi2Real);
-    fmi2SetContinuousStates(x: *const fmi2Real, nx: usize);
-    fmi2GetDerivatives(derivatives: *mut fmi2Real, nx: usize);
-    fmi2GetEventIndicators(eventIndicators: *mut fmi2Real, ni: usize);
-    fmi2GetContinuousStates(x: *mut fmi2Real, nx: usize);
-    fmi2GetNominalsOfContinuousStates(x_nominal: *mut fmi2Real, nx: usize);
+// Model Exchange (FMI 2.0 §3.2).
+instance_fns! { fmi2Component;
+    fmi2EnterEventMode => enter_event_mode;
+    fmi2EnterContinuousTimeMode => enter_continuous_time_mode;
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2NewDiscreteStates(
+    c: fmi2Component,
+    eventInfo: *mut fmi2EventInfo,
+) -> fmi2Status {
+    entry(c, "fmi2NewDiscreteStates", |inst| {
+        let (status, ev) = inst.update_discrete_states("fmi2NewDiscreteStates");
+        if let Some(e) = eventInfo.as_mut() {
+            e.newDiscreteStatesNeeded = 0;
+            e.terminateSimulation = ev.terminate as fmi2Boolean;
+            e.nominalsOfContinuousStatesChanged = 0;
+            e.valuesOfContinuousStatesChanged = ev.states_changed as fmi2Boolean;
+            e.nextEventTimeDefined = 0;
+            e.nextEventTime = 0.0;
+        }
+        status
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2CompletedIntegratorStep(
+    c: fmi2Component,
+    _noSetFMUStatePriorToCurrentPoint: fmi2Boolean,
+    enterEventMode: *mut fmi2Boolean,
+    terminateSimulation: *mut fmi2Boolean,
+) -> fmi2Status {
+    entry(c, "fmi2CompletedIntegratorStep", |inst| {
+        let (status, event, terminate) =
+            inst.completed_integrator_step("fmi2CompletedIntegratorStep");
+        put(enterEventMode, event as fmi2Boolean);
+        put(terminateSimulation, terminate as fmi2Boolean);
+        status
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2SetTime(c: fmi2Component, time: fmi2Real) -> fmi2Status {
+    entry(c, "fmi2SetTime", |inst| inst.set_time("fmi2SetTime", time))
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2SetContinuousStates(
+    c: fmi2Component,
+    x: *const fmi2Real,
+    nx: usize,
+) -> fmi2Status {
+    entry(c, "fmi2SetContinuousStates", |inst| match slice(x, nx) {
+        Some(x) => inst.set_continuous_states("fmi2SetContinuousStates", x),
+        None => inst.error("fmi2SetContinuousStates: NULL argument"),
+    })
+}
+
+/// The Model Exchange getters of one vector each: `fname => |info, model| vector`.
+macro_rules! vector_getters {
+    ($( $fname:ident => $what:expr ; )*) => { $(
+        #[no_mangle]
+        pub unsafe extern "C" fn $fname(c: fmi2Component, out: *mut fmi2Real, n: usize) -> fmi2Status {
+            entry(c, stringify!($fname), |inst| match slice_mut(out, n) {
+                Some(o) => inst.get_vector(stringify!($fname), o, $what),
+                None => inst.error(concat!(stringify!($fname), ": NULL argument")),
+            })
+        }
+    )* };
+}
+
+vector_getters! {
+    fmi2GetDerivatives => |_, m| m.derivatives();
+    fmi2GetEventIndicators => |_, m| m.event_indicators();
+    fmi2GetContinuousStates => |_, m| m.states();
+    fmi2GetNominalsOfContinuousStates => |i, _| vec![1.0; i.states.len()];
 }

@@ -1,14 +1,14 @@
-//! The FMI 3.0 co-simulation entry points (complete function set; Model
-//! Exchange, Scheduled Execution, clocks and event mode log and return
-//! `fmi3Error`). Types from `fmi-sys`. Each function only names its arguments
+//! The FMI 3.0 entry points (complete function set: co-simulation, and Model
+//! Exchange for the models that declare it; Scheduled Execution, clocks and
+//! co-simulation event mode log and return `fmi3Error`). Types from `fmi-sys`. Each function only names its arguments
 //! and hands them to [`crate::glue`].
 #![allow(non_snake_case, clippy::missing_safety_doc, clippy::too_many_arguments)]
 
 use fmi_sys::fmi3::*;
 
 use crate::glue::{
-    self, entry, fmu_state_fns, instance_fns, no_variable_fns, put, unsupported_fns, Instance,
-    Logger,
+    self, entry, fmu_state_fns, instance_fns, no_variable_fns, put, slice, slice_mut,
+    unsupported_fns, Instance, Logger,
 };
 
 #[no_mangle]
@@ -56,21 +56,35 @@ pub unsafe extern "C" fn fmi3InstantiateCoSimulation(
     let logger = logger(logMessage, instanceEnvironment);
     let refusal = eventModeUsed
         .then_some("fmi3InstantiateCoSimulation: event mode is not supported (hasEventMode=false)");
-    glue::instantiate(instanceName, instantiationToken, logger, loggingOn, refusal)
+    glue::instantiate(
+        instanceName,
+        instantiationToken,
+        logger,
+        loggingOn,
+        false,
+        refusal,
+    )
 }
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi3InstantiateModelExchange(
-    _instanceName: fmi3String,
-    _instantiationToken: fmi3String,
+    instanceName: fmi3String,
+    instantiationToken: fmi3String,
     _resourcePath: fmi3String,
     _visible: fmi3Boolean,
-    _loggingOn: fmi3Boolean,
+    loggingOn: fmi3Boolean,
     instanceEnvironment: fmi3InstanceEnvironment,
     logMessage: fmi3LogMessageCallback,
 ) -> fmi3Instance {
-    let msg = "fmi3InstantiateModelExchange: Model Exchange is not supported (co-simulation FMU)";
-    glue::refuse_instantiation(logger(logMessage, instanceEnvironment), msg)
+    let logger = logger(logMessage, instanceEnvironment);
+    glue::instantiate(
+        instanceName,
+        instantiationToken,
+        logger,
+        loggingOn,
+        true,
+        None,
+    )
 }
 
 #[no_mangle]
@@ -205,9 +219,40 @@ fmu_state_fns! { fmi3Instance, fmi3FMUState, fmi3Byte;
     fmi3SerializedFMUStateSize, fmi3SerializeFMUState, fmi3DeserializeFMUState
 }
 
-unsupported_fns! { fmi3Instance, "not supported (providesDirectionalDerivatives=false, providesAdjointDerivatives=false)";
-    fmi3GetDirectionalDerivative(_unknowns: *const fmi3ValueReference, _nUnknowns: usize, _knowns: *const fmi3ValueReference, _nKnowns: usize, _seed: *const fmi3Float64, _nSeed: usize, _sensitivity: *mut fmi3Float64, _nSensitivity: usize);
-    fmi3GetAdjointDerivative(_unknowns: *const fmi3ValueReference, _nUnknowns: usize, _knowns: *const fmi3ValueReference, _nKnowns: usize, _seed: *const fmi3Float64, _nSeed: usize, _sensitivity: *mut fmi3Float64, _nSensitivity: usize);
+/// fmi3GetDirectionalDerivative and fmi3GetAdjointDerivative (Model Exchange,
+/// FMI 3.0 §3.2.4): `fname => Instance method`.
+macro_rules! derivative_fns {
+    ($( $fname:ident => $method:ident ; )*) => { $(
+        #[no_mangle]
+        pub unsafe extern "C" fn $fname(
+            instance: fmi3Instance,
+            unknowns: *const fmi3ValueReference,
+            nUnknowns: usize,
+            knowns: *const fmi3ValueReference,
+            nKnowns: usize,
+            seed: *const fmi3Float64,
+            nSeed: usize,
+            sensitivity: *mut fmi3Float64,
+            nSensitivity: usize,
+        ) -> fmi3Status {
+            entry(instance, stringify!($fname), |inst| {
+                match (
+                    slice(unknowns, nUnknowns),
+                    slice(knowns, nKnowns),
+                    slice(seed, nSeed),
+                    slice_mut(sensitivity, nSensitivity),
+                ) {
+                    (Some(u), Some(k), Some(s), Some(out)) => inst.$method(stringify!($fname), u, k, s, out),
+                    _ => inst.error(concat!(stringify!($fname), ": NULL argument")),
+                }
+            })
+        }
+    )* };
+}
+
+derivative_fns! {
+    fmi3GetDirectionalDerivative => directional_derivative;
+    fmi3GetAdjointDerivative => adjoint_derivative;
 }
 
 unsupported_fns! { fmi3Instance, "not supported (maxOutputDerivativeOrder=0)";
@@ -236,23 +281,118 @@ pub unsafe extern "C" fn fmi3DoStep(
     })
 }
 
+// Model Exchange (FMI 3.0 §3.2).
+instance_fns! { fmi3Instance;
+    fmi3EnterEventMode => enter_event_mode;
+    fmi3EnterContinuousTimeMode => enter_continuous_time_mode;
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi3UpdateDiscreteStates(
+    instance: fmi3Instance,
+    discreteStatesNeedUpdate: *mut fmi3Boolean,
+    terminateSimulation: *mut fmi3Boolean,
+    nominalsOfContinuousStatesChanged: *mut fmi3Boolean,
+    valuesOfContinuousStatesChanged: *mut fmi3Boolean,
+    nextEventTimeDefined: *mut fmi3Boolean,
+    nextEventTime: *mut fmi3Float64,
+) -> fmi3Status {
+    entry(instance, "fmi3UpdateDiscreteStates", |inst| {
+        let (status, ev) = inst.update_discrete_states("fmi3UpdateDiscreteStates");
+        put(discreteStatesNeedUpdate, false);
+        put(terminateSimulation, ev.terminate);
+        put(nominalsOfContinuousStatesChanged, false);
+        put(valuesOfContinuousStatesChanged, ev.states_changed);
+        put(nextEventTimeDefined, false);
+        put(nextEventTime, 0.0);
+        status
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi3CompletedIntegratorStep(
+    instance: fmi3Instance,
+    _noSetFMUStatePriorToCurrentPoint: fmi3Boolean,
+    enterEventMode: *mut fmi3Boolean,
+    terminateSimulation: *mut fmi3Boolean,
+) -> fmi3Status {
+    entry(instance, "fmi3CompletedIntegratorStep", |inst| {
+        let (status, event, terminate) =
+            inst.completed_integrator_step("fmi3CompletedIntegratorStep");
+        put(enterEventMode, event);
+        put(terminateSimulation, terminate);
+        status
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi3SetTime(instance: fmi3Instance, time: fmi3Float64) -> fmi3Status {
+    entry(instance, "fmi3SetTime", |inst| {
+        inst.set_time("fmi3SetTime", time)
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi3SetContinuousStates(
+    instance: fmi3Instance,
+    continuousStates: *const fmi3Float64,
+    nContinuousStates: usize,
+) -> fmi3Status {
+    const F: &str = "fmi3SetContinuousStates";
+    entry(instance, F, |inst| {
+        match slice(continuousStates, nContinuousStates) {
+            Some(x) => inst.set_continuous_states(F, x),
+            None => inst.error(&format!("{F}: NULL argument")),
+        }
+    })
+}
+
+/// The Model Exchange getters of one vector each: `fname => |info, model| vector`.
+macro_rules! vector_getters {
+    ($( $fname:ident => $what:expr ; )*) => { $(
+        #[no_mangle]
+        pub unsafe extern "C" fn $fname(instance: fmi3Instance, out: *mut fmi3Float64, n: usize) -> fmi3Status {
+            entry(instance, stringify!($fname), |inst| match slice_mut(out, n) {
+                Some(o) => inst.get_vector(stringify!($fname), o, $what),
+                None => inst.error(concat!(stringify!($fname), ": NULL argument")),
+            })
+        }
+    )* };
+}
+
+vector_getters! {
+    fmi3GetContinuousStateDerivatives => |_, m| m.derivatives();
+    fmi3GetEventIndicators => |_, m| m.event_indicators();
+    fmi3GetContinuousStates => |_, m| m.states();
+    fmi3GetNominalsOfContinuousStates => |i, _| vec![1.0; i.states.len()];
+}
+
+/// fmi3GetNumberOfContinuousStates / fmi3GetNumberOfEventIndicators.
+macro_rules! size_getters {
+    ($( $fname:ident => $pick:expr ; )*) => { $(
+        #[no_mangle]
+        pub unsafe extern "C" fn $fname(instance: fmi3Instance, n: *mut usize) -> fmi3Status {
+            entry(instance, stringify!($fname), |inst| match inst.me_sizes(stringify!($fname)) {
+                Ok(sizes) => {
+                    put(n, $pick(sizes));
+                    glue::Status::Ok
+                }
+                Err(s) => s,
+            })
+        }
+    )* };
+}
+
+size_getters! {
+    fmi3GetNumberOfContinuousStates => |(n, _): (usize, usize)| n;
+    fmi3GetNumberOfEventIndicators => |(_, m): (usize, usize)| m;
+}
+
 // Functions of interface types or modes the FMUs do not declare.
-unsupported_fns! { fmi3Instance, "not supported (co-simulation without event mode, clocks or Model Exchange)";
-    fmi3EnterEventMode();
+unsupported_fns! { fmi3Instance, "not supported (co-simulation without event mode, clocks or scheduled execution)";
     fmi3EnterConfigurationMode();
     fmi3ExitConfigurationMode();
     fmi3EvaluateDiscreteStates();
-    fmi3UpdateDiscreteStates(discreteStatesNeedUpdate: *mut fmi3Boolean, terminateSimulation: *mut fmi3Boolean, nominalsOfContinuousStatesChanged: *mut fmi3Boolean, valuesOfContinuousStatesChanged: *mut fmi3Boolean, nextEventTimeDefined: *mut fmi3Boolean, nextEventTime: *mut fmi3Float64);
-    fmi3EnterContinuousTimeMode();
-    fmi3CompletedIntegratorStep(noSetFMUStatePriorToCurrentPoint: fmi3Boolean, enterEventMode: *mut fmi3Boolean, terminateSimulation: *mut fmi3Boolean);
-    fmi3SetTime(time: fmi3Float64);
-    fmi3SetContinuousStates(continuousStates: *const fmi3Float64, nContinuousStates: usize);
-    fmi3GetContinuousStateDerivatives(derivatives: *mut fmi3Float64, nContinuousStates: usize);
-    fmi3GetEventIndicators(eventIndicators: *mut fmi3Float64, nEventIndicators: usize);
-    fmi3GetContinuousStates(continuousStates: *mut fmi3Float64, nContinuousStates: usize);
-    fmi3GetNominalsOfContinuousStates(nominals: *mut fmi3Float64, nContinuousStates: usize);
-    fmi3GetNumberOfEventIndicators(nEventIndicators: *mut usize);
-    fmi3GetNumberOfContinuousStates(nContinuousStates: *mut usize);
     fmi3EnterStepMode();
     fmi3ActivateModelPartition(clockReference: fmi3ValueReference, activationTime: fmi3Float64);
 }

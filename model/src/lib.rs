@@ -12,6 +12,7 @@ pub mod controller;
 pub mod cosim;
 pub mod disturbance;
 pub mod dryden;
+pub mod dual;
 pub mod endurance;
 pub mod health;
 pub mod ident;

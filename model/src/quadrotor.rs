@@ -1,6 +1,7 @@
 //! Quadrotor plant of seed 000 (docs/model.md#quadrotor-plant): 12 rigid-body states, rotor gyroscopic
 //! term, linear drag, rotor-speed inputs, optional actuator dynamics and a ground.
 
+use crate::dual::Scalar;
 use crate::param_table;
 use crate::params::{ParamTable, VarSpec};
 
@@ -140,11 +141,12 @@ pub enum Actuator {
 
 /// Wrench from rotor speeds, seed 000 eq. 2. Rotors 1,3 (front/rear) and 2,4 (lateral).
 #[inline]
-pub fn mixer(p: &QuadParams, w2: &[f64; 4]) -> [f64; 4] {
-    let u1 = p.kp * (w2[0] + w2[1] + w2[2] + w2[3]);
-    let u2 = p.arm_length * p.kp * (w2[3] - w2[1]);
-    let u3 = p.arm_length * p.kp * (w2[2] - w2[0]);
-    let u4 = p.kd * (w2[0] - w2[1] + w2[2] - w2[3]);
+pub fn mixer<S: Scalar>(p: &QuadParams, w2: &[S; 4]) -> [S; 4] {
+    let c = S::c;
+    let u1 = c(p.kp) * (w2[0] + w2[1] + w2[2] + w2[3]);
+    let u2 = c(p.arm_length) * c(p.kp) * (w2[3] - w2[1]);
+    let u3 = c(p.arm_length) * c(p.kp) * (w2[2] - w2[0]);
+    let u4 = c(p.kd) * (w2[0] - w2[1] + w2[2] - w2[3]);
     [u1, u2, u3, u4]
 }
 
@@ -202,8 +204,16 @@ pub fn inverse_mixer(p: &QuadParams, u: &[f64; 4]) -> MixOutput {
 
 /// State derivative of seed 000 eq. 1 (docs/model.md#quadrotor-plant) plus the actuator states.
 /// `omega_cmd` is the commanded rotor speed, `d` the disturbance accelerations.
+/// Generic over [`Scalar`]: `f64` for RK4, [`crate::dual::Dual`] for the exact
+/// Jacobian ([`jacobian`]).
 #[inline]
-pub fn derivatives(p: &QuadParams, x: &[f64; NX], omega_cmd: &[f64; 4], d: &[f64; 6]) -> [f64; NX] {
+pub fn derivatives<S: Scalar>(
+    p: &QuadParams,
+    x: &[S; NX],
+    omega_cmd: &[S; 4],
+    d: &[S; 6],
+) -> [S; NX] {
+    let c = S::c;
     let act = actuator_output(p, x);
     let w2 = [
         act[0] * act[0],
@@ -218,8 +228,9 @@ pub fn derivatives(p: &QuadParams, x: &[f64; NX], omega_cmd: &[f64; 4], d: &[f64
     let (sth, cth) = x[ix::THETA].sin_cos();
     let (spsi, cpsi) = x[ix::PSI].sin_cos();
     let (pr, qr, rr) = (x[ix::P], x[ix::Q], x[ix::R]);
-    let m = p.mass;
-    let mut dx = [0.0; NX];
+    let m = c(p.mass);
+    let (ixx, iyy, izz, jr) = (c(p.ixx), c(p.iyy), c(p.izz), c(p.jr));
+    let mut dx = [c(0.0); NX];
     dx[ix::X] = x[ix::VX];
     dx[ix::Y] = x[ix::VY];
     dx[ix::Z] = x[ix::VZ];
@@ -227,29 +238,27 @@ pub fn derivatives(p: &QuadParams, x: &[f64; NX], omega_cmd: &[f64; 4], d: &[f64
     dx[ix::THETA] = qr;
     dx[ix::PSI] = rr;
     // seed 000 eq. 1, translation
-    dx[ix::VX] = (cphi * sth * cpsi + sphi * spsi) * u1 / m - p.kftx / m * x[ix::VX] + d[0];
-    dx[ix::VY] = (cphi * sth * spsi - sphi * cpsi) * u1 / m - p.kfty / m * x[ix::VY] + d[1];
-    dx[ix::VZ] = cphi * cth * u1 / m - p.g - p.kftz / m * x[ix::VZ] + d[2];
+    dx[ix::VX] = (cphi * sth * cpsi + sphi * spsi) * u1 / m - c(p.kftx) / m * x[ix::VX] + d[0];
+    dx[ix::VY] = (cphi * sth * spsi - sphi * cpsi) * u1 / m - c(p.kfty) / m * x[ix::VY] + d[1];
+    dx[ix::VZ] = cphi * cth * u1 / m - c(p.g) - c(p.kftz) / m * x[ix::VZ] + d[2];
     // seed 000 eq. 1, rotation (Euler-rate near-hover form, gyroscopic term Jr Omega_r)
-    dx[ix::P] =
-        (p.iyy - p.izz) / p.ixx * qr * rr - p.jr / p.ixx * omega_r * qr - p.kfrx / p.ixx * pr
-            + u2 / p.ixx
-            + d[3];
-    dx[ix::Q] = (p.izz - p.ixx) / p.iyy * pr * rr + p.jr / p.iyy * omega_r * pr
-        - p.kfry / p.iyy * qr
-        + u3 / p.iyy
+    dx[ix::P] = (iyy - izz) / ixx * qr * rr - jr / ixx * omega_r * qr - c(p.kfrx) / ixx * pr
+        + u2 / ixx
+        + d[3];
+    dx[ix::Q] = (izz - ixx) / iyy * pr * rr + jr / iyy * omega_r * pr - c(p.kfry) / iyy * qr
+        + u3 / iyy
         + d[4];
-    dx[ix::R] = (p.ixx - p.iyy) / p.izz * pr * qr - p.kfrz / p.izz * rr + u4 / p.izz + d[5];
+    dx[ix::R] = (ixx - iyy) / izz * pr * qr - c(p.kfrz) / izz * rr + u4 / izz + d[5];
     match p.actuator() {
         Actuator::Ideal => {}
         Actuator::MotorLag { tau } => {
             for i in 0..4 {
-                dx[ix::ACT + i] = (omega_cmd[i] - x[ix::ACT + i]) / tau;
+                dx[ix::ACT + i] = (omega_cmd[i] - x[ix::ACT + i]) / c(tau);
             }
         }
         Actuator::ThrustLag { omega_a } => {
             for i in 0..4 {
-                dx[ix::ACT + i] = omega_a * (omega_cmd[i] * omega_cmd[i] - x[ix::ACT + i]);
+                dx[ix::ACT + i] = c(omega_a) * (omega_cmd[i] * omega_cmd[i] - x[ix::ACT + i]);
             }
         }
     }
@@ -259,12 +268,36 @@ pub fn derivatives(p: &QuadParams, x: &[f64; NX], omega_cmd: &[f64; 4], d: &[f64
 /// Actual rotor speeds given the actuator states. With the ideal actuator the
 /// actuator states hold the command itself (set by the stepper before integrating).
 #[inline]
-pub fn actuator_output(p: &QuadParams, x: &[f64; NX]) -> [f64; 4] {
+pub fn actuator_output<S: Scalar>(p: &QuadParams, x: &[S; NX]) -> [S; 4] {
     let a = [x[ix::ACT], x[ix::ACT + 1], x[ix::ACT + 2], x[ix::ACT + 3]];
     match p.actuator() {
-        Actuator::ThrustLag { .. } => a.map(|w2| w2.max(0.0).sqrt()),
+        Actuator::ThrustLag { .. } => a.map(|w2| w2.max0().sqrt()),
         _ => a,
     }
+}
+
+/// The 12 rigid-body state derivatives with the ideal actuator (rotor speeds =
+/// the commands), as functions of the 12 states, the 4 rotor-speed commands and
+/// the 6 disturbance accelerations: the right-hand side of the Model Exchange
+/// FMU (docs/fmu.md, "Model Exchange and Jacobians").
+#[inline]
+pub fn rigid_body_rhs<S: Scalar>(p: &QuadParams, x: &[S], omega: &[S], d: &[S]) -> [S; 12] {
+    let mut full = [S::c(0.0); NX];
+    full[..12].copy_from_slice(&x[..12]);
+    full[ix::ACT..].copy_from_slice(&omega[..4]);
+    let om: [S; 4] = std::array::from_fn(|i| omega[i]);
+    let dd: [S; 6] = std::array::from_fn(|i| d[i]);
+    let dx = derivatives(p, &full, &om, &dd);
+    std::array::from_fn(|i| dx[i])
+}
+
+/// Exact Jacobian of [`rigid_body_rhs`] (forward-mode AD): 12 rows, columns
+/// the 12 states, then the 4 rotor-speed commands, then the 6 disturbances.
+pub fn jacobian(p: &QuadParams, x: &[f64; 12], omega: &[f64; 4], d: &[f64; 6]) -> Vec<Vec<f64>> {
+    let z: Vec<f64> = x.iter().chain(omega).chain(d).copied().collect();
+    crate::dual::jacobian(&z, 12, |v| {
+        rigid_body_rhs(p, &v[..12], &v[12..16], &v[16..22]).to_vec()
+    })
 }
 
 /// Initial actuator states for rotors spinning at `omega`.

@@ -20,6 +20,8 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::dual::{Dual, Scalar};
+
 /// Number of states of [`TrmsPlant`].
 pub const TRMS_NX: usize = 7;
 
@@ -46,17 +48,17 @@ pub const COULOMB_OPPOSES_MOTION: bool = true;
 /// `v_eps → 0` this tends to the discontinuous sign. `v_eps` is
 /// [`TrmsParams::friction_v_eps`]. This function is the ONE place where it is done.
 #[inline]
-pub fn smooth_sign(v: f64, v_eps: f64) -> f64 {
+pub fn smooth_sign<S: Scalar>(v: S, v_eps: f64) -> S {
     if v_eps <= 0.0 {
-        if v > 0.0 {
+        S::c(if v.re() > 0.0 {
             1.0
-        } else if v < 0.0 {
+        } else if v.re() < 0.0 {
             -1.0
         } else {
             0.0
-        }
+        })
     } else {
-        (v / v_eps).tanh()
+        (v / S::c(v_eps)).tanh()
     }
 }
 
@@ -125,19 +127,19 @@ impl TrmsParams {
 
     /// Main propeller torque M1(τ1) = a1 τ1² + b1 τ1 (docs/model.md#trms).
     #[inline]
-    pub fn m1(&self, tau1: f64) -> f64 {
-        self.a1 * tau1 * tau1 + self.b1 * tau1
+    pub fn m1<S: Scalar>(&self, tau1: S) -> S {
+        S::c(self.a1) * tau1 * tau1 + S::c(self.b1) * tau1
     }
 
     /// Tail propeller torque M2(τ2) = a2 τ2² + b2 τ2 (docs/model.md#trms).
     #[inline]
-    pub fn m2(&self, tau2: f64) -> f64 {
-        self.a2 * tau2 * tau2 + self.b2 * tau2
+    pub fn m2<S: Scalar>(&self, tau2: S) -> S {
+        S::c(self.a2) * tau2 * tau2 + S::c(self.b2) * tau2
     }
 
     /// Clamp a control voltage to ±u_max (seed 003 §2.2).
     #[inline]
-    pub fn clamp_u(&self, u: f64) -> f64 {
+    pub fn clamp_u<S: Scalar>(&self, u: S) -> S {
         u.clamp(-self.u_max, self.u_max)
     }
 
@@ -293,19 +295,20 @@ impl TrmsPlant {
 
 /// Coulomb friction torque B2 sgn(v) with the named sign and smoothing choices.
 #[inline]
-fn coulomb(b2: f64, v: f64, v_eps: f64) -> f64 {
+fn coulomb<S: Scalar>(b2: f64, v: S, v_eps: f64) -> S {
     let s = if COULOMB_OPPOSES_MOTION { 1.0 } else { -1.0 };
-    s * b2 * smooth_sign(v, v_eps)
+    S::c(s) * S::c(b2) * smooth_sign(v, v_eps)
 }
 
 #[inline]
-fn cross_reaction(p: &TrmsParams, x: &[f64; TRMS_NX]) -> f64 {
+fn cross_reaction<S: Scalar>(p: &TrmsParams, x: &[S; TRMS_NX]) -> S {
     let r = p.t0 / p.tp;
-    p.kc * (r * x[idx::TAU1] + (1.0 - r) * x[idx::X_R])
+    S::c(p.kc) * (S::c(r) * x[idx::TAU1] + S::c(1.0 - r) * x[idx::X_R])
 }
 
 /// TRMS state derivative, docs/model.md#trms (seed 003 ch. 2.2, manual model).
-pub fn derivatives(p: &TrmsParams, x: &[f64; TRMS_NX], u1: f64, u2: f64) -> [f64; TRMS_NX] {
+pub fn derivatives<S: Scalar>(p: &TrmsParams, x: &[S; TRMS_NX], u1: S, u2: S) -> [S; TRMS_NX] {
+    let c = S::c;
     let u1 = p.clamp_u(u1);
     let u2 = p.clamp_u(u2);
     let psi = x[idx::PSI];
@@ -319,24 +322,35 @@ pub fn derivatives(p: &TrmsParams, x: &[f64; TRMS_NX], u1: f64, u2: f64) -> [f64
     let m2 = p.m2(tau2);
     // I1 ψ̈ = M1 − Mg sin ψ − (B1ψ ψ̇ + B2ψ sign ψ̇) − Kgy M1 φ̇ cos ψ (docs/model.md#trms).
     let psi_ddot = (m1
-        - p.mg * psi.sin()
-        - (p.b1_psi * psi_dot + coulomb(p.b2_psi, psi_dot, p.friction_v_eps))
-        - p.kgy * m1 * phi_dot * psi.cos())
-        / p.i1;
+        - c(p.mg) * psi.sin()
+        - (c(p.b1_psi) * psi_dot + coulomb(p.b2_psi, psi_dot, p.friction_v_eps))
+        - c(p.kgy) * m1 * phi_dot * psi.cos())
+        / c(p.i1);
     // I2 φ̈ = M2 − (B1φ φ̇ + B2φ sign φ̇) − M_R (docs/model.md#trms).
     let m_r = cross_reaction(p, x);
     let phi_ddot =
-        (m2 - (p.b1_phi * phi_dot + coulomb(p.b2_phi, phi_dot, p.friction_v_eps)) - m_r) / p.i2;
+        (m2 - (c(p.b1_phi) * phi_dot + coulomb(p.b2_phi, phi_dot, p.friction_v_eps)) - m_r)
+            / c(p.i2);
     [
         psi_dot,
         psi_ddot,
         phi_dot,
         phi_ddot,
         // T11 τ̇1 = k1 u1 − T10 τ1 (seed 003 ref. [4] motor momentum).
-        (p.k1 * u1 - p.t10 * tau1) / p.t11,
+        (c(p.k1) * u1 - c(p.t10) * tau1) / c(p.t11),
         // T21 τ̇2 = k2 u2 − T20 τ2.
-        (p.k2 * u2 - p.t20 * tau2) / p.t21,
+        (c(p.k2) * u2 - c(p.t20) * tau2) / c(p.t21),
         // Tp ẋ_R = τ1 − x_R (cross-reaction lead–lag state).
-        (tau1 - x_r) / p.tp,
+        (tau1 - x_r) / c(p.tp),
     ]
+}
+
+/// Exact Jacobian of [`derivatives`] (forward-mode AD): 7 rows, columns the 7
+/// states, then u1, u2.
+pub fn jacobian(p: &TrmsParams, x: &[f64; TRMS_NX], u1: f64, u2: f64) -> Vec<Vec<f64>> {
+    let z: Vec<f64> = x.iter().copied().chain([u1, u2]).collect();
+    crate::dual::jacobian(&z, TRMS_NX, |v| {
+        let xs: [Dual; TRMS_NX] = std::array::from_fn(|i| v[i]);
+        derivatives(p, &xs, v[TRMS_NX], v[TRMS_NX + 1]).to_vec()
+    })
 }

@@ -112,16 +112,26 @@ pub unsafe fn unsupported(c: *mut c_void, func: &str, msg: &str) -> c_uint {
 /// Log `msg` and return NULL: an instantiation function of an interface
 /// type the FMUs do not provide.
 pub fn refuse_instantiation(logger: Logger, msg: &str) -> *mut c_void {
-    instantiate(std::ptr::null(), std::ptr::null(), logger, false, Some(msg))
+    instantiate(
+        std::ptr::null(),
+        std::ptr::null(),
+        logger,
+        false,
+        false,
+        Some(msg),
+    )
 }
 
-/// Create an instance (fmi2Instantiate, fmi3InstantiateCoSimulation), or log
-/// `refusal` and return NULL. NULL as well for an unknown token or a panic.
+/// Create an instance (fmi2Instantiate, fmi3InstantiateCoSimulation,
+/// fmi3InstantiateModelExchange; `me` for Model Exchange), or log `refusal`
+/// and return NULL. NULL as well for an unknown token, a model without Model
+/// Exchange asked for it, or a panic.
 pub fn instantiate(
     name: *const c_char,
     token: *const c_char,
     logger: Logger,
     logging_on: bool,
+    me: bool,
     refusal: Option<&str>,
 ) -> *mut c_void {
     std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
@@ -129,7 +139,7 @@ pub fn instantiate(
             log_with(&logger, c"rotorsim", Status::Error, "logStatusError", msg);
             return std::ptr::null_mut();
         }
-        match Instance::new(name, token, logger, logging_on) {
+        match Instance::new(name, token, logger, logging_on, me) {
             Some(b) => Box::into_raw(b) as *mut c_void,
             None => std::ptr::null_mut(),
         }

@@ -8,16 +8,20 @@
 //! * [`entry`]: the C side shared by every entry point of both versions (panic
 //!   guard, pointer checks, instantiation, value-reference loops, unsupported
 //!   functions);
-//! * [`state`]: FMU state snapshots and their serialisation.
+//! * [`state`]: FMU state snapshots and their serialisation;
+//! * [`me`]: Model Exchange (event and continuous-time modes, states,
+//!   derivatives, event indicators, directional and adjoint derivatives).
 
 use std::ffi::{c_void, CStr, CString};
 
 use rotorsim_model::cosim::{Causality, CosimModel, Kind, StepResult, Variability, MODELS};
 
 mod entry;
+mod me;
 mod state;
 
 pub use entry::*;
+pub use me::*;
 pub use state::*;
 
 /// FMI status, common to both versions (same numeric codes).
@@ -30,7 +34,8 @@ pub enum Status {
     Fatal = 4,
 }
 
-/// Instance state (union of the FMI 2.0 and 3.0 co-simulation state machines).
+/// Instance state (union of the FMI 2.0 and 3.0 co-simulation and Model
+/// Exchange state machines).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Mode {
     Instantiated,
@@ -39,6 +44,10 @@ pub enum Mode {
     Terminated,
     /// After an unrecoverable error (a panic): only get, reset and free.
     Error,
+    /// Model Exchange: event mode (also right after initialisation).
+    Event,
+    /// Model Exchange: continuous-time mode (the host integrates).
+    Continuous,
 }
 
 /// The log categories, declared once with the model tables.
@@ -69,6 +78,8 @@ pub struct Instance {
     pub stop_time: Option<f64>,
     pub terminated_by_model: bool,
     pub last_successful_time: f64,
+    /// Instantiated for Model Exchange (else co-simulation).
+    pub me: bool,
 }
 
 fn cstr<'a>(p: *const std::ffi::c_char) -> Option<&'a str> {
@@ -113,6 +124,7 @@ impl Instance {
         token: *const std::ffi::c_char,
         logger: Logger,
         logging_on: bool,
+        me: bool,
     ) -> Option<Box<Instance>> {
         let name_s = cstr(name).unwrap_or("");
         let cname = CString::new(name_s).unwrap_or_default();
@@ -129,6 +141,19 @@ impl Instance {
         for entry in MODELS {
             let model = (entry.create)();
             if model.info().token() == token {
+                if me && model.info().me.is_none() {
+                    log_with(
+                        &logger,
+                        &cname,
+                        Status::Error,
+                        "logStatusError",
+                        &format!(
+                            "{} has no Model Exchange interface (co-simulation only)",
+                            entry.name
+                        ),
+                    );
+                    return None;
+                }
                 let inst = Box::new(Instance {
                     model,
                     name: cname,
@@ -140,6 +165,7 @@ impl Instance {
                     stop_time: None,
                     terminated_by_model: false,
                     last_successful_time: 0.0,
+                    me,
                 });
                 inst.log(
                     Status::Ok,
@@ -252,6 +278,8 @@ impl Instance {
                 Mode::Step,
                 Mode::Terminated,
                 Mode::Error,
+                Mode::Event,
+                Mode::Continuous,
             ],
         ) {
             return s;
@@ -285,7 +313,13 @@ impl Instance {
     ) -> Status {
         if let Err(s) = self.allowed(
             func,
-            &[Mode::Instantiated, Mode::Initialization, Mode::Step],
+            &[
+                Mode::Instantiated,
+                Mode::Initialization,
+                Mode::Step,
+                Mode::Event,
+                Mode::Continuous,
+            ],
         ) {
             return s;
         }
@@ -296,15 +330,16 @@ impl Instance {
             };
             let var = &self.model.info().vars[i];
             let settable = match (var.causality, var.variability, self.mode) {
-                (Causality::Output, _, _) => false,
+                (Causality::Output | Causality::Local, _, _) => false,
                 (_, _, Mode::Instantiated | Mode::Initialization) => true,
-                (Causality::Input, _, Mode::Step) => true,
-                (Causality::Parameter, Variability::Tunable, Mode::Step) => true,
+                (Causality::Input, _, Mode::Step | Mode::Event | Mode::Continuous) => true,
+                (Causality::Parameter, Variability::Tunable, Mode::Step | Mode::Event) => true,
                 _ => false,
             };
             if !settable {
                 let what = match var.causality {
                     Causality::Output => "an output".to_string(),
+                    Causality::Local => "computed".to_string(),
                     _ => format!("a {:?} {:?}", var.variability, var.causality).to_lowercase(),
                 };
                 let msg = format!(
@@ -359,9 +394,16 @@ impl Instance {
         if let Err(s) = self.allowed(func, &[Mode::Initialization]) {
             return s;
         }
-        match self.model.initialize(self.start_time) {
+        let checked = self.model.initialize(self.start_time).and_then(|()| {
+            match (self.me, self.model.continuous()) {
+                (true, Some(c)) => c.check(),
+                (true, None) => Err("the model has no Model Exchange interface".into()),
+                (false, _) => Ok(()),
+            }
+        });
+        match checked {
             Ok(()) => {
-                self.mode = Mode::Step;
+                self.mode = if self.me { Mode::Event } else { Mode::Step };
                 self.terminated_by_model = false;
                 self.last_successful_time = self.start_time;
                 self.log(
@@ -377,6 +419,11 @@ impl Instance {
 
     /// One communication step. `Discard` when the model terminated.
     pub fn do_step(&mut self, func: &str, t: f64, h: f64) -> Status {
+        if self.me {
+            return self.error(&format!(
+                "{func}: the instance is a Model Exchange instance (no doStep)"
+            ));
+        }
         if let Err(s) = self.allowed(func, &[Mode::Step]) {
             return s;
         }
@@ -439,7 +486,15 @@ impl Instance {
     }
 
     pub fn terminate(&mut self, func: &str) -> Status {
-        if let Err(s) = self.allowed(func, &[Mode::Initialization, Mode::Step]) {
+        if let Err(s) = self.allowed(
+            func,
+            &[
+                Mode::Initialization,
+                Mode::Step,
+                Mode::Event,
+                Mode::Continuous,
+            ],
+        ) {
             return s;
         }
         self.mode = Mode::Terminated;
@@ -476,6 +531,7 @@ mod tests {
                 cb: None,
                 env: std::ptr::null_mut(),
             },
+            false,
             false,
         )
         .expect("instance");

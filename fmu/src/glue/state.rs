@@ -70,6 +70,8 @@ impl Instance {
             Mode::Step,
             Mode::Terminated,
             Mode::Error,
+            Mode::Event,
+            Mode::Continuous,
         ]
         .get(mode as usize)
         .copied()

@@ -104,6 +104,13 @@ impl Builder {
             max: range.1,
         })
     }
+    /// A computed variable that is not an output (a state derivative, an
+    /// event indicator of Model Exchange).
+    pub(super) fn local(&mut self, name: &str, unit: &'static str, desc: &str) -> usize {
+        let i = self.output(name, unit, desc);
+        self.vars[i].causality = Causality::Local;
+        i
+    }
     pub(super) fn output(&mut self, name: &str, unit: &'static str, desc: &str) -> usize {
         self.push(CosimVar {
             name: name.into(),
@@ -136,8 +143,8 @@ pub(super) fn set_checked(
         .vars
         .get(index)
         .ok_or_else(|| format!("no variable with index {index}"))?;
-    if var.causality == Causality::Output {
-        return Err(format!("`{}` is an output and cannot be set", var.name));
+    if matches!(var.causality, Causality::Output | Causality::Local) {
+        return Err(format!("`{}` is computed and cannot be set", var.name));
     }
     var.check(v)?;
     let changed = values[index].to_bits() != v.to_bits();
@@ -173,4 +180,20 @@ pub(super) fn check_step(h: f64) -> Result<(), String> {
 
 pub(super) fn not_initialized() -> String {
     "the model is not initialised".into()
+}
+
+/// The ModelStructure dependencies of each derivative: the columns (variable
+/// indices `cols`) where any of the Jacobians `jacs`, taken at generic points
+/// (no coordinate zero or special), is non-zero.
+pub(super) fn dependencies(jacs: &[Vec<Vec<f64>>], cols: &[usize]) -> Vec<Vec<usize>> {
+    (0..jacs[0].len())
+        .map(|i| {
+            let mut d: Vec<usize> = (0..cols.len())
+                .filter(|&j| jacs.iter().any(|jac| jac[i][j] != 0.0))
+                .map(|j| cols[j])
+                .collect();
+            d.sort_unstable();
+            d
+        })
+        .collect()
 }

@@ -46,6 +46,7 @@ pub(super) fn controller_layout() -> (ModelInfo, CtrlOnlyLayout) {
             vars: b.vars,
             default_step: SimSettings::default().control_dt,
             default_stop: 5.0,
+            me: None,
         },
         CtrlOnlyLayout {
             nominal,

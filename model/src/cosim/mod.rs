@@ -62,6 +62,9 @@ pub enum Causality {
     Parameter,
     Input,
     Output,
+    /// Computed, not an output: the state derivatives and event indicators of
+    /// Model Exchange ([`MeInfo`]).
+    Local,
 }
 
 /// When a variable may change.
@@ -131,6 +134,57 @@ pub struct ModelInfo {
     /// Default communication step = the controller rate [s].
     pub default_step: f64,
     pub default_stop: f64,
+    /// The Model Exchange view, for models that have one.
+    pub me: Option<MeInfo>,
+}
+
+/// The Model Exchange view of a model (FMI 2.0 §3, FMI 3.0 §3): which
+/// variables are the continuous states, their derivatives and the event
+/// indicators, and what the derivatives depend on.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MeInfo {
+    /// Indices of the continuous-state variables (outputs), in state order.
+    pub states: Vec<usize>,
+    /// Index of each state's derivative variable (a `Local`), same order.
+    pub derivatives: Vec<usize>,
+    /// The inputs of the Jacobian ([`Continuous::jacobian`]'s columns after
+    /// the states).
+    pub jacobian_inputs: Vec<usize>,
+    /// For each derivative, the indices of the states and inputs it depends on
+    /// (ModelStructure `dependencies`).
+    pub dependencies: Vec<Vec<usize>>,
+    /// Indices of the event-indicator variables (`Local`s).
+    pub indicators: Vec<usize>,
+}
+
+/// Outcome of [`Continuous::event_update`].
+#[derive(Clone, Debug, PartialEq)]
+pub enum EventUpdate {
+    /// Nothing changed.
+    None,
+    /// The continuous states were re-initialised (e.g. ground contact).
+    StatesChanged,
+    /// The model cannot go on (a crash); the reason.
+    Terminate(String),
+}
+
+/// Model Exchange: the model's continuous states and right-hand side, driven
+/// by the host's integrator. The right-hand side is the one RK4 integrates in
+/// [`CosimModel::step`].
+pub trait Continuous {
+    /// Check that the parameters allow Model Exchange (called once after
+    /// initialisation).
+    fn check(&self) -> Result<(), String>;
+    fn set_time(&mut self, t: f64);
+    fn states(&self) -> Vec<f64>;
+    fn set_states(&mut self, x: &[f64]) -> Result<(), String>;
+    fn derivatives(&self) -> Vec<f64>;
+    fn event_indicators(&self) -> Vec<f64>;
+    /// Event mode: apply what a state event changes (ground contact).
+    fn event_update(&mut self) -> EventUpdate;
+    /// Exact Jacobian of the derivatives at the current point: one row per
+    /// state, columns the states then [`MeInfo::jacobian_inputs`].
+    fn jacobian(&self) -> Vec<Vec<f64>>;
 }
 
 impl ModelInfo {
@@ -151,6 +205,9 @@ impl ModelInfo {
         eat(self.description.as_bytes());
         eat(&self.default_step.to_bits().to_le_bytes());
         eat(&self.default_stop.to_bits().to_le_bytes());
+        if let Some(me) = &self.me {
+            eat(format!("{me:?}").as_bytes());
+        }
         for v in &self.vars {
             eat(v.name.as_bytes());
             eat(v.unit.as_bytes());
@@ -209,6 +266,10 @@ pub trait CosimModel: Send {
     fn save(&self) -> Vec<u8>;
     fn load(&mut self, bytes: &[u8]) -> Result<(), String>;
     fn boxed_clone(&self) -> Box<dyn CosimModel>;
+    /// The Model Exchange interface, when [`ModelInfo::me`] is set.
+    fn continuous(&mut self) -> Option<&mut dyn Continuous> {
+        None
+    }
 }
 
 /// One co-simulation model.

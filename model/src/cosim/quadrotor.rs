@@ -49,6 +49,7 @@ pub(super) fn quadrotor_layout() -> (ModelInfo, QuadLayout) {
             vars: b.vars,
             default_step: sim.control_dt,
             default_stop: 20.0,
+            me: None,
         },
         QuadLayout {
             plant: PlantLayout {

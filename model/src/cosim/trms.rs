@@ -22,9 +22,9 @@ use std::sync::Arc;
 use serde::{Deserialize, Serialize};
 
 use super::builder::Builder;
-use super::{Causality, CosimModel, Kind, ModelInfo, StepResult};
+use super::{Causality, Continuous, CosimModel, EventUpdate, Kind, MeInfo, ModelInfo, StepResult};
 use crate::params::{ParamTable, VarSpec};
-use crate::trms::{idx, TrmsParams, TrmsPlant, TRMS_NX};
+use crate::trms::{self, idx, TrmsParams, TrmsPlant, TRMS_NX};
 
 /// The plant parameters held in `values` (in [`TrmsParams::VARS`] order).
 fn params_from(values: &[f64]) -> TrmsParams {
@@ -62,7 +62,13 @@ struct Layout {
     u1: usize,
     u2: usize,
     outputs: usize,
+    /// Model Exchange: the lead-lag state `x_R` and the 7 `der(...)` variables.
+    x_r: usize,
+    derivatives: usize,
 }
+
+/// Model Exchange state variables' derivative units, in state order ([`idx`]).
+const DER_UNITS: [&str; TRMS_NX] = ["rad/s", "rad/s2", "rad/s", "rad/s2", "1/s", "1/s", "1/s"];
 
 /// Outputs, in [`write_outputs`](TrmsModel::write_outputs) order.
 const OUTPUTS: &[VarSpec] = &[
@@ -139,6 +145,41 @@ fn layout() -> (ModelInfo, Layout) {
         "Tail-rotor control voltage [V], held over the step, clamped to [-u_max, u_max]",
     );
     let outputs = b.signals(Causality::Output, "", "", OUTPUTS, "");
+    let x_r = b.local(
+        "x_R",
+        "1",
+        "State of the cross-reaction lead-lag filter (tau1 at steady state; a continuous state of Model Exchange)",
+    );
+    let derivatives = b.vars.len();
+    let state_var = |i: usize| if i == idx::X_R { x_r } else { outputs + i };
+    let names: Vec<String> = (0..TRMS_NX)
+        .map(|i| b.vars[state_var(i)].name.clone())
+        .collect();
+    for (n, u) in names.iter().zip(DER_UNITS) {
+        b.local(
+            &format!("der({n})"),
+            u,
+            &format!("Time derivative of {n} (Model Exchange)"),
+        );
+    }
+    let states: Vec<usize> = (0..TRMS_NX).map(state_var).collect();
+    let jacobian_inputs = vec![u1, u2];
+    let p = TrmsParams::manual();
+    let jacs: Vec<Vec<Vec<f64>>> = [0.1, -0.23]
+        .iter()
+        .map(|&a| {
+            let x: [f64; TRMS_NX] = std::array::from_fn(|i| a * (1.0 + 0.37 * i as f64));
+            trms::jacobian(&p, &x, 0.5 + a, a)
+        })
+        .collect();
+    let cols: Vec<usize> = states.iter().chain(&jacobian_inputs).copied().collect();
+    let me = MeInfo {
+        dependencies: super::builder::dependencies(&jacs, &cols),
+        states,
+        derivatives: (derivatives..derivatives + TRMS_NX).collect(),
+        jacobian_inputs,
+        indicators: vec![],
+    };
     (
         ModelInfo {
             name: "Trms",
@@ -146,6 +187,7 @@ fn layout() -> (ModelInfo, Layout) {
             vars: b.vars,
             default_step: DEFAULT_INTEGRATION_DT,
             default_stop: 20.0,
+            me: Some(me),
         },
         Layout {
             params,
@@ -156,6 +198,8 @@ fn layout() -> (ModelInfo, Layout) {
             u1,
             u2,
             outputs,
+            x_r,
+            derivatives,
         },
     )
 }
@@ -243,6 +287,7 @@ impl TrmsModel {
             p.cross_reaction_momentum(),
         ];
         self.values[o..o + OUTPUTS.len()].copy_from_slice(&out);
+        self.values[self.l.x_r] = p.x[idx::X_R];
     }
 }
 
@@ -251,7 +296,11 @@ impl CosimModel for TrmsModel {
         &self.info
     }
     fn get(&self, index: usize) -> f64 {
-        self.values[index]
+        let d = self.l.derivatives;
+        match &self.plant {
+            Some(p) if (d..d + TRMS_NX).contains(&index) => self.rhs(p)[index - d],
+            _ => self.values[index],
+        }
     }
     fn set(&mut self, index: usize, value: f64) -> Result<(), String> {
         let v = self
@@ -259,8 +308,8 @@ impl CosimModel for TrmsModel {
             .vars
             .get(index)
             .ok_or_else(|| format!("no variable with index {index}"))?;
-        if v.causality == Causality::Output {
-            return Err(format!("`{}` is an output and cannot be set", v.name));
+        if matches!(v.causality, Causality::Output | Causality::Local) {
+            return Err(format!("`{}` is computed and cannot be set", v.name));
         }
         v.check(value)?;
         if self.values[index].to_bits() != value.to_bits() {
@@ -361,6 +410,88 @@ impl CosimModel for TrmsModel {
     }
     fn boxed_clone(&self) -> Box<dyn CosimModel> {
         Box::new(self.clone())
+    }
+    fn continuous(&mut self) -> Option<&mut dyn Continuous> {
+        Some(self)
+    }
+}
+
+impl TrmsModel {
+    /// The plant parameters as set now (tunable parameters act at once in
+    /// Model Exchange, where the host integrates).
+    fn params_now(&self, p: &TrmsPlant) -> TrmsParams {
+        if self.dirty {
+            self.params().unwrap_or_else(|_| p.params.clone())
+        } else {
+            p.params.clone()
+        }
+    }
+    fn rhs(&self, p: &TrmsPlant) -> [f64; TRMS_NX] {
+        let (u1, u2) = (self.values[self.l.u1], self.values[self.l.u2]);
+        trms::derivatives(&self.params_now(p), &p.x, u1, u2)
+    }
+}
+
+/// Model Exchange of the TRMS (docs/fmu.md, "Model Exchange and Jacobians"):
+/// the 7 states of [`trms::derivatives`], the right-hand side RK4 integrates
+/// in `step`; no events.
+impl Continuous for TrmsModel {
+    fn check(&self) -> Result<(), String> {
+        self.plant
+            .as_ref()
+            .map(|_| ())
+            .ok_or_else(|| "the model is not initialised".to_string())
+    }
+    fn set_time(&mut self, t: f64) {
+        if let Some(p) = &mut self.plant {
+            p.t = t;
+        }
+    }
+    fn states(&self) -> Vec<f64> {
+        self.plant
+            .as_ref()
+            .map(|p| p.x.to_vec())
+            .unwrap_or_default()
+    }
+    fn set_states(&mut self, x: &[f64]) -> Result<(), String> {
+        let p = self
+            .plant
+            .as_mut()
+            .ok_or_else(|| "the model is not initialised".to_string())?;
+        if x.len() != TRMS_NX {
+            return Err(format!(
+                "{} continuous states given, the model has {TRMS_NX}",
+                x.len()
+            ));
+        }
+        p.x.copy_from_slice(x);
+        self.write_outputs();
+        Ok(())
+    }
+    fn derivatives(&self) -> Vec<f64> {
+        self.plant
+            .as_ref()
+            .map(|p| self.rhs(p).to_vec())
+            .unwrap_or_default()
+    }
+    fn event_indicators(&self) -> Vec<f64> {
+        vec![]
+    }
+    fn event_update(&mut self) -> EventUpdate {
+        if self.dirty {
+            if let (Ok(params), Some(p)) = (self.params(), self.plant.as_mut()) {
+                p.params = params;
+                self.dirty = false;
+            }
+        }
+        EventUpdate::None
+    }
+    fn jacobian(&self) -> Vec<Vec<f64>> {
+        let Some(p) = &self.plant else {
+            return vec![vec![0.0; TRMS_NX + 2]; TRMS_NX];
+        };
+        let (u1, u2) = (self.values[self.l.u1], self.values[self.l.u2]);
+        trms::jacobian(&self.params_now(p), &p.x, u1, u2)
     }
 }
 
