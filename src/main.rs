@@ -6,6 +6,7 @@ mod chart;
 mod compare;
 mod decimate;
 mod identify;
+mod linearize;
 mod report;
 mod seed_claims;
 mod simulate;
@@ -46,6 +47,8 @@ enum Command {
     Sweep(sweep::SweepArgs),
     /// Run the MAVLink bridge: a PX4-compatible simulated quadrotor (see docs/bridge.md).
     Bridge(bridge_cmd::BridgeArgs),
+    /// Print the plant's A and B at a hover trim point (exact Jacobians).
+    Linearize(linearize::LinearizeArgs),
 }
 
 /// Exit code for bad input of any kind: a usage error, a bad value, an unreadable
@@ -69,6 +72,7 @@ fn main() {
         Command::Identify(args) => identify::run(&args).map(|_| 0),
         Command::Bridge(args) => bridge_cmd::run(&args),
         Command::Sweep(args) => sweep::run(&args),
+        Command::Linearize(args) => linearize::run(&args),
         Command::Scenarios { show: Some(name) } => match rotorsim_model::scenario::preset(&name) {
             Some(s) => {
                 println!("preset = \"{name}\"\n{}", s.to_toml());

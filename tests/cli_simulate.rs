@@ -437,3 +437,33 @@ fn lists_presets_and_controllers() {
     let s = String::from_utf8_lossy(&out.stdout);
     assert!(s.contains("dual-nn-smc") && s.contains("pd"));
 }
+
+/// `linearize` prints the hover A and B of the exact Jacobians: the
+/// hand-derived entries of docs/model.md to rounding (the LQR's model).
+#[test]
+fn linearize_prints_the_hover_jacobians() {
+    let out = rotorsim()
+        .args(["linearize", "--scenario", "hover", "--json"])
+        .output()
+        .expect("rotorsim runs");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let at = |m: &str, i: usize, k: usize| j[m][i][k].as_f64().unwrap();
+    let p = rotorsim_model::quadrotor::QuadParams::default();
+    let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * b.abs().max(1.0);
+    assert!(close(at("A", 6, 4), p.g) && close(at("A", 7, 3), -p.g));
+    assert!(close(at("A", 0, 6), 1.0) && close(at("A", 9, 9), -p.kfrx / p.ixx));
+    assert!(close(at("B", 8, 0), 1.0 / p.mass) && close(at("B", 11, 3), 1.0 / p.izz));
+    assert_eq!(j["A"].as_array().unwrap().len(), 12);
+    assert_eq!(j["B"][0].as_array().unwrap().len(), 4);
+    let bad = rotorsim()
+        .args(["linearize", "--scenario", "nope"])
+        .output()
+        .unwrap();
+    assert_eq!(bad.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("nope"));
+}

@@ -1,7 +1,7 @@
 //! Quadrotor plant of seed 000 (docs/model.md#quadrotor-plant): 12 rigid-body states, rotor gyroscopic
 //! term, linear drag, rotor-speed inputs, optional actuator dynamics and a ground.
 
-use crate::dual::Scalar;
+use crate::dual::{Dual, Scalar};
 use crate::param_table;
 use crate::params::{ParamTable, VarSpec};
 
@@ -163,6 +163,18 @@ pub struct MixOutput {
     pub saturated: bool,
 }
 
+/// The exact inverse of eq. 2, unsaturated: w_i^2 = base + dt_i, with `base`
+/// the thrust share U1/(4 kp) and `dt` each rotor's torque contribution.
+#[inline]
+pub fn wrench_to_w2<S: Scalar>(p: &QuadParams, u: &[S; 4]) -> (S, [S; 4]) {
+    let c = S::c;
+    let base = u[0] / (c(4.0) * c(p.kp));
+    let a = u[1] / (c(2.0) * c(p.arm_length) * c(p.kp));
+    let b = u[2] / (c(2.0) * c(p.arm_length) * c(p.kp));
+    let d = u[3] / (c(4.0) * c(p.kd));
+    (base, [-b + d, -a - d, b + d, a - d])
+}
+
 /// Inverse of eq. 2 with thrust priority (docs/model.md#mixer, engineering choice 2): the total
 /// thrust U1 is clamped to what four rotors can give, then the torque part
 /// (U2, U3, U4) is scaled down until every w^2 lies in [0, omega_max^2].
@@ -171,12 +183,7 @@ pub fn inverse_mixer(p: &QuadParams, u: &[f64; 4]) -> MixOutput {
     let w2_max = p.omega_max * p.omega_max;
     let u1_max = 4.0 * p.kp * w2_max;
     let u1 = u[0].clamp(0.0, u1_max);
-    let base = u1 / (4.0 * p.kp);
-    // Torque contribution to each w^2 (inverse of eq. 2).
-    let a = u[1] / (2.0 * p.arm_length * p.kp);
-    let b = u[2] / (2.0 * p.arm_length * p.kp);
-    let c = u[3] / (4.0 * p.kd);
-    let dt = [-b + c, -a - c, b + c, a - c];
+    let (base, dt) = wrench_to_w2(p, &[u1, u[1], u[2], u[3]]);
     let mut scale: f64 = 1.0;
     for d in dt {
         if d > 0.0 && base + d > w2_max {
@@ -282,6 +289,15 @@ pub fn actuator_output<S: Scalar>(p: &QuadParams, x: &[S; NX]) -> [S; 4] {
 /// FMU (docs/fmu.md, "Model Exchange and Jacobians").
 #[inline]
 pub fn rigid_body_rhs<S: Scalar>(p: &QuadParams, x: &[S], omega: &[S], d: &[S]) -> [S; 12] {
+    if p.actuator() != Actuator::Ideal {
+        // the actuator states below are the rotor speeds themselves
+        let ideal = QuadParams {
+            motor_tau: 0.0,
+            thrust_lag_omega: 0.0,
+            ..p.clone()
+        };
+        return rigid_body_rhs(&ideal, x, omega, d);
+    }
     let mut full = [S::c(0.0); NX];
     full[..12].copy_from_slice(&x[..12]);
     full[ix::ACT..].copy_from_slice(&omega[..4]);
@@ -306,6 +322,26 @@ pub fn actuator_state_for(p: &QuadParams, omega: [f64; 4]) -> [f64; 4] {
         Actuator::ThrustLag { .. } => omega.map(|w| w * w),
         _ => omega,
     }
+}
+
+/// Linearisation at hover (docs/model.md#quadrotor-plant): `(A, B)` of the 12
+/// rigid-body states at rest with yaw `psi`, inputs the wrench deviation
+/// [U1 - m g, U2, U3, U4] (rotor speeds from the exact inverse of eq. 2), from
+/// the exact Jacobian of [`rigid_body_rhs`] (forward-mode AD). Row-major, A
+/// 12 x 12, B 12 x 4.
+pub fn hover_jacobians(p: &QuadParams, psi: f64) -> (Vec<Vec<f64>>, Vec<Vec<f64>>) {
+    let mut z = [0.0; 16];
+    z[ix::PSI] = psi;
+    z[12] = p.mass * p.g;
+    let jac = crate::dual::jacobian(&z, 12, |v| {
+        let u = [v[12], v[13], v[14], v[15]];
+        let (base, dt) = wrench_to_w2(p, &u);
+        let omega: Vec<_> = dt.iter().map(|&d| (base + d).sqrt()).collect();
+        rigid_body_rhs(p, &v[..12], &omega, &[Dual::c(0.0); 6]).to_vec()
+    });
+    let a = jac.iter().map(|r| r[..12].to_vec()).collect();
+    let b = jac.iter().map(|r| r[12..].to_vec()).collect();
+    (a, b)
 }
 
 /// Ground contact outcome of [`ground_contact`].

@@ -2,7 +2,8 @@
 //!
 //! Linearising seed 000 eq. 1 at hover (ψ = 0, U1 = m g) with the controller's
 //! nominal model, states [x, y, z, φ, θ, ψ, ẋ, ẏ, ż, φ̇, θ̇, ψ̇] and inputs
-//! [U1 − m g, U2, U3, U4]:
+//! [U1 − m g, U2, U3, U4], by the exact Jacobian of the plant's right-hand side
+//! ([`crate::quadrotor::hover_jacobians`]), which is, up to rounding:
 //!   ẍ = g θ − (k_ftx/m) ẋ,  ÿ = −g φ − (k_fty/m) ẏ,  z̈ = δU1/m − (k_ftz/m) ż,
 //!   φ̈ = U2/Ix − (k_frx/Ix) φ̇,  θ̈ = U3/Iy − …,  ψ̈ = U4/Iz − ….
 //! K = R⁻¹BᵀP with P the stabilising CARE solution, computed at build time in
@@ -41,26 +42,14 @@ param_table! {
     }
 }
 
-/// Hover linearisation (A, B) of seed 000 eq. 1 for the nominal parameters.
+/// Hover linearisation (A, B) of seed 000 eq. 1 for the nominal parameters:
+/// the exact Jacobians of the plant's right-hand side at hover, ψ = 0.
 pub fn hover_linearisation(p: &QuadParams) -> (DMatrix<f64>, DMatrix<f64>) {
-    let mut a = DMatrix::<f64>::zeros(12, 12);
-    let mut b = DMatrix::<f64>::zeros(12, 4);
-    for i in 0..6 {
-        a[(i, 6 + i)] = 1.0;
-    }
-    a[(6, 4)] = p.g;
-    a[(7, 3)] = -p.g;
-    a[(6, 6)] = -p.kftx / p.mass;
-    a[(7, 7)] = -p.kfty / p.mass;
-    a[(8, 8)] = -p.kftz / p.mass;
-    a[(9, 9)] = -p.kfrx / p.ixx;
-    a[(10, 10)] = -p.kfry / p.iyy;
-    a[(11, 11)] = -p.kfrz / p.izz;
-    b[(8, 0)] = 1.0 / p.mass;
-    b[(9, 1)] = 1.0 / p.ixx;
-    b[(10, 2)] = 1.0 / p.iyy;
-    b[(11, 3)] = 1.0 / p.izz;
-    (a, b)
+    let (a, b) = crate::quadrotor::hover_jacobians(p, 0.0);
+    let m = |rows: &[Vec<f64>]| {
+        DMatrix::from_fn(rows.len(), rows[0].len(), |i, j| rows[i][j])
+    };
+    (m(&a), m(&b))
 }
 
 /// Bryson weights (Q, R) from the gains.
@@ -201,4 +190,61 @@ pub fn closed_loop_poles(p: &QuadParams, g: &LqrGains) -> Vec<(f64, f64)> {
         .collect();
     ev.sort_by(|x, y| y.0.total_cmp(&x.0).then(x.1.total_cmp(&y.1)));
     ev
+}
+
+#[cfg(test)]
+mod linearisation_tests {
+    use super::*;
+
+    /// The hand-derived hover model of the module comment.
+    fn by_hand(p: &QuadParams) -> (DMatrix<f64>, DMatrix<f64>) {
+        let mut a = DMatrix::<f64>::zeros(12, 12);
+        let mut b = DMatrix::<f64>::zeros(12, 4);
+        for i in 0..6 {
+            a[(i, 6 + i)] = 1.0;
+        }
+        a[(6, 4)] = p.g;
+        a[(7, 3)] = -p.g;
+        a[(6, 6)] = -p.kftx / p.mass;
+        a[(7, 7)] = -p.kfty / p.mass;
+        a[(8, 8)] = -p.kftz / p.mass;
+        a[(9, 9)] = -p.kfrx / p.ixx;
+        a[(10, 10)] = -p.kfry / p.iyy;
+        a[(11, 11)] = -p.kfrz / p.izz;
+        b[(8, 0)] = 1.0 / p.mass;
+        b[(9, 1)] = 1.0 / p.ixx;
+        b[(10, 2)] = 1.0 / p.iyy;
+        b[(11, 3)] = 1.0 / p.izz;
+        (a, b)
+    }
+
+    /// The exact Jacobians the LQR uses agree with the hand-derived model to
+    /// rounding, for the seed 000 parameters, a heavier vehicle and one with
+    /// the Qball-X4 thrust lag, and so do the gains.
+    #[test]
+    fn jacobians_agree_with_the_hand_derived_model() {
+        let mut heavy = QuadParams::default();
+        heavy.mass = 1.4;
+        heavy.ixx = 0.03;
+        heavy.iyy = 0.03;
+        heavy.izz = 0.04;
+        // the actuator dynamics are not part of the rigid-body model
+        let lagged = QuadParams {
+            thrust_lag_omega: 15.0,
+            ..QuadParams::default()
+        };
+        for p in [QuadParams::default(), heavy, lagged] {
+            let (a, b) = hover_linearisation(&p);
+            let (ah, bh) = by_hand(&p);
+            let close = |x: &DMatrix<f64>, y: &DMatrix<f64>| {
+                x.iter().zip(y.iter()).all(|(u, v)| (u - v).abs() <= 1e-12 * v.abs().max(1.0))
+            };
+            assert!(close(&a, &ah), "A = {a} vs {ah}");
+            assert!(close(&b, &bh), "B = {b} vs {bh}");
+            let (q, r) = bryson(&LqrGains::default());
+            let (k, _) = lqr_gain(&a, &b, &q, &r).unwrap();
+            let (kh, _) = lqr_gain(&ah, &bh, &q, &r).unwrap();
+            assert!((k - &kh).abs().max() <= 1e-9 * kh.abs().max(), "K differs");
+        }
+    }
 }

@@ -1,0 +1,73 @@
+//! `rotorsim linearize`: the plant's A and B at a hover trim point, from the
+//! exact Jacobians of its right-hand side (docs/fmu.md, "Model Exchange and
+//! Jacobians"; the same matrices the LQR baseline is designed on).
+
+use std::path::PathBuf;
+
+use anyhow::Result;
+use clap::Args;
+use rotorsim_model::quadrotor::{self, STATE_VARS};
+
+#[derive(Args, Debug)]
+pub struct LinearizeArgs {
+    /// Built-in preset (see `rotorsim scenarios`); default `seed000`.
+    #[arg(long, conflicts_with = "config")]
+    pub scenario: Option<String>,
+    /// Scenario TOML file.
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Print JSON (`trim`, `states`, `inputs`, `A`, `B`) instead of tables.
+    #[arg(long)]
+    pub json: bool,
+}
+
+const INPUTS: [&str; 4] = ["U1-mg", "U2", "U3", "U4"];
+
+fn table(name: &str, m: &[Vec<f64>], cols: &[&str]) -> String {
+    let mut s = format!("{name} (rows: d/dt of the states)\n{:>10}", "");
+    for c in cols {
+        s += &format!(" {c:>11}");
+    }
+    s.push('\n');
+    for (row, v) in m.iter().zip(STATE_VARS.iter()) {
+        s += &format!("{:>10}", v.name);
+        for x in row {
+            s += &format!(" {x:>11.4e}");
+        }
+        s.push('\n');
+    }
+    s
+}
+
+pub fn run(args: &LinearizeArgs) -> Result<i32> {
+    let s = crate::simulate::load_scenario(
+        args.scenario.as_deref(),
+        args.config.as_deref(),
+        None,
+        None,
+    )?;
+    let r = s.reference.sample(0.0);
+    let (a, b) = quadrotor::hover_jacobians(&s.plant, r.yaw);
+    let states: Vec<&str> = STATE_VARS.iter().map(|v| v.name).collect();
+    if args.json {
+        let j = serde_json::json!({
+            "scenario": s.name,
+            "trim": { "position": r.pos, "yaw": r.yaw, "U1": s.plant.mass * s.plant.g,
+                      "rotor_speed": s.plant.hover_omega() },
+            "states": states, "inputs": INPUTS, "A": a, "B": b,
+        });
+        println!("{}", serde_json::to_string_pretty(&j)?);
+    } else {
+        println!(
+            "{}: hover trim at position {:?} m, yaw {} rad, U1 = m g = {} N, rotor speed {:.3} rad/s",
+            s.name,
+            r.pos,
+            r.yaw,
+            s.plant.mass * s.plant.g,
+            s.plant.hover_omega()
+        );
+        print!("{}", table("A", &a, &states));
+        print!("{}", table("B", &b, &INPUTS));
+    }
+    Ok(0)
+}
