@@ -1,8 +1,10 @@
 #!/usr/bin/env bash
 # Build the rotorsim FMUs: every model `fmu-tool list` prints, each as an
-# FMI 2.0 and an FMI 3.0 co-simulation archive:
+# FMI 2.0 and an FMI 3.0 archive (co-simulation; Model Exchange too where the
+# model has it), and every SSP system `fmu-tool systems` prints:
 #   target/fmu/fmi2/<Model>.fmu   (binaries/linux64/<Model>.so)
 #   target/fmu/fmi3/<Model>.fmu   (binaries/x86_64-linux/<Model>.so)
+#   target/fmu/<System>.ssp       (SystemStructure.ssd, resources/: FMI 2.0 FMUs, .ssv)
 # Steps: cargo builds the root package (its build.rs writes the model
 # descriptions from the variable tables to target/fmu/xml/), the FMU cdylib
 # and fmu-tool (the model list, reference results, index.html); this script
@@ -23,6 +25,19 @@ for model in $MODELS; do
   fi
 done
 
+# zip the contents of directory $1 into archive $2 (forward slashes, sorted)
+zipdir() {
+  python3 - "$1" "$2" <<'PY'
+import os, sys, zipfile
+src, dst = sys.argv[1], sys.argv[2]
+with zipfile.ZipFile(dst, "w", zipfile.ZIP_DEFLATED) as z:
+    for root, _, files in os.walk(src):
+        for f in sorted(files):
+            p = os.path.join(root, f)
+            z.write(p, os.path.relpath(p, src).replace(os.sep, "/"))
+PY
+}
+
 STAGE="$TARGET/fmu/stage"
 rm -rf "$STAGE"
 
@@ -36,15 +51,17 @@ for ver in fmi2 fmi3; do
     cp "$LIB" "$d/binaries/$plat/$model.so"
     "$TOOL" reference "$model" "$d/documentation/reference.csv"
     "$TOOL" index "$model" "$ver" "$d/documentation/index.html"
-    python3 - "$d" "$TARGET/fmu/$ver/$model.fmu" <<'PY'
-import os, sys, zipfile
-src, dst = sys.argv[1], sys.argv[2]
-with zipfile.ZipFile(dst, "w", zipfile.ZIP_DEFLATED) as z:
-    for root, _, files in os.walk(src):
-        for f in sorted(files):
-            p = os.path.join(root, f)
-            z.write(p, os.path.relpath(p, src).replace(os.sep, "/"))
-PY
+    zipdir "$d" "$TARGET/fmu/$ver/$model.fmu"
     echo "packaged $TARGET/fmu/$ver/$model.fmu"
   done
+done
+
+for sys in $("$TOOL" systems); do
+  d="$STAGE/ssp/$sys"
+  mkdir -p "$d"
+  "$TOOL" ssp "$sys" "$d" | while read -r model path; do
+    cp "$TARGET/fmu/fmi2/$model.fmu" "$d/$path"
+  done
+  zipdir "$d" "$TARGET/fmu/$sys.ssp"
+  echo "packaged $TARGET/fmu/$sys.ssp"
 done

@@ -8,8 +8,10 @@
 //! [`fmi2`] and [`fmi3`] are thin `extern "C"` wrappers: each function names
 //! its arguments and calls the glue, which holds everything the two versions
 //! share. The model descriptions are generated from the same variable tables
-//! by the workspace root's `build.rs` (see `docs/fmu.md`).
+//! by the workspace root's `build.rs` (see `docs/fmu.md`); [`ssp`] writes the
+//! SSP 1.0 system files of `rotorsim_model::cosim::SYSTEMS`.
 
 pub mod fmi2;
 pub mod fmi3;
 pub mod glue;
+pub mod ssp;

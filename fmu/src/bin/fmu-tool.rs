@@ -10,6 +10,10 @@
 //!   (reference with derivatives, disturbances, parameter-change scale factors)
 //!   for a built-in scenario, one row per control period, exactly as
 //!   `rotorsim simulate` samples them (shortest round-trip floats).
+//! * `fmu-tool systems`: the SSP systems (`rotorsim_model::cosim::SYSTEMS`), one
+//!   name a line; `fmu-tool ssp <System> <dir>`: its `SystemStructure.ssd` and
+//!   parameter sets (`resources/*.ssv`), and on stdout `<model> <path>` for
+//!   each FMU the packaging script puts into the package.
 //! * `fmu-tool reference <Model> <out.csv>`: the reference result shipped in
 //!   each archive: the model's default experiment with its start values, run
 //!   through the co-simulation interface.
@@ -211,7 +215,17 @@ More: docs/fmu.md in the rotorsim repository.</p>
 
 const USAGE: &str =
     "usage: fmu-tool list [--json] | fmu-tool index <Model> <fmi2|fmi3> <out.html> \
-    | fmu-tool inputs <scenario> <out.csv> | fmu-tool reference <Model> <out.csv>";
+    | fmu-tool inputs <scenario> <out.csv> | fmu-tool reference <Model> <out.csv> \
+    | fmu-tool systems | fmu-tool ssp <System> <dir>";
+
+fn ssp(name: &str, dir: &str) -> Result<(), String> {
+    let sys = cosim::system(name).ok_or_else(|| format!("unknown system `{name}`"))?;
+    rotorsim_fmu::ssp::write(sys, std::path::Path::new(dir))?;
+    for (_, model) in sys.components {
+        println!("{model} {}", rotorsim_fmu::ssp::fmu_path(model));
+    }
+    Ok(())
+}
 
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().collect();
@@ -221,6 +235,11 @@ fn main() -> ExitCode {
         [cmd, m, v, out] if cmd == "index" => index(m, v, out),
         [cmd, a, b] if cmd == "inputs" => inputs(a, b),
         [cmd, a, b] if cmd == "reference" => reference(a, b),
+        [cmd] if cmd == "systems" => {
+            cosim::SYSTEMS.iter().for_each(|s| println!("{}", s.name));
+            Ok(())
+        }
+        [cmd, a, b] if cmd == "ssp" => ssp(a, b),
         _ => Err(USAGE.into()),
     };
     match r {

@@ -24,6 +24,7 @@ mod controller;
 mod plant;
 mod quad_parts;
 mod quadrotor;
+mod system;
 #[cfg(test)]
 mod tests;
 mod trms;
@@ -31,6 +32,7 @@ mod trms;
 pub use controller::ControllerModel;
 pub use plant::PlantModel;
 pub use quadrotor::QuadrotorModel;
+pub use system::{system, Connection, SystemEntry, SYSTEMS};
 pub use trms::TrmsModel;
 
 /// The FMU log categories (FMI 2.0 §2.1.5, FMI 3.0 §2.4.1), for the model
