@@ -13,12 +13,7 @@ use std::path::PathBuf;
 
 use rotorsim_model::cosim::{Causality, Kind, ModelInfo, Variability, MODELS};
 
-fn esc(s: &str) -> String {
-    s.replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
-        .replace('"', "&quot;")
-}
+use rotorsim_model::cosim::xml_escape as esc;
 
 fn num(v: f64) -> String {
     format!("{v:?}")

@@ -7,8 +7,8 @@
 use fmi_sys::fmi3::*;
 
 use crate::glue::{
-    self, entry, fmu_state_fns, instance_fns, no_variable_fns, put, slice, slice_mut,
-    unsupported_fns, Instance, Logger,
+    self, entry, fmu_state_fns, instance_fns, me_vector_fns, no_variable_fns, put, slice,
+    slice_mut, unsupported_fns, Instance, Logger,
 };
 
 #[no_mangle]
@@ -347,20 +347,7 @@ pub unsafe extern "C" fn fmi3SetContinuousStates(
     })
 }
 
-/// The Model Exchange getters of one vector each: `fname => |info, model| vector`.
-macro_rules! vector_getters {
-    ($( $fname:ident => $what:expr ; )*) => { $(
-        #[no_mangle]
-        pub unsafe extern "C" fn $fname(instance: fmi3Instance, out: *mut fmi3Float64, n: usize) -> fmi3Status {
-            entry(instance, stringify!($fname), |inst| match slice_mut(out, n) {
-                Some(o) => inst.get_vector(stringify!($fname), o, $what),
-                None => inst.error(concat!(stringify!($fname), ": NULL argument")),
-            })
-        }
-    )* };
-}
-
-vector_getters! {
+me_vector_fns! { fmi3Instance;
     fmi3GetContinuousStateDerivatives => |_, m| m.derivatives();
     fmi3GetEventIndicators => |_, m| m.event_indicators();
     fmi3GetContinuousStates => |_, m| m.states();

@@ -10,12 +10,7 @@ use rotorsim_model::cosim::{Causality, Kind, SystemEntry};
 
 const NS: &str = "xmlns:ssc=\"http://ssp-standard.org/SSP1/SystemStructureCommon\" xmlns:ssd=\"http://ssp-standard.org/SSP1/SystemStructureDescription\" xmlns:ssv=\"http://ssp-standard.org/SSP1/SystemStructureParameterValues\"";
 
-fn esc(s: &str) -> String {
-    s.replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
-        .replace('"', "&quot;")
-}
+use rotorsim_model::cosim::xml_escape as esc;
 
 fn type_tag(k: Kind) -> &'static str {
     match k {

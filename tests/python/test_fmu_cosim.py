@@ -19,8 +19,8 @@ DURATION = 10.0
 # the FMUs' reference prefilter (use_reference_derivatives = false)
 REF = {"x_ref": 0.5, "y_ref": -0.3, "z_ref": 1.2, "yaw_ref": 0.2}
 FLAG = "use_reference_derivatives"
-# m: max |position(pair) - position(closed loop)| over the run; measured 8.71e-4 m
-# at a 1 ms step and 4.37e-4 m at 0.5 ms (libcosim, FMI 2.0, and ecos, FMI 3.0, alike)
+# m: max |position(pair) - position(closed loop)| over the run; measured 9.113e-4 m
+# at a 1 ms step and 4.566e-4 m at 0.5 ms (libcosim, FMI 2.0, and ecos, FMI 3.0, alike)
 PAIR_BOUND = 1e-3
 
 

@@ -366,3 +366,18 @@ macro_rules! instance_fns {
     )* };
 }
 pub(crate) use instance_fns;
+
+/// The Model Exchange getters of one vector each (states, derivatives, event
+/// indicators, nominals; both versions): `fname => |info, model| vector`.
+macro_rules! me_vector_fns {
+    ($handle:ty; $( $fname:ident => $what:expr ; )*) => { $(
+        #[no_mangle]
+        pub unsafe extern "C" fn $fname(instance: $handle, out: *mut f64, n: usize) -> ::std::ffi::c_uint {
+            $crate::glue::entry(instance, stringify!($fname), |inst| match $crate::glue::slice_mut(out, n) {
+                Some(o) => inst.get_vector(stringify!($fname), o, $what),
+                None => inst.error(concat!(stringify!($fname), ": NULL argument")),
+            })
+        }
+    )* };
+}
+pub(crate) use me_vector_fns;

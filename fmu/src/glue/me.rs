@@ -250,24 +250,7 @@ impl Instance {
         seed: &[f64],
         out: &mut [f64],
     ) -> Status {
-        if seed.len() != knowns.len() || out.len() != unknowns.len() {
-            return self.error(&format!(
-                "{func}: {} seeds for {} knowns, {} sensitivities for {} unknowns",
-                seed.len(),
-                knowns.len(),
-                out.len(),
-                unknowns.len()
-            ));
-        }
-        match self.sub_jacobian(func, unknowns, knowns) {
-            Ok(j) => {
-                for (o, row) in out.iter_mut().zip(&j) {
-                    *o = row.iter().zip(seed).map(|(a, b)| a * b).sum();
-                }
-                Status::Ok
-            }
-            Err(s) => s,
-        }
+        self.jacobian_product(func, unknowns, knowns, seed, out, false)
     }
 
     /// fmi3GetAdjointDerivative: `sensitivity = Jᵀ · seed`.
@@ -279,19 +262,41 @@ impl Instance {
         seed: &[f64],
         out: &mut [f64],
     ) -> Status {
-        if seed.len() != unknowns.len() || out.len() != knowns.len() {
+        self.jacobian_product(func, unknowns, knowns, seed, out, true)
+    }
+
+    /// `J · seed`, or `Jᵀ · seed` when `adjoint`.
+    fn jacobian_product(
+        &mut self,
+        func: &str,
+        unknowns: &[u32],
+        knowns: &[u32],
+        seed: &[f64],
+        out: &mut [f64],
+        adjoint: bool,
+    ) -> Status {
+        let (ns, no) = if adjoint {
+            (unknowns.len(), knowns.len())
+        } else {
+            (knowns.len(), unknowns.len())
+        };
+        if seed.len() != ns || out.len() != no {
             return self.error(&format!(
-                "{func}: {} seeds for {} unknowns, {} sensitivities for {} knowns",
+                "{func}: {} seeds and {} sensitivities for {} unknowns and {} knowns",
                 seed.len(),
-                unknowns.len(),
                 out.len(),
+                unknowns.len(),
                 knowns.len()
             ));
         }
         match self.sub_jacobian(func, unknowns, knowns) {
             Ok(j) => {
-                for (c, o) in out.iter_mut().enumerate() {
-                    *o = j.iter().zip(seed).map(|(row, s)| row[c] * s).sum();
+                for (i, o) in out.iter_mut().enumerate() {
+                    *o = if adjoint {
+                        j.iter().zip(seed).map(|(row, s)| row[i] * s).sum()
+                    } else {
+                        j[i].iter().zip(seed).map(|(a, b)| a * b).sum()
+                    };
                 }
                 Status::Ok
             }

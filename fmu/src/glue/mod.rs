@@ -138,21 +138,18 @@ impl Instance {
             );
             return None;
         };
+        let refuse = |msg: &str| {
+            log_with(&logger, &cname, Status::Error, "logStatusError", msg);
+            None
+        };
         for entry in MODELS {
             let model = (entry.create)();
             if model.info().token() == token {
                 if me && model.info().me.is_none() {
-                    log_with(
-                        &logger,
-                        &cname,
-                        Status::Error,
-                        "logStatusError",
-                        &format!(
-                            "{} has no Model Exchange interface (co-simulation only)",
-                            entry.name
-                        ),
-                    );
-                    return None;
+                    return refuse(&format!(
+                        "{} has no Model Exchange interface (co-simulation only)",
+                        entry.name
+                    ));
                 }
                 let inst = Box::new(Instance {
                     model,
@@ -179,17 +176,10 @@ impl Instance {
             .iter()
             .map(|m| format!("{} {}", m.name, ((m.info)()).token()))
             .collect();
-        log_with(
-            &logger,
-            &cname,
-            Status::Error,
-            "logStatusError",
-            &format!(
-                "GUID / instantiationToken `{token}` matches none of this binary's models ({})",
-                known.join(", ")
-            ),
-        );
-        None
+        refuse(&format!(
+            "GUID / instantiationToken `{token}` matches none of this binary's models ({})",
+            known.join(", ")
+        ))
     }
 
     /// Errors, discards and fatals are always logged; the rest when logging is on.

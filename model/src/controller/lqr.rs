@@ -223,11 +223,13 @@ mod linearisation_tests {
     /// the Qball-X4 thrust lag, and so do the gains.
     #[test]
     fn jacobians_agree_with_the_hand_derived_model() {
-        let mut heavy = QuadParams::default();
-        heavy.mass = 1.4;
-        heavy.ixx = 0.03;
-        heavy.iyy = 0.03;
-        heavy.izz = 0.04;
+        let heavy = QuadParams {
+            mass: 1.4,
+            ixx: 0.03,
+            iyy: 0.03,
+            izz: 0.04,
+            ..QuadParams::default()
+        };
         // the actuator dynamics are not part of the rigid-body model
         let lagged = QuadParams {
             thrust_lag_omega: 15.0,

@@ -58,6 +58,15 @@ pub const LOG_CATEGORIES: &[(&str, &str)] = &[
     ("logAll", "Every category"),
 ];
 
+/// Escape a text for an XML attribute or element (the model descriptions,
+/// the SSP files).
+pub fn xml_escape(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+}
+
 /// Who sets a variable.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Causality {
