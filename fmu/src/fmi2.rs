@@ -282,7 +282,7 @@ pub unsafe extern "C" fn fmi2GetDirectionalDerivative(
             slice_mut(dvUnknown, nUnknown),
         ) {
             (Some(u), Some(k), Some(seed), Some(out)) => {
-                inst.directional_derivative(F, u, k, seed, out)
+                inst.jacobian_product(F, u, k, seed, out, false)
             }
             _ => inst.error(&format!("{F}: NULL argument")),
         }

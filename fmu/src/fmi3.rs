@@ -220,9 +220,9 @@ fmu_state_fns! { fmi3Instance, fmi3FMUState, fmi3Byte;
 }
 
 /// fmi3GetDirectionalDerivative and fmi3GetAdjointDerivative (Model Exchange,
-/// FMI 3.0 §3.2.4): `fname => Instance method`.
+/// FMI 3.0 §3.2.4): `fname => adjoint`.
 macro_rules! derivative_fns {
-    ($( $fname:ident => $method:ident ; )*) => { $(
+    ($( $fname:ident => $adjoint:expr ; )*) => { $(
         #[no_mangle]
         pub unsafe extern "C" fn $fname(
             instance: fmi3Instance,
@@ -242,7 +242,7 @@ macro_rules! derivative_fns {
                     slice(seed, nSeed),
                     slice_mut(sensitivity, nSensitivity),
                 ) {
-                    (Some(u), Some(k), Some(s), Some(out)) => inst.$method(stringify!($fname), u, k, s, out),
+                    (Some(u), Some(k), Some(s), Some(out)) => inst.jacobian_product(stringify!($fname), u, k, s, out, $adjoint),
                     _ => inst.error(concat!(stringify!($fname), ": NULL argument")),
                 }
             })
@@ -251,8 +251,8 @@ macro_rules! derivative_fns {
 }
 
 derivative_fns! {
-    fmi3GetDirectionalDerivative => directional_derivative;
-    fmi3GetAdjointDerivative => adjoint_derivative;
+    fmi3GetDirectionalDerivative => false;
+    fmi3GetAdjointDerivative => true;
 }
 
 unsupported_fns! { fmi3Instance, "not supported (maxOutputDerivativeOrder=0)";

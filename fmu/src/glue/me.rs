@@ -241,32 +241,9 @@ impl Instance {
     }
 
     /// fmi2GetDirectionalDerivative / fmi3GetDirectionalDerivative:
-    /// `sensitivity = J · seed`.
-    pub fn directional_derivative(
-        &mut self,
-        func: &str,
-        unknowns: &[u32],
-        knowns: &[u32],
-        seed: &[f64],
-        out: &mut [f64],
-    ) -> Status {
-        self.jacobian_product(func, unknowns, knowns, seed, out, false)
-    }
-
-    /// fmi3GetAdjointDerivative: `sensitivity = Jᵀ · seed`.
-    pub fn adjoint_derivative(
-        &mut self,
-        func: &str,
-        unknowns: &[u32],
-        knowns: &[u32],
-        seed: &[f64],
-        out: &mut [f64],
-    ) -> Status {
-        self.jacobian_product(func, unknowns, knowns, seed, out, true)
-    }
-
-    /// `J · seed`, or `Jᵀ · seed` when `adjoint`.
-    fn jacobian_product(
+    /// `sensitivity = J · seed`; fmi3GetAdjointDerivative (`adjoint`):
+    /// `sensitivity = Jᵀ · seed`.
+    pub fn jacobian_product(
         &mut self,
         func: &str,
         unknowns: &[u32],
