@@ -10,6 +10,7 @@ pub mod chart;
 pub mod compare;
 pub mod decimate;
 pub mod identify;
+pub mod linearize;
 pub mod report;
 pub mod seed_claims;
 pub mod simulate;

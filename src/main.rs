@@ -1,6 +1,6 @@
 //! `rotorsim`: the command-line program.
 
-use rotorsim::{autopilot_cmd, bridge_cmd, compare, identify, simulate, sweep};
+use rotorsim::{autopilot_cmd, bridge_cmd, compare, identify, linearize, simulate, sweep};
 
 use clap::{Parser, Subcommand};
 
@@ -40,6 +40,8 @@ enum Command {
     Px4Sim(autopilot_cmd::Px4SimArgs),
     /// ArduPilot's JSON SITL backend on the plant (see docs/autopilot-sim.md).
     ArdupilotSim(autopilot_cmd::ArduSimArgs),
+    /// Print the plant's A and B at a hover trim point (exact Jacobians).
+    Linearize(linearize::LinearizeArgs),
 }
 
 /// Exit code for bad input of any kind: a usage error, a bad value, an unreadable
@@ -65,6 +67,7 @@ fn main() {
         Command::Px4Sim(args) => autopilot_cmd::run_px4(&args),
         Command::ArdupilotSim(args) => autopilot_cmd::run_ardupilot(&args),
         Command::Sweep(args) => sweep::run(&args),
+        Command::Linearize(args) => linearize::run(&args),
         Command::Scenarios { show: Some(name) } => match rotorsim_model::scenario::preset(&name) {
             Some(s) => {
                 println!("preset = \"{name}\"\n{}", s.to_toml());

@@ -112,16 +112,26 @@ pub unsafe fn unsupported(c: *mut c_void, func: &str, msg: &str) -> c_uint {
 /// Log `msg` and return NULL: an instantiation function of an interface
 /// type the FMUs do not provide.
 pub fn refuse_instantiation(logger: Logger, msg: &str) -> *mut c_void {
-    instantiate(std::ptr::null(), std::ptr::null(), logger, false, Some(msg))
+    instantiate(
+        std::ptr::null(),
+        std::ptr::null(),
+        logger,
+        false,
+        false,
+        Some(msg),
+    )
 }
 
-/// Create an instance (fmi2Instantiate, fmi3InstantiateCoSimulation), or log
-/// `refusal` and return NULL. NULL as well for an unknown token or a panic.
+/// Create an instance (fmi2Instantiate, fmi3InstantiateCoSimulation,
+/// fmi3InstantiateModelExchange; `me` for Model Exchange), or log `refusal`
+/// and return NULL. NULL as well for an unknown token, a model without Model
+/// Exchange asked for it, or a panic.
 pub fn instantiate(
     name: *const c_char,
     token: *const c_char,
     logger: Logger,
     logging_on: bool,
+    me: bool,
     refusal: Option<&str>,
 ) -> *mut c_void {
     std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
@@ -129,7 +139,7 @@ pub fn instantiate(
             log_with(&logger, c"rotorsim", Status::Error, "logStatusError", msg);
             return std::ptr::null_mut();
         }
-        match Instance::new(name, token, logger, logging_on) {
+        match Instance::new(name, token, logger, logging_on, me) {
             Some(b) => Box::into_raw(b) as *mut c_void,
             None => std::ptr::null_mut(),
         }
@@ -356,3 +366,18 @@ macro_rules! instance_fns {
     )* };
 }
 pub(crate) use instance_fns;
+
+/// The Model Exchange getters of one vector each (states, derivatives, event
+/// indicators, nominals; both versions): `fname => |info, model| vector`.
+macro_rules! me_vector_fns {
+    ($handle:ty; $( $fname:ident => $what:expr ; )*) => { $(
+        #[no_mangle]
+        pub unsafe extern "C" fn $fname(instance: $handle, out: *mut f64, n: usize) -> ::std::ffi::c_uint {
+            $crate::glue::entry(instance, stringify!($fname), |inst| match $crate::glue::slice_mut(out, n) {
+                Some(o) => inst.get_vector(stringify!($fname), o, $what),
+                None => inst.error(concat!(stringify!($fname), ": NULL argument")),
+            })
+        }
+    )* };
+}
+pub(crate) use me_vector_fns;
