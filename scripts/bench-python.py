@@ -91,7 +91,7 @@ def bench_ray():
             s = rotorsim.sweep(campaign, backend="ray", samples=samples, out=d)
             times.append(time.perf_counter() - t)
         ray.shutdown()
-        steps = sum(int(r.split(",")[s_col(d)]) for r in rows(d))
+        steps = sum(int(r["steps"]) for r in rows(d))
         rates[cpus] = steps / min(times)
         print(f"Ray sweep, {samples} samples x 1 controller on a local {cpus}-CPU instance: "
               f"{min(times):.2f} s, {rates[cpus] / 1e6:.2f} M vehicle-steps/s")
@@ -99,11 +99,10 @@ def bench_ray():
 
 
 def rows(d):
-    return Path(d, "samples.csv").read_text().splitlines()[1:]
+    import csv
 
-
-def s_col(d):
-    return Path(d, "samples.csv").read_text().splitlines()[0].split(",").index("steps")
+    with open(Path(d, "samples.csv"), newline="") as f:
+        return list(csv.DictReader(f))
 
 
 if __name__ == "__main__":
