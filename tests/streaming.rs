@@ -1,6 +1,6 @@
-//! `simulate` streams its trace: peak memory does not grow with the duration,
-//! the online metrics equal the batch metrics of the written trace, and SIGINT
-//! or a crash leaves a complete trace and a metrics.json saying why.
+//! `simulate` streams its trace: the online metrics equal the batch metrics of
+//! the written trace, and SIGINT or a crash leaves a complete trace and a
+//! metrics.json saying why. (Peak memory: tests/streaming_memory.rs.)
 
 use std::path::Path;
 use std::process::{Command, Stdio};
@@ -17,26 +17,6 @@ fn config(dir: &Path, name: &str, text: &str) -> String {
     let p = dir.join(name);
     std::fs::write(&p, text).unwrap();
     p.to_str().unwrap().to_string()
-}
-
-/// Run the binary to the end and return its exit code and peak resident set
-/// size in kB, read from the kernel's accounting of that child (wait4).
-#[allow(clippy::zombie_processes)] // reaped by wait4, not by Child::wait
-fn run_with_peak_rss(args: &[&str]) -> (i32, i64) {
-    let child = rotorsim()
-        .args(args)
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .expect("rotorsim starts");
-    let pid = child.id() as libc::pid_t;
-    let mut status = 0;
-    // SAFETY: rusage is plain data; wait4 fills it for our own child.
-    let mut usage: libc::rusage = unsafe { std::mem::zeroed() };
-    let r = unsafe { libc::wait4(pid, &mut status, 0, &mut usage) };
-    assert_eq!(r, pid, "wait4: {}", std::io::Error::last_os_error());
-    assert!(libc::WIFEXITED(status), "rotorsim did not exit normally");
-    (libc::WEXITSTATUS(status), usage.ru_maxrss)
 }
 
 fn read_trace(path: &Path) -> Trace {
@@ -65,45 +45,6 @@ fn read_trace(path: &Path) -> Trace {
 
 fn read_json(path: &Path) -> serde_json::Value {
     serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
-}
-
-#[test]
-fn peak_memory_does_not_grow_with_the_duration() {
-    let dir = tempfile::tempdir().unwrap();
-    // one row in 50 keeps the files small; the trace is still streamed
-    let cfg = config(
-        dir.path(),
-        "hover.toml",
-        "preset = \"hover\"\n[sim]\nlog_every = 50\n",
-    );
-    let mut peaks = Vec::new();
-    for duration in ["600", "3600"] {
-        let out = dir.path().join(duration);
-        let (code, kb) = run_with_peak_rss(&[
-            "simulate",
-            "--config",
-            &cfg,
-            "--duration",
-            duration,
-            "--out",
-            out.to_str().unwrap(),
-        ]);
-        assert_eq!(code, 0, "hover {duration} s");
-        let m = read_json(&out.join("metrics.json"));
-        assert_eq!(m["t_end"].as_f64(), Some(duration.parse().unwrap()));
-        peaks.push(kb);
-    }
-    let grow_mb = (peaks[1] - peaks[0]) as f64 / 1024.0;
-    eprintln!(
-        "peak RSS: 600 s {} kB, 3600 s {} kB ({grow_mb:+.1} MB)",
-        peaks[0], peaks[1]
-    );
-    assert!(
-        grow_mb.abs() < 20.0,
-        "peak RSS 600 s {} kB vs 3600 s {} kB",
-        peaks[0],
-        peaks[1]
-    );
 }
 
 /// The metrics that `simulate` computed online are the batch metrics of the
