@@ -542,19 +542,19 @@ pub fn campaign_verdicts() -> String {
     use rotorsim_model::compare::claim_scenarios;
     use rotorsim_model::scenario::Claim;
     let mut d = String::from("## Verdicts from campaigns (with confidence intervals)\n\n");
-    d += "Claims of seed 001, in our words (§5): (1) ELM-SMC makes the attitude converge faster than PD, SMC and SMC with a BP network in regulation (§5.1 case 1, Fig. 4); (2) it tracks an attitude sinusoid best, the others lagging (case 2, Fig. 7); (3) it has the smallest error on the straight line and the circle (Fig. 10–13); (4) its output weights converge faster than the BP network's (Fig. 12, 14) — not testable as a verdict here (the learning curves are logged as `elm_beta_norm_*`/`bp_beta_norm_*`). Claims (1)–(3) are judged below by scenario against the seed's own rivals (the practical baselines are judged in the single-run verdicts above and on the `robustness` campaign, to keep `compare` within its time budget); position-task differences inside the seed-001 family are non-discriminating (their shared outer loop decides them; the attitude-loop figures are in the single-run verdicts above). Claims of seed 002: (1) below; (2)–(5) in the seed-002 section further down.\n\n";
+    d += "Claims of seed 001, in our words (§5): (1) ELM-SMC makes the attitude converge faster than PD, SMC and SMC with a BP network in regulation (§5.1 case 1, Fig. 4); (2) it tracks an attitude sinusoid best, the others lagging (case 2, Fig. 7); (3) it has the smallest error on the straight line and the circle (Fig. 10–13); (4) its output weights converge faster than the BP network's (Fig. 12, 14) — not testable as a verdict here (the learning curves are logged as `elm_beta_norm_*`/`bp_beta_norm_*`). Claims (1)–(3) are judged below by scenario against the seed's own rivals and the practical baselines `px4-cascade` and `se3-geometric`; position-task differences inside the seed-001 family are non-discriminating (their shared outer loop decides them; the attitude-loop figures are in the single-run verdicts above). Claims of seed 002: (1) below; (2)–(5) in the seed-002 section further down.\n\n";
     d += &paired_section(
-        "seed 001 — ELM-SMC beats PD, standard SMC and SMC with a BP network",
+        "seed 001 — ELM-SMC beats PD, standard SMC and SMC with a BP network (and the practical baselines)",
         include_str!("../campaigns/seed001-uncertainty.toml"),
         "elm-smc",
-        &["seed001-pd", "smc", "bp-nn-smc"],
+        &["seed001-pd", "smc", "bp-nn-smc", "px4-cascade", "se3-geometric"],
         &claim_scenarios(Claim::Seed001),
     );
     d += &paired_section(
-        "seed 002 — Adaptive fuzzy quantized DSC beats LQR and backstepping-SMC",
+        "seed 002 — Adaptive fuzzy quantized DSC beats LQR and backstepping-SMC (and the practical baselines)",
         include_str!("../campaigns/seed002-uncertainty.toml"),
         "fuzzy-dsc",
-        &["lqr", "backstepping-smc"],
+        &["lqr", "backstepping-smc", "px4-cascade", "se3-geometric"],
         &claim_scenarios(Claim::Seed002),
     );
     d
