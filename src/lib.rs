@@ -11,6 +11,7 @@ pub mod compare;
 pub mod decimate;
 pub mod identify;
 pub mod linearize;
+pub mod plant_fmu;
 pub mod report;
 pub mod seed_claims;
 pub mod simulate;

@@ -19,7 +19,7 @@ use rotorsim_model::metrics::Metrics;
 use rotorsim_model::online_metrics::OnlineMetrics;
 use rotorsim_model::scenario::{self, Scenario, ScenarioSim};
 use rotorsim_model::sink::RowSink;
-use rotorsim_model::StepStatus;
+use rotorsim_model::{Plant, StepStatus};
 use serde::Serialize;
 
 use crate::decimate::Decimator;
@@ -55,6 +55,14 @@ pub struct SimulateArgs {
     /// Snappy-compressed; pandas and polars read it).
     #[arg(long, value_enum, default_value_t = TraceFormat::Csv)]
     pub format: TraceFormat,
+    /// Fly a co-simulation plant FMU (FMI 2.0) instead of the native plant; needs
+    /// `--map` (docs/plant-fmu.md).
+    #[arg(long, value_name = "FILE.fmu", requires = "map")]
+    pub plant_fmu: Option<PathBuf>,
+    /// Map TOML of `--plant-fmu`: its variables for our commands, disturbances,
+    /// scale inputs and 12 states, with unit/frame conversions, and its parameters.
+    #[arg(long, value_name = "FILE.toml", requires = "plant_fmu")]
+    pub map: Option<PathBuf>,
 }
 
 /// Load the scenario named by the arguments, with the command-line overrides.
@@ -134,6 +142,7 @@ pub fn status_text(s: &StepStatus, t: f64) -> String {
             format!("crashed at t = {t:.3} s (impact {impact_speed:.2} m/s)")
         }
         StepStatus::NonFinite => format!("diverged (non-finite state) at t = {t:.3} s"),
+        StepStatus::PlantFault => format!("plant fault at t = {t:.3} s"),
     }
 }
 
@@ -159,8 +168,8 @@ pub enum Ending {
 
 /// The run loop with a panic guard: a panic inside it (controller, plant or a
 /// sink) ends the run like a crash, leaving the sinks with every row pushed so far.
-pub fn run_guarded<S: RowSink>(
-    sim: &mut ScenarioSim,
+pub fn run_guarded<S: RowSink, P: Plant>(
+    sim: &mut ScenarioSim<P>,
     log_every: u32,
     sink: &mut S,
     progress: impl FnMut(u64) -> ControlFlow<()>,
@@ -213,7 +222,7 @@ pub fn run(args: &SimulateArgs) -> Result<i32> {
         .clone()
         .unwrap_or_else(|| PathBuf::from("out").join(&s.name));
     let trace = args.format.file_name();
-    write_run(&s, &out, args.format, |summary, rows| {
+    let done = |summary: &Summary, rows: u64| -> Result<()> {
         if args.json {
             println!("{}", serde_json::to_string_pretty(summary)?);
         } else {
@@ -224,7 +233,20 @@ pub fn run(args: &SimulateArgs) -> Result<i32> {
             );
         }
         Ok(())
-    })
+    };
+    match (&args.plant_fmu, &args.map) {
+        (Some(fmu), Some(map)) => write_run_with(
+            &s,
+            |s| {
+                let plant = crate::plant_fmu::FmuPlant::load(fmu, map, s)?;
+                s.build_with(plant).map_err(|e| anyhow::anyhow!("{e}"))
+            },
+            &out,
+            args.format,
+            done,
+        ),
+        _ => write_run(&s, &out, args.format, done),
+    }
 }
 
 /// What one observed run gives: how it ended, the online metrics and the
@@ -238,14 +260,17 @@ pub struct Outcome {
     pub warnings: Vec<HealthWarning>,
     /// Time of the last logged row (None when no row was logged).
     pub last_row_t: Option<f64>,
+    /// Why the plant failed ([`StepStatus::PlantFault`]: an imported plant FMU's
+    /// error or discard).
+    pub fault: Option<String>,
 }
 
 /// Run `sim` (built from `s`) to its end through [`run_guarded`], with the online
 /// metrics and the health monitor beside `sink`. Every front end that runs one
 /// scenario (the CLI's files, the Python module's columns) goes through here.
-pub fn observe_run<S: RowSink>(
+pub fn observe_run<S: RowSink, P: Plant>(
     s: &Scenario,
-    sim: &mut ScenarioSim,
+    sim: &mut ScenarioSim<P>,
     sink: &mut S,
     progress: impl FnMut(u64) -> ControlFlow<()>,
 ) -> Outcome {
@@ -283,6 +308,7 @@ pub fn observe_run<S: RowSink>(
         metrics: online.finish(),
         warnings: health.warnings(),
         last_row_t: last_t.t,
+        fault: sim.closed_loop.plant.fault(),
     }
 }
 
@@ -294,10 +320,14 @@ impl Outcome {
             Ending::Completed => ("ok".to_string(), None, 0),
             Ending::Vehicle(st) => {
                 let why = match st {
-                    StepStatus::Crashed { .. } => "vehicle crashed",
-                    _ => "state diverged",
+                    StepStatus::Crashed { .. } => "vehicle crashed".to_string(),
+                    StepStatus::PlantFault => format!(
+                        "plant FMU failed: {}",
+                        self.fault.as_deref().unwrap_or("no reason given")
+                    ),
+                    _ => "state diverged".to_string(),
                 };
-                (status_text(st, self.t_end), Some(why.to_string()), 2)
+                (status_text(st, self.t_end), Some(why), 2)
             }
             Ending::Stopped => ("failed".to_string(), Some("stopped".to_string()), 1),
             Ending::Panicked(msg) => (
@@ -342,9 +372,27 @@ pub fn write_run(
     format: TraceFormat,
     done: impl FnOnce(&Summary, u64) -> Result<()>,
 ) -> Result<i32> {
+    write_run_with(
+        s,
+        |s| s.build().map_err(|e| anyhow::anyhow!("{e}")),
+        out,
+        format,
+        done,
+    )
+}
+
+/// [`write_run`] with the runner built by `build` (around an imported plant FMU
+/// for `simulate --plant-fmu`).
+pub fn write_run_with<P: Plant>(
+    s: &Scenario,
+    build: impl FnOnce(&Scenario) -> Result<ScenarioSim<P>>,
+    out: &Path,
+    format: TraceFormat,
+    done: impl FnOnce(&Summary, u64) -> Result<()>,
+) -> Result<i32> {
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     std::fs::write(out.join("scenario.toml"), s.to_toml())?;
-    let mut sim = s.build().map_err(|e| anyhow::anyhow!("{e}"))?;
+    let mut sim = build(s)?;
     let columns = sim.closed_loop.columns();
     let units = sim.closed_loop.units();
     let mut csv = TraceSink::create(format, out, &columns, &units)?;

@@ -129,6 +129,7 @@ pub fn run_one(base: &Scenario, controller: &str, plot_every: usize) -> Row {
     row.status = match r.status {
         crate::stepper::StepStatus::Crashed { .. } => "crashed".into(),
         crate::stepper::StepStatus::NonFinite => "non-finite".into(),
+        crate::stepper::StepStatus::PlantFault => "plant fault".into(),
         crate::stepper::StepStatus::Ok => match &m {
             Some(m) => completed_status(f, m).into(),
             None => "non-finite".into(),

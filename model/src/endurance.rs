@@ -196,6 +196,7 @@ pub fn quality(s: &Scenario) -> Quality {
             StepStatus::Ok => "ok",
             StepStatus::Crashed { .. } => "crashed",
             StepStatus::NonFinite => "non-finite",
+            StepStatus::PlantFault => "plant fault",
         }
         .to_string(),
         t_end: r.t_end,

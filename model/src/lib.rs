@@ -32,4 +32,4 @@ pub mod virtual_control;
 pub use controller::{Controller, Setpoint, REGISTRY};
 pub use params::{ParamTable, VarSpec};
 pub use scenario::Scenario;
-pub use stepper::{ClosedLoop, QuadPlant, StepStatus};
+pub use stepper::{ClosedLoop, Plant, QuadPlant, StepStatus};

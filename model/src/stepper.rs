@@ -26,6 +26,9 @@ pub enum StepStatus {
     },
     /// A state became NaN or infinite.
     NonFinite,
+    /// A plant outside this crate (an imported plant FMU) failed the step; its
+    /// [`Plant::fault`] says why.
+    PlantFault,
 }
 
 impl StepStatus {
@@ -126,6 +129,47 @@ impl QuadPlant {
         }
         self.x = x;
         status
+    }
+}
+
+/// The plant side of [`ClosedLoop`]: what the one loop needs from a vehicle.
+/// [`QuadPlant`] is the native one; a plant behind another interface (an
+/// imported co-simulation FMU, in the CLI) implements it too and is flown by
+/// the same loop. Static dispatch: `ClosedLoop<QuadPlant>` compiles to the
+/// same code as before the trait.
+pub trait Plant {
+    /// The 12 rigid-body states (docs/model.md, "Quadrotor plant").
+    fn state(&self) -> [f64; 12];
+    /// Advance by `dt` with the update's command held (zero-order hold), the
+    /// disturbance `d` too; `substeps` RK4 steps for a plant that integrates here.
+    fn advance(&mut self, cmd: &MixOutput, d: &[f64; 6], dt: f64, substeps: usize)
+        -> StepStatus;
+    /// A parameter-change event: the plant's mass, inertia and drag become
+    /// those of `base` times the factors (the controller is not told).
+    fn scale_params(&mut self, base: &QuadParams, mass: f64, inertia: f64, drag: f64);
+    /// Why the last step returned [`StepStatus::PlantFault`].
+    fn fault(&self) -> Option<String> {
+        None
+    }
+}
+
+impl Plant for QuadPlant {
+    #[inline]
+    fn state(&self) -> [f64; 12] {
+        QuadPlant::state(self)
+    }
+    #[inline]
+    fn advance(
+        &mut self,
+        cmd: &MixOutput,
+        d: &[f64; 6],
+        dt: f64,
+        substeps: usize,
+    ) -> StepStatus {
+        QuadPlant::advance(self, &cmd.omega, d, dt, substeps)
+    }
+    fn scale_params(&mut self, base: &QuadParams, mass: f64, inertia: f64, drag: f64) {
+        self.params = base.scaled(mass, inertia, drag);
     }
 }
 
@@ -252,8 +296,8 @@ pub enum Command {
 
 /// Plant + controller + mixer, stepped at the control rate.
 #[derive(Clone)]
-pub struct ClosedLoop {
-    pub plant: QuadPlant,
+pub struct ClosedLoop<P: Plant = QuadPlant> {
+    pub plant: P,
     /// The controller side's vehicle model, used by the mixer (allocation).
     pub mixer_params: QuadParams,
     pub controller: Box<dyn Controller>,
@@ -272,9 +316,9 @@ pub struct ClosedLoop {
     pub quantizer: Option<crate::quantizer::WrenchQuantizer>,
 }
 
-impl ClosedLoop {
+impl<P: Plant> ClosedLoop<P> {
     pub fn new(
-        plant: QuadPlant,
+        plant: P,
         mixer_params: QuadParams,
         controller: Box<dyn Controller>,
         control_dt: f64,
@@ -314,7 +358,7 @@ impl ClosedLoop {
         debug_assert_eq!(self.rest, 0.0, "step starts at an update instant");
         self.update(setpoint, disturbance);
         self.plant.advance(
-            &self.last.mix.omega,
+            &self.last.mix,
             disturbance,
             self.control_dt,
             self.substeps,
@@ -351,7 +395,7 @@ impl ClosedLoop {
                     };
                     let status = self
                         .plant
-                        .advance(&self.last.mix.omega, disturbance, len, n);
+                        .advance(&self.last.mix, disturbance, len, n);
                     if !status.is_ok() {
                         return Advance {
                             status,
@@ -398,7 +442,7 @@ impl ClosedLoop {
         // no attitude reference: the command did not come from an attitude loop
         self.finish_update(state, setpoint, disturbance, u, mix, [f64::NAN; 3]);
         self.plant.advance(
-            &self.last.mix.omega,
+            &self.last.mix,
             disturbance,
             self.control_dt,
             self.substeps,

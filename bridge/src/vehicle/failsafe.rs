@@ -152,6 +152,12 @@ impl Vehicle {
                 }
                 self.cl.plant = rotorsim_model::QuadPlant::new(self.cl.plant.params.clone(), &init);
             }
+            StepStatus::PlantFault => {
+                // only an imported plant fails this way; the native one never does
+                self.crashed = true;
+                self.text(MavSeverity::MAV_SEVERITY_EMERGENCY, "Plant fault");
+                self.disarm("plant fault");
+            }
         }
     }
 

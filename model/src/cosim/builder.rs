@@ -165,6 +165,10 @@ pub(super) fn status_result(status: StepStatus, t_start: f64, t_end: f64) -> Opt
             reason: format!("non-finite state in [{t_start}, {t_end}] s"),
             last_successful_time: t_start,
         }),
+        StepStatus::PlantFault => Some(StepResult::Terminated {
+            reason: format!("plant fault in [{t_start}, {t_end}] s"),
+            last_successful_time: t_start,
+        }),
     }
 }
 

@@ -9,13 +9,20 @@ use crate::integrator::substeps;
 use crate::quadrotor::QuadParams;
 use crate::reference::Reference;
 use crate::sink::RowSink;
-use crate::stepper::{ClosedLoop, Command, QuadPlant, StepStatus};
+use crate::stepper::{ClosedLoop, Command, Plant, QuadPlant, StepStatus};
 
 use super::{ConfigError, ParamChange, Scenario};
 
 impl Scenario {
     /// Build the runner (plant, controller from the registry, stepper).
     pub fn build(&self) -> Result<ScenarioSim, ConfigError> {
+        let plant = QuadPlant::new(self.plant.clone(), &self.sim.initial_state());
+        self.build_with(plant)
+    }
+
+    /// The runner around a given plant (the native one for [`Scenario::build`];
+    /// an imported plant FMU in the CLI), started in this scenario's initial state.
+    pub fn build_with<P: Plant>(&self, plant: P) -> Result<ScenarioSim<P>, ConfigError> {
         self.validate()?;
         let ctx = ControllerContext {
             nominal: self.plant.clone(),
@@ -23,7 +30,6 @@ impl Scenario {
             seed: self.sim.seed,
         };
         let ctrl = controller::build(&self.controller, &ctx)?;
-        let plant = QuadPlant::new(self.plant.clone(), &self.sim.initial_state());
         let n = substeps(self.sim.control_dt, self.sim.integration_dt);
         let mut events = self.events.param_change.clone();
         events.sort_by(|a, b| a.t.total_cmp(&b.t));
@@ -43,8 +49,8 @@ impl Scenario {
 
 /// Runs a scenario through the one stepper.
 #[derive(Clone)]
-pub struct ScenarioSim {
-    pub closed_loop: ClosedLoop,
+pub struct ScenarioSim<P: Plant = QuadPlant> {
+    pub closed_loop: ClosedLoop<P>,
     base_params: QuadParams,
     pub reference: Reference,
     pub disturbance: Disturbance,
@@ -54,7 +60,7 @@ pub struct ScenarioSim {
     pub total_steps: u64,
 }
 
-impl ScenarioSim {
+impl<P: Plant> ScenarioSim<P> {
     pub fn done(&self) -> bool {
         self.closed_loop.steps >= self.total_steps
     }
@@ -86,11 +92,13 @@ impl ScenarioSim {
             if ev.t > t + 1e-12 {
                 break;
             }
-            self.closed_loop.plant.params = self.base_params.scaled(ev.mass, ev.inertia, ev.drag);
+            self.closed_loop
+                .plant
+                .scale_params(&self.base_params, ev.mass, ev.inertia, ev.drag);
             self.next_event += 1;
         }
         let sp = self.reference.sample(t);
-        let x = &self.closed_loop.plant.x;
+        let x = self.closed_loop.plant.state();
         let v = [x[6], x[7], x[8]];
         let d = self.disturbance.sample(
             &mut self.disturbance_state,
@@ -113,7 +121,7 @@ pub struct RunResult {
     pub saturated_steps: u64,
 }
 
-impl ScenarioSim {
+impl<P: Plant> ScenarioSim<P> {
     /// Run to the end (or the first non-Ok status), logging every `log_every`-th
     /// step into an in-memory trace. `progress` is called every 1000 steps with
     /// the step count.
