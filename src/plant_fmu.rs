@@ -427,7 +427,7 @@ impl Plant for FmuPlant {
         }
         if let Err(e) = self.inst.set_real(&self.vrs_in, &self.vals_in) {
             let t = self.time;
-            return self.failed(format!("fmi2SetReal of the inputs at t = {t} s returned {e}"));
+            return self.failed(format!("fmi2SetReal of the inputs at t = {t:.6} s returned {e}"));
         }
         match self.inst.do_step(self.time, dt, true) {
             Ok(_) => {}
@@ -437,11 +437,11 @@ impl Plant for FmuPlant {
                     Fmi2Error::Discard => {
                         let terminated = self.inst.terminated().unwrap_or(false);
                         format!(
-                            "fmi2DoStep({t}, {dt}) returned Discard{}",
+                            "fmi2DoStep(t = {t:.6} s, h = {dt} s) returned Discard{}",
                             if terminated { " (the FMU terminated the simulation)" } else { "" }
                         )
                     }
-                    e => format!("fmi2DoStep({t}, {dt}) returned {e}"),
+                    e => format!("fmi2DoStep(t = {t:.6} s, h = {dt} s) returned {e}"),
                 };
                 return self.failed(why);
             }
@@ -449,7 +449,7 @@ impl Plant for FmuPlant {
         self.time += dt;
         if let Err(e) = self.read_outputs() {
             let t = self.time;
-            return self.failed(format!("fmi2GetReal of the states at t = {t} s returned {e}"));
+            return self.failed(format!("fmi2GetReal of the states at t = {t:.6} s returned {e}"));
         }
         if self.x.iter().any(|v| !v.is_finite()) {
             return StepStatus::NonFinite;
