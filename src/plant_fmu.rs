@@ -197,9 +197,9 @@ impl FmuPlant {
                        causality: Causality|
          -> Result<Conv> {
             let field = format!("{section}.{ours}");
-            let v = md.model_variable_by_name(&m.var).map_err(|_| {
-                anyhow!("map {field}: the FMU has no variable `{}`", m.var)
-            })?;
+            let v = md
+                .model_variable_by_name(&m.var)
+                .map_err(|_| anyhow!("map {field}: the FMU has no variable `{}`", m.var))?;
             if v.causality != causality {
                 bail!(
                     "map {field}: FMU variable `{}` is {:?}, not {:?}",
@@ -241,7 +241,10 @@ impl FmuPlant {
             }
         }
         let input = |name: &str| -> Result<Option<Conv>> {
-            let unit = known.iter().find(|(n, _)| *n == name).map_or("1", |(_, u)| u);
+            let unit = known
+                .iter()
+                .find(|(n, _)| *n == name)
+                .map_or("1", |(_, u)| u);
             map.inputs
                 .get(name)
                 .map(|m| resolve("inputs", name, unit, m, Causality::Input))
@@ -256,9 +259,16 @@ impl FmuPlant {
             CommandKind::Wrench => ["omega1", "omega2", "omega3", "omega4"],
         };
         if let Some(n) = other.iter().find(|n| map.inputs.contains_key(**n)) {
-            bail!("map inputs.{n}: not a command input with command = {:?}", map.command);
+            bail!(
+                "map inputs.{n}: not a command input with command = {:?}",
+                map.command
+            );
         }
-        let mut cmd = [Conv { vr: 0, scale: 1.0, offset: 0.0 }; 4];
+        let mut cmd = [Conv {
+            vr: 0,
+            scale: 1.0,
+            offset: 0.0,
+        }; 4];
         for (c, n) in cmd.iter_mut().zip(cmd_names) {
             *c = input(n)?.ok_or_else(|| anyhow!("map inputs.{n}: missing (the command)"))?;
         }
@@ -276,9 +286,11 @@ impl FmuPlant {
         let mut scales = [None; 3];
         for (i, (c, n)) in scales.iter_mut().zip(SCALES).enumerate() {
             *c = input(n)?;
-            let used = s.events.param_change.iter().any(|e| {
-                [e.mass, e.inertia, e.drag][i] != 1.0
-            });
+            let used = s
+                .events
+                .param_change
+                .iter()
+                .any(|e| [e.mass, e.inertia, e.drag][i] != 1.0);
             if c.is_none() && used {
                 bail!(
                     "map inputs.{n}: missing, and scenario `{}` has a parameter-change event on it",
@@ -296,7 +308,11 @@ impl FmuPlant {
                 );
             }
         }
-        let mut out = [Conv { vr: 0, scale: 1.0, offset: 0.0 }; 12];
+        let mut out = [Conv {
+            vr: 0,
+            scale: 1.0,
+            offset: 0.0,
+        }; 12];
         for (c, v) in out.iter_mut().zip(STATE_VARS.iter()) {
             let m = map
                 .outputs
@@ -313,7 +329,10 @@ impl FmuPlant {
                 .model_variable_by_name(name)
                 .map_err(|_| anyhow!("map {field}: the FMU has no variable `{name}`"))?;
             if v.causality != Causality::Parameter {
-                bail!("map {field}: FMU variable `{name}` is {:?}, not a parameter", v.causality);
+                bail!(
+                    "map {field}: FMU variable `{name}` is {:?}, not a parameter",
+                    v.causality
+                );
             }
             let (x, unit) = match value {
                 ParamValue::Number(x) => (*x, None),
@@ -427,7 +446,9 @@ impl Plant for FmuPlant {
         }
         if let Err(e) = self.inst.set_real(&self.vrs_in, &self.vals_in) {
             let t = self.time;
-            return self.failed(format!("fmi2SetReal of the inputs at t = {t:.6} s returned {e}"));
+            return self.failed(format!(
+                "fmi2SetReal of the inputs at t = {t:.6} s returned {e}"
+            ));
         }
         match self.inst.do_step(self.time, dt, true) {
             Ok(_) => {}
@@ -438,7 +459,11 @@ impl Plant for FmuPlant {
                         let terminated = self.inst.terminated().unwrap_or(false);
                         format!(
                             "fmi2DoStep(t = {t:.6} s, h = {dt} s) returned Discard{}",
-                            if terminated { " (the FMU terminated the simulation)" } else { "" }
+                            if terminated {
+                                " (the FMU terminated the simulation)"
+                            } else {
+                                ""
+                            }
                         )
                     }
                     e => format!("fmi2DoStep(t = {t:.6} s, h = {dt} s) returned {e}"),
@@ -449,7 +474,9 @@ impl Plant for FmuPlant {
         self.time += dt;
         if let Err(e) = self.read_outputs() {
             let t = self.time;
-            return self.failed(format!("fmi2GetReal of the states at t = {t:.6} s returned {e}"));
+            return self.failed(format!(
+                "fmi2GetReal of the states at t = {t:.6} s returned {e}"
+            ));
         }
         if self.x.iter().any(|v| !v.is_finite()) {
             return StepStatus::NonFinite;

@@ -142,8 +142,7 @@ pub trait Plant {
     fn state(&self) -> [f64; 12];
     /// Advance by `dt` with the update's command held (zero-order hold), the
     /// disturbance `d` too; `substeps` RK4 steps for a plant that integrates here.
-    fn advance(&mut self, cmd: &MixOutput, d: &[f64; 6], dt: f64, substeps: usize)
-        -> StepStatus;
+    fn advance(&mut self, cmd: &MixOutput, d: &[f64; 6], dt: f64, substeps: usize) -> StepStatus;
     /// A parameter-change event: the plant's mass, inertia and drag become
     /// those of `base` times the factors (the controller is not told).
     fn scale_params(&mut self, base: &QuadParams, mass: f64, inertia: f64, drag: f64);
@@ -159,13 +158,7 @@ impl Plant for QuadPlant {
         QuadPlant::state(self)
     }
     #[inline]
-    fn advance(
-        &mut self,
-        cmd: &MixOutput,
-        d: &[f64; 6],
-        dt: f64,
-        substeps: usize,
-    ) -> StepStatus {
+    fn advance(&mut self, cmd: &MixOutput, d: &[f64; 6], dt: f64, substeps: usize) -> StepStatus {
         QuadPlant::advance(self, &cmd.omega, d, dt, substeps)
     }
     fn scale_params(&mut self, base: &QuadParams, mass: f64, inertia: f64, drag: f64) {
@@ -357,12 +350,8 @@ impl<P: Plant> ClosedLoop<P> {
     pub fn step(&mut self, setpoint: &Setpoint, disturbance: &[f64; 6]) -> StepStatus {
         debug_assert_eq!(self.rest, 0.0, "step starts at an update instant");
         self.update(setpoint, disturbance);
-        self.plant.advance(
-            &self.last.mix,
-            disturbance,
-            self.control_dt,
-            self.substeps,
-        )
+        self.plant
+            .advance(&self.last.mix, disturbance, self.control_dt, self.substeps)
     }
 
     /// Advance by any `h` > 0, as a sampled-data system: the controller updates
@@ -393,9 +382,7 @@ impl<P: Plant> ClosedLoop<P> {
                     } else {
                         substeps(len, self.control_dt / self.substeps as f64)
                     };
-                    let status = self
-                        .plant
-                        .advance(&self.last.mix, disturbance, len, n);
+                    let status = self.plant.advance(&self.last.mix, disturbance, len, n);
                     if !status.is_ok() {
                         return Advance {
                             status,
@@ -441,12 +428,8 @@ impl<P: Plant> ClosedLoop<P> {
         };
         // no attitude reference: the command did not come from an attitude loop
         self.finish_update(state, setpoint, disturbance, u, mix, [f64::NAN; 3]);
-        self.plant.advance(
-            &self.last.mix,
-            disturbance,
-            self.control_dt,
-            self.substeps,
-        )
+        self.plant
+            .advance(&self.last.mix, disturbance, self.control_dt, self.substeps)
     }
 
     /// Wrench request through [the quantizer and] the mixer with saturation.
