@@ -3,8 +3,8 @@
 //! on our own QuadrotorPlant FMU (FMI 2.0 co-simulation, loaded through the `fmi`
 //! importer with examples/plant-fmu/quadrotor-plant.toml): set the inputs,
 //! fmi2DoStep over the period, get the 12 states. Needs the FMU from
-//! scripts/package-fmus.sh. Each measurement starts a fresh run at t = 0 (the
-//! FMU's load and initialization outside the timed region).
+//! scripts/package-fmus.sh. Both are timed over the same window, fresh runs
+//! from t = 0 (the FMU's load and initialization outside the timed region).
 
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
@@ -14,11 +14,14 @@ use rotorsim::plant_fmu::FmuPlant;
 use rotorsim_model::scenario::{preset, Scenario};
 use rotorsim_model::Plant;
 
-const MAX_STEPS: u64 = 100_000; // 100 s at 1 kHz per fresh run
+/// Steps per fresh run: both plants are timed over the same [0, 2 s] of hover
+/// (take-off and settling), from a fresh run every 2,000 steps.
+const MAX_STEPS: u64 = 2_000;
 
 fn scenario() -> Scenario {
     let mut s = preset("hover").unwrap();
     s.sim.duration = MAX_STEPS as f64 * s.sim.control_dt;
+    s.sim.metrics_start = 0.0;
     s
 }
 

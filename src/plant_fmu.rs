@@ -103,11 +103,11 @@ struct Conv {
 
 impl Conv {
     #[inline]
-    fn to_fmu(&self, v: f64) -> f64 {
+    fn sent(self, v: f64) -> f64 {
         self.scale * v + self.offset
     }
     #[inline]
-    fn from_fmu(&self, v: f64) -> f64 {
+    fn read(self, v: f64) -> f64 {
         (v - self.offset) / self.scale
     }
 }
@@ -392,7 +392,7 @@ impl FmuPlant {
     fn read_outputs(&mut self) -> Result<(), Fmi2Error> {
         self.inst.get_real(&self.vrs_out, &mut self.raw_out)?;
         for i in 0..12 {
-            self.x[i] = self.out[i].from_fmu(self.raw_out[i]);
+            self.x[i] = self.out[i].read(self.raw_out[i]);
         }
         Ok(())
     }
@@ -434,13 +434,13 @@ impl Plant for FmuPlant {
             CommandKind::Omega => cmd.omega,
             CommandKind::Wrench => cmd.wrench,
         };
-        for i in 0..4 {
-            self.vals_in[i] = self.cmd[i].to_fmu(u[i]);
+        for ((v, c), u) in self.vals_in.iter_mut().zip(&self.cmd).zip(u) {
+            *v = c.sent(u);
         }
         let mut k = 4;
         for (c, v) in self.d.iter().zip(d) {
             if let Some(c) = c {
-                self.vals_in[k] = c.to_fmu(*v);
+                self.vals_in[k] = c.sent(*v);
                 k += 1;
             }
         }
@@ -488,7 +488,7 @@ impl Plant for FmuPlant {
         // the FMU scales its own parameters (its base is the one set at load)
         for (c, f) in self.scales.iter().zip([mass, inertia, drag]) {
             let Some(c) = c else { continue };
-            if let Err(e) = self.inst.set_real(&[c.vr], &[c.to_fmu(f)]) {
+            if let Err(e) = self.inst.set_real(&[c.vr], &[c.sent(f)]) {
                 self.fault = Some(format!("fmi2SetReal of a scale input ({f}) returned {e}"));
             }
         }
