@@ -7,7 +7,9 @@
 //! at most 100,000 steps (100 s) per copy, so every timed step lies inside the
 //! window whatever iteration count criterion picks.
 
-use std::time::{Duration, Instant};
+use std::time::Duration;
+
+mod common;
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use rotorsim_model::scenario::{preset, ScenarioSim};
@@ -27,19 +29,14 @@ fn at(ctrl: &str, start_steps: u64) -> ScenarioSim {
 
 /// Time `iters` steps, all inside [start, start + 100 s] of `snapshot`.
 fn time_in_window(snapshot: &ScenarioSim, iters: u64) -> Duration {
-    let mut total = Duration::ZERO;
-    let mut left = iters;
-    while left > 0 {
-        let n = left.min(WINDOW_STEPS);
-        let mut sim = snapshot.clone();
-        let t = Instant::now();
-        for _ in 0..n {
+    common::time_in_chunks(
+        iters,
+        WINDOW_STEPS,
+        || snapshot.clone(),
+        |sim| {
             std::hint::black_box(sim.step());
-        }
-        total += t.elapsed();
-        left -= n;
-    }
-    total
+        },
+    )
 }
 
 fn bench(c: &mut Criterion) {

@@ -7,11 +7,13 @@
 //! from t = 0 (the FMU's load and initialization outside the timed region).
 
 use std::path::{Path, PathBuf};
-use std::time::{Duration, Instant};
+use std::time::Duration;
+
+mod common;
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use rotorsim::plant_fmu::FmuPlant;
-use rotorsim_model::scenario::{preset, Scenario};
+use rotorsim_model::scenario::{preset, Scenario, ScenarioSim};
 use rotorsim_model::Plant;
 
 /// Steps per fresh run: both plants are timed over the same [0, 2 s] of hover
@@ -36,23 +38,10 @@ fn fmu() -> PathBuf {
 }
 
 /// Time `iters` steps, a fresh run from `make` every MAX_STEPS.
-fn time_steps<P: Plant>(
-    iters: u64,
-    make: impl Fn() -> rotorsim_model::scenario::ScenarioSim<P>,
-) -> Duration {
-    let mut total = Duration::ZERO;
-    let mut left = iters;
-    while left > 0 {
-        let n = left.min(MAX_STEPS);
-        let mut sim = make();
-        let t = Instant::now();
-        for _ in 0..n {
-            std::hint::black_box(sim.step());
-        }
-        total += t.elapsed();
-        left -= n;
-    }
-    total
+fn time_steps<P: Plant>(iters: u64, make: impl Fn() -> ScenarioSim<P>) -> Duration {
+    common::time_in_chunks(iters, MAX_STEPS, make, |sim| {
+        std::hint::black_box(sim.step());
+    })
 }
 
 fn bench(c: &mut Criterion) {
