@@ -498,3 +498,42 @@ impl Plant for FmuPlant {
         self.fault.clone()
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn declared_units_are_read_per_variable_and_units_of_unit_definitions_are_not_variables() {
+        let xml = r#"<?xml version="1.0"?>
+<fmiModelDescription fmiVersion="2.0" modelName="m" guid="g">
+  <UnitDefinitions><Unit name="rad/s"><BaseUnit s="-1"/></Unit></UnitDefinitions>
+  <ModelVariables>
+    <ScalarVariable name="omega1" valueReference="1" causality="input"><Real unit="rad/s" start="0"/></ScalarVariable>
+    <ScalarVariable name="flag" valueReference="2" causality="input"><Boolean start="false"/></ScalarVariable>
+    <ScalarVariable name="der(x&amp;y)" valueReference="3"><Real unit='m/s'/></ScalarVariable>
+    <ScalarVariable name="plain" valueReference="4"><Real/></ScalarVariable>
+  </ModelVariables>
+</fmiModelDescription>"#;
+        let u = declared_units(xml).unwrap();
+        assert_eq!(u.len(), 4, "{u:?}");
+        assert_eq!(u["omega1"].as_deref(), Some("rad/s"));
+        assert_eq!(u["flag"], None);
+        assert_eq!(u["der(x&y)"].as_deref(), Some("m/s"));
+        assert_eq!(u["plain"], None);
+        assert!(declared_units("<a b=></a>").is_err());
+    }
+
+    #[test]
+    fn a_conversion_reads_back_what_it_sends() {
+        let c = Conv {
+            vr: 0,
+            scale: -0.3048,
+            offset: 2.5,
+        };
+        for v in [0.0, 1.0, -17.25, 1e3] {
+            assert!((c.read(c.sent(v)) - v).abs() <= 1e-12 * v.abs().max(1.0));
+        }
+        assert_eq!(c.sent(1.0), -0.3048 + 2.5);
+    }
+}

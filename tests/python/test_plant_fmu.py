@@ -120,6 +120,15 @@ def test_a_bad_map_is_refused_naming_the_variable(tmp_path, old, new, message):
     assert message in r.stderr, r.stderr
 
 
+def test_a_wrench_map_needs_the_wrench_inputs(tmp_path):
+    # our QuadrotorPlant takes rotor speeds: a wrench map of it lacks U1..U4
+    p = edited_map(tmp_path, "wrench", "command = ", 'command = "wrench"')
+    r = simulate(tmp_path / "out", "--scenario", "hover", "--duration", "0.1",
+                 plant=fmu("fmi2", "QuadrotorPlant"), map_path=p)
+    assert r.returncode == 1
+    assert "map inputs.omega1: not a command input with command = Wrench" in r.stderr, r.stderr
+
+
 @pytest.mark.parametrize("old, new, reason, rows", [
     # the FMU refuses a command beyond its input range: fmi2Error on the first step
     ("omega1 = ", 'omega1 = { var = "omega1", scale = 1e6 }',
