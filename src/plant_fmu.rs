@@ -240,6 +240,15 @@ impl FmuPlant {
                 );
             }
         }
+        let mut seen: BTreeMap<&str, &str> = BTreeMap::new();
+        for (k, m) in &map.inputs {
+            if let Some(first) = seen.insert(m.var.as_str(), k.as_str()) {
+                bail!(
+                    "map inputs.{k}: FMU variable `{}` is already the input of inputs.{first}",
+                    m.var
+                );
+            }
+        }
         let input = |name: &str| -> Result<Option<Conv>> {
             let unit = known
                 .iter()

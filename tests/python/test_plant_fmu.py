@@ -109,6 +109,7 @@ def edited_map(tmp_path: Path, name: str, old_prefix: str, new_line) -> Path:
     ("d_x = ", None, "map inputs.d_x: missing, and scenario `seed000` has a disturbance"),
     ("mass_scale = ", None, "map inputs.mass_scale: missing, and scenario `seed000` has a parameter-change event"),
     ("omega2 = ", 'omega2 = { var = "x" }', "map inputs.omega2: FMU variable `x` is Output, not Input"),
+    ("omega2 = ", 'omega2 = { var = "omega1" }', "map inputs.omega2: FMU variable `omega1` is already the input of inputs.omega1"),
     ("mass = ", 'mass = "plant.massa"', "map parameters.mass: unknown scenario quantity `plant.massa`"),
     ("x_0 = ", 'x_0 = "sim.control_dt"', "map parameters.x_0: unit mismatch: FMU variable `x_0` is in `m`"),
 ])
