@@ -192,11 +192,18 @@ def test_ctrl_c_stops_a_long_run_with_keyboard_interrupt():
     import threading
     import time
 
+    # Python's own SIGINT handler, as a fresh interpreter has it (a client library
+    # loaded by an earlier test may have replaced it)
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
     timer = threading.Timer(0.3, lambda: os.kill(os.getpid(), signal.SIGINT))
     t = time.monotonic()
     timer.start()
-    with pytest.raises(KeyboardInterrupt):
-        # about 20 s of work uninterrupted; a row per second keeps the trace small
-        rotorsim.simulate("hover", duration=3600.0, overrides={"sim.log_every": 1000})
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            # about 20 s of work uninterrupted; a row per second keeps the trace small
+            rotorsim.simulate("hover", duration=3600.0, overrides={"sim.log_every": 1000})
+    finally:
+        timer.cancel()
+        signal.signal(signal.SIGINT, previous)
     assert time.monotonic() - t < 5.0
     assert rotorsim.simulate("hover", duration=0.5).ok
