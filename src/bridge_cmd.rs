@@ -10,7 +10,10 @@ use anyhow::{bail, Context};
 use clap::{Args, ValueEnum};
 use rotorsim_bridge::frames::Home;
 use rotorsim_bridge::vehicle::GcsLoss;
-use rotorsim_bridge::BridgeConfig;
+use rotorsim_bridge::{BridgeConfig, PlantSetup, PlantSource};
+use rotorsim_model::disturbance::Disturbance;
+use rotorsim_model::scenario::SimSettings;
+use rotorsim_model::Plant;
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
 pub enum GcsLossArg {
@@ -84,6 +87,46 @@ pub struct BridgeArgs {
     /// (--stats FILE becomes FILE.<instance>).
     #[arg(long, default_value_t = 1)]
     pub count: u8,
+    /// Fly a co-simulation plant FMU (FMI 2.0) instead of the native plant,
+    /// through the map given by --map (docs/plant-fmu.md). Each vehicle of
+    /// --count loads its own instance.
+    #[arg(long, value_name = "FILE.fmu", requires = "map")]
+    pub plant_fmu: Option<PathBuf>,
+    /// Map TOML of --plant-fmu: its variables for our commands and the 12
+    /// states, their conversions, and the parameters to set.
+    #[arg(long, value_name = "FILE.toml", requires = "plant_fmu")]
+    pub map: Option<PathBuf>,
+}
+
+/// `--plant-fmu`: each vehicle loads the FMU on its own control thread, with a
+/// scenario holding the bridge's vehicle (nominal parameters, control period,
+/// integration step, at rest at the origin, no disturbance and no events)
+/// for the map's scenario quantities.
+fn plant_source(args: &BridgeArgs) -> anyhow::Result<PlantSource> {
+    let (Some(fmu), Some(map)) = (args.plant_fmu.clone(), args.map.clone()) else {
+        return Ok(PlantSource::Native);
+    };
+    let base = rotorsim_model::scenario::preset("hover").context("the hover preset")?;
+    let build = move |setup: &PlantSetup| -> anyhow::Result<Box<dyn Plant>> {
+        let mut s = base.clone();
+        s.name = "bridge".into();
+        s.plant = setup.nominal.clone();
+        s.sim = SimSettings {
+            control_dt: setup.control_dt,
+            integration_dt: setup.integration_dt,
+            ..SimSettings::default()
+        };
+        s.disturbance = Disturbance::None;
+        s.events = Default::default();
+        let p = crate::plant_fmu::FmuPlant::load(&fmu, &map, &s)
+            .with_context(|| format!("--plant-fmu {}", fmu.display()))?;
+        Ok(Box::new(p))
+    };
+    // a bad FMU or map fails in `rotorsim_bridge::run` before any socket is bound
+    Ok(PlantSource::Imported {
+        name: args.plant_fmu.as_ref().unwrap().display().to_string(),
+        build: Arc::new(build),
+    })
 }
 
 /// PX4's port and id scheme for instance `n` (px4-rc.mavlink, px4-rc.simulator).
@@ -170,6 +213,7 @@ pub fn config(args: &BridgeArgs) -> anyhow::Result<BridgeConfig> {
         duration: args.duration,
         seed: args.seed,
         realtime: !args.no_realtime,
+        plant: plant_source(args)?,
         ..Default::default()
     })
 }
@@ -187,8 +231,9 @@ pub fn run(args: &BridgeArgs) -> anyhow::Result<i32> {
     }
     let stop = Arc::new(AtomicBool::new(false));
     let mut threads = Vec::new();
+    let base = config(args)?;
     for n in first..first + args.count {
-        let mut cfg = config(args)?;
+        let mut cfg = base.clone();
         px4_instance(&mut cfg, n);
         if args.count > 1 {
             cfg.stats = cfg
@@ -219,10 +264,14 @@ pub fn run(args: &BridgeArgs) -> anyhow::Result<i32> {
 
 fn run_one(cfg: BridgeConfig, stop: Arc<AtomicBool>) -> anyhow::Result<i32> {
     eprintln!(
-        "rotorsim-bridge: system {}: controller {} at {} Hz, speed {}x, signing {}",
+        "rotorsim-bridge: system {}: controller {} at {} Hz, plant {}, speed {}x, signing {}",
         cfg.system_id,
         cfg.controller,
         cfg.rate_hz,
+        match &cfg.plant {
+            PlantSource::Native => "native".to_string(),
+            PlantSource::Imported { name, .. } => format!("FMU {name}"),
+        },
         cfg.speed,
         if cfg.signing_key.is_some() {
             "on (key not shown)"

@@ -171,6 +171,23 @@ pub struct FmuPlant {
     x: [f64; 12],
     time: f64,
     fault: Option<String>,
+    /// Parameters set before each initialization (at load and on a reset).
+    params: Vec<ParamSet>,
+    /// Mean acceleration [m/s², ENU] over the last period, from the velocity
+    /// states before and after it (the FMU's derivatives are not outputs).
+    acc: [f64; 3],
+    /// The last rotor-speed command held over a period.
+    omega: [f64; 4],
+}
+
+/// One FMU parameter set before initialization: a value, or an initial state
+/// that a reset replaces by the state it resets to.
+#[derive(Clone, Debug)]
+struct ParamSet {
+    field: String,
+    vr: u32,
+    value: f64,
+    initial_state: Option<usize>,
 }
 
 impl FmuPlant {
@@ -351,27 +368,29 @@ impl FmuPlant {
                     (x, Some(u))
                 }
             };
+            let initial_state = match value {
+                ParamValue::From(q) => q
+                    .strip_prefix("initial.")
+                    .and_then(|n| STATE_VARS.iter().position(|v| v.name == n)),
+                ParamValue::Number(_) => None,
+            };
             if let (Some(want), Some(Some(u))) = (unit, units.get(name)) {
                 if want != u {
                     bail!("map {field}: unit mismatch: FMU variable `{name}` is in `{u}`, the scenario quantity in `{want}`");
                 }
             }
-            params.push((field, v.value_reference, x));
+            params.push(ParamSet {
+                field,
+                vr: v.value_reference,
+                value: x,
+                initial_state,
+            });
         }
 
         let mut inst = import
             .instantiate_cs("plant", false, false)
             .map_err(|e| anyhow!("{}: instantiate: {e}", fmu.display()))?;
-        inst.setup_experiment(None, 0.0, None)
-            .map_err(|e| anyhow!("setupExperiment: {e}"))?;
-        for (field, vr, x) in &params {
-            inst.set_real(&[*vr], &[*x])
-                .map_err(|e| anyhow!("map {field}: the FMU refused {x}: {e}"))?;
-        }
-        inst.enter_initialization_mode()
-            .map_err(|e| anyhow!("enterInitializationMode: {e}"))?;
-        inst.exit_initialization_mode()
-            .map_err(|e| anyhow!("exitInitializationMode: {e}"))?;
+        initialize(&mut inst, 0.0, &params, None)?;
 
         let mut vrs_in: Vec<u32> = cmd.iter().map(|c| c.vr).collect();
         vrs_in.extend(d.iter().flatten().map(|c| c.vr));
@@ -392,6 +411,9 @@ impl FmuPlant {
             x: [0.0; 12],
             time: 0.0,
             fault: None,
+            params,
+            acc: [0.0; 3],
+            omega: [0.0; 4],
         };
         p.read_outputs()
             .map_err(|e| anyhow!("reading the initial outputs: {e}"))?;
@@ -410,6 +432,31 @@ impl FmuPlant {
         self.fault = Some(what);
         StepStatus::PlantFault
     }
+}
+
+/// setupExperiment at `start`, the map's parameters (initial states from `x`
+/// where given), and the initialization mode entered and left.
+fn initialize(
+    inst: &mut Instance<CS>,
+    start: f64,
+    params: &[ParamSet],
+    x: Option<&[f64; 12]>,
+) -> Result<()> {
+    inst.setup_experiment(None, start, None)
+        .map_err(|e| anyhow!("setupExperiment: {e}"))?;
+    for p in params {
+        let v = match (p.initial_state, x) {
+            (Some(i), Some(x)) => x[i],
+            _ => p.value,
+        };
+        inst.set_real(&[p.vr], &[v])
+            .map_err(|e| anyhow!("map {}: the FMU refused {v}: {e}", p.field))?;
+    }
+    inst.enter_initialization_mode()
+        .map_err(|e| anyhow!("enterInitializationMode: {e}"))?;
+    inst.exit_initialization_mode()
+        .map_err(|e| anyhow!("exitInitializationMode: {e}"))?;
+    Ok(())
 }
 
 /// A scenario quantity by name, with its unit.
@@ -459,6 +506,8 @@ impl Plant for FmuPlant {
                 "fmi2SetReal of the inputs at t = {t:.6} s returned {e}"
             ));
         }
+        self.omega = cmd.omega;
+        let v0 = [self.x[6], self.x[7], self.x[8]];
         match self.inst.do_step(self.time, dt, true) {
             Ok(_) => {}
             Err(e) => {
@@ -490,6 +539,7 @@ impl Plant for FmuPlant {
         if self.x.iter().any(|v| !v.is_finite()) {
             return StepStatus::NonFinite;
         }
+        self.acc = std::array::from_fn(|i| (self.x[6 + i] - v0[i]) / dt);
         StepStatus::Ok
     }
 
@@ -505,6 +555,42 @@ impl Plant for FmuPlant {
 
     fn fault(&self) -> Option<String> {
         self.fault.clone()
+    }
+
+    /// The mean over the last period (the argument is not used).
+    fn acceleration(&self, _omega_cmd: &[f64; 4]) -> [f64; 3] {
+        self.acc
+    }
+
+    /// The last command held: the map has no rotor-speed outputs.
+    fn rotor_speeds(&self) -> [f64; 4] {
+        self.omega
+    }
+
+    /// fmi2Reset, then the map's parameters with its `initial.<state>` ones
+    /// taken from `x`, and initialization at the current time. States the map
+    /// does not set start where the FMU's own start values put them.
+    fn reset(&mut self, x: &[f64; 12]) -> Result<(), String> {
+        let run = |p: &mut FmuPlant| -> Result<()> {
+            p.inst.reset().map_err(|e| anyhow!("fmi2Reset: {e}"))?;
+            initialize(&mut p.inst, p.time, &p.params, Some(x))?;
+            p.read_outputs()
+                .map_err(|e| anyhow!("fmi2GetReal of the states: {e}"))?;
+            Ok(())
+        };
+        self.acc = [0.0; 3];
+        self.omega = [0.0; 4];
+        match run(self) {
+            Ok(()) => {
+                self.fault = None;
+                Ok(())
+            }
+            Err(e) => {
+                let why = format!("{e:#}");
+                self.fault = Some(why.clone());
+                Err(why)
+            }
+        }
     }
 }
 

@@ -190,6 +190,7 @@ impl Px4Sim {
             let true_acc = rotorsim_bridge::vehicle::sensors::true_imu(
                 &self.plant,
                 &self.omega_plant,
+                g,
                 p.field_ned(),
             )
             .acc;

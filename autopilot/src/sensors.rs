@@ -120,7 +120,7 @@ impl SensorModel {
     /// Accelerometer and gyroscope (body FRD) sampled every `dt`, and the true
     /// magnetometer (its noise is added at its own rate by [`SensorModel::mag`]).
     pub fn imu(&mut self, plant: &QuadPlant, omega_cmd: &[f64; 4], dt: f64) -> Imu {
-        let t = true_imu(plant, omega_cmd, self.p.field_ned());
+        let t = true_imu(plant, omega_cmd, plant.params.g, self.p.field_ned());
         let sq = dt.sqrt();
         let wb = self.n3(self.p.gyro_random_walk * sq);
         let ab = self.n3(self.p.accel_random_walk * sq);

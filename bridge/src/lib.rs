@@ -28,13 +28,13 @@ use mavlink::{SigningConfig, SigningData};
 use rotorsim_model::controller::{self, ControllerConfig, ControllerContext};
 use rotorsim_model::integrator::substeps;
 use rotorsim_model::quadrotor::QuadParams;
-use rotorsim_model::{ClosedLoop, QuadPlant};
+use rotorsim_model::{ClosedLoop, Plant, QuadPlant};
 use tokio::sync::mpsc as tmpsc;
 
 use codec::{Counters, Inbound, Parser};
 use frames::Home;
 use stats::{LoopStats, Report};
-use vehicle::{GcsLoss, Out, OutMsg, Security, Vehicle, VehicleConfig};
+use vehicle::{GcsLoss, Out, OutMsg, Security, Vehicle, VehicleConfig, VehicleLoop};
 
 /// Everything `rotorsim bridge` can be told.
 #[derive(Clone, Debug)]
@@ -63,6 +63,40 @@ pub struct BridgeConfig {
     /// Ask for SCHED_FIFO real-time priority for the control thread (needs
     /// CAP_SYS_NICE; falls back to normal scheduling with a note).
     pub realtime: bool,
+    /// The vehicle's plant: the native one, or one built by the front end.
+    pub plant: PlantSource,
+}
+
+/// What a plant is built from: the vehicle's nominal parameters (also the
+/// mixer's), its control period and longest integration step [s].
+#[derive(Clone, Debug)]
+pub struct PlantSetup {
+    pub nominal: QuadParams,
+    pub control_dt: f64,
+    pub integration_dt: f64,
+}
+
+/// Builds one vehicle's plant, on the thread that will step it.
+pub type PlantFactory = Arc<dyn Fn(&PlantSetup) -> anyhow::Result<Box<dyn Plant>> + Send + Sync>;
+
+/// Which plant the vehicle flies.
+#[derive(Clone, Default)]
+pub enum PlantSource {
+    /// The model crate's [`QuadPlant`] with the nominal parameters.
+    #[default]
+    Native,
+    /// A plant built by the front end (`rotorsim bridge --plant-fmu`: a
+    /// co-simulation FMU); `name` is what the start-up line calls it.
+    Imported { name: String, build: PlantFactory },
+}
+
+impl std::fmt::Debug for PlantSource {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            PlantSource::Native => f.write_str("Native"),
+            PlantSource::Imported { name, .. } => write!(f, "Imported({name})"),
+        }
+    }
 }
 
 impl Default for BridgeConfig {
@@ -93,12 +127,13 @@ impl Default for BridgeConfig {
             system_id: 1,
             local_ports: Vec::new(),
             realtime: true,
+            plant: PlantSource::Native,
         }
     }
 }
 
 /// Build the one closed loop from the registry and the variable tables.
-pub fn build_closed_loop(cfg: &BridgeConfig) -> anyhow::Result<ClosedLoop> {
+pub fn build_closed_loop(cfg: &BridgeConfig) -> anyhow::Result<VehicleLoop> {
     anyhow::ensure!(
         cfg.rate_hz >= 50.0 && cfg.rate_hz <= 10_000.0,
         "--rate must be in [50, 10000] Hz"
@@ -115,7 +150,14 @@ pub fn build_closed_loop(cfg: &BridgeConfig) -> anyhow::Result<ClosedLoop> {
         seed: cfg.seed,
     };
     let ctrl = controller::build(&ccfg, &ctx).map_err(|e| anyhow::anyhow!("{e}"))?;
-    let plant = QuadPlant::new(nominal.clone(), &[0.0; 12]);
+    let plant: Box<dyn Plant> = match &cfg.plant {
+        PlantSource::Native => Box::new(QuadPlant::new(nominal.clone(), &[0.0; 12])),
+        PlantSource::Imported { build, .. } => build(&PlantSetup {
+            nominal: nominal.clone(),
+            control_dt,
+            integration_dt: cfg.integration_dt,
+        })?,
+    };
     Ok(ClosedLoop::new(
         plant,
         nominal,

@@ -188,6 +188,21 @@ pub struct MixOutput {
     pub saturated: bool,
 }
 
+impl MixOutput {
+    /// Rotor speeds given directly (no mixer): each clamped to [0, omega_max],
+    /// with the wrench they produce (eq. 2); `saturated` when one was clamped.
+    pub fn of_rotor_speeds(p: &QuadParams, w: &[f64; 4]) -> MixOutput {
+        let omega = w.map(|w| w.clamp(0.0, p.omega_max));
+        let wrench = mixer(p, &omega.map(|w| w * w));
+        MixOutput {
+            omega,
+            wrench,
+            torque_scale: 1.0,
+            saturated: omega != *w,
+        }
+    }
+}
+
 /// The exact inverse of eq. 2, unsaturated: w_i^2 = base + dt_i, with `base`
 /// the thrust share U1/(4 kp) and `dt` each rotor's torque contribution.
 #[inline]

@@ -150,6 +150,58 @@ pub trait Plant {
     fn fault(&self) -> Option<String> {
         None
     }
+    /// Inertial acceleration [m/s², world ENU] now, under the held rotor-speed
+    /// command `omega_cmd`: what an accelerometer senses, plus gravity (0 at
+    /// rest on the ground).
+    fn acceleration(&self, omega_cmd: &[f64; 4]) -> [f64; 3];
+    /// Rotor speeds [rad/s]: the plant's own, after its actuator lag.
+    fn rotor_speeds(&self) -> [f64; 4];
+    /// Back at rest at the 12 states `x`, rotors stopped, parameters as they
+    /// are (a vehicle restart). A plant that cannot be placed says why.
+    fn reset(&mut self, x: &[f64; 12]) -> Result<(), String>;
+    /// The plant's own parameters, where it exposes them (the native plant);
+    /// `None` for a plant that keeps them behind its interface.
+    fn params(&self) -> Option<&QuadParams> {
+        None
+    }
+    /// See [`Plant::params`].
+    fn params_mut(&mut self) -> Option<&mut QuadParams> {
+        None
+    }
+}
+
+/// A boxed plant is a plant: front ends that choose the plant at run time
+/// (the bridge: native or an imported FMU) hold a `ClosedLoop<Box<dyn Plant>>`.
+impl<P: Plant + ?Sized> Plant for Box<P> {
+    #[inline]
+    fn state(&self) -> [f64; 12] {
+        (**self).state()
+    }
+    #[inline]
+    fn advance(&mut self, cmd: &MixOutput, d: &[f64; 6], dt: f64, substeps: usize) -> StepStatus {
+        (**self).advance(cmd, d, dt, substeps)
+    }
+    fn scale_params(&mut self, base: &QuadParams, mass: f64, inertia: f64, drag: f64) {
+        (**self).scale_params(base, mass, inertia, drag)
+    }
+    fn fault(&self) -> Option<String> {
+        (**self).fault()
+    }
+    fn acceleration(&self, omega_cmd: &[f64; 4]) -> [f64; 3] {
+        (**self).acceleration(omega_cmd)
+    }
+    fn rotor_speeds(&self) -> [f64; 4] {
+        (**self).rotor_speeds()
+    }
+    fn reset(&mut self, x: &[f64; 12]) -> Result<(), String> {
+        (**self).reset(x)
+    }
+    fn params(&self) -> Option<&QuadParams> {
+        (**self).params()
+    }
+    fn params_mut(&mut self) -> Option<&mut QuadParams> {
+        (**self).params_mut()
+    }
 }
 
 impl Plant for QuadPlant {
@@ -163,6 +215,29 @@ impl Plant for QuadPlant {
     }
     fn scale_params(&mut self, base: &QuadParams, mass: f64, inertia: f64, drag: f64) {
         self.params = base.scaled(mass, inertia, drag);
+    }
+    /// From the right-hand side (seed 000 eq. 1) at the current state.
+    fn acceleration(&self, omega_cmd: &[f64; 4]) -> [f64; 3] {
+        if self.on_ground {
+            return [0.0; 3];
+        }
+        let dx = derivatives(&self.params, &self.x, omega_cmd, &[0.0; 6]);
+        [dx[6], dx[7], dx[8]]
+    }
+    fn rotor_speeds(&self) -> [f64; 4] {
+        QuadPlant::rotor_speeds(self)
+    }
+    fn reset(&mut self, x: &[f64; 12]) -> Result<(), String> {
+        let mut p = QuadPlant::new(self.params.clone(), x);
+        p.x[ix::ACT..].copy_from_slice(&actuator_state_for(&p.params, [0.0; 4]));
+        *self = p;
+        Ok(())
+    }
+    fn params(&self) -> Option<&QuadParams> {
+        Some(&self.params)
+    }
+    fn params_mut(&mut self) -> Option<&mut QuadParams> {
+        Some(&mut self.params)
     }
 }
 
@@ -413,17 +488,8 @@ impl<P: Plant> ClosedLoop<P> {
         let (u, mix) = match command {
             Command::Wrench(u) => (*u, self.mix(u)),
             Command::RotorSpeeds(w) => {
-                let p = &self.mixer_params;
-                let omega = w.map(|w| w.clamp(0.0, p.omega_max));
-                let w2 = omega.map(|w| w * w);
-                let wrench = crate::quadrotor::mixer(p, &w2);
-                let mix = MixOutput {
-                    omega,
-                    wrench,
-                    torque_scale: 1.0,
-                    saturated: omega != *w,
-                };
-                (wrench, mix)
+                let mix = MixOutput::of_rotor_speeds(&self.mixer_params, w);
+                (mix.wrench, mix)
             }
         };
         // no attitude reference: the command did not come from an attitude loop

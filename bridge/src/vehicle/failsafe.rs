@@ -150,14 +150,33 @@ impl Vehicle {
                     init[0] = s[0];
                     init[1] = s[1];
                 }
-                self.cl.plant = rotorsim_model::QuadPlant::new(self.cl.plant.params.clone(), &init);
+                self.reset_plant(&init);
             }
             StepStatus::PlantFault => {
-                // only an imported plant fails this way; the native one never does
-                self.crashed = true;
-                self.text(MavSeverity::MAV_SEVERITY_EMERGENCY, "Plant fault");
+                // only an imported plant fails this way; the native one never
+                // does. It stays failed until a reboot resets it.
+                if !self.crashed {
+                    self.crashed = true;
+                    let why = self.cl.plant.fault().unwrap_or_default();
+                    self.text(
+                        MavSeverity::MAV_SEVERITY_EMERGENCY,
+                        &format!("Plant fault: {why}"),
+                    );
+                    self.log(&format!("plant fault: {why}"));
+                }
                 self.disarm("plant fault");
             }
+        }
+    }
+
+    /// Put the plant back at rest at `x` (rotors stopped). A plant that cannot
+    /// be placed stays where it is, and the ground station is told why.
+    pub(super) fn reset_plant(&mut self, x: &[f64; 12]) {
+        if let Err(why) = self.cl.plant.reset(x) {
+            self.text(
+                MavSeverity::MAV_SEVERITY_CRITICAL,
+                &format!("Plant reset failed: {why}"),
+            );
         }
     }
 
@@ -179,7 +198,7 @@ impl Vehicle {
     /// Battery over one period: current from the rotor speeds, charge drawn from BAT1_CAPACITY.
     pub(super) fn battery_step(&mut self, dt: f64) {
         let w = self.cl.plant.rotor_speeds();
-        let wh = self.cl.plant.params.hover_omega();
+        let wh = self.plant_params().hover_omega();
         let w2: f64 = w.iter().map(|x| x * x).sum();
         let cap = self.params.get("BAT1_CAPACITY");
         let b = &mut self.battery;

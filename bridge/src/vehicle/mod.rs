@@ -25,8 +25,8 @@ use mavlink::dialects::common::*;
 use mavlink::Message;
 use rotorsim_model::controller::Setpoint;
 use rotorsim_model::params::ParamTable;
-use rotorsim_model::quadrotor::QuadParams;
-use rotorsim_model::ClosedLoop;
+use rotorsim_model::quadrotor::{MixOutput, QuadParams};
+use rotorsim_model::{ClosedLoop, Plant};
 
 use crate::codec::{inc, Counters, Decoded, Inbound, COMPONENT_ID};
 use crate::frames::{self, Home};
@@ -96,8 +96,12 @@ enum RtlPhase {
     Descend,
 }
 
+/// The vehicle's one closed loop; its plant is chosen at start-up (the native
+/// [`rotorsim_model::QuadPlant`] or an imported one, see `crate::PlantSource`).
+pub type VehicleLoop = ClosedLoop<Box<dyn Plant>>;
+
 pub struct Vehicle {
-    pub cl: ClosedLoop,
+    pub cl: VehicleLoop,
     pub pf: Prefilter,
     pub params: ParamStore,
     pub cfg: VehicleConfig,
@@ -140,14 +144,25 @@ pub struct Vehicle {
     pub log_tx: Option<std::sync::mpsc::Sender<String>>,
 }
 
+/// The plant's own parameters where it exposes them (the native plant), else
+/// the nominal ones the mixer uses (an imported plant keeps its own inside).
+fn plant_params(cl: &VehicleLoop) -> &QuadParams {
+    cl.plant.params().unwrap_or(&cl.mixer_params)
+}
+
 impl Vehicle {
-    pub fn new(cl: ClosedLoop, cfg: VehicleConfig, counters: Arc<Counters>) -> Self {
+    /// See [`plant_params`].
+    pub fn plant_params(&self) -> &QuadParams {
+        plant_params(&self.cl)
+    }
+
+    pub fn new(cl: VehicleLoop, cfg: VehicleConfig, counters: Arc<Counters>) -> Self {
         let c = &cl.controller;
         let gv: Vec<f64> = (0..c.gain_vars().len())
             .map(|i| c.gain(i).unwrap_or(f64::NAN))
             .collect();
         let pv: Vec<f64> = (0..QuadParams::VARS.len())
-            .map(|i| cl.plant.params.get(i).unwrap_or(f64::NAN))
+            .map(|i| plant_params(&cl).get(i).unwrap_or(f64::NAN))
             .collect();
         let params = ParamStore::new(c.gain_vars(), &gv, QuadParams::VARS, &pv);
         let s = cl.plant.state();
@@ -411,15 +426,13 @@ impl Vehicle {
             // on the ground (or falling, disarmed): rotors at idle when armed, a
             // motor under test at its throttle, else stopped
             let idle = if self.armed {
-                0.3 * self.cl.plant.params.hover_omega()
+                0.3 * self.plant_params().hover_omega()
             } else {
                 0.0
             };
             let omega = self.motor_test_speeds([idle; 4]);
-            let st = self
-                .cl
-                .plant
-                .advance(&omega, &[0.0; 6], dt, self.cl.substeps);
+            let cmd = MixOutput::of_rotor_speeds(self.plant_params(), &omega);
+            let st = self.cl.plant.advance(&cmd, &[0.0; 6], dt, self.cl.substeps);
             self.check_status(st);
         }
         self.auto_disarm();

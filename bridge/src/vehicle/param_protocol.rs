@@ -6,7 +6,7 @@ use mavlink::dialects::common::*;
 use super::Vehicle;
 use crate::codec::inc;
 use crate::params::{Kind, Source};
-use rotorsim_model::params::ParamTable;
+use rotorsim_model::params::{ParamError, ParamTable};
 
 impl Vehicle {
     /// The PARAM_* requests (the dispatch sends only these).
@@ -75,7 +75,13 @@ impl Vehicle {
             let set = match p.source {
                 Source::Own => Ok(()),
                 Source::Gain(k) => self.cl.controller.set_gain(k, v),
-                Source::Plant(k) => self.cl.plant.params.set_checked(k, v, "plant"),
+                Source::Plant(k) => match self.cl.plant.params_mut() {
+                    Some(pp) => pp.set_checked(k, v, "plant"),
+                    None => Err(ParamError {
+                        field: "plant".into(),
+                        message: "the plant is imported; its parameters are set by the map".into(),
+                    }),
+                },
             };
             set.err()
                 .map(|e| format!("{id}={v} refused: {}", e.message))

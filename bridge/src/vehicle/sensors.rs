@@ -5,8 +5,8 @@
 //!
 //! No noise, bias or delay: every value is the true state.
 //! - Accelerometer: specific force in body FRD, `R^T (a - g)`, with `a` the
-//!   plant's acceleration (`quadrotor::derivatives`, seed 000 eq. 1) and 0 on
-//!   the ground; `g` = (0, 0, g) NED. At rest or in hover it reads -g on z.
+//!   plant's acceleration (`Plant::acceleration`: for the native plant its
+//!   right-hand side, seed 000 eq. 1) and 0 on the ground; `g` = (0, 0, g) NED. At rest or in hover it reads -g on z.
 //! - Gyroscope: body FRD rates from the Euler-angle rates
 //!   ([`frames::euler_rates_to_body`]).
 //! - Magnetometer: a fixed earth field [`EARTH_FIELD_NED`] rotated into the body.
@@ -15,7 +15,7 @@
 
 use mavlink::dialects::common::*;
 use mavlink::MessageData;
-use rotorsim_model::{quadrotor, QuadPlant};
+use rotorsim_model::Plant;
 
 use super::Vehicle;
 use crate::frames;
@@ -58,21 +58,21 @@ pub fn attitude_and_body_rates(s: &[f64; 12]) -> ([f64; 3], [f64; 3]) {
 }
 
 /// Acceleration of the plant in NED [m/s²] under the rotor-speed command
-/// `omega_cmd` (0 resting on the ground).
-pub fn acceleration_ned(p: &QuadPlant, omega_cmd: &[f64; 4]) -> [f64; 3] {
-    if p.on_ground {
-        return [0.0; 3];
-    }
-    let dx = quadrotor::derivatives(&p.params, &p.x, omega_cmd, &[0.0; 6]);
-    frames::enu_to_ned([dx[6], dx[7], dx[8]])
+/// `omega_cmd` ([`Plant::acceleration`]: 0 resting on the ground).
+pub fn acceleration_ned<P: Plant + ?Sized>(p: &P, omega_cmd: &[f64; 4]) -> [f64; 3] {
+    frames::enu_to_ned(p.acceleration(omega_cmd))
 }
 
-/// The true IMU of a plant (body FRD) under `omega_cmd`, with the earth
-/// magnetic field `field_ned` [gauss].
-pub fn true_imu(p: &QuadPlant, omega_cmd: &[f64; 4], field_ned: [f64; 3]) -> Imu {
+/// The true IMU of a plant (body FRD) under `omega_cmd`, with gravity `g`
+/// [m/s²] and the earth magnetic field `field_ned` [gauss].
+pub fn true_imu<P: Plant + ?Sized>(
+    p: &P,
+    omega_cmd: &[f64; 4],
+    g: f64,
+    field_ned: [f64; 3],
+) -> Imu {
     let (att, gyro) = attitude_and_body_rates(&p.state());
     let a = acceleration_ned(p, omega_cmd);
-    let g = p.params.g;
     Imu {
         acc: frames::ned_to_body(att, [a[0], a[1], a[2] - g]),
         gyro,
@@ -87,7 +87,12 @@ impl Vehicle {
     }
 
     pub(super) fn imu(&self) -> Imu {
-        true_imu(&self.cl.plant, &self.cl.last.mix.omega, EARTH_FIELD_NED)
+        true_imu(
+            &self.cl.plant,
+            &self.cl.last.mix.omega,
+            self.plant_params().g,
+            EARTH_FIELD_NED,
+        )
     }
 
     /// Altitude AMSL [m].
@@ -137,7 +142,7 @@ impl Vehicle {
             }
             SCALED_IMU_DATA::ID => {
                 let m = self.imu();
-                let g = self.cl.plant.params.g;
+                let g = self.plant_params().g;
                 let mg = |v: f64| (v / g * 1000.0).round() as i16;
                 let milli = |v: f64| (v * 1000.0).round() as i16;
                 let (_, temp) = isa(self.amsl());
@@ -240,7 +245,7 @@ impl Vehicle {
                 let v = frames::enu_to_ned([s[6], s[7], s[8]]);
                 let (lat, lon, alt) = self.cfg.home.ned_to_global(ned);
                 let m = self.imu();
-                let g = self.cl.plant.params.g;
+                let g = self.plant_params().g;
                 let mg = |a: f64| (a / g * 1000.0).round() as i16;
                 let speed = (v[0].hypot(v[1]) * 100.0) as u16;
                 MavMessage::HIL_STATE_QUATERNION(HIL_STATE_QUATERNION_DATA {
@@ -313,7 +318,7 @@ mod tests {
     fn imu_reads_minus_g_and_no_rotation_in_hover_and_on_the_ground() {
         let mut v = vehicle();
         run(&mut v, 0.5);
-        let g = v.cl.plant.params.g;
+        let g = v.plant_params().g;
         let m = v.imu();
         assert!(
             (m.acc[2] + g).abs() < 1e-6 && m.acc[0].abs() < 1e-6,
@@ -357,9 +362,10 @@ mod tests {
     fn odometry_is_local_ned_with_body_velocity() {
         let mut v = vehicle();
         // plant state: 1 m/s East, facing East (internal yaw 0) = 1 m/s forward
-        v.cl.plant.x[6] = 1.0;
-        v.cl.plant.x[2] = 3.0;
-        v.cl.plant.on_ground = false;
+        let mut x = [0.0; 12];
+        x[6] = 1.0;
+        x[2] = 3.0;
+        v.cl.plant.reset(&x).unwrap();
         let Some(MavMessage::ODOMETRY(o)) = v.sensor_message(ODOMETRY_DATA::ID) else {
             panic!()
         };

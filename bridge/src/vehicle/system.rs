@@ -3,8 +3,7 @@
 //! the bridge), DO_FLIGHTTERMINATION, DO_MOTOR_TEST and PREFLIGHT_CALIBRATION.
 
 use mavlink::dialects::common::*;
-use rotorsim_model::quadrotor::{actuator_state_for, ix};
-use rotorsim_model::QuadPlant;
+use rotorsim_model::quadrotor::ix;
 
 use super::commands::Answer;
 use super::{nav, offboard, Mode, RtlPhase, Vehicle};
@@ -145,7 +144,7 @@ impl Vehicle {
             self.reject_value("DO_MOTOR_TEST");
             return MAV_RESULT_DENIED;
         }
-        let w = thr / 100.0 * self.cl.plant.params.omega_max;
+        let w = thr / 100.0 * self.plant_params().omega_max;
         self.sys.motor_test = Some((
             motor as usize - 1,
             w,
@@ -189,7 +188,7 @@ impl Vehicle {
             self.reject_value("ACTUATOR_TEST");
             return MAV_RESULT_DENIED;
         }
-        let w = value.max(0.0) * self.cl.plant.params.omega_max;
+        let w = value.max(0.0) * self.plant_params().omega_max;
         self.sys.motor_test = Some((motor - 1, w, self.t() + timeout.min(MOTOR_TEST_MAX_S)));
         MAV_RESULT_ACCEPTED
     }
@@ -259,10 +258,7 @@ impl Vehicle {
         init[ix::X] = s[ix::X];
         init[ix::Y] = s[ix::Y];
         init[ix::PSI] = s[ix::PSI];
-        let params = self.cl.plant.params.clone();
-        let mut plant = QuadPlant::new(params.clone(), &init);
-        plant.x[ix::ACT..].copy_from_slice(&actuator_state_for(&params, [0.0; 4]));
-        self.cl.plant = plant;
+        self.reset_plant(&init);
         self.cl.controller.init();
         let here = [init[0], init[1], 0.0];
         self.armed = false;
@@ -347,7 +343,7 @@ mod tests {
         run(&mut v, 0.5);
         let w = v.cl.plant.rotor_speeds();
         println!("rotor speeds during the test {w:?}");
-        assert!(w[1] > 0.15 * v.cl.plant.params.omega_max && w[0] == 0.0 && w[2] == 0.0);
+        assert!(w[1] > 0.15 * v.plant_params().omega_max && w[0] == 0.0 && w[2] == 0.0);
         assert!(v.pos()[2] < 1e-9, "stays on the ground");
         run(&mut v, 1.0);
         assert!(v.sys.motor_test.is_none());
@@ -377,7 +373,7 @@ mod tests {
             Some(MAV_RESULT_ACCEPTED)
         );
         run(&mut v, 0.5);
-        assert!(v.cl.plant.rotor_speeds()[2] > 0.25 * v.cl.plant.params.omega_max);
+        assert!(v.cl.plant.rotor_speeds()[2] > 0.25 * v.plant_params().omega_max);
         run(&mut v, 1.0);
         assert!(v.sys.motor_test.is_none());
         assert_eq!(

@@ -285,7 +285,7 @@ impl Vehicle {
                 })
             }
             VFR_HUD_DATA::ID => {
-                let p = &self.cl.plant.params;
+                let p = self.plant_params();
                 let w = self.cl.plant.rotor_speeds();
                 let thrust: f64 = w.iter().map(|x| p.kp * x * x).sum();
                 let tmax = 4.0 * p.kp * p.omega_max * p.omega_max;
@@ -473,7 +473,7 @@ impl Vehicle {
     /// Motor outputs as PX4's PWM [µs]: PWM_MAIN_DISn when disarmed, else
     /// 1000 + 1000 ω/ω_max (linear in rotor speed: the plant has no ESC model).
     fn pwm(&self) -> [u16; 4] {
-        let p = &self.cl.plant.params;
+        let p = self.plant_params();
         let w = self.cl.plant.rotor_speeds();
         if !self.armed {
             return [PWM_DISARMED; 4];
