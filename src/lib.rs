@@ -7,6 +7,7 @@ pub mod ablation;
 pub mod autopilot_cmd;
 pub mod bridge_cmd;
 pub mod chart;
+pub mod claims;
 pub mod compare;
 pub mod decimate;
 pub mod identify;

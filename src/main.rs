@@ -1,6 +1,6 @@
 //! `rotorsim`: the command-line program.
 
-use rotorsim::{autopilot_cmd, bridge_cmd, compare, identify, linearize, simulate, sweep};
+use rotorsim::{autopilot_cmd, bridge_cmd, claims, compare, identify, linearize, simulate, sweep};
 
 use clap::{Parser, Subcommand};
 
@@ -34,6 +34,9 @@ enum Command {
     Controllers,
     /// Monte Carlo campaign: samples × controllers on every core (see docs/sweep.md).
     Sweep(sweep::SweepArgs),
+    /// The claim campaigns too long for `compare`: seed 002's quantizer compensation
+    /// and seed 003's NN-vs-ARX claim, written as sections of a results file.
+    Claims(claims::ClaimsArgs),
     /// Run the MAVLink bridge: a PX4-compatible simulated quadrotor (see docs/bridge.md).
     Bridge(bridge_cmd::BridgeArgs),
     /// PX4's simulator MAVLink API in lockstep on the plant (see docs/autopilot-sim.md).
@@ -67,6 +70,7 @@ fn main() {
         Command::Px4Sim(args) => autopilot_cmd::run_px4(&args),
         Command::ArdupilotSim(args) => autopilot_cmd::run_ardupilot(&args),
         Command::Sweep(args) => sweep::run(&args),
+        Command::Claims(args) => claims::run(&args),
         Command::Linearize(args) => linearize::run(&args),
         Command::Scenarios { show: Some(name) } => match rotorsim_model::scenario::preset(&name) {
             Some(s) => {

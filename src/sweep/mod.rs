@@ -15,7 +15,7 @@ use clap::Args;
 use rotorsim_model::campaign::{Campaign, Sampler};
 use rotorsim_model::scenario::{self, Scenario};
 
-pub use report::{results_section_of, Summary};
+pub use report::{replace_results_section, results_section_of, Summary};
 pub use runner::{append_rows, begin, campaign as run_campaign, run_pair, Pending};
 
 /// Built-in campaigns: (name, file text).

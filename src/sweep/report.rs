@@ -506,9 +506,7 @@ pub fn results_section_of(path: &Path) -> String {
 
 /// Write (or replace) this campaign's section of the results file.
 pub fn write_results_section(path: &Path, l: &Loaded, s: &Summary) -> Result<()> {
-    let (begin, end) = markers(&s.campaign);
     let mut sec = String::new();
-    let _ = writeln!(sec, "{begin}");
     let _ = writeln!(
         sec,
         "## Monte Carlo campaign `{}` (generated)\n",
@@ -566,7 +564,15 @@ Here the lower bound is {:.1} % and the median {} cm: **{}**.",
             rule.verdict(c.wilson95[0], median)
         );
     }
-    let _ = writeln!(sec, "{end}");
+    replace_results_section(path, &s.campaign, &sec)
+}
+
+/// Write (or replace) the generated section `name` of the results file: `body`
+/// between its markers, where the markers stood, else appended. The rest of
+/// the file is kept as it is.
+pub fn replace_results_section(path: &Path, name: &str, body: &str) -> Result<()> {
+    let (begin, end) = markers(name);
+    let sec = format!("{begin}\n{}\n{end}\n", body.trim_end());
     let text = std::fs::read_to_string(path).unwrap_or_default();
     let new = match (text.find(&begin), text.find(&end)) {
         (Some(i), Some(j)) if j > i => {

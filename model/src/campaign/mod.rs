@@ -686,4 +686,4 @@ mod stats;
 mod tests;
 
 pub use sampler::*;
-pub use stats::{quantile, wilson};
+pub use stats::{mean_ci95, quantile, t_975, wilson};

@@ -76,6 +76,29 @@ fn wilson_interval() {
 }
 
 #[test]
+fn student_t_quantiles() {
+    // exact values: R qt(0.975, df)
+    for (df, t) in [
+        (9, 2.262157),
+        (11, 2.200985),
+        (20, 2.085963),
+        (30, 2.042272),
+        (199, 1.971957),
+        (1000, 1.962339),
+    ] {
+        assert!(
+            (t_975(df) - t).abs() < 1e-3,
+            "df {df}: {} vs {t}",
+            t_975(df)
+        );
+    }
+    let (m, h) = mean_ci95(&[1.0, 2.0, 3.0]);
+    assert_eq!(m, 2.0);
+    assert!((h - 4.303 / 3f64.sqrt()).abs() < 1e-9);
+    assert!(mean_ci95(&[1.0]).1.is_nan());
+}
+
+#[test]
 fn max_accel_bounds_the_drawn_routes() {
     let text = TEXT
         .replace(
