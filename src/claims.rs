@@ -1,7 +1,9 @@
 //! `rotorsim claims`: the claim campaigns too long for `compare` (docs/results.md,
-//! sections kept by `compare --results`): seed 002's quantizer compensation over
-//! the quantizer density with the `seed002-uncertainty` draws, and seed 003's
-//! NN-vs-ARX identification claim over many excitation/noise seeds.
+//! sections kept by `compare --results`): seed 000's claim (1) with paired
+//! `seed000-uncertainty` draws against every other controller, seed 002's
+//! quantizer compensation over the quantizer density with the
+//! `seed002-uncertainty` draws, and seed 003's NN-vs-ARX identification claim
+//! over many excitation/noise seeds.
 
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -20,7 +22,11 @@ use rotorsim_model::scenario::{Claim, Scenario};
 use crate::seed_claims::paired_diff;
 
 /// The claim campaigns, by name.
-pub const CAMPAIGNS: [&str; 2] = ["seed002-quantizer", "seed003-identification"];
+pub const CAMPAIGNS: [&str; 3] = [
+    "seed000-uncertainty",
+    "seed002-quantizer",
+    "seed003-identification",
+];
 
 #[derive(Args, Debug)]
 pub struct ClaimsArgs {
@@ -31,7 +37,8 @@ pub struct ClaimsArgs {
     /// excitation/noise seeds per noise reading.
     #[arg(long, default_value_t = 200)]
     pub samples: u64,
-    /// Run only these campaigns (repeatable): seed002-quantizer, seed003-identification.
+    /// Run only these campaigns (repeatable): seed000-uncertainty,
+    /// seed002-quantizer, seed003-identification.
     #[arg(long)]
     pub only: Vec<String>,
     /// Worker threads (default: all cores); the results do not depend on it.
@@ -60,6 +67,7 @@ pub fn run(args: &ClaimsArgs) -> Result<i32> {
         }
         let t0 = std::time::Instant::now();
         let body = pool.install(|| match name {
+            "seed000-uncertainty" => seed000_uncertainty(args.samples),
             "seed002-quantizer" => seed002_quantizer(args.samples),
             _ => seed003_identification(args.samples),
         });
@@ -80,6 +88,26 @@ pub fn run(args: &ClaimsArgs) -> Result<i32> {
         );
     }
     Ok(0)
+}
+
+/// Seed 000 claim (1): the dual-NN SMC tracks robustly under the eq. 33
+/// disturbances and the +50 % change, judged against every other registry
+/// controller on the same `seed000-uncertainty` draws.
+pub fn seed000_uncertainty(samples: u64) -> String {
+    let rivals: Vec<&str> = rotorsim_model::controller::names()
+        .filter(|n| *n != "dual-nn-smc")
+        .collect();
+    let d = String::from("Seed 000 claim (1), in our words: the dual-NN SMC tracks robustly under the eq. 33 disturbances and a +50 % parameter change (§V); here against every other registry controller, each draw flown by all of them.\n\n");
+    d + crate::seed_claims::paired_section(
+        "seed 000 — Dual-NN SMC tracks robustly under the eq. 33 disturbances and +50 % parameters (against every other controller)",
+        include_str!("../campaigns/seed000-uncertainty.toml"),
+        Some(samples),
+        "dual-nn-smc",
+        &rivals,
+        &claim_scenarios(Claim::Seed000),
+    )
+    .trim_end()
+        + "\n"
 }
 
 /// Quantizer densities of the seed-002 claim (0.95 is the presets' value).
@@ -112,7 +140,7 @@ pub fn seed002_quantizer(samples: u64) -> String {
         .expect("the built-in campaign parses");
     campaign.samples = samples;
     let mut d = format!(
-        "Seed 002 claim (2), in our words: the strong nonlinearity of the quantizer is mitigated by the quantized adaptive design (§V). `fuzzy-dsc` with its compensation *off* (`quant_comp = 0`), the *robust term* (the default) and *robust + ĵ* (`quant_rate = 0.01`; docs/model.md#seed-002-controllers), at each quantizer density ρ, on each seed-002 preset. Draws: campaign `{}` ({samples} samples, seed {}): {} Each draw is flown by every variant; the difference is variant − off of the primary figure (RMS position error on `seed002-position`, attitude error on `seed002-attitude`) per draw, over the draws both flew stably, with its 95 % t-interval. A variant wins where the interval lies below zero and the difference exceeds 1 % of off's mean figure.\n\n| scenario | ρ | off: mean | robust term − off | 95 % interval | outcome | robust + ĵ − off | 95 % interval | outcome | not stable (off / robust / + ĵ) |\n|---|---:|---:|---:|---|---|---:|---|---|---|\n",
+        "Seed 002 claim (2), in our words: the strong nonlinearity of the quantizer is mitigated by the quantized adaptive design (§V). `fuzzy-dsc` with its compensation *off* (`quant_comp = 0`), the *robust term* (the default) and *robust + ĵ* (`quant_rate = 0.01`; docs/model.md#seed-002-controllers), at each quantizer density ρ, on each seed-002 preset. Draws: campaign `{}` ({samples} samples, seed {}): {} Each draw is flown by every variant; the difference is variant − off of the primary figure (RMS position error on `seed002-position`, attitude error on `seed002-attitude`) per draw, over the draws both flew stably, with its 95 % t-interval. A variant not stable on more draws than off loses; otherwise it wins where the interval lies below zero and the difference exceeds 1 % of off's mean figure.\n\n| scenario | ρ | off: mean | robust term − off | 95 % interval | outcome | robust + ĵ − off | 95 % interval | outcome | not stable (off / robust / + ĵ) |\n|---|---:|---:|---:|---|---|---:|---|---|---|\n",
         campaign.name, campaign.seed, campaign.description
     );
     let mut won = [0usize; 2];
@@ -217,7 +245,7 @@ fn fit(r: &SisoReport, method: &str) -> Option<f64> {
 pub fn seed003_identification(samples: u64) -> String {
     let seeds = 3..3 + samples;
     let mut d = format!(
-        "Seed 003 claim (1), in our words: the neural-network (NARX) models identify the TRMS better than the analytical ARX models, being more tolerant of noise (conclusion, ch. 6); the noise readings and the operating point are in the seed-003 section above. Free-run validation fit (Matlab `compare`) on a fresh record, mean over the {samples} excitation/noise seeds {}–{} with its 95 % t-interval; `narx_linear_seed` is the seed's own purelin network, `narx_tanh` our one-tanh-layer extension. A claim wins on a path only where the interval of the difference (tanh NARX − ARX) excludes zero.\n\n",
+        "Seed 003 claim (1), in our words: the neural-network (NARX) models identify the TRMS better than the analytical ARX models, being more tolerant of noise (conclusion, ch. 6); the noise readings and the operating point are in the seed-003 section above. Free-run validation fit (Matlab `compare`) on a fresh record, mean over the {samples} excitation/noise seeds {}–{} with its 95 % t-interval; `narx_linear_seed` is the seed's own purelin network, `narx_tanh` our one-tanh-layer extension. A claim wins on a path only where the interval of the difference (tanh NARX − ARX) excludes zero, over the seeds where both models are comparable (n where not all); a model that fails (diverges in validation) on more seeds than the other loses.\n\n",
         seeds.start,
         seeds.end - 1
     );
@@ -240,8 +268,9 @@ pub fn seed003_identification(samples: u64) -> String {
         reports.retain(|r| r.len() == n_paths);
         let _ = writeln!(
             d,
-            "**Noise reading `{}`.**\n\n| path | ARX fit [%] | `narx_linear_seed` [%] | `narx_tanh` [%] | tanh NARX − ARX [points] | verdict |\n|---|---:|---:|---:|---:|---|",
-            reading.name()
+            "**Noise reading `{}`** ({} of {samples} seeds identified on every path; a model whose fit is not comparable is left out of its column).\n\n| path | ARX fit [%] | `narx_linear_seed` [%] | `narx_tanh` [%] | tanh NARX − ARX [points] | verdict |\n|---|---:|---:|---:|---:|---|",
+            reading.name(),
+            reports.len()
         );
         let (mut wins, mut losses, mut linear_wins) = (0, 0, 0);
         for k in 0..n_paths {
@@ -253,7 +282,11 @@ pub fn seed003_identification(samples: u64) -> String {
                     format!("{} of {} ranked", v.len(), reports.len())
                 } else {
                     let (m, h) = mean_ci95(&v);
-                    format!("{m:.1} ± {h:.1}")
+                    if v.len() < reports.len() {
+                        format!("{m:.1} ± {h:.1} (n = {})", v.len())
+                    } else {
+                        format!("{m:.1} ± {h:.1}")
+                    }
                 }
             };
             let diffs: Vec<f64> = reports
@@ -269,7 +302,14 @@ pub fn seed003_identification(samples: u64) -> String {
             if linear.len() >= 2 && lm - lh > 0.0 {
                 linear_wins += 1;
             }
-            let verdict = if diffs.len() < 2 {
+            // a model that failed (diverged in validation, not comparable) loses,
+            // as an unstable run does in the flight campaigns
+            let failed = |m: &str| reports.iter().filter(|r| fit(&r[k], m).is_none()).count();
+            let (nn_failed, arx_failed) = (failed("narx_tanh"), failed("arx"));
+            let verdict = if nn_failed > arx_failed {
+                losses += 1;
+                "ARX better (the NN failed on more seeds)"
+            } else if diffs.len() < 2 {
                 "not testable here (too few ranked models)"
             } else if dm - dh > 0.0 {
                 wins += 1;
@@ -282,10 +322,15 @@ pub fn seed003_identification(samples: u64) -> String {
             };
             let _ = writeln!(
                 d,
-                "| `{name}` | {} | {} | {} | {dm:+.1} ± {dh:.1} | {verdict} |",
+                "| `{name}` | {} | {} | {} | {dm:+.1} ± {dh:.1}{} | {verdict} |",
                 cell(col("arx")),
                 cell(col("narx_linear_seed")),
                 cell(col("narx_tanh")),
+                if diffs.len() < reports.len() {
+                    format!(" (n = {})", diffs.len())
+                } else {
+                    String::new()
+                },
             );
         }
         let verdict = match (wins, losses) {

@@ -215,7 +215,7 @@ pub fn seed000_section(rows: &[rotorsim_model::compare::Row]) -> String {
     use rotorsim_model::compare::{run_one, Row};
     use rotorsim_model::reference::Reference;
     let mut d = String::from("## Seed 000: claims of the dual-NN SMC\n\n");
-    d += "Claims of seed 000, in our words: (1) the scheme tracks robustly under the eq. 33 disturbances and a +50 % parameter change (§V) — the verdict above and the `robustness` campaign; (2) replacing the sign function by the corrective network removes the chattering of sliding-mode control (abstract, §IV); (3) the rotating sliding surface (the adapted and scheduled slopes of eq. 25–26) shortens the response time (§IV, Fig. 4); (4) the adaptive corrective gain needs no tuning of the sliding gain (§IV) — tested as insensitivity to F_k and c over a decade, campaign `seed000-gains` below.\n\n";
+    d += "Claims of seed 000, in our words: (1) the scheme tracks robustly under the eq. 33 disturbances and a +50 % parameter change (§V) — the verdict above, and at the end of this page the paired campaign `seed000-uncertainty` (every other controller on the same 200 draws) and the `robustness` campaign; (2) replacing the sign function by the corrective network removes the chattering of sliding-mode control (abstract, §IV); (3) the rotating sliding surface (the adapted and scheduled slopes of eq. 25–26) shortens the response time (§IV, Fig. 4); (4) the adaptive corrective gain needs no tuning of the sliding gain (§IV) — tested as insensitivity to F_k and c over a decade, campaign `seed000-gains` below.\n\n";
     // (2) chattering: the smoothness index on seed000 against every other controller
     let on = |c: &str| {
         rows.iter()
@@ -322,8 +322,10 @@ pub(crate) struct PairedDiff {
 }
 
 /// Judge the per-sample figures of champion and rival (NaN: not stable). A
-/// difference within `tie` of the rival's mean figure is a tie even where the
-/// interval excludes zero (practical significance, as in the single-run verdicts).
+/// champion not stable on more draws than the rival loses, whatever its figure
+/// on the rest. A difference within `tie` of the rival's mean figure is a tie
+/// even where the interval excludes zero (practical significance, as in the
+/// single-run verdicts).
 pub(crate) fn paired_diff(champ: &[f64], riv: &[f64], tie: f64) -> PairedDiff {
     use rotorsim_model::campaign::mean_ci95;
     let diffs: Vec<f64> = champ
@@ -335,7 +337,12 @@ pub(crate) fn paired_diff(champ: &[f64], riv: &[f64], tie: f64) -> PairedDiff {
     let (mean, half) = mean_ci95(&diffs);
     let ok: Vec<f64> = riv.iter().copied().filter(|x| x.is_finite()).collect();
     let rival_mean = ok.iter().sum::<f64>() / (ok.len().max(1) as f64);
-    let (outcome, won) = if diffs.len() < 2 {
+    let bad_c = champ.iter().filter(|v| v.is_nan()).count();
+    let bad_r = riv.iter().filter(|v| v.is_nan()).count();
+    let (outcome, won) = if bad_c > bad_r {
+        // stability first, as in the single runs: an unstable run loses
+        ("loss (not stable on more draws)", false)
+    } else if diffs.len() < 2 {
         ("not testable (too few stable pairs)", false)
     } else if mean.abs() <= tie * rival_mean.abs() {
         ("tie (within 1 %)", false)
@@ -350,8 +357,8 @@ pub(crate) fn paired_diff(champ: &[f64], riv: &[f64], tie: f64) -> PairedDiff {
         mean,
         half,
         pairs: diffs.len(),
-        bad_c: champ.iter().filter(|v| v.is_nan()).count(),
-        bad_r: riv.iter().filter(|v| v.is_nan()).count(),
+        bad_c,
+        bad_r,
         outcome,
         won,
     }
@@ -363,6 +370,7 @@ pub(crate) fn paired_diff(champ: &[f64], riv: &[f64], tie: f64) -> PairedDiff {
 pub fn paired_section(
     title: &str,
     campaign_toml: &str,
+    samples: Option<u64>,
     champion: &str,
     rivals: &[&str],
     scenarios: &[&str],
@@ -370,13 +378,16 @@ pub fn paired_section(
     use rotorsim_model::campaign::Campaign;
     use rotorsim_model::compare::{run_one, Focus, SEED001_FAMILY, TIE};
     let mut d = format!("### {title}\n\n");
-    let Ok(campaign) = Campaign::from_toml(campaign_toml) else {
+    let Ok(mut campaign) = Campaign::from_toml(campaign_toml) else {
         return d + "campaign file does not parse\n\n";
     };
+    if let Some(n) = samples {
+        campaign.samples = n;
+    }
     let n = campaign.samples;
     let _ = writeln!(
         d,
-        "Campaign `{}` ({n} samples, seed {}): {} Every sample is flown by every controller with the same draw; the difference is champion − rival of the primary figure per sample, over the samples both flew stably, with its 95 % t-interval (mean ± t(0.975, n − 1) s/√n). A difference wins only where the interval excludes zero and it exceeds 1 % of the rival's mean figure (the tie rule of the single runs).\n\n| scenario | rival | mean difference | 95 % interval | pairs | champion / rival not stable | outcome |\n|---|---|---:|---|---:|---|---|",
+        "Campaign `{}` ({n} samples, seed {}): {} Every sample is flown by every controller with the same draw; the difference is champion − rival of the primary figure per sample, over the samples both flew stably, with its 95 % t-interval (mean ± t(0.975, n − 1) s/√n). A champion not stable on more draws than the rival loses; otherwise a difference wins only where the interval excludes zero and it exceeds 1 % of the rival's mean figure (the tie rule of the single runs).\n\n| scenario | rival | mean difference | 95 % interval | pairs | champion / rival not stable | outcome |\n|---|---|---:|---|---:|---|---|",
         campaign.name, campaign.seed, campaign.description
     );
     let (mut wins, mut total, mut nondisc) = (0, 0, 0);
@@ -465,6 +476,7 @@ pub fn campaign_verdicts() -> String {
     d += &paired_section(
         "seed 001 — ELM-SMC beats PD, standard SMC and SMC with a BP network (and the practical baselines)",
         include_str!("../campaigns/seed001-uncertainty.toml"),
+        None,
         "elm-smc",
         &["seed001-pd", "smc", "bp-nn-smc", "px4-cascade", "se3-geometric"],
         &claim_scenarios(Claim::Seed001),
@@ -472,6 +484,7 @@ pub fn campaign_verdicts() -> String {
     d += &paired_section(
         "seed 002 — Adaptive fuzzy quantized DSC beats LQR and backstepping-SMC (and the practical baselines)",
         include_str!("../campaigns/seed002-uncertainty.toml"),
+        None,
         "fuzzy-dsc",
         &["lqr", "backstepping-smc", "px4-cascade", "se3-geometric"],
         &claim_scenarios(Claim::Seed002),

@@ -46,6 +46,10 @@ fn claim_sections_are_written_replaced_and_deterministic() {
         q.contains("The robust term (default) against off: **"),
         "{q}"
     );
+    let s0 = between(&first, "seed000-uncertainty");
+    // every other registry controller is a rival of the dual-NN SMC on seed000
+    assert!(s0.matches("\n| `seed000` | ").count() >= 10, "{s0}");
+    assert!(s0.contains("**Verdict from the campaign: "), "{s0}");
     let s3 = between(&first, "seed003-identification");
     assert!(s3.contains("the 3 excitation/noise seeds 3–5"), "{s3}");
     assert_eq!(s3.matches("- Claim (1) under `").count(), 2, "{s3}");
@@ -61,6 +65,7 @@ fn claim_sections_are_written_replaced_and_deterministic() {
     ));
     let t = std::fs::read_to_string(&p).unwrap();
     assert_eq!(between(&t, "seed002-quantizer"), q);
+    assert_eq!(between(&t, "seed000-uncertainty"), s0);
     assert!(between(&t, "seed003-identification").contains("the 2 excitation/noise seeds 3–4"));
 
     // compare --results regenerates the file and keeps both sections
@@ -82,6 +87,7 @@ fn claim_sections_are_written_replaced_and_deterministic() {
     let c = std::fs::read_to_string(&p).unwrap();
     assert!(c.starts_with("# Controller comparison (generated)"), "{c}");
     assert_eq!(between(&c, "seed002-quantizer"), q);
+    assert_eq!(between(&c, "seed000-uncertainty"), s0);
     assert!(c.contains("<!-- sweep:seed003-identification:end -->"));
 }
 
