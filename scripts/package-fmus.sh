@@ -13,14 +13,18 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 TARGET="${CARGO_TARGET_DIR:-target}"
 
-cargo build --release -p rotorsim -p rotorsim-fmu
+# The README's build selection: after `cargo build --release --workspace --all-targets`
+# (the test command's) nothing is rebuilt. A narrower `-p` selection unifies the
+# dependencies' features differently and recompiles them (about 2 min here).
+BUILD=(cargo build --release --workspace --all-targets)
+"${BUILD[@]}"
 LIB="$TARGET/release/librotorsim_fmu.so"
 TOOL="$TARGET/release/fmu-tool"
 MODELS="$("$TOOL" list)"
 for model in $MODELS; do
   if [ ! -f "$TARGET/fmu/xml/fmi3/$model.xml" ]; then
     touch build.rs   # descriptions deleted: make cargo re-run build.rs
-    cargo build --release -p rotorsim
+    "${BUILD[@]}"
     break
   fi
 done

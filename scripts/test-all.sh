@@ -33,12 +33,14 @@ cargo test --release --workspace
 # (the comparison's part of the fingerprint is checked by tests/compare_cli.rs above)
 scripts/behaviour-hashes.sh --no-compare
 
-# 4. Packaging steps the Python tests use: the Python module `rotorsim` as an abi3
-#    wheel (maturin), installed into the venv; the FMUs into target/fmu/.
-.venv/bin/maturin build --release -m python/Cargo.toml -o target/wheels
-.venv/bin/pip install -q --force-reinstall --no-deps target/wheels/rotorsim-*-abi3-*.whl
+# 4. Packaging steps the Python tests use: the FMUs into target/fmu/ (first: its
+#    build is the one above, so nothing is rebuilt), then the Python module
+#    `rotorsim` as an abi3 wheel (maturin, which builds its own variant of the
+#    crates), installed into the venv.
 # FMU-PACKAGE-HOOK
 [ -x scripts/package-fmus.sh ] && scripts/package-fmus.sh
+.venv/bin/maturin build --release -m python/Cargo.toml -o target/wheels
+.venv/bin/pip install -q --force-reinstall --no-deps target/wheels/rotorsim-*-abi3-*.whl
 
 # 5. Python client tests (fmpy, libcosimpy, ecospy, pymavlink, MAVSDK, MAVProxy,
 #    the rotorsim module with gymnasium and a local Ray instance).

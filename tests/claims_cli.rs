@@ -33,7 +33,7 @@ fn claim_sections_are_written_replaced_and_deterministic() {
     let d = tempfile::tempdir().unwrap();
     let p = d.path().join("results.md");
     std::fs::write(&p, "# kept\n\nhand-written text\n").unwrap();
-    ok(&claims(&p, &["--samples", "3", "--threads", "1"]));
+    ok(&claims(&p, &["--samples", "2", "--threads", "1"]));
     let first = std::fs::read_to_string(&p).unwrap();
     assert!(
         first.starts_with("# kept\n\nhand-written text\n"),
@@ -51,22 +51,22 @@ fn claim_sections_are_written_replaced_and_deterministic() {
     assert!(s0.matches("\n| `seed000` | ").count() >= 10, "{s0}");
     assert!(s0.contains("**Verdict from the campaign: "), "{s0}");
     let s3 = between(&first, "seed003-identification");
-    assert!(s3.contains("the 3 excitation/noise seeds 3–5"), "{s3}");
+    assert!(s3.contains("the 2 excitation/noise seeds 3–4"), "{s3}");
     assert_eq!(s3.matches("- Claim (1) under `").count(), 2, "{s3}");
 
     // a second run at another thread count replaces the sections with the same text
-    ok(&claims(&p, &["--samples", "3", "--threads", "2"]));
+    ok(&claims(&p, &["--samples", "2", "--threads", "2"]));
     assert_eq!(std::fs::read_to_string(&p).unwrap(), first);
 
     // one campaign alone leaves the other section as it was
     ok(&claims(
         &p,
-        &["--samples", "2", "--only", "seed003-identification"],
+        &["--samples", "3", "--only", "seed003-identification"],
     ));
     let t = std::fs::read_to_string(&p).unwrap();
     assert_eq!(between(&t, "seed002-quantizer"), q);
     assert_eq!(between(&t, "seed000-uncertainty"), s0);
-    assert!(between(&t, "seed003-identification").contains("the 2 excitation/noise seeds 3–4"));
+    assert!(between(&t, "seed003-identification").contains("the 3 excitation/noise seeds 3–5"));
 
     // compare --results regenerates the file and keeps both sections
     let o = Command::new(env!("CARGO_BIN_EXE_rotorsim"))
