@@ -50,5 +50,7 @@ fi
 # 6. A controller is one file plus one registry line: the feature-gated test
 #    controller is found by every front end. Last, because it rebuilds the
 #    binaries with the extra controller; a later plain build rebuilds them without.
-cargo test --release --features dummy-controller --test dummy_controller
+#    `--workspace` keeps the dependencies' features as in the build above, so only
+#    the workspace crates are rebuilt.
+cargo test --release --workspace --features rotorsim/dummy-controller --test dummy_controller
 echo "all tests passed"

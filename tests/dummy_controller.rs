@@ -5,7 +5,7 @@
 //! FMU's variable table, the bridge's parameters (over MAVLink) and compare's
 //! gain table.
 //!
-//! Run with `cargo test --release --features dummy-controller --test dummy_controller`.
+//! Run with `cargo test --release --workspace --features rotorsim/dummy-controller --test dummy_controller`.
 #![cfg(feature = "dummy-controller")]
 
 use std::net::UdpSocket;
