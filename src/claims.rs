@@ -33,8 +33,9 @@ pub struct ClaimsArgs {
     /// Results file whose claim sections are written or replaced (the rest is kept).
     #[arg(long)]
     pub results: PathBuf,
-    /// Samples per cell: draws of `seed002-uncertainty` per density, or
-    /// excitation/noise seeds per noise reading.
+    /// Samples per cell: draws of `seed000-uncertainty`, draws of
+    /// `seed002-uncertainty` per density, or excitation/noise seeds per
+    /// noise reading.
     #[arg(long, default_value_t = 200)]
     pub samples: u64,
     /// Run only these campaigns (repeatable): seed000-uncertainty,
