@@ -34,8 +34,9 @@ enum Command {
     Controllers,
     /// Monte Carlo campaign: samples × controllers on every core (see docs/sweep.md).
     Sweep(sweep::SweepArgs),
-    /// The claim campaigns too long for `compare`: seed 002's quantizer compensation
-    /// and seed 003's NN-vs-ARX claim, written as sections of a results file.
+    /// The claim campaigns too long for `compare`: seed 000's claim against every
+    /// controller, seed 002's quantizer compensation and seed 003's NN-vs-ARX claim,
+    /// written as sections of a results file.
     Claims(claims::ClaimsArgs),
     /// Run the MAVLink bridge: a PX4-compatible simulated quadrotor (see docs/bridge.md).
     Bridge(bridge_cmd::BridgeArgs),
