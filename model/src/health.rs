@@ -235,11 +235,11 @@ impl RowSink for HealthMonitor {
 mod tests {
     use super::*;
 
-    static SIGNALS: &[VarSpec] = &[
-        VarSpec::adapted("k_hat", "N", "adaptive gain", Some(("k_max", 1.0))),
-        VarSpec::adapted("drift", "N", "drifting estimate", None),
-        VarSpec::adapted("settles", "N", "converging estimate", None),
-        VarSpec::signal("e", "m", "tracking error"),
+    static SIGNALS: &[VarSpec] = &crate::signal_table![
+        k_hat: "N", "adaptive gain", adapted(k_max);
+        drift: "N", "drifting estimate", adapted;
+        settles: "N", "converging estimate", adapted;
+        e: "m", "tracking error";
     ];
 
     fn monitor(rows: impl Iterator<Item = [f64; 8]>) -> Vec<HealthWarning> {

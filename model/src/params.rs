@@ -234,3 +234,37 @@ macro_rules! param_table {
     (@tunable tunable) => { true };
     (@tunable fixed) => { false };
 }
+
+/// A table of signals (states, inputs, outputs, controller signals), one line per
+/// variable, as [`param_table!`] declares parameters: `name: "unit", "description";`.
+/// A signal that is an adapted estimate ends with `, adapted` (no enforced bound)
+/// or `, adapted(gain)` (|value| ≤ the controller's gain `gain`, its projection
+/// bound; `adapted(gain * factor)` for a multiple of it). The table is an array
+/// expression of [`VarSpec`]s, in declaration order.
+///
+/// ```
+/// use rotorsim_model::params::VarSpec;
+/// const SIGNALS: &[VarSpec] = &rotorsim_model::signal_table![
+///     e: "m", "Tracking error";
+///     k_hat: "N", "Adaptive gain", adapted(k_max);
+/// ];
+/// assert_eq!(SIGNALS[1].adapted.unwrap().bound, Some(("k_max", 1.0)));
+/// ```
+#[macro_export]
+macro_rules! signal_table {
+    ($( $name:ident : $unit:literal, $desc:literal $(, adapted $(($($bound:tt)+))?)? ; )*) => {
+        [ $( $crate::signal_table!(@spec $name, $unit, $desc $(, adapted $(($($bound)+))?)?), )* ]
+    };
+    (@spec $name:ident, $unit:literal, $desc:literal) => {
+        $crate::params::VarSpec::signal(stringify!($name), $unit, $desc)
+    };
+    (@spec $name:ident, $unit:literal, $desc:literal, adapted) => {
+        $crate::params::VarSpec::adapted(stringify!($name), $unit, $desc, None)
+    };
+    (@spec $name:ident, $unit:literal, $desc:literal, adapted($gain:ident)) => {
+        $crate::params::VarSpec::adapted(stringify!($name), $unit, $desc, Some((stringify!($gain), 1.0)))
+    };
+    (@spec $name:ident, $unit:literal, $desc:literal, adapted($gain:ident * $factor:expr)) => {
+        $crate::params::VarSpec::adapted(stringify!($name), $unit, $desc, Some((stringify!($gain), $factor)))
+    };
+}

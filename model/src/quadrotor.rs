@@ -31,41 +31,29 @@ param_table! {
 }
 
 /// Names of the 12 rigid-body states, in state-vector order (z up, Euler rates).
-pub const STATE_VARS: [VarSpec; 12] = [
-    VarSpec::signal("x", "m", "Position x, earth frame"),
-    VarSpec::signal("y", "m", "Position y, earth frame"),
-    VarSpec::signal("z", "m", "Altitude z, earth frame, up"),
-    VarSpec::signal("phi", "rad", "Roll angle"),
-    VarSpec::signal("theta", "rad", "Pitch angle"),
-    VarSpec::signal("psi", "rad", "Yaw angle"),
-    VarSpec::signal("x_dot", "m/s", "Velocity along x"),
-    VarSpec::signal("y_dot", "m/s", "Velocity along y"),
-    VarSpec::signal("z_dot", "m/s", "Vertical velocity, up"),
-    VarSpec::signal("phi_dot", "rad/s", "Roll rate (Euler)"),
-    VarSpec::signal("theta_dot", "rad/s", "Pitch rate (Euler)"),
-    VarSpec::signal("psi_dot", "rad/s", "Yaw rate (Euler)"),
+pub const STATE_VARS: [VarSpec; 12] = crate::signal_table![
+    x: "m", "Position x, earth frame";
+    y: "m", "Position y, earth frame";
+    z: "m", "Altitude z, earth frame, up";
+    phi: "rad", "Roll angle";
+    theta: "rad", "Pitch angle";
+    psi: "rad", "Yaw angle";
+    x_dot: "m/s", "Velocity along x";
+    y_dot: "m/s", "Velocity along y";
+    z_dot: "m/s", "Vertical velocity, up";
+    phi_dot: "rad/s", "Roll rate (Euler)";
+    theta_dot: "rad/s", "Pitch rate (Euler)";
+    psi_dot: "rad/s", "Yaw rate (Euler)";
 ];
 
 /// Disturbance accelerations (d_x, d_y, d_z, d_phi, d_theta, d_psi) of seed 000 eq. 1 (docs/model.md#disturbances).
-pub const DISTURBANCE_VARS: [VarSpec; 6] = [
-    VarSpec::signal("d_x", "m/s2", "Disturbance acceleration along x"),
-    VarSpec::signal("d_y", "m/s2", "Disturbance acceleration along y"),
-    VarSpec::signal("d_z", "m/s2", "Disturbance acceleration along z"),
-    VarSpec::signal(
-        "d_phi",
-        "rad/s2",
-        "Disturbance angular acceleration about x",
-    ),
-    VarSpec::signal(
-        "d_theta",
-        "rad/s2",
-        "Disturbance angular acceleration about y",
-    ),
-    VarSpec::signal(
-        "d_psi",
-        "rad/s2",
-        "Disturbance angular acceleration about z",
-    ),
+pub const DISTURBANCE_VARS: [VarSpec; 6] = crate::signal_table![
+    d_x: "m/s2", "Disturbance acceleration along x";
+    d_y: "m/s2", "Disturbance acceleration along y";
+    d_z: "m/s2", "Disturbance acceleration along z";
+    d_phi: "rad/s2", "Disturbance angular acceleration about x";
+    d_theta: "rad/s2", "Disturbance angular acceleration about y";
+    d_psi: "rad/s2", "Disturbance angular acceleration about z";
 ];
 
 /// Rigid-body state (12) followed by the 4 actuator states (actual rotor speed, or

@@ -678,31 +678,19 @@ pub fn setpoint_from_signals(r: &[f64; 12]) -> Setpoint {
 }
 
 /// Control columns of the log.
-pub const CONTROL_VARS: &[VarSpec] = &[
-    VarSpec::signal(
-        "U1",
-        "N",
-        "Total thrust applied (after saturation, seed 000 eq. 2)",
-    ),
-    VarSpec::signal("U2", "N.m", "Roll torque applied"),
-    VarSpec::signal("U3", "N.m", "Pitch torque applied"),
-    VarSpec::signal("U4", "N.m", "Yaw torque applied"),
-    VarSpec::signal("U1_req", "N", "Total thrust requested by the controller"),
-    VarSpec::signal("U2_req", "N.m", "Roll torque requested"),
-    VarSpec::signal("U3_req", "N.m", "Pitch torque requested"),
-    VarSpec::signal("U4_req", "N.m", "Yaw torque requested"),
-    VarSpec::signal("omega1", "rad/s", "Rotor 1 speed command (front)"),
-    VarSpec::signal("omega2", "rad/s", "Rotor 2 speed command (right)"),
-    VarSpec::signal("omega3", "rad/s", "Rotor 3 speed command (rear)"),
-    VarSpec::signal("omega4", "rad/s", "Rotor 4 speed command (left)"),
-    VarSpec::signal(
-        "saturated",
-        "1",
-        "1 when the mixer clamped or scaled the request",
-    ),
-    VarSpec::signal(
-        "torque_scale",
-        "1",
-        "Share of the requested torques the mixer kept",
-    ),
+pub const CONTROL_VARS: &[VarSpec] = &crate::signal_table![
+    U1: "N", "Total thrust applied (after saturation, seed 000 eq. 2)";
+    U2: "N.m", "Roll torque applied";
+    U3: "N.m", "Pitch torque applied";
+    U4: "N.m", "Yaw torque applied";
+    U1_req: "N", "Total thrust requested by the controller";
+    U2_req: "N.m", "Roll torque requested";
+    U3_req: "N.m", "Pitch torque requested";
+    U4_req: "N.m", "Yaw torque requested";
+    omega1: "rad/s", "Rotor 1 speed command (front)";
+    omega2: "rad/s", "Rotor 2 speed command (right)";
+    omega3: "rad/s", "Rotor 3 speed command (rear)";
+    omega4: "rad/s", "Rotor 4 speed command (left)";
+    saturated: "1", "1 when the mixer clamped or scaled the request";
+    torque_scale: "1", "Share of the requested torques the mixer kept";
 ];

@@ -80,13 +80,8 @@ fn elm_hidden_layer_stays_fixed_and_bp_hidden_layer_trains() {
     state[3] = 0.2; // roll error drives the adaptation
     state[9] = 0.5;
     cfg.name = "elm-smc".into();
-    let mut elm = rotorsim_model::controller::elm_smc::ElmSmc::new(
-        cfg.elm_smc.clone(),
-        cfg.common(),
-        QuadParams::default(),
-        1,
-    );
-    let hidden0 = elm.hidden.clone();
+    let mut elm = rotorsim_model::controller::elm_smc::controller(&cfg, &ctx());
+    let hidden0 = elm.state.hidden.clone();
     use rotorsim_model::Controller;
     for k in 0..500 {
         elm.update(&controller::ControlInput {
@@ -97,11 +92,11 @@ fn elm_hidden_layer_stays_fixed_and_bp_hidden_layer_trains() {
         });
     }
     assert_eq!(
-        elm.hidden, hidden0,
+        elm.state.hidden, hidden0,
         "ELM hidden nodes must never be trained"
     );
     assert!(
-        elm.beta[0].iter().any(|b| *b != 0.0),
+        elm.state.beta[0].iter().any(|b| *b != 0.0),
         "output weights adapt"
     );
     // the same seed gives the same random hidden layer; BP starts from it and trains it
@@ -140,18 +135,15 @@ fn elm_hidden_layer_stays_fixed_and_bp_hidden_layer_trains() {
         .all(|l| l.centers.iter().chain(&l.widths).all(|v| v.is_finite())));
 }
 
-/// The leading fields of `BpNnSmc` as serialised by `save_state` (bincode keeps the
-/// declaration order), enough to read its hidden layers.
+/// The leading fields of BP-NN-SMC's `save_state` (bincode of its gains, then its
+/// networks, in declaration order), enough to read its hidden layers.
 fn bp_hidden(bytes: &[u8]) -> Vec<rotorsim_model::controller::parts::rbf::RbfLayer> {
     use rotorsim_model::controller::bp_nn_smc::BpNnSmcGains;
     use rotorsim_model::controller::parts::rbf::RbfLayer;
-    use rotorsim_model::controller::CommonSettings;
     #[derive(serde::Deserialize)]
     #[allow(dead_code)]
     struct Prefix {
         gains: BpNnSmcGains,
-        common: CommonSettings,
-        nominal: QuadParams,
         seed: u64,
         hidden: Vec<RbfLayer>,
     }

@@ -10,7 +10,7 @@
 
 use super::prelude::*;
 
-use super::parts::position_loop::{sat, AttitudeShaper};
+use super::parts::position_loop::sat;
 use crate::virtual_control::attitude_from_virtual;
 
 pub const NAME: &str = "backstepping-smc";
@@ -57,52 +57,25 @@ pub fn bs_smc_axis(
     )
 }
 
-const SIGNALS: &[VarSpec] = &[
-    VarSpec::signal(
-        "sliding_surface_x",
-        "m/s",
-        "Sliding surface e2 = v - alpha, x",
-    ),
-    VarSpec::signal("sliding_surface_y", "m/s", "Sliding surface, y"),
-    VarSpec::signal("sliding_surface_z", "m/s", "Sliding surface, z"),
-    VarSpec::signal("sliding_surface_phi", "rad/s", "Sliding surface, roll"),
-    VarSpec::signal("sliding_surface_theta", "rad/s", "Sliding surface, pitch"),
-    VarSpec::signal("sliding_surface_psi", "rad/s", "Sliding surface, yaw"),
+const SIGNALS: &[VarSpec] = &signal_table![
+    sliding_surface_x: "m/s", "Sliding surface e2 = v - alpha, x";
+    sliding_surface_y: "m/s", "Sliding surface, y";
+    sliding_surface_z: "m/s", "Sliding surface, z";
+    sliding_surface_phi: "rad/s", "Sliding surface, roll";
+    sliding_surface_theta: "rad/s", "Sliding surface, pitch";
+    sliding_surface_psi: "rad/s", "Sliding surface, yaw";
 ];
 
-#[derive(Clone, Debug, Serialize, Deserialize)]
-pub struct BacksteppingSmc {
-    gains: BacksteppingSmcGains,
-    common: CommonSettings,
-    nominal: QuadParams,
-    attitude: AttitudeShaper,
-    signals: [f64; 6],
-}
-
 pub fn build(cfg: &ControllerConfig, ctx: &ControllerContext) -> Box<dyn Controller> {
-    Box::new(BacksteppingSmc {
-        gains: cfg.backstepping_smc.clone(),
-        common: cfg.common(),
-        nominal: ctx.nominal.clone(),
-        attitude: AttitudeShaper::new(cfg.attitude_filter_omega),
-        signals: [0.0; 6],
-    })
+    Box::new(Cascade::new((NAME, SIGNALS), cfg.backstepping_smc.clone(), (), cfg, ctx))
 }
 
-impl Controller for BacksteppingSmc {
-    fn name(&self) -> &'static str {
-        NAME
-    }
+impl CascadeLaw for BacksteppingSmcGains {
+    type State = ();
 
-    fn init(&mut self) {
-        self.attitude.reset();
-        self.signals = [0.0; 6];
-    }
-
-    fn update(&mut self, input: &ControlInput) -> [f64; 4] {
+    fn step(&self, _: &mut (), c: &mut CascadeParts, input: &ControlInput) -> [f64; 4] {
         let (sp, x, dt) = (input.setpoint, input.state, input.dt);
-        let g = &self.gains;
-        let p = &self.nominal;
+        let (g, p) = (self, &c.nominal);
         let drag = [p.kftx, p.kfty, p.kftz];
         let mut u = [0.0; 3];
         for i in 0..3 {
@@ -126,10 +99,10 @@ impl Controller for BacksteppingSmc {
             );
             // virtual control (seed 000 eq. 3) with nominal drag and gravity
             u[i] = p.mass * a + drag[i] * x[6 + i] + if i == 2 { p.mass * p.g } else { 0.0 };
-            self.signals[i] = e2;
+            c.signals[i] = e2;
         }
-        let cmd = attitude_from_virtual(u, sp.yaw, self.common.tilt_max);
-        let (eta, thrust_override) = self.attitude.targets(sp, cmd.phi_d, cmd.theta_d, dt);
+        let cmd = attitude_from_virtual(u, sp.yaw, c.common.tilt_max);
+        let (eta, thrust_override) = c.attitude.targets(sp, cmd.phi_d, cmd.theta_d, dt);
         let inertia = [p.ixx, p.iyy, p.izz];
         let rdrag = [p.kfrx, p.kfry, p.kfrz];
         let (pd, qd, rd) = (x[9], x[10], x[11]);
@@ -157,7 +130,7 @@ impl Controller for BacksteppingSmc {
                 g.phi_att,
             );
             tau[j] = inertia[j] * (a - f_nom[j]);
-            self.signals[3 + j] = e2;
+            c.signals[3 + j] = e2;
         }
         // attitude tasks: the altitude loop alone sets the thrust, U1 = Uz/(cφ cθ)
         let thrust = if sp.attitude.is_some() {
@@ -167,6 +140,4 @@ impl Controller for BacksteppingSmc {
         };
         [thrust_override.unwrap_or(thrust), tau[0], tau[1], tau[2]]
     }
-
-    controller_common!(signals, BacksteppingSmcGains);
 }

@@ -10,10 +10,8 @@
 
 use super::prelude::*;
 
-use super::elm_smc::{draw_hidden, surface_weights, HIDDEN};
-use super::parts::position_loop::AttitudeShaper;
-use super::parts::seed001_family::{outer_and_targets, network_attitude, InLayerLaw, Learning};
-use super::parts::rbf::RbfLayer;
+use super::elm_smc::surface_weights;
+use super::parts::seed001_family::{network_member_step, InLayerLaw, Learning, Networks};
 
 pub const NAME: &str = "bp-nn-smc";
 pub const SUMMARY: &str = "ELM-SMC's law with a back-propagation-trained RBF network (same size and initial parameters as the ELM)";
@@ -54,109 +52,38 @@ pub fn in_layer_law(g: &BpNnSmcGains) -> InLayerLaw {
     }
 }
 
-const SIGNALS: &[VarSpec] = &[
-    VarSpec::signal(
-        "sliding_surface_phi",
-        "rad/s",
-        "Normalised surface e^T P B / P22, roll (as ELM-SMC)",
-    ),
-    VarSpec::signal("sliding_surface_theta", "rad/s", "Sliding surface, pitch"),
-    VarSpec::signal("sliding_surface_psi", "rad/s", "Sliding surface, yaw"),
-    VarSpec::signal("f_hat_phi", "rad/s2", "BP-NN estimate f_hat, roll"),
-    VarSpec::signal("f_hat_theta", "rad/s2", "BP-NN estimate, pitch"),
-    VarSpec::signal("f_hat_psi", "rad/s2", "BP-NN estimate, yaw"),
-    VarSpec::adapted(
-        "bp_beta_norm_phi",
-        "rad/s2",
-        "Norm of the output weights, roll",
-        Some(("beta_max", super::elm_smc::SQRT_HIDDEN)),
-    ),
-    VarSpec::adapted(
-        "bp_beta_norm_theta",
-        "rad/s2",
-        "Norm of the output weights, pitch",
-        Some(("beta_max", super::elm_smc::SQRT_HIDDEN)),
-    ),
-    VarSpec::adapted(
-        "bp_beta_norm_psi",
-        "rad/s2",
-        "Norm of the output weights, yaw",
-        Some(("beta_max", super::elm_smc::SQRT_HIDDEN)),
-    ),
+const SIGNALS: &[VarSpec] = &signal_table![
+    sliding_surface_phi: "rad/s", "Normalised surface e^T P B / P22, roll (as ELM-SMC)";
+    sliding_surface_theta: "rad/s", "Sliding surface, pitch";
+    sliding_surface_psi: "rad/s", "Sliding surface, yaw";
+    f_hat_phi: "rad/s2", "BP-NN estimate f_hat, roll";
+    f_hat_theta: "rad/s2", "BP-NN estimate, pitch";
+    f_hat_psi: "rad/s2", "BP-NN estimate, yaw";
+    bp_beta_norm_phi: "rad/s2", "Norm of the output weights, roll", adapted(beta_max * super::elm_smc::SQRT_HIDDEN);
+    bp_beta_norm_theta: "rad/s2", "Norm of the output weights, pitch", adapted(beta_max * super::elm_smc::SQRT_HIDDEN);
+    bp_beta_norm_psi: "rad/s2", "Norm of the output weights, yaw", adapted(beta_max * super::elm_smc::SQRT_HIDDEN);
 ];
 
-#[derive(Clone, Debug, Serialize, Deserialize)]
-pub struct BpNnSmc {
-    gains: BpNnSmcGains,
-    common: CommonSettings,
-    nominal: QuadParams,
-    seed: u64,
-    pub hidden: Vec<RbfLayer>,
-    pub beta: Vec<Vec<f64>>,
-    attitude: AttitudeShaper,
-    signals: Vec<f64>,
-}
-
 pub fn build(cfg: &ControllerConfig, ctx: &ControllerContext) -> Box<dyn Controller> {
-    let mut c = BpNnSmc {
-        gains: cfg.bp_nn_smc.clone(),
-        common: cfg.common(),
-        nominal: ctx.nominal.clone(),
-        seed: ctx.seed,
-        hidden: Vec::new(),
-        beta: Vec::new(),
-        attitude: AttitudeShaper::new(cfg.attitude_filter_omega),
-        signals: vec![0.0; SIGNALS.len()],
-    };
-    c.init();
-    Box::new(c)
+    let nets = Networks::new(ctx.seed);
+    Box::new(Cascade::new((NAME, SIGNALS), cfg.bp_nn_smc.clone(), nets, cfg, ctx))
 }
 
-impl Controller for BpNnSmc {
-    fn name(&self) -> &'static str {
-        NAME
+impl CascadeLaw for BpNnSmcGains {
+    type State = Networks;
+
+    /// The same draw as ELM-SMC's (same seed and settings).
+    fn reset(&self, nets: &mut Networks) {
+        nets.reset(self.center_range, self.width_min, self.width_max);
     }
 
-    fn init(&mut self) {
-        let g = &self.gains;
-        self.hidden = draw_hidden(g.center_range, g.width_min, g.width_max, self.seed);
-        self.beta = vec![vec![0.0; HIDDEN]; 3];
-        self.attitude.reset();
-        self.signals = vec![0.0; SIGNALS.len()];
-    }
-
-    fn update(&mut self, input: &ControlInput) -> [f64; 4] {
-        let (sp, x, dt) = (input.setpoint, input.state, input.dt);
-        let g = self.gains.clone();
-        let p = &self.nominal;
-        let (eta, thrust, _) = outer_and_targets(
-            &mut self.attitude,
-            sp,
-            x,
-            [g.kp_xy, g.kd_xy, g.c1_z, g.c2_z],
-            self.common.tilt_max,
-            p,
-            dt,
-        );
-        let law = in_layer_law(&g);
+    fn step(&self, nets: &mut Networks, c: &mut CascadeParts, input: &ControlInput) -> [f64; 4] {
+        let outer = [self.kp_xy, self.kd_xy, self.c1_z, self.c2_z];
         let learn = Learning {
-            rate: g.learning_rate,
-            hidden_rate: g.hidden_rate,
-            beta_max: g.beta_max,
+            rate: self.learning_rate,
+            hidden_rate: self.hidden_rate,
+            beta_max: self.beta_max,
         };
-        let tau = network_attitude(
-            &mut self.hidden,
-            &mut self.beta,
-            law,
-            learn,
-            &eta,
-            x,
-            [p.ixx, p.iyy, p.izz],
-            dt,
-            &mut self.signals,
-        );
-        [thrust, tau[0], tau[1], tau[2]]
+        network_member_step(nets, c, input, outer, (in_layer_law(self), learn))
     }
-
-    controller_common!(signals, BpNnSmcGains);
 }

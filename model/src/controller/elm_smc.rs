@@ -15,8 +15,7 @@ use super::prelude::*;
 use nalgebra::DMatrix;
 
 use super::parts::lyapunov::{companion2, solve_lyapunov};
-use super::parts::position_loop::AttitudeShaper;
-use super::parts::seed001_family::{outer_and_targets, network_attitude, InLayerLaw, Learning};
+use super::parts::seed001_family::{network_member_step, InLayerLaw, Learning, Networks};
 use super::parts::rbf::RbfLayer;
 
 pub const NAME: &str = "elm-smc";
@@ -85,72 +84,19 @@ pub fn surface_weights(k1: f64, k2: f64, q_e: f64) -> (f64, f64) {
     (p[(0, 1)], p[(1, 1)])
 }
 
-const SIGNALS: &[VarSpec] = &[
-    VarSpec::signal(
-        "sliding_surface_phi",
-        "rad/s",
-        "Normalised surface e^T P B / P22, roll (seed 001 eq. 39)",
-    ),
-    VarSpec::signal(
-        "sliding_surface_theta",
-        "rad/s",
-        "Normalised surface e^T P B / P22, pitch",
-    ),
-    VarSpec::signal(
-        "sliding_surface_psi",
-        "rad/s",
-        "Normalised surface e^T P B / P22, yaw",
-    ),
-    VarSpec::signal(
-        "f_hat_phi",
-        "rad/s2",
-        "ELM estimate f_hat = h^T beta, roll (seed 001 eq. 27)",
-    ),
-    VarSpec::signal("f_hat_theta", "rad/s2", "ELM estimate, pitch"),
-    VarSpec::signal("f_hat_psi", "rad/s2", "ELM estimate, yaw"),
-    VarSpec::adapted(
-        "elm_beta_norm_phi",
-        "rad/s2",
-        "Norm of the ELM output weights beta, roll (seed 001 Fig. 6)",
-        Some(("beta_max", SQRT_HIDDEN)),
-    ),
-    VarSpec::adapted(
-        "elm_beta_norm_theta",
-        "rad/s2",
-        "Norm of the ELM output weights, pitch",
-        Some(("beta_max", SQRT_HIDDEN)),
-    ),
-    VarSpec::adapted(
-        "elm_beta_norm_psi",
-        "rad/s2",
-        "Norm of the ELM output weights, yaw",
-        Some(("beta_max", SQRT_HIDDEN)),
-    ),
-    VarSpec::signal(
-        "lyapunov_P12",
-        "1",
-        "P12 of the Lyapunov solution (seed 001 eq. 35)",
-    ),
-    VarSpec::signal(
-        "lyapunov_P22",
-        "1",
-        "P22 of the Lyapunov solution (seed 001 eq. 35)",
-    ),
+const SIGNALS: &[VarSpec] = &signal_table![
+    sliding_surface_phi: "rad/s", "Normalised surface e^T P B / P22, roll (seed 001 eq. 39)";
+    sliding_surface_theta: "rad/s", "Normalised surface e^T P B / P22, pitch";
+    sliding_surface_psi: "rad/s", "Normalised surface e^T P B / P22, yaw";
+    f_hat_phi: "rad/s2", "ELM estimate f_hat = h^T beta, roll (seed 001 eq. 27)";
+    f_hat_theta: "rad/s2", "ELM estimate, pitch";
+    f_hat_psi: "rad/s2", "ELM estimate, yaw";
+    elm_beta_norm_phi: "rad/s2", "Norm of the ELM output weights beta, roll (seed 001 Fig. 6)", adapted(beta_max * SQRT_HIDDEN);
+    elm_beta_norm_theta: "rad/s2", "Norm of the ELM output weights, pitch", adapted(beta_max * SQRT_HIDDEN);
+    elm_beta_norm_psi: "rad/s2", "Norm of the ELM output weights, yaw", adapted(beta_max * SQRT_HIDDEN);
+    lyapunov_P12: "1", "P12 of the Lyapunov solution (seed 001 eq. 35)";
+    lyapunov_P22: "1", "P22 of the Lyapunov solution (seed 001 eq. 35)";
 ];
-
-#[derive(Clone, Debug, Serialize, Deserialize)]
-pub struct ElmSmc {
-    gains: ElmSmcGains,
-    common: CommonSettings,
-    nominal: QuadParams,
-    seed: u64,
-    /// Frozen hidden layers, one per axis (never trained: the ELM idea).
-    pub hidden: Vec<RbfLayer>,
-    /// Output weights β per axis.
-    pub beta: Vec<Vec<f64>>,
-    attitude: AttitudeShaper,
-    signals: Vec<f64>,
-}
 
 /// The hidden layers of axis i are drawn from seed·1000 + i (shared with BP-NN-SMC).
 pub fn draw_hidden(g_center: f64, w_lo: f64, w_hi: f64, seed: u64) -> Vec<RbfLayer> {
@@ -168,80 +114,37 @@ pub fn draw_hidden(g_center: f64, w_lo: f64, w_hi: f64, seed: u64) -> Vec<RbfLay
         .collect()
 }
 
+/// ELM-SMC: the seed-001 cascade with frozen random hidden layers.
+pub type ElmSmc = Cascade<ElmSmcGains>;
+
+/// ELM-SMC for `cfg` and `ctx` (the hidden layers are drawn from `ctx.seed`).
+pub fn controller(cfg: &ControllerConfig, ctx: &ControllerContext) -> ElmSmc {
+    let nets = Networks::new(ctx.seed);
+    Cascade::new((NAME, SIGNALS), cfg.elm_smc.clone(), nets, cfg, ctx)
+}
+
 pub fn build(cfg: &ControllerConfig, ctx: &ControllerContext) -> Box<dyn Controller> {
-    Box::new(ElmSmc::new(
-        cfg.elm_smc.clone(),
-        cfg.common(),
-        ctx.nominal.clone(),
-        ctx.seed,
-    ))
+    Box::new(controller(cfg, ctx))
 }
 
-impl ElmSmc {
-    pub fn new(gains: ElmSmcGains, common: CommonSettings, nominal: QuadParams, seed: u64) -> Self {
-        let mut c = ElmSmc {
-            hidden: Vec::new(),
-            beta: Vec::new(),
-            gains,
-            common,
-            nominal,
-            seed,
-            attitude: AttitudeShaper::new(common.attitude_filter_omega),
-            signals: vec![0.0; SIGNALS.len()],
-        };
-        c.init();
-        c
-    }
-}
+impl CascadeLaw for ElmSmcGains {
+    type State = Networks;
 
-impl Controller for ElmSmc {
-    fn name(&self) -> &'static str {
-        NAME
+    fn reset(&self, nets: &mut Networks) {
+        nets.reset(self.center_range, self.width_min, self.width_max);
     }
 
-    fn init(&mut self) {
-        let g = &self.gains;
-        self.hidden = draw_hidden(g.center_range, g.width_min, g.width_max, self.seed);
-        self.beta = vec![vec![0.0; HIDDEN]; 3];
-        self.attitude.reset();
-        self.signals = vec![0.0; SIGNALS.len()];
-    }
-
-    fn update(&mut self, input: &ControlInput) -> [f64; 4] {
-        let (sp, x, dt) = (input.setpoint, input.state, input.dt);
-        let g = self.gains.clone();
-        let p = &self.nominal;
-        let (eta, thrust, _) = outer_and_targets(
-            &mut self.attitude,
-            sp,
-            x,
-            [g.kp_xy, g.kd_xy, g.c1_z, g.c2_z],
-            self.common.tilt_max,
-            p,
-            dt,
-        );
-        let (p12, p22) = surface_weights(g.k1, g.k2, g.q_e);
-        let law = in_layer_law(&g);
+    fn step(&self, nets: &mut Networks, c: &mut CascadeParts, input: &ControlInput) -> [f64; 4] {
+        let outer = [self.kp_xy, self.kd_xy, self.c1_z, self.c2_z];
         let learn = Learning {
-            rate: g.learning_rate,
+            rate: self.learning_rate,
             hidden_rate: 0.0, // the ELM's hidden layer is frozen
-            beta_max: g.beta_max,
+            beta_max: self.beta_max,
         };
-        let tau = network_attitude(
-            &mut self.hidden,
-            &mut self.beta,
-            law,
-            learn,
-            &eta,
-            x,
-            [p.ixx, p.iyy, p.izz],
-            dt,
-            &mut self.signals,
-        );
-        self.signals[9] = p12;
-        self.signals[10] = p22;
-        [thrust, tau[0], tau[1], tau[2]]
+        let u = network_member_step(nets, c, input, outer, (in_layer_law(self), learn));
+        let (p12, p22) = surface_weights(self.k1, self.k2, self.q_e);
+        c.signals[9] = p12;
+        c.signals[10] = p22;
+        u
     }
-
-    controller_common!(signals, ElmSmcGains);
 }

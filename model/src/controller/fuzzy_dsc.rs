@@ -198,136 +198,84 @@ pub fn seed002_attitude(u: [f64; 3], psi_r: f64, tilt_max: f64) -> (f64, f64, f6
     (phi, theta, uz / (phi.cos() * theta.cos()))
 }
 
-const SIGNALS: &[VarSpec] = &[
-    VarSpec::signal("x_dot_hat", "m/s", "High-gain observer estimate of x_dot"),
-    VarSpec::signal("y_dot_hat", "m/s", "High-gain observer estimate of y_dot"),
-    VarSpec::signal("z_dot_hat", "m/s", "High-gain observer estimate of z_dot"),
-    VarSpec::signal("dsc_surface_S2_x", "m/s", "Second surface S_{X,2}"),
-    VarSpec::signal("dsc_surface_S2_y", "m/s", "Second surface S_{Y,2}"),
-    VarSpec::signal("dsc_surface_S2_z", "m/s", "Second surface S_{Z,2}"),
-    VarSpec::signal("dsc_surface_S2_phi", "rad/s", "Second surface S_2, roll"),
-    VarSpec::signal("dsc_surface_S2_theta", "rad/s", "Second surface S_4, pitch"),
-    VarSpec::signal("dsc_surface_S2_psi", "rad/s", "Second surface S_6, yaw"),
-    VarSpec::adapted(
-        "fuzzy_weights_norm_x",
-        "m/s2",
-        "Norm of the fuzzy weights, X (seed 002 Fig. 12)",
-        None,
-    ),
-    VarSpec::adapted(
-        "fuzzy_weights_norm_y",
-        "m/s2",
-        "Norm of the fuzzy weights, Y",
-        None,
-    ),
-    VarSpec::adapted(
-        "fuzzy_weights_norm_z",
-        "m/s2",
-        "Norm of the fuzzy weights, Z",
-        None,
-    ),
-    VarSpec::adapted(
-        "fuzzy_weights_norm_phi",
-        "rad/s2",
-        "Norm of the fuzzy weights, roll",
-        None,
-    ),
-    VarSpec::adapted(
-        "fuzzy_weights_norm_theta",
-        "rad/s2",
-        "Norm of the fuzzy weights, pitch",
-        None,
-    ),
-    VarSpec::adapted(
-        "fuzzy_weights_norm_psi",
-        "rad/s2",
-        "Norm of the fuzzy weights, yaw",
-        None,
-    ),
-    VarSpec::signal(
-        "U_X",
-        "m/s2",
-        "Position virtual input U_X (seed 002 eq. 14)",
-    ),
-    VarSpec::signal("U_Y", "m/s2", "Position virtual input U_Y"),
-    VarSpec::signal("U_Z", "m/s2", "Position virtual input U_Z (with g)"),
-    VarSpec::signal(
-        "quant_gain_hat_phi",
-        "1",
-        "j_hat, estimate of 1/i1 of the roll torque quantizer (seed 002 Appendix A)",
-    ),
-    VarSpec::signal("quant_gain_hat_theta", "1", "j_hat, pitch torque"),
-    VarSpec::signal("quant_gain_hat_psi", "1", "j_hat, yaw torque"),
-    VarSpec::signal("quant_gain_hat_thrust", "1", "j_hat, thrust"),
+const SIGNALS: &[VarSpec] = &signal_table![
+    x_dot_hat: "m/s", "High-gain observer estimate of x_dot";
+    y_dot_hat: "m/s", "High-gain observer estimate of y_dot";
+    z_dot_hat: "m/s", "High-gain observer estimate of z_dot";
+    dsc_surface_S2_x: "m/s", "Second surface S_{X,2}";
+    dsc_surface_S2_y: "m/s", "Second surface S_{Y,2}";
+    dsc_surface_S2_z: "m/s", "Second surface S_{Z,2}";
+    dsc_surface_S2_phi: "rad/s", "Second surface S_2, roll";
+    dsc_surface_S2_theta: "rad/s", "Second surface S_4, pitch";
+    dsc_surface_S2_psi: "rad/s", "Second surface S_6, yaw";
+    fuzzy_weights_norm_x: "m/s2", "Norm of the fuzzy weights, X (seed 002 Fig. 12)", adapted;
+    fuzzy_weights_norm_y: "m/s2", "Norm of the fuzzy weights, Y", adapted;
+    fuzzy_weights_norm_z: "m/s2", "Norm of the fuzzy weights, Z", adapted;
+    fuzzy_weights_norm_phi: "rad/s2", "Norm of the fuzzy weights, roll", adapted;
+    fuzzy_weights_norm_theta: "rad/s2", "Norm of the fuzzy weights, pitch", adapted;
+    fuzzy_weights_norm_psi: "rad/s2", "Norm of the fuzzy weights, yaw", adapted;
+    U_X: "m/s2", "Position virtual input U_X (seed 002 eq. 14)";
+    U_Y: "m/s2", "Position virtual input U_Y";
+    U_Z: "m/s2", "Position virtual input U_Z (with g)";
+    quant_gain_hat_phi: "1", "j_hat, estimate of 1/i1 of the roll torque quantizer (seed 002 Appendix A)";
+    quant_gain_hat_theta: "1", "j_hat, pitch torque";
+    quant_gain_hat_psi: "1", "j_hat, yaw torque";
+    quant_gain_hat_thrust: "1", "j_hat, thrust";
 ];
 
+/// The observers and DSC channels (three translation, three rotation) and the
+/// acceleration the loop last asked for (the observers' known input).
 #[derive(Clone, Debug, Serialize, Deserialize)]
-pub struct FuzzyDsc {
-    gains: FuzzyDscGains,
-    common: CommonSettings,
-    nominal: QuadParams,
+pub struct FuzzyDscState {
     observers: [HighGainObserver; 3],
     channels: Vec<DscChannel>,
     last_acc: [f64; 3],
-    attitude: AttitudeShaper,
-    signals: Vec<f64>,
 }
 
 pub fn build(cfg: &ControllerConfig, ctx: &ControllerContext) -> Box<dyn Controller> {
-    let mut c = FuzzyDsc {
-        gains: cfg.fuzzy_dsc.clone(),
-        common: cfg.common(),
-        nominal: ctx.nominal.clone(),
+    let state = FuzzyDscState {
         observers: [HighGainObserver::new(cfg.fuzzy_dsc.observer_eps); 3],
         channels: Vec::new(),
         last_acc: [0.0; 3],
-        attitude: AttitudeShaper::new(cfg.attitude_filter_omega),
-        signals: Vec::new(),
     };
-    c.init();
-    Box::new(c)
+    Box::new(Cascade::new((NAME, SIGNALS), cfg.fuzzy_dsc.clone(), state, cfg, ctx))
 }
 
-impl Controller for FuzzyDsc {
-    fn name(&self) -> &'static str {
-        NAME
+impl CascadeLaw for FuzzyDscGains {
+    type State = FuzzyDscState;
+
+    fn reset(&self, st: &mut FuzzyDscState) {
+        st.observers = [HighGainObserver::new(self.observer_eps); 3];
+        st.channels = (0..6).map(|_| DscChannel::new()).collect();
+        st.last_acc = [0.0; 3];
     }
 
-    fn init(&mut self) {
-        self.observers = [HighGainObserver::new(self.gains.observer_eps); 3];
-        self.channels = (0..6).map(|_| DscChannel::new()).collect();
-        self.last_acc = [0.0; 3];
-        self.attitude.reset();
-        self.signals = vec![0.0; SIGNALS.len()];
-    }
-
-    fn update(&mut self, input: &ControlInput) -> [f64; 4] {
+    fn step(&self, st: &mut FuzzyDscState, parts: &mut CascadeParts, input: &ControlInput) -> [f64; 4] {
         let (sp, x, dt) = (input.setpoint, input.state, input.dt);
-        let g = self.gains.clone();
-        let p = self.nominal.clone();
+        let (g, p) = (self, &parts.nominal);
         // position: output feedback through the high-gain observers
         let mut u = [0.0; 3];
         for i in 0..3 {
-            let (_, v_hat) = self.observers[i].update(x[i], self.last_acc[i], dt);
+            let (_, v_hat) = st.observers[i].update(x[i], st.last_acc[i], dt);
             let (k1, k2) = if i < 2 {
                 (g.k1_xy, g.k2_xy)
             } else {
                 (g.k1_z, g.k2_z)
             };
             let s1 = x[i] - sp.pos[i];
-            let (ui, s2, _) = self.channels[i].step(
+            let (ui, s2, _) = st.channels[i].step(
                 s1, v_hat, sp.vel[i], k1, k2, g.tau_pos, g.r_pos, g.sigma, dt,
             );
             u[i] = ui;
-            self.signals[i] = v_hat;
-            self.signals[3 + i] = s2;
-            self.signals[9 + i] = self.channels[i].norm();
+            parts.signals[i] = v_hat;
+            parts.signals[3 + i] = s2;
+            parts.signals[9 + i] = st.channels[i].norm();
         }
         let uz = u[2] + p.g;
-        let (phi_r, theta_r, u4) = seed002_attitude([u[0], u[1], uz], sp.yaw, self.common.tilt_max);
+        let (phi_r, theta_r, u4) = seed002_attitude([u[0], u[1], uz], sp.yaw, parts.common.tilt_max);
         // the observer's known input: the acceleration the loop asked for (eq. 14 form)
-        self.last_acc = [u[0], u[1], u4 * phi_r.cos() * theta_r.cos() - p.g];
-        let (eta, thrust_override) = self.attitude.targets(sp, phi_r, theta_r, dt);
+        st.last_acc = [u[0], u[1], u4 * phi_r.cos() * theta_r.cos() - p.g];
+        let (eta, thrust_override) = parts.attitude.targets(sp, phi_r, theta_r, dt);
         let inertia = [p.ixx, p.iyy, p.izz];
         let comp = QuantComp::from(&g);
         let mut tau = [0.0; 3];
@@ -338,7 +286,7 @@ impl Controller for FuzzyDsc {
             } else {
                 x[3 + j] - r
             };
-            let (uj, s2, _) = self.channels[3 + j].step(
+            let (uj, s2, _) = st.channels[3 + j].step(
                 s1,
                 x[9 + j],
                 r1,
@@ -351,7 +299,7 @@ impl Controller for FuzzyDsc {
             );
             tau[j] = match comp {
                 Some(c) => c.apply(
-                    &mut self.channels[3 + j],
+                    &mut st.channels[3 + j],
                     inertia[j] * uj,
                     s2,
                     g.quant_a_torque,
@@ -361,13 +309,13 @@ impl Controller for FuzzyDsc {
                 ),
                 None => inertia[j] * uj,
             };
-            self.signals[6 + j] = s2;
-            self.signals[18 + j] = self.channels[3 + j].j_hat;
-            self.signals[12 + j] = self.channels[3 + j].norm();
+            parts.signals[6 + j] = s2;
+            parts.signals[18 + j] = st.channels[3 + j].j_hat;
+            parts.signals[12 + j] = st.channels[3 + j].norm();
         }
-        self.signals[15] = u[0];
-        self.signals[16] = u[1];
-        self.signals[17] = uz;
+        parts.signals[15] = u[0];
+        parts.signals[16] = u[1];
+        parts.signals[17] = uz;
         // attitude tasks: U4 = U_Z/(cφ cθ) with the actual attitude (altitude hold)
         let u4 = if sp.attitude.is_some() {
             uz.max(0.1) / (x[3].cos() * x[4].cos()).max(0.5)
@@ -377,9 +325,9 @@ impl Controller for FuzzyDsc {
         let thrust = match (thrust_override, comp) {
             (Some(t), _) => t,
             (None, Some(c)) => c.apply(
-                &mut self.channels[2],
+                &mut st.channels[2],
                 p.mass * u4,
-                self.signals[5],
+                parts.signals[5],
                 g.quant_a_thrust,
                 g.quant_mu_pos,
                 p.mass,
@@ -387,9 +335,7 @@ impl Controller for FuzzyDsc {
             ),
             (None, None) => p.mass * u4,
         };
-        self.signals[21] = self.channels[2].j_hat;
+        parts.signals[21] = st.channels[2].j_hat;
         [thrust, tau[0], tau[1], tau[2]]
     }
-
-    controller_common!(signals, FuzzyDscGains);
 }

@@ -77,26 +77,18 @@ pub fn bryson(g: &LqrGains) -> (DMatrix<f64>, DMatrix<f64>) {
     )
 }
 
-const SIGNALS: &[VarSpec] = &[
-    VarSpec::signal("lqr_du1", "N", "Thrust deviation -K_1 (x - x_ref)"),
-    VarSpec::signal(
-        "lqr_cost_rate",
-        "1",
-        "Instantaneous cost (x - x_ref)^T P (x - x_ref)",
-    ),
+const SIGNALS: &[VarSpec] = &signal_table![
+    lqr_du1: "N", "Thrust deviation -K_1 (x - x_ref)";
+    lqr_cost_rate: "1", "Instantaneous cost (x - x_ref)^T P (x - x_ref)";
 ];
 
+/// The design LQR keeps: K and P of the hover CARE, row-major.
 #[derive(Clone, Debug, Serialize, Deserialize)]
-pub struct Lqr {
-    gains: LqrGains,
-    common: CommonSettings,
-    nominal: QuadParams,
-    /// K (4 × 12), row-major.
+pub struct LqrDesign {
+    /// K (4 × 12).
     pub k: Vec<f64>,
-    /// P (12 × 12), row-major.
+    /// P (12 × 12).
     pub p: Vec<f64>,
-    attitude: AttitudeShaper,
-    signals: [f64; 2],
 }
 
 pub fn build(cfg: &ControllerConfig, ctx: &ControllerContext) -> Box<dyn Controller> {
@@ -109,40 +101,29 @@ pub fn build(cfg: &ControllerConfig, ctx: &ControllerContext) -> Box<dyn Control
             .map(|(i, j)| m[(i, j)])
             .collect()
     };
-    Box::new(Lqr {
-        gains: cfg.lqr.clone(),
-        common: cfg.common(),
-        nominal: ctx.nominal.clone(),
+    let design = LqrDesign {
         k: row_major(&k),
         p: row_major(&p),
-        attitude: AttitudeShaper::new(cfg.attitude_filter_omega),
-        signals: [0.0; 2],
-    })
+    };
+    Box::new(Cascade::new((NAME, SIGNALS), cfg.lqr.clone(), design, cfg, ctx))
 }
 
-impl Controller for Lqr {
-    fn name(&self) -> &'static str {
-        NAME
-    }
+impl CascadeLaw for LqrGains {
+    type State = LqrDesign;
 
-    fn init(&mut self) {
-        self.attitude.reset();
-        self.signals = [0.0; 2];
-    }
-
-    fn update(&mut self, input: &ControlInput) -> [f64; 4] {
+    fn step(&self, design: &mut LqrDesign, parts: &mut CascadeParts, input: &ControlInput) -> [f64; 4] {
         let (sp, x, dt) = (input.setpoint, input.state, input.dt);
-        let p = &self.nominal;
+        let p = &parts.nominal;
         let (s, c) = x[5].sin_cos();
         let rot = |v: [f64; 2]| [c * v[0] + s * v[1], -s * v[0] + c * v[1]];
         let ep = rot([x[0] - sp.pos[0], x[1] - sp.pos[1]]);
         let ev = rot([x[6] - sp.vel[0], x[7] - sp.vel[1]]);
         let acc = rot([sp.acc[0], sp.acc[1]]);
         // equilibrium attitude of the reference acceleration (small angles)
-        let tilt = self.common.tilt_max;
+        let tilt = parts.common.tilt_max;
         let theta_ff = (acc[0] / p.g).clamp(-tilt, tilt);
         let phi_ff = (-acc[1] / p.g).clamp(-tilt, tilt);
-        let (eta, thrust_override) = self.attitude.targets(sp, phi_ff, theta_ff, dt);
+        let (eta, thrust_override) = parts.attitude.targets(sp, phi_ff, theta_ff, dt);
         let mut dx = [0.0; 12];
         if sp.attitude.is_none() {
             dx[0] = ep[0];
@@ -159,20 +140,18 @@ impl Controller for Lqr {
         }
         let mut du = [0.0; 4];
         for (i, d) in du.iter_mut().enumerate() {
-            *d = -(0..12).map(|j| self.k[i * 12 + j] * dx[j]).sum::<f64>();
+            *d = -(0..12).map(|j| design.k[i * 12 + j] * dx[j]).sum::<f64>();
         }
         let cos = (x[3].cos() * x[4].cos()).max(0.5);
         let thrust = (p.mass * (p.g + sp.acc[2]) / cos + du[0]).max(0.0);
         let inertia = [p.ixx, p.iyy, p.izz];
         let tau: [f64; 3] = std::array::from_fn(|j| du[1 + j] + inertia[j] * eta[j].2);
         let cost: f64 = (0..12)
-            .map(|i| dx[i] * (0..12).map(|j| self.p[i * 12 + j] * dx[j]).sum::<f64>())
+            .map(|i| dx[i] * (0..12).map(|j| design.p[i * 12 + j] * dx[j]).sum::<f64>())
             .sum();
-        self.signals = [du[0], cost];
+        parts.signals.copy_from_slice(&[du[0], cost]);
         [thrust_override.unwrap_or(thrust), tau[0], tau[1], tau[2]]
     }
-
-    controller_common!(signals, LqrGains);
 }
 
 /// Closed-loop eigenvalues (re, im) of A − BK for the nominal hover

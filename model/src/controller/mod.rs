@@ -147,13 +147,14 @@ pub fn wrap_angle(a: f64) -> f64 {
 
 /// What every controller file imports (`use super::prelude::*;`).
 pub mod prelude {
+    pub use super::parts::cascade::{Cascade, CascadeLaw, CascadeParts};
     pub use super::parts::position_loop::AttitudeShaper;
     pub use super::{
         wrap_angle, CommonSettings, ControlInput, Controller, ControllerConfig, ControllerContext,
     };
-    pub use crate::param_table;
     pub use crate::params::VarSpec;
     pub use crate::quadrotor::QuadParams;
+    pub use crate::{param_table, signal_table};
     pub use serde::{Deserialize, Serialize};
 }
 

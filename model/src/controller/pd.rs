@@ -3,7 +3,7 @@
 
 use super::prelude::*;
 
-use super::parts::position_loop::{select_thrust, AttitudeShaper};
+use super::parts::position_loop::select_thrust;
 use crate::virtual_control::attitude_from_virtual;
 
 pub const NAME: &str = "pd";
@@ -26,48 +26,25 @@ param_table! {
     }
 }
 
-const SIGNALS: &[VarSpec] = &[
-    VarSpec::signal("ax_cmd", "m/s2", "Commanded acceleration x"),
-    VarSpec::signal("ay_cmd", "m/s2", "Commanded acceleration y"),
-    VarSpec::signal("az_cmd", "m/s2", "Commanded acceleration z"),
-    VarSpec::signal("Ux", "N", "Virtual control Ux (seed 000 eq. 3)"),
-    VarSpec::signal("Uy", "N", "Virtual control Uy (seed 000 eq. 3)"),
-    VarSpec::signal("Uz", "N", "Virtual control Uz (seed 000 eq. 3)"),
+const SIGNALS: &[VarSpec] = &signal_table![
+    ax_cmd: "m/s2", "Commanded acceleration x";
+    ay_cmd: "m/s2", "Commanded acceleration y";
+    az_cmd: "m/s2", "Commanded acceleration z";
+    Ux: "N", "Virtual control Ux (seed 000 eq. 3)";
+    Uy: "N", "Virtual control Uy (seed 000 eq. 3)";
+    Uz: "N", "Virtual control Uz (seed 000 eq. 3)";
 ];
 
-#[derive(Clone, Debug, Serialize, Deserialize)]
-pub struct Pd {
-    gains: PdGains,
-    common: CommonSettings,
-    nominal: QuadParams,
-    attitude: AttitudeShaper,
-    signals: [f64; 6],
-}
-
 pub fn build(cfg: &ControllerConfig, ctx: &ControllerContext) -> Box<dyn Controller> {
-    Box::new(Pd {
-        gains: cfg.pd.clone(),
-        common: cfg.common(),
-        nominal: ctx.nominal.clone(),
-        attitude: AttitudeShaper::new(cfg.attitude_filter_omega),
-        signals: [0.0; 6],
-    })
+    Box::new(Cascade::new((NAME, SIGNALS), cfg.pd.clone(), (), cfg, ctx))
 }
 
-impl Controller for Pd {
-    fn name(&self) -> &'static str {
-        NAME
-    }
+impl CascadeLaw for PdGains {
+    type State = ();
 
-    fn init(&mut self) {
-        self.attitude.reset();
-        self.signals = [0.0; 6];
-    }
-
-    fn update(&mut self, input: &ControlInput) -> [f64; 4] {
+    fn step(&self, _: &mut (), c: &mut CascadeParts, input: &ControlInput) -> [f64; 4] {
         let (sp, x, dt) = (input.setpoint, input.state, input.dt);
-        let g = &self.gains;
-        let p = &self.nominal;
+        let (g, p) = (self, &c.nominal);
         let (kp, kd) = ([g.kp_xy, g.kp_xy, g.kp_z], [g.kd_xy, g.kd_xy, g.kd_z]);
         let mut a = [0.0; 3];
         for i in 0..3 {
@@ -79,15 +56,15 @@ impl Controller for Pd {
             p.mass * a[1] + p.kfty * x[7],
             p.mass * (a[2] + p.g) + p.kftz * x[8],
         ];
-        let cmd = attitude_from_virtual(u, sp.yaw, self.common.tilt_max);
-        let (eta, thrust_override) = self.attitude.targets(sp, cmd.phi_d, cmd.theta_d, dt);
+        let cmd = attitude_from_virtual(u, sp.yaw, c.common.tilt_max);
+        let (eta, thrust_override) = c.attitude.targets(sp, cmd.phi_d, cmd.theta_d, dt);
         let thrust = select_thrust(
             sp,
             thrust_override,
             cmd.thrust,
             u[2],
             x,
-            self.common.tilt_max,
+            c.common.tilt_max,
         );
         let inertia = [p.ixx, p.iyy, p.izz];
         let (kpa, kda) = (
@@ -106,9 +83,7 @@ impl Controller for Pd {
             let ed = yd1 - x[9 + i];
             tau[i] = inertia[i] * (yd2 + kpa[i] * e + kda[i] * ed) + drag[i] * x[9 + i];
         }
-        self.signals = [a[0], a[1], a[2], u[0], u[1], u[2]];
+        c.signals.copy_from_slice(&[a[0], a[1], a[2], u[0], u[1], u[2]]);
         [thrust, tau[0], tau[1], tau[2]]
     }
-
-    controller_common!(signals, PdGains);
 }

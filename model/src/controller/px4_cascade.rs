@@ -15,7 +15,7 @@
 
 use super::prelude::*;
 
-use super::parts::position_loop::{select_thrust, AttitudeShaper};
+use super::parts::position_loop::select_thrust;
 use super::parts::robust_adaptive::tilt_limited_vector;
 use crate::virtual_control::attitude_from_virtual;
 
@@ -63,19 +63,19 @@ pub fn torque_authority(p: &QuadParams) -> [f64; 3] {
     [p.arm_length * w / 2.0, p.arm_length * w / 2.0, p.kd * w / p.kp]
 }
 
-const SIGNALS: &[VarSpec] = &[
-    VarSpec::signal("vel_sp_x", "m/s", "Velocity set-point x (position P)"),
-    VarSpec::signal("vel_sp_y", "m/s", "Velocity set-point y"),
-    VarSpec::signal("vel_sp_z", "m/s", "Velocity set-point z"),
-    VarSpec::signal("vel_int_x", "m/s2", "Velocity integrator x (I term)"),
-    VarSpec::signal("vel_int_y", "m/s2", "Velocity integrator y"),
-    VarSpec::signal("vel_int_z", "m/s2", "Velocity integrator z"),
-    VarSpec::signal("rate_sp_roll", "rad/s", "Rate set-point roll (attitude P)"),
-    VarSpec::signal("rate_sp_pitch", "rad/s", "Rate set-point pitch"),
-    VarSpec::signal("rate_sp_yaw", "rad/s", "Rate set-point yaw"),
-    VarSpec::signal("rate_int_roll", "1", "Rate integrator roll (normalised torque)"),
-    VarSpec::signal("rate_int_pitch", "1", "Rate integrator pitch"),
-    VarSpec::signal("rate_int_yaw", "1", "Rate integrator yaw"),
+const SIGNALS: &[VarSpec] = &signal_table![
+    vel_sp_x: "m/s", "Velocity set-point x (position P)";
+    vel_sp_y: "m/s", "Velocity set-point y";
+    vel_sp_z: "m/s", "Velocity set-point z";
+    vel_int_x: "m/s2", "Velocity integrator x (I term)";
+    vel_int_y: "m/s2", "Velocity integrator y";
+    vel_int_z: "m/s2", "Velocity integrator z";
+    rate_sp_roll: "rad/s", "Rate set-point roll (attitude P)";
+    rate_sp_pitch: "rad/s", "Rate set-point pitch";
+    rate_sp_yaw: "rad/s", "Rate set-point yaw";
+    rate_int_roll: "1", "Rate integrator roll (normalised torque)";
+    rate_int_pitch: "1", "Rate integrator pitch";
+    rate_int_yaw: "1", "Rate integrator yaw";
 ];
 
 /// Derivative of a measured signal through a first-order low-pass (PX4's D terms).
@@ -97,52 +97,31 @@ impl FilteredDerivative {
     }
 }
 
-#[derive(Clone, Debug, Serialize, Deserialize)]
-pub struct Px4Cascade {
-    gains: Px4CascadeGains,
-    common: CommonSettings,
-    nominal: QuadParams,
-    attitude: AttitudeShaper,
+/// What the PX4 cascade integrates and filters between steps.
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
+pub struct Px4State {
     vel_int: [f64; 3],
     rate_int: [f64; 3],
     vel_dot: [FilteredDerivative; 3],
     rate_dot: [FilteredDerivative; 3],
-    signals: [f64; 12],
 }
 
 pub fn build(cfg: &ControllerConfig, ctx: &ControllerContext) -> Box<dyn Controller> {
-    Box::new(Px4Cascade {
-        gains: cfg.px4_cascade.clone(),
-        common: cfg.common(),
-        nominal: ctx.nominal.clone(),
-        attitude: AttitudeShaper::new(cfg.attitude_filter_omega),
-        vel_int: [0.0; 3],
-        rate_int: [0.0; 3],
-        vel_dot: Default::default(),
-        rate_dot: Default::default(),
-        signals: [0.0; 12],
-    })
+    let state = Px4State::default();
+    Box::new(Cascade::new((NAME, SIGNALS), cfg.px4_cascade.clone(), state, cfg, ctx))
 }
 
-impl Controller for Px4Cascade {
-    fn name(&self) -> &'static str {
-        NAME
+impl CascadeLaw for Px4CascadeGains {
+    type State = Px4State;
+
+    fn reset(&self, state: &mut Px4State) {
+        *state = Px4State::default();
     }
 
-    fn init(&mut self) {
-        self.attitude.reset();
-        self.vel_int = [0.0; 3];
-        self.rate_int = [0.0; 3];
-        self.vel_dot = Default::default();
-        self.rate_dot = Default::default();
-        self.signals = [0.0; 12];
-    }
-
-    fn update(&mut self, input: &ControlInput) -> [f64; 4] {
+    fn step(&self, st: &mut Px4State, c: &mut CascadeParts, input: &ControlInput) -> [f64; 4] {
         let (sp, x, dt) = (input.setpoint, input.state, input.dt);
-        let g = self.gains.clone();
-        let p = &self.nominal;
-        let tilt = self.common.tilt_max;
+        let (g, p) = (self, &c.nominal);
+        let tilt = c.common.tilt_max;
         // position P → velocity set-point (with the reference velocity fed forward)
         let mut v_sp = [0.0; 3];
         for i in 0..3 {
@@ -165,8 +144,8 @@ impl Controller for Px4Cascade {
                 (g.xy_vel_p, g.xy_vel_i, g.xy_vel_d)
             };
             e_v[i] = v_sp[i] - x[6 + i];
-            let v_dot = self.vel_dot[i].update(x[6 + i], dt, g.vel_d_cutoff);
-            a_sp[i] = sp.acc[i] + kp * e_v[i] + self.vel_int[i] - kd * v_dot;
+            let v_dot = st.vel_dot[i].update(x[6 + i], dt, g.vel_d_cutoff);
+            a_sp[i] = sp.acc[i] + kp * e_v[i] + st.vel_int[i] - kd * v_dot;
         }
         // thrust vector, tilt-limited keeping the vertical part (PX4's limitTilt)
         let f = [
@@ -177,14 +156,14 @@ impl Controller for Px4Cascade {
         let (f, tilt_limited) = tilt_limited_vector(f, tilt);
         // integrate (anti-windup: horizontal I frozen while the tilt limit acts,
         // each integrator bounded by g as PX4 bounds the vertical one)
-        for (i, (int, e)) in self.vel_int.iter_mut().zip(e_v).enumerate() {
+        for (i, (int, e)) in st.vel_int.iter_mut().zip(e_v).enumerate() {
             let ki = if i == 2 { g.z_vel_i } else { g.xy_vel_i };
             if i == 2 || !tilt_limited {
                 *int = (*int + ki * e * dt).clamp(-p.g, p.g);
             }
         }
         let cmd = attitude_from_virtual(f, sp.yaw, tilt);
-        let (eta, thrust_override) = self.attitude.targets(sp, cmd.phi_d, cmd.theta_d, dt);
+        let (eta, thrust_override) = c.attitude.targets(sp, cmd.phi_d, cmd.theta_d, dt);
         let thrust = select_thrust(sp, thrust_override, cmd.thrust, f[2], x, tilt);
         // attitude P → rate set-point (reference rates fed forward), then rate PID
         let tau_max = torque_authority(p);
@@ -204,28 +183,26 @@ impl Controller for Px4Cascade {
             };
             w_sp[i] = (kp_att * e + yd1).clamp(-w_max, w_max);
             let e_w = w_sp[i] - x[9 + i];
-            let w_dot = self.rate_dot[i].update(x[9 + i], dt, g.d_cutoff);
-            let u = kp * e_w + self.rate_int[i] - kd * w_dot;
-            self.rate_int[i] =
-                (self.rate_int[i] + ki * e_w * dt).clamp(-g.rate_int_lim, g.rate_int_lim);
+            let w_dot = st.rate_dot[i].update(x[9 + i], dt, g.d_cutoff);
+            let u = kp * e_w + st.rate_int[i] - kd * w_dot;
+            st.rate_int[i] =
+                (st.rate_int[i] + ki * e_w * dt).clamp(-g.rate_int_lim, g.rate_int_lim);
             tau[i] = u * tau_max[i];
         }
-        self.signals = [
+        c.signals.copy_from_slice(&[
             v_sp[0],
             v_sp[1],
             v_sp[2],
-            self.vel_int[0],
-            self.vel_int[1],
-            self.vel_int[2],
+            st.vel_int[0],
+            st.vel_int[1],
+            st.vel_int[2],
             w_sp[0],
             w_sp[1],
             w_sp[2],
-            self.rate_int[0],
-            self.rate_int[1],
-            self.rate_int[2],
-        ];
+            st.rate_int[0],
+            st.rate_int[1],
+            st.rate_int[2],
+        ]);
         [thrust, tau[0], tau[1], tau[2]]
     }
-
-    controller_common!(signals, Px4CascadeGains);
 }

@@ -18,7 +18,7 @@ use super::prelude::*;
 
 use nalgebra::{Matrix3, Rotation3, Vector3};
 
-use super::parts::position_loop::{select_thrust, AttitudeShaper};
+use super::parts::position_loop::select_thrust;
 use super::parts::robust_adaptive::tilt_limited_vector;
 
 pub const NAME: &str = "se3-geometric";
@@ -39,36 +39,17 @@ param_table! {
     }
 }
 
-const SIGNALS: &[VarSpec] = &[
-    VarSpec::signal("e_R_x", "1", "Attitude error e_R, body x (Lee et al. §III)"),
-    VarSpec::signal("e_R_y", "1", "Attitude error e_R, body y"),
-    VarSpec::signal("e_R_z", "1", "Attitude error e_R, body z"),
-    VarSpec::signal(
-        "e_Omega_x",
-        "rad/s",
-        "Angular-rate error e_Omega, body x (Lee et al. §III)",
-    ),
-    VarSpec::signal("e_Omega_y", "rad/s", "Angular-rate error e_Omega, body y"),
-    VarSpec::signal("e_Omega_z", "rad/s", "Angular-rate error e_Omega, body z"),
+const SIGNALS: &[VarSpec] = &signal_table![
+    e_R_x: "1", "Attitude error e_R, body x (Lee et al. §III)";
+    e_R_y: "1", "Attitude error e_R, body y";
+    e_R_z: "1", "Attitude error e_R, body z";
+    e_Omega_x: "rad/s", "Angular-rate error e_Omega, body x (Lee et al. §III)";
+    e_Omega_y: "rad/s", "Angular-rate error e_Omega, body y";
+    e_Omega_z: "rad/s", "Angular-rate error e_Omega, body z";
 ];
 
-#[derive(Clone, Debug, Serialize, Deserialize)]
-pub struct Se3Geometric {
-    gains: Se3GeometricGains,
-    common: CommonSettings,
-    nominal: QuadParams,
-    attitude: AttitudeShaper,
-    signals: [f64; 6],
-}
-
 pub fn build(cfg: &ControllerConfig, ctx: &ControllerContext) -> Box<dyn Controller> {
-    Box::new(Se3Geometric {
-        gains: cfg.se3_geometric.clone(),
-        common: cfg.common(),
-        nominal: ctx.nominal.clone(),
-        attitude: AttitudeShaper::new(cfg.attitude_filter_omega),
-        signals: [0.0; 6],
-    })
+    Box::new(Cascade::new((NAME, SIGNALS), cfg.se3_geometric.clone(), (), cfg, ctx))
 }
 
 /// The vee map of a skew-symmetric matrix.
@@ -87,21 +68,13 @@ fn euler(phi: f64, theta: f64, psi: f64) -> Matrix3<f64> {
     Rotation3::from_euler_angles(phi, theta, psi).into_inner()
 }
 
-impl Controller for Se3Geometric {
-    fn name(&self) -> &'static str {
-        NAME
-    }
+impl CascadeLaw for Se3GeometricGains {
+    type State = ();
 
-    fn init(&mut self) {
-        self.attitude.reset();
-        self.signals = [0.0; 6];
-    }
-
-    fn update(&mut self, input: &ControlInput) -> [f64; 4] {
+    fn step(&self, _: &mut (), c: &mut CascadeParts, input: &ControlInput) -> [f64; 4] {
         let (sp, x, dt) = (input.setpoint, input.state, input.dt);
-        let g = &self.gains;
-        let p = &self.nominal;
-        let tilt = self.common.tilt_max;
+        let (g, p) = (self, &c.nominal);
+        let tilt = c.common.tilt_max;
         // the desired force (x and y left free under an attitude override)
         let mut a = [0.0; 3];
         for i in 0..3 {
@@ -124,7 +97,7 @@ impl Controller for Se3Geometric {
         } else {
             (0.0, 0.0)
         };
-        let (eta, thrust_override) = self.attitude.targets(sp, phi_d, theta_d, dt);
+        let (eta, thrust_override) = c.attitude.targets(sp, phi_d, theta_d, dt);
         let r = euler(x[3], x[4], x[5]);
         let rd = euler(eta[0].0, eta[1].0, eta[2].0);
         // f = F · R e3 (altitude hold at the measured attitude under an override)
@@ -141,9 +114,7 @@ impl Controller for Se3Geometric {
         let (k_r, k_w) = (g.kr * p.ixx, g.komega * p.ixx);
         let m = -k_r * e_r - k_w * e_w + omega.cross(&(j * omega))
             - j * (omega.cross(&(rt_rd * omega_d)) - rt_rd * omega_d_dot);
-        self.signals = [e_r[0], e_r[1], e_r[2], e_w[0], e_w[1], e_w[2]];
+        c.signals.copy_from_slice(&[e_r[0], e_r[1], e_r[2], e_w[0], e_w[1], e_w[2]]);
         [thrust, m[0], m[1], m[2]]
     }
-
-    controller_common!(signals, Se3GeometricGains);
 }

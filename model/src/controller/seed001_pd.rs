@@ -6,8 +6,7 @@
 
 use super::prelude::*;
 
-use super::parts::position_loop::AttitudeShaper;
-use super::parts::seed001_family::{law_attitude, outer_and_targets, InLayerLaw};
+use super::parts::seed001_family::{static_member_step, InLayerLaw};
 
 pub const NAME: &str = "seed001-pd";
 pub const SUMMARY: &str =
@@ -39,57 +38,22 @@ pub fn in_layer_law(g: &Seed001PdGains) -> InLayerLaw {
     }
 }
 
-const SIGNALS: &[VarSpec] = &[
-    VarSpec::signal("ax_cmd", "m/s2", "Commanded acceleration x (seed 001 eq. 17)"),
-    VarSpec::signal("ay_cmd", "m/s2", "Commanded acceleration y (seed 001 eq. 17)"),
+const SIGNALS: &[VarSpec] = &signal_table![
+    ax_cmd: "m/s2", "Commanded acceleration x (seed 001 eq. 17)";
+    ay_cmd: "m/s2", "Commanded acceleration y (seed 001 eq. 17)";
 ];
 
-#[derive(Clone, Debug, Serialize, Deserialize)]
-pub struct Seed001Pd {
-    gains: Seed001PdGains,
-    common: CommonSettings,
-    nominal: QuadParams,
-    attitude: AttitudeShaper,
-    signals: [f64; 2],
-}
-
 pub fn build(cfg: &ControllerConfig, ctx: &ControllerContext) -> Box<dyn Controller> {
-    Box::new(Seed001Pd {
-        gains: cfg.seed001_pd.clone(),
-        common: cfg.common(),
-        nominal: ctx.nominal.clone(),
-        attitude: AttitudeShaper::new(cfg.attitude_filter_omega),
-        signals: [0.0; 2],
-    })
+    Box::new(Cascade::new((NAME, SIGNALS), cfg.seed001_pd.clone(), (), cfg, ctx))
 }
 
-impl Controller for Seed001Pd {
-    fn name(&self) -> &'static str {
-        NAME
-    }
+impl CascadeLaw for Seed001PdGains {
+    type State = ();
 
-    fn init(&mut self) {
-        self.attitude.reset();
-        self.signals = [0.0; 2];
+    fn step(&self, _: &mut (), c: &mut CascadeParts, input: &ControlInput) -> [f64; 4] {
+        let outer = [self.kp_xy, self.kd_xy, self.c1_z, self.c2_z];
+        let (u, _, acc) = static_member_step(c, input, outer, in_layer_law(self));
+        c.signals.copy_from_slice(&acc);
+        u
     }
-
-    fn update(&mut self, input: &ControlInput) -> [f64; 4] {
-        let (sp, x, dt) = (input.setpoint, input.state, input.dt);
-        let g = &self.gains;
-        let p = &self.nominal;
-        let (eta, thrust, acc) = outer_and_targets(
-            &mut self.attitude,
-            sp,
-            x,
-            [g.kp_xy, g.kd_xy, g.c1_z, g.c2_z],
-            self.common.tilt_max,
-            p,
-            dt,
-        );
-        let (tau, _) = law_attitude(in_layer_law(g), &eta, x, [p.ixx, p.iyy, p.izz]);
-        self.signals = acc;
-        [thrust, tau[0], tau[1], tau[2]]
-    }
-
-    controller_common!(signals, Seed001PdGains);
 }

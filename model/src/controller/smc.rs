@@ -9,8 +9,7 @@
 
 use super::prelude::*;
 
-use super::parts::position_loop::AttitudeShaper;
-use super::parts::seed001_family::{law_attitude, outer_and_targets, InLayerLaw};
+use super::parts::seed001_family::{static_member_step, InLayerLaw};
 
 pub const NAME: &str = "smc";
 pub const SUMMARY: &str = "Standard sliding-mode attitude control with a boundary layer (seed-001 outer loop)";
@@ -42,62 +41,23 @@ pub fn in_layer_law(g: &SmcGains) -> InLayerLaw {
     }
 }
 
-const SIGNALS: &[VarSpec] = &[
-    VarSpec::signal(
-        "sliding_surface_phi",
-        "rad/s",
-        "Sliding surface s = e_dot + lambda e, roll",
-    ),
-    VarSpec::signal("sliding_surface_theta", "rad/s", "Sliding surface, pitch"),
-    VarSpec::signal("sliding_surface_psi", "rad/s", "Sliding surface, yaw"),
+const SIGNALS: &[VarSpec] = &signal_table![
+    sliding_surface_phi: "rad/s", "Sliding surface s = e_dot + lambda e, roll";
+    sliding_surface_theta: "rad/s", "Sliding surface, pitch";
+    sliding_surface_psi: "rad/s", "Sliding surface, yaw";
 ];
 
-#[derive(Clone, Debug, Serialize, Deserialize)]
-pub struct Smc {
-    gains: SmcGains,
-    common: CommonSettings,
-    nominal: QuadParams,
-    attitude: AttitudeShaper,
-    signals: [f64; 3],
-}
-
 pub fn build(cfg: &ControllerConfig, ctx: &ControllerContext) -> Box<dyn Controller> {
-    Box::new(Smc {
-        gains: cfg.smc.clone(),
-        common: cfg.common(),
-        nominal: ctx.nominal.clone(),
-        attitude: AttitudeShaper::new(cfg.attitude_filter_omega),
-        signals: [0.0; 3],
-    })
+    Box::new(Cascade::new((NAME, SIGNALS), cfg.smc.clone(), (), cfg, ctx))
 }
 
-impl Controller for Smc {
-    fn name(&self) -> &'static str {
-        NAME
-    }
+impl CascadeLaw for SmcGains {
+    type State = ();
 
-    fn init(&mut self) {
-        self.attitude.reset();
-        self.signals = [0.0; 3];
+    fn step(&self, _: &mut (), c: &mut CascadeParts, input: &ControlInput) -> [f64; 4] {
+        let outer = [self.kp_xy, self.kd_xy, self.c1_z, self.c2_z];
+        let (u, surfaces, _) = static_member_step(c, input, outer, in_layer_law(self));
+        c.signals.copy_from_slice(&surfaces);
+        u
     }
-
-    fn update(&mut self, input: &ControlInput) -> [f64; 4] {
-        let (sp, x, dt) = (input.setpoint, input.state, input.dt);
-        let g = &self.gains;
-        let p = &self.nominal;
-        let (eta, thrust, _) = outer_and_targets(
-            &mut self.attitude,
-            sp,
-            x,
-            [g.kp_xy, g.kd_xy, g.c1_z, g.c2_z],
-            self.common.tilt_max,
-            p,
-            dt,
-        );
-        let (tau, surfaces) = law_attitude(in_layer_law(g), &eta, x, [p.ixx, p.iyy, p.izz]);
-        self.signals = surfaces;
-        [thrust, tau[0], tau[1], tau[2]]
-    }
-
-    controller_common!(signals, SmcGains);
 }

@@ -71,30 +71,14 @@ struct Layout {
 const DER_UNITS: [&str; TRMS_NX] = ["rad/s", "rad/s2", "rad/s", "rad/s2", "1/s", "1/s", "1/s"];
 
 /// Outputs, in [`write_outputs`](TrmsModel::write_outputs) order.
-const OUTPUTS: &[VarSpec] = &[
-    VarSpec::signal(
-        "pitch",
-        "rad",
-        "Pitch angle psi (vertical plane; 0 = beam hanging)",
-    ),
-    VarSpec::signal("pitch_rate", "rad/s", "Pitch rate d(psi)/dt"),
-    VarSpec::signal("yaw", "rad", "Yaw angle phi (horizontal plane; no stop)"),
-    VarSpec::signal("yaw_rate", "rad/s", "Yaw rate d(phi)/dt"),
-    VarSpec::signal(
-        "tau1",
-        "1",
-        "Main-rotor momentum tau1 (M1 = a1 tau1^2 + b1 tau1)",
-    ),
-    VarSpec::signal(
-        "tau2",
-        "1",
-        "Tail-rotor momentum tau2 (M2 = a2 tau2^2 + b2 tau2)",
-    ),
-    VarSpec::signal(
-        "M_R",
-        "N.m",
-        "Cross-reaction momentum M_R = kc (T0 s + 1)/(Tp s + 1) tau1 acting on the yaw",
-    ),
+const OUTPUTS: &[VarSpec] = &crate::signal_table![
+    pitch: "rad", "Pitch angle psi (vertical plane; 0 = beam hanging)";
+    pitch_rate: "rad/s", "Pitch rate d(psi)/dt";
+    yaw: "rad", "Yaw angle phi (horizontal plane; no stop)";
+    yaw_rate: "rad/s", "Yaw rate d(phi)/dt";
+    tau1: "1", "Main-rotor momentum tau1 (M1 = a1 tau1^2 + b1 tau1)";
+    tau2: "1", "Tail-rotor momentum tau2 (M2 = a2 tau2^2 + b2 tau2)";
+    M_R: "N.m", "Cross-reaction momentum M_R = kc (T0 s + 1)/(Tp s + 1) tau1 acting on the yaw";
 ];
 
 /// Default longest RK4 step [s] (the identification experiments: Ts = 0.1 s, 10 sub-steps).

@@ -2,6 +2,7 @@
 //! attitude-reference stage, Lyapunov and Riccati solvers, the RBF layer and the
 //! high-gain observer. None of them is a controller of its own.
 
+pub mod cascade;
 pub mod lyapunov;
 pub mod observer;
 pub mod position_loop;

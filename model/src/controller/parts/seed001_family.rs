@@ -8,11 +8,12 @@
 //! in-layer poles are what the shared pole rule fixes, and a test checks that every
 //! member has the same ones.
 
-use super::position_loop::{sat, seed001_outer, AttitudeShaper};
+use serde::{Deserialize, Serialize};
+
+use super::cascade::CascadeParts;
+use super::position_loop::{sat, seed001_outer};
 use super::rbf::RbfLayer;
-use crate::controller::wrap_angle;
-use crate::controller::Setpoint;
-use crate::quadrotor::QuadParams;
+use crate::controller::{wrap_angle, ControlInput};
 
 /// The linear part of the shared law, from a member's gains.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -173,15 +174,88 @@ pub fn network_attitude(
 /// targets, the thrust (the set-point's, if it gives one) and the commanded
 /// horizontal accelerations.
 pub fn outer_and_targets(
-    shaper: &mut AttitudeShaper,
-    sp: &Setpoint,
-    x: &[f64; 12],
+    c: &mut CascadeParts,
+    input: &ControlInput,
     [kp_xy, kd_xy, c1_z, c2_z]: [f64; 4],
-    tilt_max: f64,
-    p: &QuadParams,
-    dt: f64,
 ) -> ([(f64, f64, f64); 3], f64, [f64; 2]) {
-    let outer = seed001_outer(sp, x, kp_xy, kd_xy, c1_z, c2_z, tilt_max, p);
-    let (eta, thrust_override) = shaper.targets(sp, outer.phi_d, outer.theta_d, dt);
+    let (sp, x) = (input.setpoint, input.state);
+    let outer = seed001_outer(
+        sp,
+        x,
+        kp_xy,
+        kd_xy,
+        c1_z,
+        c2_z,
+        c.common.tilt_max,
+        &c.nominal,
+    );
+    let (eta, thrust_override) = c.attitude.targets(sp, outer.phi_d, outer.theta_d, input.dt);
     (eta, thrust_override.unwrap_or(outer.thrust), outer.acc)
+}
+
+/// The networks of ELM-SMC and BP-NN-SMC, one per attitude axis: the RBF hidden
+/// layers drawn from `seed` and the output weights β.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct Networks {
+    seed: u64,
+    pub hidden: Vec<RbfLayer>,
+    pub beta: Vec<Vec<f64>>,
+}
+
+impl Networks {
+    /// Empty until [`Networks::reset`] draws them.
+    pub fn new(seed: u64) -> Self {
+        Networks {
+            seed,
+            hidden: Vec::new(),
+            beta: Vec::new(),
+        }
+    }
+
+    /// Draw the hidden layers again (centres in ±`center_range`, widths in
+    /// [`width_min`, `width_max`]) and zero the output weights.
+    pub fn reset(&mut self, center_range: f64, width_min: f64, width_max: f64) {
+        self.hidden =
+            crate::controller::elm_smc::draw_hidden(center_range, width_min, width_max, self.seed);
+        self.beta = vec![vec![0.0; crate::controller::elm_smc::HIDDEN]; 3];
+    }
+}
+
+/// One step of a network member: the outer loop, then [`network_attitude`] with
+/// the member's law and learning. Writes s, f̂ and ‖β‖ to the first nine signals.
+pub fn network_member_step(
+    nets: &mut Networks,
+    c: &mut CascadeParts,
+    input: &ControlInput,
+    outer: [f64; 4],
+    (law, learn): (InLayerLaw, Learning),
+) -> [f64; 4] {
+    let (eta, thrust, _) = outer_and_targets(c, input, outer);
+    let p = &c.nominal;
+    let tau = network_attitude(
+        &mut nets.hidden,
+        &mut nets.beta,
+        law,
+        learn,
+        &eta,
+        input.state,
+        [p.ixx, p.iyy, p.izz],
+        input.dt,
+        &mut c.signals,
+    );
+    [thrust, tau[0], tau[1], tau[2]]
+}
+
+/// One step of a member without a network (SMC, the seed-001 PD): the wrench, the
+/// surfaces s and the commanded horizontal accelerations.
+pub fn static_member_step(
+    c: &mut CascadeParts,
+    input: &ControlInput,
+    outer: [f64; 4],
+    law: InLayerLaw,
+) -> ([f64; 4], [f64; 3], [f64; 2]) {
+    let (eta, thrust, acc) = outer_and_targets(c, input, outer);
+    let p = &c.nominal;
+    let (tau, surfaces) = law_attitude(law, &eta, input.state, [p.ixx, p.iyy, p.izz]);
+    ([thrust, tau[0], tau[1], tau[2]], surfaces, acc)
 }
