@@ -2,20 +2,14 @@
 //! exact Jacobians of its right-hand side (docs/fmu.md, "Model Exchange and
 //! Jacobians"; the same matrices the LQR baseline is designed on).
 
-use std::path::PathBuf;
-
 use anyhow::Result;
 use clap::Args;
 use rotorsim_model::quadrotor::{self, STATE_VARS};
 
 #[derive(Args, Debug)]
 pub struct LinearizeArgs {
-    /// Built-in preset (see `rotorsim scenarios`); default `seed000`.
-    #[arg(long, conflicts_with = "config")]
-    pub scenario: Option<String>,
-    /// Scenario TOML file.
-    #[arg(long)]
-    pub config: Option<PathBuf>,
+    #[command(flatten)]
+    pub source: crate::simulate::ScenarioSource,
     /// Print JSON (`trim`, `states`, `inputs`, `A`, `B`) instead of tables.
     #[arg(long)]
     pub json: bool,
@@ -40,12 +34,7 @@ fn table(name: &str, m: &[Vec<f64>], cols: &[&str]) -> String {
 }
 
 pub fn run(args: &LinearizeArgs) -> Result<i32> {
-    let s = crate::simulate::load_scenario(
-        args.scenario.as_deref(),
-        args.config.as_deref(),
-        None,
-        None,
-    )?;
+    let s = args.source.load(None, None)?;
     let r = s.reference.sample(0.0);
     let (a, b) = quadrotor::hover_jacobians(&s.plant, r.yaw);
     let states: Vec<&str> = STATE_VARS.iter().map(|v| v.name).collect();

@@ -29,12 +29,8 @@ use crate::trace_writer::{TraceFormat, TraceSink};
 #[derive(Args, Debug)]
 #[command(allow_negative_numbers = true)]
 pub struct SimulateArgs {
-    /// Built-in preset (see `rotorsim scenarios`); default `seed000`.
-    #[arg(long, conflicts_with = "config")]
-    pub scenario: Option<String>,
-    /// Scenario TOML file (may start from a preset with `preset = "..."`).
-    #[arg(long)]
-    pub config: Option<PathBuf>,
+    #[command(flatten)]
+    pub source: ScenarioSource,
     /// Controller from the registry (see `rotorsim controllers`).
     #[arg(long)]
     pub controller: Option<String>,
@@ -63,6 +59,30 @@ pub struct SimulateArgs {
     /// scale inputs and 12 states, with unit/frame conversions, and its parameters.
     #[arg(long, value_name = "FILE.toml", requires = "plant_fmu")]
     pub map: Option<PathBuf>,
+}
+
+/// `--scenario NAME` or `--config FILE`: the scenario a command runs.
+#[derive(Args, Debug, Clone, Default)]
+pub struct ScenarioSource {
+    /// Built-in preset (see `rotorsim scenarios`); default `seed000`.
+    #[arg(long, conflicts_with = "config")]
+    pub scenario: Option<String>,
+    /// Scenario TOML file (may start from a preset with `preset = "..."`).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+}
+
+impl ScenarioSource {
+    /// The scenario file or preset (`seed000` when neither is given), with the
+    /// command-line `--controller` and `--duration`.
+    pub fn load(&self, controller: Option<&str>, duration: Option<f64>) -> Result<Scenario> {
+        load_scenario(
+            self.scenario.as_deref(),
+            self.config.as_deref(),
+            controller,
+            duration,
+        )
+    }
 }
 
 /// Load the scenario named by the arguments, with the command-line overrides.
@@ -206,12 +226,9 @@ fn install_signal_flags(stop: &Arc<AtomicBool>, which: &Arc<AtomicUsize>) -> Res
 }
 
 pub fn run(args: &SimulateArgs) -> Result<i32> {
-    let mut s = load_scenario(
-        args.scenario.as_deref(),
-        args.config.as_deref(),
-        args.controller.as_deref(),
-        args.duration,
-    )?;
+    let mut s = args
+        .source
+        .load(args.controller.as_deref(), args.duration)?;
     if let Some(n) = args.log_every {
         s.sim.log_every = n;
         s.validate()
