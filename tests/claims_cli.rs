@@ -2,6 +2,8 @@
 //! with their intervals and verdicts, replaced in place on a second run, the same
 //! at any thread count, and kept by `compare --results`.
 
+mod common;
+
 use std::path::Path;
 use std::process::{Command, Output};
 
@@ -16,7 +18,7 @@ fn claims(results: &Path, extra: &[&str]) -> Output {
 }
 
 fn ok(o: &Output) {
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    common::assert_ok(o);
 }
 
 fn between<'a>(text: &'a str, name: &str) -> &'a str {

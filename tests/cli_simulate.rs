@@ -1,12 +1,11 @@
 //! The `rotorsim` binary end to end: simulate writes CSV, metrics JSON and an
 //! HTML report; the same config gives a bit-identical CSV; bad input is named.
 
-use std::path::Path;
-use std::process::Command;
+mod common;
 
-fn rotorsim() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_rotorsim"))
-}
+use std::path::Path;
+
+use common::rotorsim;
 
 fn simulate(out: &Path, extra: &[&str]) -> std::process::Output {
     let mut c = rotorsim();
@@ -20,12 +19,7 @@ fn simulate_expecting_2(dir: &Path, toml: &str) -> serde_json::Value {
     let cfg = dir.join("case.toml");
     std::fs::write(&cfg, toml).unwrap();
     let out = simulate(dir, &["--config", cfg.to_str().unwrap(), "--json"]);
-    assert_eq!(
-        out.status.code(),
-        Some(2),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    common::assert_exit(&out, 2);
     serde_json::from_slice(&out.stdout).expect("--json still prints")
 }
 
@@ -33,11 +27,7 @@ fn simulate_expecting_2(dir: &Path, toml: &str) -> serde_json::Value {
 fn default_simulate_writes_csv_metrics_and_report() {
     let dir = tempfile::tempdir().unwrap();
     let out = simulate(dir.path(), &["--json"]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    common::assert_ok(&out);
     let summary: serde_json::Value =
         serde_json::from_slice(&out.stdout).expect("--json prints JSON");
     assert_eq!(summary["scenario"], "seed000");
@@ -125,11 +115,7 @@ fn config_file_and_overrides() {
             "--json",
         ],
     );
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    common::assert_ok(&out);
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(v["controller"], "pd");
     assert_eq!(v["steps"], 6000);
@@ -256,11 +242,7 @@ fn run_health_warnings_are_printed_and_recorded() {
         let cfg = dir.path().join("case.toml");
         std::fs::write(&cfg, toml).unwrap();
         let out = simulate(dir.path(), &["--config", cfg.to_str().unwrap()]);
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
+        common::assert_ok(&out);
         let text = String::from_utf8_lossy(&out.stdout).to_string();
         let m: serde_json::Value = serde_json::from_str(
             &std::fs::read_to_string(dir.path().join("metrics.json")).unwrap(),
@@ -299,7 +281,7 @@ fn log_every_and_parquet_trace() {
             &out,
             &[&["--scenario", "hover", "--duration", "6"], extra].concat(),
         );
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        common::assert_ok(&o);
         out
     };
     let rows = |p: &std::path::Path| std::fs::read_to_string(p).unwrap().lines().count() - 1;
@@ -414,11 +396,7 @@ fn scenario_toml_is_written_and_reruns_the_same_run() {
     let toml = a.path().join("scenario.toml");
     assert!(toml.is_file(), "scenario.toml not written");
     let out = simulate(b.path(), &["--config", toml.to_str().unwrap()]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    common::assert_ok(&out);
     for f in ["trace.csv", "scenario.toml"] {
         let x = std::fs::read(a.path().join(f)).unwrap();
         let y = std::fs::read(b.path().join(f)).unwrap();
@@ -446,11 +424,7 @@ fn linearize_prints_the_hover_jacobians() {
         .args(["linearize", "--scenario", "hover", "--json"])
         .output()
         .expect("rotorsim runs");
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    common::assert_ok(&out);
     let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     let at = |m: &str, i: usize, k: usize| j[m][i][k].as_f64().unwrap();
     let p = rotorsim_model::quadrotor::QuadParams::default();

@@ -1,5 +1,7 @@
 //! `rotorsim compare`: tables are written, complete and identical across runs.
 
+mod common;
+
 use std::process::Command;
 
 fn compare(dir: &std::path::Path) -> std::process::Output {
@@ -26,11 +28,7 @@ fn compare_is_complete_and_deterministic() {
     let a = tempfile::tempdir().unwrap();
     let b = tempfile::tempdir().unwrap();
     let oa = compare(a.path());
-    assert!(
-        oa.status.success(),
-        "{}",
-        String::from_utf8_lossy(&oa.stderr)
-    );
+    common::assert_ok(&oa);
     assert!(compare(b.path()).status.success());
     for f in ["compare.md", "compare.csv", "results.md"] {
         let x = std::fs::read_to_string(a.path().join(f)).unwrap();
@@ -85,7 +83,7 @@ fn committed_results_md_is_what_compare_produces_today() {
         .arg(&fresh)
         .output()
         .expect("runs");
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    common::assert_ok(&o);
     let committed = std::fs::read(concat!(env!("CARGO_MANIFEST_DIR"), "/docs/results.md")).unwrap();
     let fresh = std::fs::read(&fresh).unwrap();
     if committed != fresh {
@@ -140,7 +138,7 @@ fn compare_takes_scenario_files_next_to_presets() {
         "--scenario".as_ref(),
         "hover".as_ref(),
     ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    common::assert_ok(&o);
     let csv = std::fs::read_to_string(d.path().join("out/compare.csv")).unwrap();
     for s in ["hover", "my-hover", "my-circle"] {
         for c in ["pd", "lqr"] {

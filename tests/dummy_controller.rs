@@ -8,6 +8,8 @@
 //! Run with `cargo test --release --workspace --features rotorsim/dummy-controller --test dummy_controller`.
 #![cfg(feature = "dummy-controller")]
 
+mod common;
+
 use std::net::UdpSocket;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
@@ -18,9 +20,7 @@ use rotorsim_model::controller::{self, REGISTRY};
 use rotorsim_model::cosim;
 use rotorsim_model::scenario::Scenario;
 
-fn rotorsim() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_rotorsim"))
-}
+use common::rotorsim;
 
 #[test]
 fn registry_lists_dummy_last_and_the_cli_shows_it() {
@@ -63,11 +63,7 @@ fn scenario_config_has_its_gain_table_and_names_its_fields() {
         .arg(dir.path())
         .output()
         .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    common::assert_ok(&out);
     let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(j["controller"], "dummy");
     assert_eq!(j["status"], "ok");
@@ -109,11 +105,7 @@ fn compare_prints_its_gain_table() {
         .arg(&results)
         .output()
         .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    common::assert_ok(&out);
     let md = std::fs::read_to_string(&results).unwrap();
     assert!(md.contains("<code>dummy</code> gains"), "{md}");
     assert!(

@@ -6,15 +6,15 @@ use serde_json::Value;
 use std::path::Path;
 use std::process::{Command, Output};
 
+mod common;
+
+use common::stderr;
+
 fn rotorsim(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_rotorsim"))
+    common::rotorsim()
         .args(args)
         .output()
         .expect("rotorsim runs")
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
 /// `rotorsim simulate --scenario NAME --duration 10 --out DIR` (or `--config FILE`

@@ -2,15 +2,15 @@
 //! the written trace, and SIGINT or a crash leaves a complete trace and a
 //! metrics.json saying why. (Peak memory: tests/streaming_memory.rs.)
 
+mod common;
+
 use std::path::Path;
-use std::process::{Command, Stdio};
+use std::process::Stdio;
 use std::time::Duration;
 
 use rotorsim_model::metrics::{self, Trace};
 
-fn rotorsim() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_rotorsim"))
-}
+use common::{read_json, rotorsim};
 
 /// A scenario file: `preset`, then extra TOML lines.
 fn config(dir: &Path, name: &str, text: &str) -> String {
@@ -41,10 +41,6 @@ fn read_trace(path: &Path) -> Trace {
         tr.push(&row);
     }
     tr
-}
-
-fn read_json(path: &Path) -> serde_json::Value {
-    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
 }
 
 /// The metrics that `simulate` computed online are the batch metrics of the
@@ -120,12 +116,7 @@ fn sigint_leaves_a_complete_trace_and_says_so() {
         0
     );
     let o = child.wait_with_output().unwrap();
-    assert_eq!(
-        o.status.code(),
-        Some(130),
-        "{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
+    common::assert_exit(&o, 130);
     let m = read_json(&out.join("metrics.json"));
     assert_eq!(m["status"], "interrupted");
     assert_eq!(m["stopped_reason"], "SIGINT (Ctrl-C)");

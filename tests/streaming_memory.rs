@@ -5,16 +5,11 @@
 //! of the parent's address space, so other tests of the same binary that hold
 //! large traces in memory would inflate the figure read here.
 
-use std::path::Path;
-use std::process::{Command, Stdio};
+mod common;
 
-fn rotorsim() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_rotorsim"))
-}
+use std::process::Stdio;
 
-fn read_json(path: &Path) -> serde_json::Value {
-    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
-}
+use common::{read_json, rotorsim};
 
 /// Run the binary to the end and return its exit code and peak resident set
 /// size in kB, read from the kernel's accounting of that child (wait4).

@@ -1,6 +1,8 @@
 //! `rotorsim sweep`: thread-count independence, SIGINT + --resume, --replay,
 //! --export, the errors that name the field, and the built-in campaigns.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
@@ -208,12 +210,7 @@ fn sigint_then_resume_equals_an_uninterrupted_run() {
         .unwrap();
     assert!(st.success());
     let out = child.wait_with_output().unwrap();
-    assert_eq!(
-        out.status.code(),
-        Some(130),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    common::assert_exit(&out, 130);
     let partial = std::fs::read_to_string(&csv).unwrap().lines().count();
     assert!(partial > 20 && partial < 601, "{partial} rows");
     // the same command without --resume refuses to overwrite

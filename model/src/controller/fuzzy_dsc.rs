@@ -277,7 +277,7 @@ impl CascadeLaw for FuzzyDscGains {
         st.last_acc = [u[0], u[1], u4 * phi_r.cos() * theta_r.cos() - p.g];
         let (eta, thrust_override) = parts.attitude.targets(sp, phi_r, theta_r, dt);
         let inertia = [p.ixx, p.iyy, p.izz];
-        let comp = QuantComp::from(&g);
+        let comp = QuantComp::from(g);
         let mut tau = [0.0; 3];
         for j in 0..3 {
             let (r, r1, _) = eta[j];
