@@ -21,6 +21,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::dual::{Dual, Scalar};
+use crate::integrator::rk4_step;
 
 /// Number of states of [`TrmsPlant`].
 pub const TRMS_NX: usize = 7;
@@ -160,31 +161,6 @@ impl TrmsParams {
         let s = self.m1(self.tau1_steady(u1)) / self.mg;
         (s.abs() <= 1.0).then(|| s.asin())
     }
-}
-
-/// Classical fixed-step 4th-order Runge–Kutta step for `ẋ = f(t, x)`.
-pub fn rk4_step<const N: usize>(
-    mut f: impl FnMut(f64, &[f64; N]) -> [f64; N],
-    t: f64,
-    x: &[f64; N],
-    h: f64,
-) -> [f64; N] {
-    let add = |a: &[f64; N], b: &[f64; N], s: f64| -> [f64; N] {
-        let mut r = *a;
-        for i in 0..N {
-            r[i] += s * b[i];
-        }
-        r
-    };
-    let k1 = f(t, x);
-    let k2 = f(t + 0.5 * h, &add(x, &k1, 0.5 * h));
-    let k3 = f(t + 0.5 * h, &add(x, &k2, 0.5 * h));
-    let k4 = f(t + h, &add(x, &k3, h));
-    let mut r = *x;
-    for i in 0..N {
-        r[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
-    }
-    r
 }
 
 /// The TRMS plant: parameters, state and time.

@@ -50,6 +50,19 @@ pub enum Mode {
     Continuous,
 }
 
+impl Mode {
+    /// Every mode, in declaration order (a mode's index is its position here).
+    pub const ALL: [Mode; 7] = [
+        Mode::Instantiated,
+        Mode::Initialization,
+        Mode::Step,
+        Mode::Terminated,
+        Mode::Error,
+        Mode::Event,
+        Mode::Continuous,
+    ];
+}
+
 /// The log categories, declared once with the model tables.
 pub use rotorsim_model::cosim::LOG_CATEGORIES;
 
@@ -260,18 +273,8 @@ impl Instance {
         conv: impl Fn(f64) -> T,
         time_vr0: bool,
     ) -> Status {
-        if let Err(s) = self.allowed(
-            func,
-            &[
-                Mode::Instantiated,
-                Mode::Initialization,
-                Mode::Step,
-                Mode::Terminated,
-                Mode::Error,
-                Mode::Event,
-                Mode::Continuous,
-            ],
-        ) {
+        // readable in every mode (after an error too)
+        if let Err(s) = self.allowed(func, &Mode::ALL) {
             return s;
         }
         if out.len() != vrs.len() {

@@ -64,18 +64,10 @@ impl Instance {
         if token != self.model.info().token() {
             return Err("the serialized FMU state belongs to another model".into());
         }
-        let mode = [
-            Mode::Instantiated,
-            Mode::Initialization,
-            Mode::Step,
-            Mode::Terminated,
-            Mode::Error,
-            Mode::Event,
-            Mode::Continuous,
-        ]
-        .get(mode as usize)
-        .copied()
-        .ok_or("bad serialized FMU state: mode")?;
+        let mode = Mode::ALL
+            .get(mode as usize)
+            .copied()
+            .ok_or("bad serialized FMU state: mode")?;
         let mut model = self.model.boxed_clone();
         model.load(&model_bytes)?;
         Ok(Box::new(Snapshot {

@@ -78,12 +78,8 @@ impl CascadeLaw for BpNnSmcGains {
     }
 
     fn step(&self, nets: &mut Networks, c: &mut CascadeParts, input: &ControlInput) -> [f64; 4] {
+        let learn = Learning::new(self.learning_rate, self.hidden_rate, self.beta_max);
         let outer = [self.kp_xy, self.kd_xy, self.c1_z, self.c2_z];
-        let learn = Learning {
-            rate: self.learning_rate,
-            hidden_rate: self.hidden_rate,
-            beta_max: self.beta_max,
-        };
         network_member_step(nets, c, input, outer, (in_layer_law(self), learn))
     }
 }

@@ -135,12 +135,9 @@ impl CascadeLaw for ElmSmcGains {
     }
 
     fn step(&self, nets: &mut Networks, c: &mut CascadeParts, input: &ControlInput) -> [f64; 4] {
+        // the ELM's hidden layer is frozen: no hidden-layer learning rate
+        let learn = Learning::new(self.learning_rate, 0.0, self.beta_max);
         let outer = [self.kp_xy, self.kd_xy, self.c1_z, self.c2_z];
-        let learn = Learning {
-            rate: self.learning_rate,
-            hidden_rate: 0.0, // the ELM's hidden layer is frozen
-            beta_max: self.beta_max,
-        };
         let u = network_member_step(nets, c, input, outer, (in_layer_law(self), learn));
         let (p12, p22) = surface_weights(self.k1, self.k2, self.q_e);
         c.signals[9] = p12;

@@ -21,23 +21,37 @@ impl Builder {
     pub(super) fn params(&mut self, prefix: &str, specs: &[VarSpec]) -> usize {
         let first = self.vars.len();
         for s in specs {
-            self.push(CosimVar {
-                name: format!("{prefix}{}", s.name),
-                unit: s.unit,
-                description: s.description.to_string(),
-                causality: Causality::Parameter,
-                variability: if s.tunable {
-                    Variability::Tunable
-                } else {
-                    Variability::Fixed
-                },
-                kind: Kind::Real,
-                start: s.start,
-                min: s.min,
-                max: s.max,
-            });
+            let name = format!("{prefix}{}", s.name);
+            let variability = if s.tunable {
+                Variability::Tunable
+            } else {
+                Variability::Fixed
+            };
+            let how = (Causality::Parameter, variability, Kind::Real);
+            self.var((&name, s.unit, s.description), how, s.start, (s.min, s.max));
         }
         first
+    }
+    /// One variable: name, unit, description, (causality, variability, kind),
+    /// start value and range.
+    fn var(
+        &mut self,
+        (name, unit, desc): (&str, &'static str, &str),
+        (causality, variability, kind): (Causality, Variability, Kind),
+        start: f64,
+        (min, max): (f64, f64),
+    ) -> usize {
+        self.push(CosimVar {
+            name: name.into(),
+            unit,
+            description: desc.into(),
+            causality,
+            variability,
+            kind,
+            start,
+            min,
+            max,
+        })
     }
     pub(super) fn param(
         &mut self,
@@ -48,17 +62,8 @@ impl Builder {
         range: (f64, f64),
         desc: &str,
     ) -> usize {
-        self.push(CosimVar {
-            name: name.into(),
-            unit,
-            description: desc.into(),
-            causality: Causality::Parameter,
-            variability: Variability::Fixed,
-            kind,
-            start,
-            min: range.0,
-            max: range.1,
-        })
+        let how = (Causality::Parameter, Variability::Fixed, kind);
+        self.var((name, unit, desc), how, start, range)
     }
     pub(super) fn signals(
         &mut self,
@@ -70,17 +75,10 @@ impl Builder {
     ) -> usize {
         let first = self.vars.len();
         for s in specs {
-            self.push(CosimVar {
-                name: format!("{prefix}{}{suffix}", s.name),
-                unit: s.unit,
-                description: format!("{desc_prefix}{}", s.description),
-                causality,
-                variability: Variability::Continuous,
-                kind: Kind::Real,
-                start: s.start,
-                min: s.min,
-                max: s.max,
-            });
+            let name = format!("{prefix}{}{suffix}", s.name);
+            let desc = format!("{desc_prefix}{}", s.description);
+            let how = (causality, Variability::Continuous, Kind::Real);
+            self.var((&name, s.unit, &desc), how, s.start, (s.min, s.max));
         }
         first
     }
@@ -92,17 +90,8 @@ impl Builder {
         range: (f64, f64),
         desc: &str,
     ) -> usize {
-        self.push(CosimVar {
-            name: name.into(),
-            unit,
-            description: desc.into(),
-            causality: Causality::Input,
-            variability: Variability::Continuous,
-            kind: Kind::Real,
-            start,
-            min: range.0,
-            max: range.1,
-        })
+        let how = (Causality::Input, Variability::Continuous, Kind::Real);
+        self.var((name, unit, desc), how, start, range)
     }
     /// A computed variable that is not an output (a state derivative, an
     /// event indicator of Model Exchange).
@@ -112,17 +101,8 @@ impl Builder {
         i
     }
     pub(super) fn output(&mut self, name: &str, unit: &'static str, desc: &str) -> usize {
-        self.push(CosimVar {
-            name: name.into(),
-            unit,
-            description: desc.into(),
-            causality: Causality::Output,
-            variability: Variability::Continuous,
-            kind: Kind::Real,
-            start: 0.0,
-            min: -INF,
-            max: INF,
-        })
+        let how = (Causality::Output, Variability::Continuous, Kind::Real);
+        self.var((name, unit, desc), how, 0.0, (-INF, INF))
     }
 }
 

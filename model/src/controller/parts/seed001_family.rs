@@ -107,6 +107,16 @@ pub struct Learning {
     pub beta_max: f64,
 }
 
+impl Learning {
+    pub fn new(rate: f64, hidden_rate: f64, beta_max: f64) -> Self {
+        Learning {
+            rate,
+            hidden_rate,
+            beta_max,
+        }
+    }
+}
+
 /// The network part of one axis: f̂ = hᵀβ at the input `xin` (returned, from before
 /// the step), then one learning step on the surface `s`; `h` receives the hidden
 /// outputs.
