@@ -281,31 +281,21 @@ impl Parser {
             return Err((1, Drop::BadCrc));
         }
         let (sysid, compid) = (seq_sys_comp.0, seq_sys_comp.1);
-        let mut sig_ok = false;
-        if signed {
-            let Some(sd) = &self.signing else {
-                // signed but we have no key: cannot verify, treat as unsigned
-                return self.decode(
-                    link,
-                    v2,
-                    sysid,
-                    compid,
-                    msgid,
-                    &b[hdr..hdr + plen],
-                    false,
-                    total,
-                );
-            };
-            let mut raw = [0u8; 283];
-            raw[..total].copy_from_slice(&b[..total]);
-            let raw = MAVLinkV2MessageRaw::from_bytes_unparsed(raw);
-            let ts = raw.signature_timestamp();
-            if ts <= self.min_timestamp || !sd.verify_signature(&raw) {
-                return Err((total, Drop::BadSignature));
+        let sig_ok = match (signed, &self.signing) {
+            (true, Some(sd)) => {
+                let mut raw = [0u8; 283];
+                raw[..total].copy_from_slice(&b[..total]);
+                let raw = MAVLinkV2MessageRaw::from_bytes_unparsed(raw);
+                let ts = raw.signature_timestamp();
+                if ts <= self.min_timestamp || !sd.verify_signature(&raw) {
+                    return Err((total, Drop::BadSignature));
+                }
+                self.max_timestamp_seen = self.max_timestamp_seen.max(ts);
+                true
             }
-            self.max_timestamp_seen = self.max_timestamp_seen.max(ts);
-            sig_ok = true;
-        }
+            // unsigned, or signed but we have no key: cannot verify, treat as unsigned
+            _ => false,
+        };
         self.decode(
             link,
             v2,

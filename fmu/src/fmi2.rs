@@ -8,7 +8,7 @@ use fmi_sys::fmi2::*;
 
 use crate::glue::{
     self, entry, fmu_state_fns, instance_fns, me_vector_fns, no_variable_fns, put, slice,
-    slice_mut, unsupported_fns, Instance, Logger,
+    slice_mut, unsupported_fns, Logger,
 };
 
 #[no_mangle]
@@ -100,11 +100,7 @@ pub unsafe extern "C" fn fmi2EnterInitializationMode(c: fmi2Component) -> fmi2St
 instance_fns! { fmi2Component;
     fmi2ExitInitializationMode => exit_initialization;
     fmi2Terminate => terminate;
-}
-
-#[no_mangle]
-pub unsafe extern "C" fn fmi2Reset(instance: fmi2Component) -> fmi2Status {
-    entry(instance, "fmi2Reset", Instance::reset)
+    fmi2Reset => reset;
 }
 
 /// fmi2GetXxx and fmi2SetXxx of one value type (FMI 2.0 §2.1.7).

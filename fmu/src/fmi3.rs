@@ -8,7 +8,7 @@ use fmi_sys::fmi3::*;
 
 use crate::glue::{
     self, entry, fmu_state_fns, instance_fns, me_vector_fns, no_variable_fns, put, slice,
-    slice_mut, unsupported_fns, Instance, Logger,
+    slice_mut, unsupported_fns, Logger,
 };
 
 #[no_mangle]
@@ -127,11 +127,7 @@ pub unsafe extern "C" fn fmi3EnterInitializationMode(
 instance_fns! { fmi3Instance;
     fmi3ExitInitializationMode => exit_initialization;
     fmi3Terminate => terminate;
-}
-
-#[no_mangle]
-pub unsafe extern "C" fn fmi3Reset(instance: fmi3Instance) -> fmi3Status {
-    entry(instance, "fmi3Reset", Instance::reset)
+    fmi3Reset => reset;
 }
 
 /// fmi3GetXxx and fmi3SetXxx of one value type the models have variables of.

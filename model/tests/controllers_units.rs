@@ -186,16 +186,7 @@ fn quantizer_block_is_odd_and_levelled_per_channel() {
 
 #[test]
 fn controllers_are_deterministic_and_state_round_trips() {
-    for name in [
-        "elm-smc",
-        "smc",
-        "bp-nn-smc",
-        "fuzzy-dsc",
-        "lqr",
-        "backstepping-smc",
-        "px4-cascade",
-        "se3-geometric",
-    ] {
+    for name in controller::names() {
         let mut s = preset("seed001-circle").unwrap();
         s.controller.name = name.into();
         s.sim.duration = 2.0;

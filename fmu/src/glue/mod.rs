@@ -495,14 +495,14 @@ impl Instance {
         Status::Ok
     }
 
-    pub fn reset(&mut self) -> Status {
+    pub fn reset(&mut self, func: &str) -> Status {
         self.model.reset();
         self.mode = Mode::Instantiated;
         self.start_time = 0.0;
         self.stop_time = None;
         self.terminated_by_model = false;
         self.last_successful_time = 0.0;
-        self.log(Status::Ok, "logEvents", "reset");
+        self.log(Status::Ok, "logEvents", &format!("{func}: reset"));
         Status::Ok
     }
 }
@@ -535,7 +535,7 @@ mod tests {
         assert_eq!(inst.mode, Mode::Error);
         // after the panic only get/reset/free are allowed
         assert_eq!(inst.do_step("doStep", 0.0, 1e-3), Status::Error);
-        assert_eq!(inst.reset(), Status::Ok);
+        assert_eq!(inst.reset("fmi3Reset"), Status::Ok);
         assert_eq!(inst.mode, Mode::Instantiated);
     }
 }
