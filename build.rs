@@ -211,20 +211,33 @@ fn vr_list(indices: &[usize]) -> String {
         .join(" ")
 }
 
-fn fmi2(info: &ModelInfo) -> String {
-    let mut s = header(info, "2.0");
+/// The capability attributes of each interface, per FMI version.
+const FMI2_MODEL_EXCHANGE: &str = "completedIntegratorStepNotNeeded=\"true\" canBeInstantiatedOnlyOncePerProcess=\"false\" canNotUseMemoryManagementFunctions=\"true\" canGetAndSetFMUstate=\"true\" canSerializeFMUstate=\"true\" providesDirectionalDerivative=\"true\"";
+const FMI2_CO_SIMULATION: &str = "canHandleVariableCommunicationStepSize=\"true\" canInterpolateInputs=\"false\" maxOutputDerivativeOrder=\"0\" canRunAsynchronuously=\"false\" canBeInstantiatedOnlyOncePerProcess=\"false\" canNotUseMemoryManagementFunctions=\"true\" canGetAndSetFMUstate=\"true\" canSerializeFMUstate=\"true\" providesDirectionalDerivative=\"false\"";
+const FMI3_MODEL_EXCHANGE: &str = "needsCompletedIntegratorStep=\"false\" providesEvaluateDiscreteStates=\"false\" canBeInstantiatedOnlyOncePerProcess=\"false\" canGetAndSetFMUState=\"true\" canSerializeFMUState=\"true\" providesDirectionalDerivatives=\"true\" providesAdjointDerivatives=\"true\"";
+const FMI3_CO_SIMULATION: &str = "canHandleVariableCommunicationStepSize=\"true\" canGetAndSetFMUState=\"true\" canSerializeFMUState=\"true\" providesDirectionalDerivatives=\"false\" providesAdjointDerivatives=\"false\" canBeInstantiatedOnlyOncePerProcess=\"false\" maxOutputDerivativeOrder=\"0\" providesIntermediateUpdate=\"false\" canReturnEarlyAfterIntermediateUpdate=\"false\" hasEventMode=\"false\" providesEvaluateDiscreteStates=\"false\"";
+
+/// The `<ModelExchange>` element (for a model that has it) and `<CoSimulation>`.
+fn interfaces(info: &ModelInfo, model_exchange: &str, co_simulation: &str) -> String {
+    let mut s = String::new();
     if info.me.is_some() {
         let _ = writeln!(
             s,
-            "  <ModelExchange modelIdentifier=\"{}\" completedIntegratorStepNotNeeded=\"true\" canBeInstantiatedOnlyOncePerProcess=\"false\" canNotUseMemoryManagementFunctions=\"true\" canGetAndSetFMUstate=\"true\" canSerializeFMUstate=\"true\" providesDirectionalDerivative=\"true\"/>",
+            "  <ModelExchange modelIdentifier=\"{}\" {model_exchange}/>",
             info.name
         );
     }
     let _ = writeln!(
         s,
-        "  <CoSimulation modelIdentifier=\"{}\" canHandleVariableCommunicationStepSize=\"true\" canInterpolateInputs=\"false\" maxOutputDerivativeOrder=\"0\" canRunAsynchronuously=\"false\" canBeInstantiatedOnlyOncePerProcess=\"false\" canNotUseMemoryManagementFunctions=\"true\" canGetAndSetFMUstate=\"true\" canSerializeFMUstate=\"true\" providesDirectionalDerivative=\"false\"/>",
+        "  <CoSimulation modelIdentifier=\"{}\" {co_simulation}/>",
         info.name
     );
+    s
+}
+
+fn fmi2(info: &ModelInfo) -> String {
+    let mut s = header(info, "2.0");
+    s += &interfaces(info, FMI2_MODEL_EXCHANGE, FMI2_CO_SIMULATION);
     s += &units(info, &[]);
     s += &log_categories();
     s += &experiment(info);
@@ -307,18 +320,7 @@ fn fmi2(info: &ModelInfo) -> String {
 
 fn fmi3(info: &ModelInfo) -> String {
     let mut s = header(info, "3.0");
-    if info.me.is_some() {
-        let _ = writeln!(
-            s,
-            "  <ModelExchange modelIdentifier=\"{}\" needsCompletedIntegratorStep=\"false\" providesEvaluateDiscreteStates=\"false\" canBeInstantiatedOnlyOncePerProcess=\"false\" canGetAndSetFMUState=\"true\" canSerializeFMUState=\"true\" providesDirectionalDerivatives=\"true\" providesAdjointDerivatives=\"true\"/>",
-            info.name
-        );
-    }
-    let _ = writeln!(
-        s,
-        "  <CoSimulation modelIdentifier=\"{}\" canHandleVariableCommunicationStepSize=\"true\" canGetAndSetFMUState=\"true\" canSerializeFMUState=\"true\" providesDirectionalDerivatives=\"false\" providesAdjointDerivatives=\"false\" canBeInstantiatedOnlyOncePerProcess=\"false\" maxOutputDerivativeOrder=\"0\" providesIntermediateUpdate=\"false\" canReturnEarlyAfterIntermediateUpdate=\"false\" hasEventMode=\"false\" providesEvaluateDiscreteStates=\"false\"/>",
-        info.name
-    );
+    s += &interfaces(info, FMI3_MODEL_EXCHANGE, FMI3_CO_SIMULATION);
     s += &units(info, &["s"]);
     s += &type_definitions(info);
     s += &log_categories();
