@@ -279,14 +279,18 @@ fn builtin_robustness_runs_every_controller() {
     let list = ok(&sweep(&["--list"]));
     assert!(list.contains("robustness") && list.contains("seed000-uncertainty"));
     let out = d.path().join("rob");
-    ok(&sweep(&[
-        "--campaign",
-        "robustness",
-        "--samples",
-        "6",
-        "--out",
-        s(&out),
-    ]));
+    let robustness = |extra: &[&str]| {
+        let base = [
+            "--campaign",
+            "robustness",
+            "--samples",
+            "6",
+            "--out",
+            s(&out),
+        ];
+        ok(&sweep(&[&base[..], extra].concat()))
+    };
+    robustness(&[]);
     let summary: serde_json::Value =
         serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
     let ctrls = Command::new(BIN).arg("controllers").output().unwrap();
@@ -294,17 +298,7 @@ fn builtin_robustness_runs_every_controller() {
     assert_eq!(summary["controllers"].as_array().unwrap().len(), n);
     let results = d.path().join("results.md");
     std::fs::write(&results, "# doc\n").unwrap();
-    ok(&sweep(&[
-        "--campaign",
-        "robustness",
-        "--samples",
-        "6",
-        "--out",
-        s(&out),
-        "--resume",
-        "--results",
-        s(&results),
-    ]));
+    robustness(&["--resume", "--results", s(&results)]);
     let r = std::fs::read_to_string(&results).unwrap();
     assert!(r.starts_with("# doc\n") && r.contains("<!-- sweep:robustness:end -->"));
     assert!(r.contains("| dual-nn-smc |"));

@@ -17,21 +17,18 @@ fn simulate(u: &[f64], e: &[f64]) -> Vec<f64> {
     y
 }
 
+/// The structure of the simulated system.
+const TRUE_ORDER: ArxOrder = ArxOrder {
+    na: 2,
+    nb: 2,
+    nk: 1,
+};
+
 #[test]
 fn noiseless_arx_recovers_coefficients() {
     let u = white_noise(400, 1.0, 0.0, 7);
     let y = simulate(&u, &vec![0.0; 400]);
-    let m = arx_fit(
-        &u,
-        &y,
-        ArxOrder {
-            na: 2,
-            nb: 2,
-            nk: 1,
-        },
-        0.1,
-    )
-    .unwrap();
+    let m = arx_fit(&u, &y, TRUE_ORDER, 0.1).unwrap();
     for (a, t) in m.a.iter().zip(A) {
         assert!((a - t).abs() < 1e-6, "{a} vs {t}");
     }
@@ -55,17 +52,7 @@ fn arx_with_equation_noise_within_tolerance() {
     let u = prbs(n, 10, 1, 1.0, 0.0, 3);
     let e = white_noise(n, 0.1, 0.0, 4);
     let y = simulate(&u, &e);
-    let m = arx_fit(
-        &u,
-        &y,
-        ArxOrder {
-            na: 2,
-            nb: 2,
-            nk: 1,
-        },
-        0.1,
-    )
-    .unwrap();
+    let m = arx_fit(&u, &y, TRUE_ORDER, 0.1).unwrap();
     for (x, t) in m.a.iter().chain(&m.b).zip(A.iter().chain(&B)) {
         assert!((x - t).abs() < 0.05, "{x} vs {t}");
     }
@@ -82,17 +69,7 @@ fn arx_under_output_noise_is_biased_but_close() {
     let u = prbs(n, 10, 2, 1.0, 0.0, 5);
     let y = simulate(&u, &vec![0.0; n]);
     let (yn, _) = add_noise_snr(&y, 25.0, 6);
-    let m = arx_fit(
-        &u,
-        &yn,
-        ArxOrder {
-            na: 2,
-            nb: 2,
-            nk: 1,
-        },
-        0.1,
-    )
-    .unwrap();
+    let m = arx_fit(&u, &yn, TRUE_ORDER, 0.1).unwrap();
     for (x, t) in m.a.iter().chain(&m.b).zip(A.iter().chain(&B)) {
         assert!((x - t).abs() < 0.15, "{x} vs {t}");
     }

@@ -134,6 +134,20 @@ fn airborne(duration: f64, metrics_start: f64) -> SimSettings {
     }
 }
 
+/// A circle at 1 m flown from the air at 1 m: its radius ramps in over the first
+/// 3 s (the circles of seeds 001 and 002).
+fn airborne_circle(radius: f64, omega: f64) -> crate::reference::Reference {
+    crate::reference::Reference::Circle {
+        center: [0.0, 0.0, 1.0],
+        radius,
+        omega,
+        ramp_time: 3.0,
+        circle_start: 0.0,
+        start_altitude: 1.0,
+        yaw: 0.0,
+    }
+}
+
 /// The hover preset renamed: the base of the seed-001 and seed-002 presets.
 fn base(name: &str, description: &str) -> Scenario {
     let mut s = basic::hover();

@@ -5,7 +5,7 @@
 //! disturbances and quantizer density of seed 002). Every value below is our
 //! choice, made once here and named; change it here only.
 
-use super::{airborne, base};
+use super::{airborne, airborne_circle, base};
 use crate::disturbance::Disturbance;
 use crate::reference::Reference;
 use crate::scenario::{Events, ParamChange, Scenario, SimSettings};
@@ -82,15 +82,7 @@ pub fn seed001_line() -> Scenario {
 
 pub fn seed001_circle() -> Scenario {
     let mut s = base("seed001-circle", SEED001_CIRCLE);
-    s.reference = Reference::Circle {
-        center: [0.0, 0.0, 1.0],
-        radius: 1.0,
-        omega: 0.5,
-        ramp_time: 3.0,
-        circle_start: 0.0,
-        start_altitude: 1.0,
-        yaw: 0.0,
-    };
+    s.reference = airborne_circle(1.0, 0.5);
     s.sim = airborne(30.0, 5.0);
     seed001_uncertainty(s)
 }

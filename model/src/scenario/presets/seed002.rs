@@ -5,7 +5,7 @@
 //! disturbances and quantizer density of seed 002). Every value below is our
 //! choice, made once here and named; change it here only.
 
-use super::{airborne, base};
+use super::{airborne, airborne_circle, base};
 use crate::disturbance::Disturbance;
 use crate::quadrotor::QuadParams;
 use crate::quantizer::QuantizerConfig;
@@ -57,15 +57,7 @@ fn seed002_conditions(mut s: Scenario) -> Scenario {
 
 pub fn seed002_position() -> Scenario {
     let mut s = base("seed002-position", SEED002_POSITION);
-    s.reference = Reference::Circle {
-        center: [0.0, 0.0, 1.0],
-        radius: 0.5,
-        omega: 0.5,
-        ramp_time: 3.0,
-        circle_start: 0.0,
-        start_altitude: 1.0,
-        yaw: 0.0,
-    };
+    s.reference = airborne_circle(0.5, 0.5);
     s.sim = airborne(30.0, 5.0);
     seed002_conditions(s)
 }
