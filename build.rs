@@ -11,7 +11,7 @@ use std::collections::BTreeSet;
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
-use rotorsim_model::cosim::{Causality, Kind, ModelInfo, Variability, MODELS};
+use rotorsim_model::cosim::{Causality, CosimVar, Kind, ModelInfo, Variability, MODELS};
 
 use rotorsim_model::cosim::xml_escape as esc;
 
@@ -211,6 +211,22 @@ fn vr_list(indices: &[usize]) -> String {
         .join(" ")
 }
 
+/// The attributes every version gives a variable: name, value reference,
+/// description, causality, variability (and `initial="exact"` for a parameter).
+fn variable_attributes(v: &CosimVar, vr: usize) -> String {
+    let mut a = format!(
+        " name=\"{}\" valueReference=\"{vr}\" description=\"{}\" causality=\"{}\" variability=\"{}\"",
+        esc(&v.name),
+        esc(&v.description),
+        causality(v.causality),
+        variability(v.variability),
+    );
+    if v.causality == Causality::Parameter {
+        a.push_str(" initial=\"exact\"");
+    }
+    a
+}
+
 /// The capability attributes of each interface, per FMI version.
 const FMI2_MODEL_EXCHANGE: &str = "completedIntegratorStepNotNeeded=\"true\" canBeInstantiatedOnlyOncePerProcess=\"false\" canNotUseMemoryManagementFunctions=\"true\" canGetAndSetFMUstate=\"true\" canSerializeFMUstate=\"true\" providesDirectionalDerivative=\"true\"";
 const FMI2_CO_SIMULATION: &str = "canHandleVariableCommunicationStepSize=\"true\" canInterpolateInputs=\"false\" maxOutputDerivativeOrder=\"0\" canRunAsynchronuously=\"false\" canBeInstantiatedOnlyOncePerProcess=\"false\" canNotUseMemoryManagementFunctions=\"true\" canGetAndSetFMUstate=\"true\" canSerializeFMUstate=\"true\" providesDirectionalDerivative=\"false\"";
@@ -245,17 +261,7 @@ fn fmi2(info: &ModelInfo) -> String {
     for (i, v) in info.vars.iter().enumerate() {
         let vr = i + 1;
         let _ = writeln!(s, "    <!-- index {vr} -->");
-        let _ = write!(
-            s,
-            "    <ScalarVariable name=\"{}\" valueReference=\"{vr}\" description=\"{}\" causality=\"{}\" variability=\"{}\"",
-            esc(&v.name),
-            esc(&v.description),
-            causality(v.causality),
-            variability(v.variability),
-        );
-        if v.causality == Causality::Parameter {
-            s.push_str(" initial=\"exact\"");
-        }
+        let _ = write!(s, "    <ScalarVariable{}", variable_attributes(v, vr));
         s.push_str(">\n      ");
         let start = has_start(info, i);
         match v.kind {
@@ -334,17 +340,7 @@ fn fmi3(info: &ModelInfo) -> String {
             Kind::Integer => "Int32",
             Kind::Boolean => "Boolean",
         };
-        let _ = write!(
-            s,
-            "    <{tag} name=\"{}\" valueReference=\"{vr}\" description=\"{}\" causality=\"{}\" variability=\"{}\"",
-            esc(&v.name),
-            esc(&v.description),
-            causality(v.causality),
-            variability(v.variability),
-        );
-        if v.causality == Causality::Parameter {
-            s.push_str(" initial=\"exact\"");
-        }
+        let _ = write!(s, "    <{tag}{}", variable_attributes(v, vr));
         match v.kind {
             Kind::Real => {
                 let _ = write!(
