@@ -55,6 +55,12 @@ fn sweep(args: &[&str]) -> Output {
         .expect("runs")
 }
 
+/// `sweep --campaign C --threads N --out OUT`.
+fn sweep_threads(campaign: &Path, threads: usize, out: &Path) -> Output {
+    let n = threads.to_string();
+    sweep(&["--campaign", s(campaign), "--threads", &n, "--out", s(out)])
+}
+
 fn ok(o: &Output) -> String {
     assert!(
         o.status.success(),
@@ -78,22 +84,8 @@ fn one_and_two_threads_give_identical_files_and_replay_matches() {
     let d = tempfile::tempdir().unwrap();
     let c = write_campaign(d.path(), "small.toml", SMALL);
     let (a, b) = (d.path().join("a"), d.path().join("b"));
-    ok(&sweep(&[
-        "--campaign",
-        s(&c),
-        "--threads",
-        "1",
-        "--out",
-        s(&a),
-    ]));
-    ok(&sweep(&[
-        "--campaign",
-        s(&c),
-        "--threads",
-        "2",
-        "--out",
-        s(&b),
-    ]));
+    ok(&sweep_threads(&c, 1, &a));
+    ok(&sweep_threads(&c, 2, &b));
     let x = std::fs::read(a.join("samples.csv")).unwrap();
     let y = std::fs::read(b.join("samples.csv")).unwrap();
     assert_eq!(x, y, "samples.csv differs between 1 and 2 threads");
@@ -168,14 +160,7 @@ fn sigint_then_resume_equals_an_uninterrupted_run() {
         .replace("[\"pd\", \"dual-nn-smc\"]", "[\"pd\"]");
     let c = write_campaign(d.path(), "long.toml", &text);
     let (full, cut) = (d.path().join("full"), d.path().join("cut"));
-    ok(&sweep(&[
-        "--campaign",
-        s(&c),
-        "--threads",
-        "2",
-        "--out",
-        s(&full),
-    ]));
+    ok(&sweep_threads(&c, 2, &full));
 
     let child = Command::new(BIN)
         .args([

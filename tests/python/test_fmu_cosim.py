@@ -74,6 +74,15 @@ def libcosim_run(with_pair: bool, step=STEP):
     return out
 
 
+def check_pair(out, host, version, step):
+    """The plant + controller pair tracks, and stays close to (but is not) the
+    closed-loop FMU."""
+    check_tracking(out["pair"], f"{host} QuadrotorPlant + DualNnSmc{version}, step {step * 1e3:g} ms")
+    diff = np.abs(out["pair"] - out["closed"]).max()
+    print(f"{host}, step {step * 1e3:g} ms: max |pair - closed loop| position difference over {DURATION} s: {diff:.3e} m")
+    assert 0 < diff < PAIR_BOUND
+
+
 def test_libcosim_runs_quadrotor_fmi2():
     out = libcosim_run(with_pair=False)
     check_tracking(out["closed"], "libcosim Quadrotor")
@@ -84,11 +93,7 @@ def test_libcosim_plant_plus_controller_pair_tracks_and_matches_closed_loop(step
     """At 0.5 ms (half of control_dt) the controller keeps its 1 ms clock and
     updates at every other communication point; the plant takes its command half a
     period after the update instead of a whole one, so the pair is closer."""
-    out = libcosim_run(with_pair=True, step=step)
-    check_tracking(out["pair"], f"libcosim QuadrotorPlant + DualNnSmc, step {step * 1e3:g} ms")
-    diff = np.abs(out["pair"] - out["closed"]).max()
-    print(f"libcosim, step {step * 1e3:g} ms: max |pair - closed loop| position difference over {DURATION} s: {diff:.3e} m")
-    assert 0 < diff < PAIR_BOUND
+    check_pair(libcosim_run(with_pair=True, step=step), "libcosim", "", step)
 
 
 # ---------------------------------------------------------------- ecospy
@@ -132,11 +137,7 @@ def test_ecos_runs_quadrotor_fmi3():
 
 @pytest.mark.parametrize("step", [STEP, 0.5e-3])
 def test_ecos_plant_plus_controller_pair_fmi3(step):
-    out = ecos_run(with_pair=True, step=step)
-    check_tracking(out["pair"], f"ecos QuadrotorPlant + DualNnSmc (FMI 3.0), step {step * 1e3:g} ms")
-    diff = np.abs(out["pair"] - out["closed"]).max()
-    print(f"ecos, step {step * 1e3:g} ms: max |pair - closed loop| position difference over {DURATION} s: {diff:.3e} m")
-    assert 0 < diff < PAIR_BOUND
+    check_pair(ecos_run(with_pair=True, step=step), "ecos", " (FMI 3.0)", step)
 
 
 def test_readme_libcosimpy_example_runs_and_is_in_readme():
