@@ -33,6 +33,27 @@ def free_udp_port():
         return s.getsockname()[1]
 
 
+
+def stop_process(proc, timeout):
+    """Terminate `proc` if it still runs; kill it if it has not exited after `timeout` s."""
+    if proc.poll() is None:
+        proc.terminate()
+        try:
+            proc.wait(timeout=timeout)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait(timeout=5)
+
+
+def run_with_log(bridge, coroutine, timeout):
+    """Run `coroutine` to its end within `timeout` s; on any failure print the
+    bridge's log tail first."""
+    try:
+        return asyncio.run(asyncio.wait_for(coroutine, timeout))
+    except BaseException:
+        print(bridge.log_text()[-4000:])
+        raise
+
 class Bridge:
     """`rotorsim bridge` on two free UDP ports; a context manager."""
 
@@ -63,13 +84,8 @@ class Bridge:
         self.stop()
 
     def stop(self):
-        if self.proc and self.proc.poll() is None:
-            self.proc.terminate()
-            try:
-                self.proc.wait(timeout=10)
-            except subprocess.TimeoutExpired:
-                self.proc.kill()
-                self.proc.wait(timeout=5)
+        if self.proc:
+            stop_process(self.proc, 10)
         if getattr(self, "log", None):
             self.log.close()
 

@@ -14,7 +14,7 @@ import subprocess
 import sys
 import time
 
-from bridge_helper import REPO, Bridge, destroy, until
+from bridge_helper import REPO, Bridge, destroy, run_with_log, until
 from mavsdk.asyncio import Autopilot, ComponentType, Configuration, Mavsdk
 from mavsdk.asyncio.plugins.action import ActionAsync
 from mavsdk.asyncio.plugins.mission_raw import MissionRawAsync
@@ -141,11 +141,7 @@ async def _flight(mavsdk, port):
 
 def test_mavsdk_discovery_telemetry_params_mission_land():
     with Bridge(speed=SPEED) as b:
-        try:
-            asyncio.run(asyncio.wait_for(flight(b.api_port), 200))
-        except BaseException:
-            print(b.log_text()[-4000:])
-            raise
+        run_with_log(b, flight(b.api_port), 200)
 
 
 async def two_clients(b):
@@ -204,8 +200,4 @@ async def two_clients(b):
 
 def test_two_clients_at_once_mavsdk_api_and_pymavlink_gcs():
     with Bridge(speed=SPEED) as b:
-        try:
-            asyncio.run(asyncio.wait_for(two_clients(b), 150))
-        except BaseException:
-            print(b.log_text()[-4000:])
-            raise
+        run_with_log(b, two_clients(b), 150)

@@ -19,7 +19,7 @@ import asyncio
 import math
 import time
 
-from bridge_helper import Bridge, command, destroy, until, wait_msg
+from bridge_helper import Bridge, command, destroy, run_with_log, until, wait_msg
 from mavsdk.asyncio import ComponentType, Configuration, Mavsdk
 from mavsdk.asyncio.plugins.action import ActionAsync
 from mavsdk.asyncio.plugins.geofence import GeofenceAsync
@@ -250,11 +250,7 @@ async def fence(b):
 
 def test_mavsdk_fence_polygon_stops_an_offboard_setpoint_outside():
     with Bridge(speed=SPEED) as b:
-        try:
-            asyncio.run(asyncio.wait_for(fence(b), 120))
-        except BaseException:
-            print(b.log_text()[-4000:])
-            raise
+        run_with_log(b, fence(b), 120)
 
 
 def upload(m, mission_type, items, timeout=5.0):
