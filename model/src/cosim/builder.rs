@@ -1,6 +1,8 @@
 //! The table builder every co-simulation model uses to declare its variables,
 //! and the checks and step bookkeeping they share.
 
+use std::sync::Arc;
+
 use super::{Causality, CosimVar, Kind, ModelInfo, StepResult, Variability};
 use crate::params::VarSpec;
 use crate::stepper::StepStatus;
@@ -180,4 +182,54 @@ pub(super) fn dependencies(jacs: &[Vec<Vec<f64>>], cols: &[usize]) -> Vec<Vec<us
             d
         })
         .collect()
+}
+
+/// The index layout of a model: where each group of its variables starts in
+/// the table, built together with the table.
+pub trait ModelLayout: Sized {
+    fn build() -> (ModelInfo, Self);
+}
+
+/// What every co-simulation model holds: its variable table and layout
+/// (shared by the copies of an instance), the values of its variables,
+/// whether a plant parameter or scale input changed since the last step (a
+/// model without plant parameters leaves it false), and its simulation once
+/// initialised. Each model is this frame with its own layout `L` and
+/// simulation `S`, and implements [`super::CosimModel`] on it.
+#[derive(Clone)]
+pub struct Model<L, S> {
+    pub(super) info: Arc<ModelInfo>,
+    pub(super) l: Arc<L>,
+    pub(super) values: Vec<f64>,
+    pub(super) dirty: bool,
+    pub(super) sim: Option<S>,
+}
+
+impl<L: ModelLayout, S> Model<L, S> {
+    /// Every variable at its start value, not initialised.
+    pub fn new() -> Self {
+        let (info, l) = L::build();
+        Model {
+            values: starts(&info.vars),
+            info: Arc::new(info),
+            l: Arc::new(l),
+            dirty: false,
+            sim: None,
+        }
+    }
+}
+
+impl<L, S> Model<L, S> {
+    /// Back to the start values, not initialised (fmi2Reset / fmi3Reset).
+    pub(super) fn clear(&mut self) {
+        self.values = starts(&self.info.vars);
+        self.sim = None;
+        self.dirty = false;
+    }
+}
+
+impl<L: ModelLayout, S> Default for Model<L, S> {
+    fn default() -> Self {
+        Self::new()
+    }
 }

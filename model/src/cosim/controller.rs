@@ -1,8 +1,6 @@
 //! `DualNnSmc`: a registry controller alone (default the dual-NN SMC); state and
 //! reference in, rotor-speed commands out.
 
-use std::sync::Arc;
-
 use serde::{Deserialize, Serialize};
 
 use super::builder::*;
@@ -15,7 +13,7 @@ use crate::scenario::SimSettings;
 use crate::stepper::{clock_time, Piece, Split};
 
 #[derive(Clone, Debug)]
-pub(super) struct CtrlOnlyLayout {
+pub struct CtrlOnlyLayout {
     pub(super) nominal: usize,
     pub(super) ctrl: CtrlLayout,
     pub(super) reference: RefLayout,
@@ -24,43 +22,45 @@ pub(super) struct CtrlOnlyLayout {
     pub(super) signals: Vec<(usize, usize)>,
 }
 
-pub(super) fn controller_layout() -> (ModelInfo, CtrlOnlyLayout) {
-    let mut b = Builder::new();
-    let nominal = b.params("", QuadParams::VARS);
-    for v in &mut b.vars[nominal..] {
-        v.variability = Variability::Fixed;
-        v.description = format!(
-            "Controller's vehicle model (allocation, feed-forward): {}",
-            v.description
-        );
+impl ModelLayout for CtrlOnlyLayout {
+    fn build() -> (ModelInfo, Self) {
+        let mut b = Builder::new();
+        let nominal = b.params("", QuadParams::VARS);
+        for v in &mut b.vars[nominal..] {
+            v.variability = Variability::Fixed;
+            v.description = format!(
+                "Controller's vehicle model (allocation, feed-forward): {}",
+                v.description
+            );
+        }
+        let ctrl = ctrl_params(&mut b);
+        let reference = ref_vars(&mut b, 1.0);
+        let states = b.signals(Causality::Input, "", "", &STATE_VARS, "Measured ");
+        let controls = control_outputs(&mut b);
+        let signals = ctrl_signals(&mut b);
+        (
+            ModelInfo {
+                name: "DualNnSmc",
+                description: "Quadrotor controller alone: dual-NN adaptive sliding-mode control (seed 000) or another registry controller, with the thrust-priority mixer",
+                vars: b.vars,
+                default_step: SimSettings::default().control_dt,
+                default_stop: 5.0,
+                me: None,
+            },
+            CtrlOnlyLayout {
+                nominal,
+                ctrl,
+                reference,
+                states,
+                controls,
+                signals,
+            },
+        )
     }
-    let ctrl = ctrl_params(&mut b);
-    let reference = ref_vars(&mut b, 1.0);
-    let states = b.signals(Causality::Input, "", "", &STATE_VARS, "Measured ");
-    let controls = control_outputs(&mut b);
-    let signals = ctrl_signals(&mut b);
-    (
-        ModelInfo {
-            name: "DualNnSmc",
-            description: "Quadrotor controller alone: dual-NN adaptive sliding-mode control (seed 000) or another registry controller, with the thrust-priority mixer",
-            vars: b.vars,
-            default_step: SimSettings::default().control_dt,
-            default_stop: 5.0,
-            me: None,
-        },
-        CtrlOnlyLayout {
-            nominal,
-            ctrl,
-            reference,
-            states,
-            controls,
-            signals,
-        },
-    )
 }
 
 #[derive(Clone)]
-pub(super) struct CtrlSim {
+pub struct CtrlSim {
     pub(super) nominal: QuadParams,
     pub(super) controller: Box<dyn Controller>,
     pub(super) t0: f64,
@@ -84,24 +84,9 @@ pub(super) struct CtrlSaved {
 }
 
 /// The controller behind the `DualNnSmc` FMU.
-#[derive(Clone)]
-pub struct ControllerModel {
-    info: Arc<ModelInfo>,
-    l: Arc<CtrlOnlyLayout>,
-    values: Vec<f64>,
-    sim: Option<CtrlSim>,
-}
+pub type ControllerModel = Model<CtrlOnlyLayout, CtrlSim>;
 
 impl ControllerModel {
-    pub fn new() -> Self {
-        let (info, l) = controller_layout();
-        ControllerModel {
-            values: starts(&info.vars),
-            info: Arc::new(info),
-            l: Arc::new(l),
-            sim: None,
-        }
-    }
     fn write_outputs(&mut self) {
         let Some(s) = &self.sim else { return };
         let l = &self.l;
@@ -136,12 +121,6 @@ impl ControllerModel {
             u,
             mix,
         })
-    }
-}
-
-impl Default for ControllerModel {
-    fn default() -> Self {
-        Self::new()
     }
 }
 
@@ -205,8 +184,7 @@ impl CosimModel for ControllerModel {
             .unwrap_or(0.0)
     }
     fn reset(&mut self) {
-        self.values = starts(&self.info.vars);
-        self.sim = None;
+        self.clear();
     }
     fn save(&self) -> Vec<u8> {
         bincode::serialize(&CtrlSaved {
@@ -260,5 +238,5 @@ impl CosimModel for ControllerModel {
 }
 
 pub(super) fn info() -> ModelInfo {
-    controller_layout().0
+    CtrlOnlyLayout::build().0
 }

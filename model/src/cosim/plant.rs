@@ -1,7 +1,5 @@
 //! `QuadrotorPlant`: the plant alone; rotor-speed commands in, state out.
 
-use std::sync::Arc;
-
 use serde::{Deserialize, Serialize};
 
 use super::builder::*;
@@ -14,7 +12,7 @@ use crate::scenario::SimSettings;
 use crate::stepper::QuadPlant;
 
 #[derive(Clone, Debug)]
-pub(super) struct PlantOnlyLayout {
+pub struct PlantOnlyLayout {
     pub(super) plant: PlantLayout,
     pub(super) omega: usize,
     pub(super) states: usize,
@@ -40,102 +38,104 @@ fn der_unit(unit: &str) -> &'static str {
 /// to within its tolerance, on either side).
 pub const TOUCH_HEIGHT: f64 = 1e-6;
 
-pub(super) fn plant_layout() -> (ModelInfo, PlantOnlyLayout) {
-    let mut b = Builder::new();
-    let (params, integration_dt, x0) = plant_params_vars(&mut b);
-    let hover = QuadParams::default().hover_omega();
-    let omega = b.vars.len();
-    for i in 1..=4 {
-        b.input(&format!("omega{i}"), "rad/s", hover, (0.0, 1e5), &format!("Rotor {i} speed command (held over the step; clamped to [0, omega_max] by the actuator)"));
-    }
-    let (disturbance, scales) = plant_inputs(&mut b);
-    let states = b.signals(Causality::Output, "", "", &STATE_VARS, "");
-    let rotor_speeds = b.vars.len();
-    for i in 1..=4 {
-        b.output(
-            &format!("rotor_speed{i}"),
-            "rad/s",
-            &format!("Actual speed of rotor {i}"),
-        );
-    }
-    let derivatives = b.vars.len();
-    for s in STATE_VARS.iter() {
-        b.local(
-            &format!("der({})", s.name),
-            der_unit(s.unit),
-            &format!("Time derivative of {} (Model Exchange)", s.name),
-        );
-    }
-    let indicator = b.local(
-        "ground_indicator",
-        "1",
-        "Event indicator of ground contact (Model Exchange): airborne, the altitude z [m]; resting on the ground, the upward acceleration the rotors give [m/s2] (lift-off where it turns positive)",
-    );
-    let jacobian_inputs: Vec<usize> = (omega..omega + 4)
-        .chain(disturbance..disturbance + 6)
-        .collect();
-    let me = {
-        // Dependencies from the exact Jacobian at two generic points.
-        let p = QuadParams::default();
-        let jacs: Vec<Vec<Vec<f64>>> = [0.1, -0.23]
-            .iter()
-            .map(|&a| {
-                let x: [f64; 12] = std::array::from_fn(|i| a * (1.0 + 0.37 * i as f64));
-                let w: [f64; 4] =
-                    std::array::from_fn(|i| hover * (1.0 + a * (i as f64 + 1.0) / 7.0));
-                let d: [f64; 6] = std::array::from_fn(|i| a * (i as f64 + 1.0));
-                quadrotor::jacobian(&p, &x, &w, &d)
-            })
-            .collect();
-        let cols: Vec<usize> = (states..states + 12)
-            .chain(jacobian_inputs.iter().copied())
-            .collect();
-        let mut dependencies = dependencies(&jacs, &cols);
-        // The scale inputs enter through the parameters (not in the Jacobian):
-        // mass and drag scale the linear accelerations, inertia and drag the
-        // angular ones.
-        for (i, d) in dependencies.iter_mut().enumerate().skip(6) {
-            d.push(if i < 9 { scales } else { scales + 1 });
-            d.push(scales + 2);
-            d.sort_unstable();
+impl ModelLayout for PlantOnlyLayout {
+    fn build() -> (ModelInfo, Self) {
+        let mut b = Builder::new();
+        let (params, integration_dt, x0) = plant_params_vars(&mut b);
+        let hover = QuadParams::default().hover_omega();
+        let omega = b.vars.len();
+        for i in 1..=4 {
+            b.input(&format!("omega{i}"), "rad/s", hover, (0.0, 1e5), &format!("Rotor {i} speed command (held over the step; clamped to [0, omega_max] by the actuator)"));
         }
-        MeInfo {
-            states: (states..states + 12).collect(),
-            derivatives: (derivatives..derivatives + 12).collect(),
-            jacobian_inputs,
-            dependencies,
-            indicators: vec![indicator],
+        let (disturbance, scales) = plant_inputs(&mut b);
+        let states = b.signals(Causality::Output, "", "", &STATE_VARS, "");
+        let rotor_speeds = b.vars.len();
+        for i in 1..=4 {
+            b.output(
+                &format!("rotor_speed{i}"),
+                "rad/s",
+                &format!("Actual speed of rotor {i}"),
+            );
         }
-    };
-    (
-        ModelInfo {
-            name: "QuadrotorPlant",
-            description:
-                "Quadrotor plant of seed 000 (docs/model.md#quadrotor-plant): rotor-speed inputs, 12 rigid-body states",
-            vars: b.vars,
-            default_step: SimSettings::default().control_dt,
-            default_stop: 5.0,
-            me: Some(me),
-        },
-        PlantOnlyLayout {
-            plant: PlantLayout {
-                params,
-                integration_dt,
-                x0,
-                disturbance,
-                scales,
+        let derivatives = b.vars.len();
+        for s in STATE_VARS.iter() {
+            b.local(
+                &format!("der({})", s.name),
+                der_unit(s.unit),
+                &format!("Time derivative of {} (Model Exchange)", s.name),
+            );
+        }
+        let indicator = b.local(
+            "ground_indicator",
+            "1",
+            "Event indicator of ground contact (Model Exchange): airborne, the altitude z [m]; resting on the ground, the upward acceleration the rotors give [m/s2] (lift-off where it turns positive)",
+        );
+        let jacobian_inputs: Vec<usize> = (omega..omega + 4)
+            .chain(disturbance..disturbance + 6)
+            .collect();
+        let me = {
+            // Dependencies from the exact Jacobian at two generic points.
+            let p = QuadParams::default();
+            let jacs: Vec<Vec<Vec<f64>>> = [0.1, -0.23]
+                .iter()
+                .map(|&a| {
+                    let x: [f64; 12] = std::array::from_fn(|i| a * (1.0 + 0.37 * i as f64));
+                    let w: [f64; 4] =
+                        std::array::from_fn(|i| hover * (1.0 + a * (i as f64 + 1.0) / 7.0));
+                    let d: [f64; 6] = std::array::from_fn(|i| a * (i as f64 + 1.0));
+                    quadrotor::jacobian(&p, &x, &w, &d)
+                })
+                .collect();
+            let cols: Vec<usize> = (states..states + 12)
+                .chain(jacobian_inputs.iter().copied())
+                .collect();
+            let mut dependencies = dependencies(&jacs, &cols);
+            // The scale inputs enter through the parameters (not in the Jacobian):
+            // mass and drag scale the linear accelerations, inertia and drag the
+            // angular ones.
+            for (i, d) in dependencies.iter_mut().enumerate().skip(6) {
+                d.push(if i < 9 { scales } else { scales + 1 });
+                d.push(scales + 2);
+                d.sort_unstable();
+            }
+            MeInfo {
+                states: (states..states + 12).collect(),
+                derivatives: (derivatives..derivatives + 12).collect(),
+                jacobian_inputs,
+                dependencies,
+                indicators: vec![indicator],
+            }
+        };
+        (
+            ModelInfo {
+                name: "QuadrotorPlant",
+                description:
+                    "Quadrotor plant of seed 000 (docs/model.md#quadrotor-plant): rotor-speed inputs, 12 rigid-body states",
+                vars: b.vars,
+                default_step: SimSettings::default().control_dt,
+                default_stop: 5.0,
+                me: Some(me),
             },
-            omega,
-            states,
-            rotor_speeds,
-            derivatives,
-            indicator,
-        },
-    )
+            PlantOnlyLayout {
+                plant: PlantLayout {
+                    params,
+                    integration_dt,
+                    x0,
+                    disturbance,
+                    scales,
+                },
+                omega,
+                states,
+                rotor_speeds,
+                derivatives,
+                indicator,
+            },
+        )
+    }
 }
 
 #[derive(Clone, Serialize, Deserialize)]
-pub(super) struct PlantSim {
+pub struct PlantSim {
     pub(super) plant: QuadPlant,
     pub(super) base: QuadParams,
     pub(super) time: f64,
@@ -149,37 +149,14 @@ pub(super) struct PlantSaved {
 }
 
 /// The plant behind the `QuadrotorPlant` FMU.
-#[derive(Clone)]
-pub struct PlantModel {
-    info: Arc<ModelInfo>,
-    l: Arc<PlantOnlyLayout>,
-    values: Vec<f64>,
-    dirty: bool,
-    sim: Option<PlantSim>,
-}
+pub type PlantModel = Model<PlantOnlyLayout, PlantSim>;
 
 impl PlantModel {
-    pub fn new() -> Self {
-        let (info, l) = plant_layout();
-        PlantModel {
-            values: starts(&info.vars),
-            info: Arc::new(info),
-            l: Arc::new(l),
-            dirty: false,
-            sim: None,
-        }
-    }
     fn write_outputs(&mut self) {
         let Some(s) = &self.sim else { return };
         let l = &self.l;
         self.values[l.states..l.states + 12].copy_from_slice(&s.plant.state());
         self.values[l.rotor_speeds..l.rotor_speeds + 4].copy_from_slice(&s.plant.rotor_speeds());
-    }
-}
-
-impl Default for PlantModel {
-    fn default() -> Self {
-        Self::new()
     }
 }
 
@@ -246,9 +223,7 @@ impl CosimModel for PlantModel {
         self.sim.as_ref().map(|s| s.time).unwrap_or(0.0)
     }
     fn reset(&mut self) {
-        self.values = starts(&self.info.vars);
-        self.sim = None;
-        self.dirty = false;
+        self.clear();
     }
     fn save(&self) -> Vec<u8> {
         bincode::serialize(&PlantSaved {
@@ -440,7 +415,7 @@ impl Continuous for PlantModel {
 }
 
 pub(super) fn info() -> ModelInfo {
-    plant_layout().0
+    PlantOnlyLayout::build().0
 }
 
 #[cfg(test)]

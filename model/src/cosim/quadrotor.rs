@@ -1,7 +1,5 @@
 //! `Quadrotor`: the closed loop (plant, mixer and a registry controller) as one model.
 
-use std::sync::Arc;
-
 use serde::{Deserialize, Serialize};
 
 use super::builder::*;
@@ -14,7 +12,7 @@ use crate::scenario::SimSettings;
 use crate::stepper::{ClosedLoop, LastStep, QuadPlant};
 
 #[derive(Clone, Debug)]
-pub(super) struct QuadLayout {
+pub struct QuadLayout {
     pub(super) plant: PlantLayout,
     pub(super) ctrl: CtrlLayout,
     pub(super) reference: RefLayout,
@@ -24,53 +22,55 @@ pub(super) struct QuadLayout {
     pub(super) signals: Vec<(usize, usize)>,
 }
 
-pub(super) fn quadrotor_layout() -> (ModelInfo, QuadLayout) {
-    let mut b = Builder::new();
-    let (params, integration_dt, x0) = plant_params_vars(&mut b);
-    let ctrl = ctrl_params(&mut b);
-    let reference = ref_vars(&mut b, 1.0);
-    let (disturbance, scales) = plant_inputs(&mut b);
-    let states = b.signals(Causality::Output, "", "", &STATE_VARS, "");
-    let rotor_speeds = b.vars.len();
-    for i in 1..=4 {
-        b.output(
-            &format!("rotor_speed{i}"),
-            "rad/s",
-            &format!("Actual speed of rotor {i}"),
-        );
-    }
-    let controls = control_outputs(&mut b);
-    let signals = ctrl_signals(&mut b);
-    let sim = SimSettings::default();
-    (
-        ModelInfo {
-            name: "Quadrotor",
-            description: "Quadrotor closed loop (seed 000 plant + a registry controller, default the dual-NN adaptive SMC)",
-            vars: b.vars,
-            default_step: sim.control_dt,
-            default_stop: 20.0,
-            me: None,
-        },
-        QuadLayout {
-            plant: PlantLayout {
-                params,
-                integration_dt,
-                x0,
-                disturbance,
-                scales,
+impl ModelLayout for QuadLayout {
+    fn build() -> (ModelInfo, Self) {
+        let mut b = Builder::new();
+        let (params, integration_dt, x0) = plant_params_vars(&mut b);
+        let ctrl = ctrl_params(&mut b);
+        let reference = ref_vars(&mut b, 1.0);
+        let (disturbance, scales) = plant_inputs(&mut b);
+        let states = b.signals(Causality::Output, "", "", &STATE_VARS, "");
+        let rotor_speeds = b.vars.len();
+        for i in 1..=4 {
+            b.output(
+                &format!("rotor_speed{i}"),
+                "rad/s",
+                &format!("Actual speed of rotor {i}"),
+            );
+        }
+        let controls = control_outputs(&mut b);
+        let signals = ctrl_signals(&mut b);
+        let sim = SimSettings::default();
+        (
+            ModelInfo {
+                name: "Quadrotor",
+                description: "Quadrotor closed loop (seed 000 plant + a registry controller, default the dual-NN adaptive SMC)",
+                vars: b.vars,
+                default_step: sim.control_dt,
+                default_stop: 20.0,
+                me: None,
             },
-            ctrl,
-            reference,
-            states,
-            rotor_speeds,
-            controls,
-            signals,
-        },
-    )
+            QuadLayout {
+                plant: PlantLayout {
+                    params,
+                    integration_dt,
+                    x0,
+                    disturbance,
+                    scales,
+                },
+                ctrl,
+                reference,
+                states,
+                rotor_speeds,
+                controls,
+                signals,
+            },
+        )
+    }
 }
 
 #[derive(Clone)]
-pub(super) struct QuadSim {
+pub struct QuadSim {
     pub(super) cl: ClosedLoop,
     pub(super) base: QuadParams,
     pub(super) prefilter: Prefilter,
@@ -98,28 +98,9 @@ pub(super) struct QuadSimSaved {
 }
 
 /// The closed loop behind the `Quadrotor` FMU.
-#[derive(Clone)]
-pub struct QuadrotorModel {
-    info: Arc<ModelInfo>,
-    l: Arc<QuadLayout>,
-    values: Vec<f64>,
-    /// Plant parameters or scale inputs changed since the last step.
-    dirty: bool,
-    sim: Option<QuadSim>,
-}
+pub type QuadrotorModel = Model<QuadLayout, QuadSim>;
 
 impl QuadrotorModel {
-    pub fn new() -> Self {
-        let (info, l) = quadrotor_layout();
-        QuadrotorModel {
-            values: starts(&info.vars),
-            info: Arc::new(info),
-            l: Arc::new(l),
-            dirty: false,
-            sim: None,
-        }
-    }
-
     fn write_outputs(&mut self) {
         let Some(s) = &self.sim else { return };
         let l = &self.l;
@@ -157,12 +138,6 @@ impl QuadrotorModel {
             base: params,
             prefilter,
         })
-    }
-}
-
-impl Default for QuadrotorModel {
-    fn default() -> Self {
-        Self::new()
     }
 }
 
@@ -224,9 +199,7 @@ impl CosimModel for QuadrotorModel {
         self.sim.as_ref().map(|s| s.cl.time()).unwrap_or(0.0)
     }
     fn reset(&mut self) {
-        self.values = starts(&self.info.vars);
-        self.sim = None;
-        self.dirty = false;
+        self.clear();
     }
     fn save(&self) -> Vec<u8> {
         let saved = QuadSaved {
@@ -287,5 +260,5 @@ impl CosimModel for QuadrotorModel {
 }
 
 pub(super) fn info() -> ModelInfo {
-    quadrotor_layout().0
+    QuadLayout::build().0
 }

@@ -17,11 +17,9 @@
 //! so any positive communication step is accepted, and the FMU reproduces the native
 //! simulation with the same sub-steps bit for bit.
 
-use std::sync::Arc;
-
 use serde::{Deserialize, Serialize};
 
-use super::builder::Builder;
+use super::builder::{Builder, Model, ModelLayout};
 use super::{Causality, Continuous, CosimModel, EventUpdate, Kind, MeInfo, ModelInfo, StepResult};
 use crate::params::{ParamTable, VarSpec};
 use crate::trms::{self, idx, TrmsParams, TrmsPlant, TRMS_NX};
@@ -53,7 +51,7 @@ const X0: [(&str, &str, &str); TRMS_NX] = [
 
 /// Index layout of the `Trms` table.
 #[derive(Clone, Debug)]
-struct Layout {
+pub struct Layout {
     params: usize,
     integration_dt: usize,
     x0: usize,
@@ -84,113 +82,115 @@ const OUTPUTS: &[VarSpec] = &crate::signal_table![
 /// Default longest RK4 step [s] (the identification experiments: Ts = 0.1 s, 10 sub-steps).
 pub const DEFAULT_INTEGRATION_DT: f64 = 0.01;
 
-fn layout() -> (ModelInfo, Layout) {
-    let mut b = Builder::new();
-    let params = b.params("", TrmsParams::VARS);
-    let integration_dt = b.param(
-        "integration_dt",
-        "s",
-        Kind::Real,
-        DEFAULT_INTEGRATION_DT,
-        (1e-7, 10.0),
-        "Longest internal RK4 step; a communication step h is split into ceil(h/integration_dt) equal RK4 steps",
-    );
-    let x0 = b.vars.len();
-    for (n, u, d) in X0 {
-        b.param(n, u, Kind::Real, 0.0, (-1e6, 1e6), d);
-    }
-    let at_op = b.param(
-        "start_at_operating_point",
-        "1",
-        Kind::Boolean,
-        0.0,
-        (0.0, 1.0),
-        "true: start at the steady state of the constant inputs (op_u1, op_u2): rotor momenta, pitch balance and steady yaw rate, with yaw = yaw_0, the other *_0 ignored; false: start at the *_0 values",
-    );
-    let op = b.vars.len();
-    for (n, start, d) in [
-        ("op_u1", 0.5, "Main-rotor voltage [V] of the operating point (with start_at_operating_point; identification experiments: 0.5 V)"),
-        ("op_u2", 0.0, "Tail-rotor voltage [V] of the operating point (with start_at_operating_point)"),
-    ] {
-        b.param(n, "1", Kind::Real, start, (-1e3, 1e3), d);
-    }
-    let u1 = b.input(
-        "u1",
-        "1",
-        0.5,
-        (-1e3, 1e3),
-        "Main-rotor control voltage [V], held over the step, clamped to [-u_max, u_max]",
-    );
-    let u2 = b.input(
-        "u2",
-        "1",
-        0.0,
-        (-1e3, 1e3),
-        "Tail-rotor control voltage [V], held over the step, clamped to [-u_max, u_max]",
-    );
-    let outputs = b.signals(Causality::Output, "", "", OUTPUTS, "");
-    let x_r = b.local(
-        "x_R",
-        "1",
-        "State of the cross-reaction lead-lag filter (tau1 at steady state; a continuous state of Model Exchange)",
-    );
-    let derivatives = b.vars.len();
-    let state_var = |i: usize| if i == idx::X_R { x_r } else { outputs + i };
-    let names: Vec<String> = (0..TRMS_NX)
-        .map(|i| b.vars[state_var(i)].name.clone())
-        .collect();
-    for (n, u) in names.iter().zip(DER_UNITS) {
-        b.local(
-            &format!("der({n})"),
-            u,
-            &format!("Time derivative of {n} (Model Exchange)"),
+impl ModelLayout for Layout {
+    fn build() -> (ModelInfo, Self) {
+        let mut b = Builder::new();
+        let params = b.params("", TrmsParams::VARS);
+        let integration_dt = b.param(
+            "integration_dt",
+            "s",
+            Kind::Real,
+            DEFAULT_INTEGRATION_DT,
+            (1e-7, 10.0),
+            "Longest internal RK4 step; a communication step h is split into ceil(h/integration_dt) equal RK4 steps",
         );
+        let x0 = b.vars.len();
+        for (n, u, d) in X0 {
+            b.param(n, u, Kind::Real, 0.0, (-1e6, 1e6), d);
+        }
+        let at_op = b.param(
+            "start_at_operating_point",
+            "1",
+            Kind::Boolean,
+            0.0,
+            (0.0, 1.0),
+            "true: start at the steady state of the constant inputs (op_u1, op_u2): rotor momenta, pitch balance and steady yaw rate, with yaw = yaw_0, the other *_0 ignored; false: start at the *_0 values",
+        );
+        let op = b.vars.len();
+        for (n, start, d) in [
+            ("op_u1", 0.5, "Main-rotor voltage [V] of the operating point (with start_at_operating_point; identification experiments: 0.5 V)"),
+            ("op_u2", 0.0, "Tail-rotor voltage [V] of the operating point (with start_at_operating_point)"),
+        ] {
+            b.param(n, "1", Kind::Real, start, (-1e3, 1e3), d);
+        }
+        let u1 = b.input(
+            "u1",
+            "1",
+            0.5,
+            (-1e3, 1e3),
+            "Main-rotor control voltage [V], held over the step, clamped to [-u_max, u_max]",
+        );
+        let u2 = b.input(
+            "u2",
+            "1",
+            0.0,
+            (-1e3, 1e3),
+            "Tail-rotor control voltage [V], held over the step, clamped to [-u_max, u_max]",
+        );
+        let outputs = b.signals(Causality::Output, "", "", OUTPUTS, "");
+        let x_r = b.local(
+            "x_R",
+            "1",
+            "State of the cross-reaction lead-lag filter (tau1 at steady state; a continuous state of Model Exchange)",
+        );
+        let derivatives = b.vars.len();
+        let state_var = |i: usize| if i == idx::X_R { x_r } else { outputs + i };
+        let names: Vec<String> = (0..TRMS_NX)
+            .map(|i| b.vars[state_var(i)].name.clone())
+            .collect();
+        for (n, u) in names.iter().zip(DER_UNITS) {
+            b.local(
+                &format!("der({n})"),
+                u,
+                &format!("Time derivative of {n} (Model Exchange)"),
+            );
+        }
+        let states: Vec<usize> = (0..TRMS_NX).map(state_var).collect();
+        let jacobian_inputs = vec![u1, u2];
+        let p = TrmsParams::manual();
+        let jacs: Vec<Vec<Vec<f64>>> = [0.1, -0.23]
+            .iter()
+            .map(|&a| {
+                let x: [f64; TRMS_NX] = std::array::from_fn(|i| a * (1.0 + 0.37 * i as f64));
+                trms::jacobian(&p, &x, 0.5 + a, a)
+            })
+            .collect();
+        let cols: Vec<usize> = states.iter().chain(&jacobian_inputs).copied().collect();
+        let me = MeInfo {
+            dependencies: super::builder::dependencies(&jacs, &cols),
+            states,
+            derivatives: (derivatives..derivatives + TRMS_NX).collect(),
+            jacobian_inputs,
+            indicators: vec![],
+        };
+        (
+            ModelInfo {
+                name: "Trms",
+                description: "Twin Rotor MIMO System (seed 003, docs/model.md#trms): main/tail rotor voltages u1, u2 -> pitch, yaw, rates, rotor momenta",
+                vars: b.vars,
+                default_step: DEFAULT_INTEGRATION_DT,
+                default_stop: 20.0,
+                me: Some(me),
+            },
+            Layout {
+                params,
+                integration_dt,
+                x0,
+                at_op,
+                op,
+                u1,
+                u2,
+                outputs,
+                x_r,
+                derivatives,
+            },
+        )
     }
-    let states: Vec<usize> = (0..TRMS_NX).map(state_var).collect();
-    let jacobian_inputs = vec![u1, u2];
-    let p = TrmsParams::manual();
-    let jacs: Vec<Vec<Vec<f64>>> = [0.1, -0.23]
-        .iter()
-        .map(|&a| {
-            let x: [f64; TRMS_NX] = std::array::from_fn(|i| a * (1.0 + 0.37 * i as f64));
-            trms::jacobian(&p, &x, 0.5 + a, a)
-        })
-        .collect();
-    let cols: Vec<usize> = states.iter().chain(&jacobian_inputs).copied().collect();
-    let me = MeInfo {
-        dependencies: super::builder::dependencies(&jacs, &cols),
-        states,
-        derivatives: (derivatives..derivatives + TRMS_NX).collect(),
-        jacobian_inputs,
-        indicators: vec![],
-    };
-    (
-        ModelInfo {
-            name: "Trms",
-            description: "Twin Rotor MIMO System (seed 003, docs/model.md#trms): main/tail rotor voltages u1, u2 -> pitch, yaw, rates, rotor momenta",
-            vars: b.vars,
-            default_step: DEFAULT_INTEGRATION_DT,
-            default_stop: 20.0,
-            me: Some(me),
-        },
-        Layout {
-            params,
-            integration_dt,
-            x0,
-            at_op,
-            op,
-            u1,
-            u2,
-            outputs,
-            x_r,
-            derivatives,
-        },
-    )
 }
 
 /// The model's info (for [`crate::cosim::MODELS`]).
 pub(super) fn info() -> ModelInfo {
-    layout().0
+    Layout::build().0
 }
 
 #[derive(Clone, Serialize, Deserialize)]
@@ -208,34 +208,9 @@ struct SimSaved {
 }
 
 /// The TRMS plant behind the `Trms` FMU.
-#[derive(Clone)]
-pub struct TrmsModel {
-    info: Arc<ModelInfo>,
-    l: Arc<Layout>,
-    values: Vec<f64>,
-    /// Plant parameters changed since the last step.
-    dirty: bool,
-    plant: Option<TrmsPlant>,
-}
-
-impl Default for TrmsModel {
-    fn default() -> Self {
-        Self::new()
-    }
-}
+pub type TrmsModel = Model<Layout, TrmsPlant>;
 
 impl TrmsModel {
-    pub fn new() -> Self {
-        let (info, l) = layout();
-        TrmsModel {
-            values: info.vars.iter().map(|v| v.start).collect(),
-            info: Arc::new(info),
-            l: Arc::new(l),
-            dirty: false,
-            plant: None,
-        }
-    }
-
     fn params(&self) -> Result<TrmsParams, String> {
         let p = params_from(&self.values[self.l.params..self.l.params + TrmsParams::VARS.len()]);
         // The divisions of the model: zero would give a non-finite state.
@@ -259,7 +234,7 @@ impl TrmsModel {
     }
 
     fn write_outputs(&mut self) {
-        let Some(p) = &self.plant else { return };
+        let Some(p) = &self.sim else { return };
         let o = self.l.outputs;
         let out = [
             p.x[idx::PSI],
@@ -281,7 +256,7 @@ impl CosimModel for TrmsModel {
     }
     fn get(&self, index: usize) -> f64 {
         let d = self.l.derivatives;
-        match &self.plant {
+        match &self.sim {
             Some(p) if (d..d + TRMS_NX).contains(&index) => self.rhs(p)[index - d],
             _ => self.values[index],
         }
@@ -318,7 +293,7 @@ impl CosimModel for TrmsModel {
             p
         };
         plant.t = start_time;
-        self.plant = Some(plant);
+        self.sim = Some(plant);
         self.dirty = false;
         self.write_outputs();
         Ok(())
@@ -336,7 +311,7 @@ impl CosimModel for TrmsModel {
         let (u1, u2) = (self.values[l.u1], self.values[l.u2]);
         let n = Self::substeps(h, self.values[l.integration_dt]);
         let plant = self
-            .plant
+            .sim
             .as_mut()
             .ok_or_else(|| "the model is not initialised".to_string())?;
         if let Some(p) = params {
@@ -358,18 +333,16 @@ impl CosimModel for TrmsModel {
         Ok(StepResult::Ok)
     }
     fn time(&self) -> f64 {
-        self.plant.as_ref().map_or(0.0, |p| p.t)
+        self.sim.as_ref().map_or(0.0, |p| p.t)
     }
     fn reset(&mut self) {
-        self.values = self.info.vars.iter().map(|v| v.start).collect();
-        self.plant = None;
-        self.dirty = false;
+        self.clear();
     }
     fn save(&self) -> Vec<u8> {
         let s = Saved {
             values: self.values.clone(),
             dirty: self.dirty,
-            sim: self.plant.as_ref().map(|p| SimSaved {
+            sim: self.sim.as_ref().map(|p| SimSaved {
                 params: p.params.clone(),
                 x: p.x,
                 t: p.t,
@@ -384,7 +357,7 @@ impl CosimModel for TrmsModel {
         }
         self.values = s.values;
         self.dirty = s.dirty;
-        self.plant = s.sim.map(|ss| TrmsPlant {
+        self.sim = s.sim.map(|ss| TrmsPlant {
             params: ss.params,
             x: ss.x,
             t: ss.t,
@@ -421,25 +394,22 @@ impl TrmsModel {
 /// in `step`; no events.
 impl Continuous for TrmsModel {
     fn check(&self) -> Result<(), String> {
-        self.plant
+        self.sim
             .as_ref()
             .map(|_| ())
             .ok_or_else(|| "the model is not initialised".to_string())
     }
     fn set_time(&mut self, t: f64) {
-        if let Some(p) = &mut self.plant {
+        if let Some(p) = &mut self.sim {
             p.t = t;
         }
     }
     fn states(&self) -> Vec<f64> {
-        self.plant
-            .as_ref()
-            .map(|p| p.x.to_vec())
-            .unwrap_or_default()
+        self.sim.as_ref().map(|p| p.x.to_vec()).unwrap_or_default()
     }
     fn set_states(&mut self, x: &[f64]) -> Result<(), String> {
         let p = self
-            .plant
+            .sim
             .as_mut()
             .ok_or_else(|| "the model is not initialised".to_string())?;
         if x.len() != TRMS_NX {
@@ -453,7 +423,7 @@ impl Continuous for TrmsModel {
         Ok(())
     }
     fn derivatives(&self) -> Vec<f64> {
-        self.plant
+        self.sim
             .as_ref()
             .map(|p| self.rhs(p).to_vec())
             .unwrap_or_default()
@@ -463,7 +433,7 @@ impl Continuous for TrmsModel {
     }
     fn event_update(&mut self) -> EventUpdate {
         if self.dirty {
-            if let (Ok(params), Some(p)) = (self.params(), self.plant.as_mut()) {
+            if let (Ok(params), Some(p)) = (self.params(), self.sim.as_mut()) {
                 p.params = params;
                 self.dirty = false;
             }
@@ -471,7 +441,7 @@ impl Continuous for TrmsModel {
         EventUpdate::None
     }
     fn jacobian(&self) -> Vec<Vec<f64>> {
-        let Some(p) = &self.plant else {
+        let Some(p) = &self.sim else {
             return vec![vec![0.0; TRMS_NX + 2]; TRMS_NX];
         };
         let (u1, u2) = (self.values[self.l.u1], self.values[self.l.u2]);
