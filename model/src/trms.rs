@@ -164,7 +164,7 @@ impl TrmsParams {
 }
 
 /// The TRMS plant: parameters, state and time.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct TrmsPlant {
     pub params: TrmsParams,
     /// `[ψ, ψ̇, φ, φ̇, τ1, τ2, x_R]`, see [`idx`].

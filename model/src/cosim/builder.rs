@@ -3,6 +3,8 @@
 
 use std::sync::Arc;
 
+use serde::{de::DeserializeOwned, Deserialize, Serialize};
+
 use super::{Causality, CosimVar, Kind, ModelInfo, StepResult, Variability};
 use crate::params::VarSpec;
 use crate::stepper::StepStatus;
@@ -225,6 +227,36 @@ impl<L, S> Model<L, S> {
         self.values = starts(&self.info.vars);
         self.sim = None;
         self.dirty = false;
+    }
+}
+
+/// A model's saved state (fmi2GetFMUstate / fmi3GetFMUState, and their
+/// serialisation): the values, the dirty flag and the saved simulation.
+#[derive(Serialize, Deserialize)]
+pub struct Saved<T> {
+    pub values: Vec<f64>,
+    pub dirty: bool,
+    pub sim: Option<T>,
+}
+
+impl<L, S> Model<L, S> {
+    /// The state as bytes, with the simulation saved as `sim`.
+    pub(super) fn save_with<T: Serialize>(&self, sim: Option<T>) -> Vec<u8> {
+        let saved = Saved {
+            values: self.values.clone(),
+            dirty: self.dirty,
+            sim,
+        };
+        bincode::serialize(&saved).expect("state serialises")
+    }
+
+    /// Saved bytes of this model (the same variable table), read back.
+    pub(super) fn read_saved<T: DeserializeOwned>(&self, bytes: &[u8]) -> Result<Saved<T>, String> {
+        let s: Saved<T> = bincode::deserialize(bytes).map_err(|e| format!("bad FMU state: {e}"))?;
+        if s.values.len() != self.values.len() {
+            return Err("FMU state belongs to another model".into());
+        }
+        Ok(s)
     }
 }
 

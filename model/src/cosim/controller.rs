@@ -1,7 +1,6 @@
 //! `DualNnSmc`: a registry controller alone (default the dual-NN SMC); state and
 //! reference in, rotor-speed commands out.
 
-use serde::{Deserialize, Serialize};
 
 use super::builder::*;
 use super::quad_parts::*;
@@ -76,12 +75,6 @@ pub struct CtrlSim {
 /// A saved controller run: controller bytes, time, steps, rest of the period,
 /// prefilter, last request and mixer output.
 type CtrlSimSaved = (Vec<u8>, f64, u64, f64, Prefilter, [f64; 4], MixOutput);
-
-#[derive(Serialize, Deserialize)]
-pub(super) struct CtrlSaved {
-    pub(super) values: Vec<f64>,
-    pub(super) sim: Option<CtrlSimSaved>,
-}
 
 /// The controller behind the `DualNnSmc` FMU.
 pub type ControllerModel = Model<CtrlOnlyLayout, CtrlSim>;
@@ -187,28 +180,20 @@ impl CosimModel for ControllerModel {
         self.clear();
     }
     fn save(&self) -> Vec<u8> {
-        bincode::serialize(&CtrlSaved {
-            values: self.values.clone(),
-            sim: self.sim.as_ref().map(|s| {
-                (
-                    s.controller.save_state(),
-                    s.t0,
-                    s.steps,
-                    s.rest,
-                    s.prefilter.clone(),
-                    s.u,
-                    s.mix,
-                )
-            }),
-        })
-        .expect("state serialises")
+        self.save_with(self.sim.as_ref().map(|s| {
+            (
+                s.controller.save_state(),
+                s.t0,
+                s.steps,
+                s.rest,
+                s.prefilter.clone(),
+                s.u,
+                s.mix,
+            )
+        }))
     }
     fn load(&mut self, bytes: &[u8]) -> Result<(), String> {
-        let saved: CtrlSaved =
-            bincode::deserialize(bytes).map_err(|e| format!("bad FMU state: {e}"))?;
-        if saved.values.len() != self.values.len() {
-            return Err("FMU state belongs to another model".into());
-        }
+        let saved = self.read_saved::<CtrlSimSaved>(bytes)?;
         let old = std::mem::replace(&mut self.values, saved.values);
         match saved.sim {
             None => self.sim = None,

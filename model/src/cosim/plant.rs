@@ -141,13 +141,6 @@ pub struct PlantSim {
     pub(super) time: f64,
 }
 
-#[derive(Serialize, Deserialize)]
-pub(super) struct PlantSaved {
-    pub(super) values: Vec<f64>,
-    pub(super) dirty: bool,
-    pub(super) sim: Option<PlantSim>,
-}
-
 /// The plant behind the `QuadrotorPlant` FMU.
 pub type PlantModel = Model<PlantOnlyLayout, PlantSim>;
 
@@ -226,22 +219,11 @@ impl CosimModel for PlantModel {
         self.clear();
     }
     fn save(&self) -> Vec<u8> {
-        bincode::serialize(&PlantSaved {
-            values: self.values.clone(),
-            dirty: self.dirty,
-            sim: self.sim.clone(),
-        })
-        .expect("state serialises")
+        self.save_with(self.sim.clone())
     }
     fn load(&mut self, bytes: &[u8]) -> Result<(), String> {
-        let s: PlantSaved =
-            bincode::deserialize(bytes).map_err(|e| format!("bad FMU state: {e}"))?;
-        if s.values.len() != self.values.len() {
-            return Err("FMU state belongs to another model".into());
-        }
-        self.values = s.values;
-        self.dirty = s.dirty;
-        self.sim = s.sim;
+        let s = self.read_saved::<PlantSim>(bytes)?;
+        (self.values, self.dirty, self.sim) = (s.values, s.dirty, s.sim);
         self.write_outputs();
         Ok(())
     }

@@ -77,13 +77,6 @@ pub struct QuadSim {
 }
 
 #[derive(Serialize, Deserialize)]
-pub(super) struct QuadSaved {
-    pub(super) values: Vec<f64>,
-    pub(super) dirty: bool,
-    pub(super) sim: Option<QuadSimSaved>,
-}
-
-#[derive(Serialize, Deserialize)]
 pub(super) struct QuadSimSaved {
     pub(super) plant: QuadPlant,
     pub(super) mixer_params: QuadParams,
@@ -202,30 +195,21 @@ impl CosimModel for QuadrotorModel {
         self.clear();
     }
     fn save(&self) -> Vec<u8> {
-        let saved = QuadSaved {
-            values: self.values.clone(),
-            dirty: self.dirty,
-            sim: self.sim.as_ref().map(|s| QuadSimSaved {
-                plant: s.cl.plant.clone(),
-                mixer_params: s.cl.mixer_params.clone(),
-                controller: s.cl.controller.save_state(),
-                t0: s.cl.t0,
-                steps: s.cl.steps,
-                rest: s.cl.rest,
-                saturated_steps: s.cl.saturated_steps,
-                last: s.cl.last.clone(),
-                base: s.base.clone(),
-                prefilter: s.prefilter.clone(),
-            }),
-        };
-        bincode::serialize(&saved).expect("state serialises")
+        self.save_with(self.sim.as_ref().map(|s| QuadSimSaved {
+            plant: s.cl.plant.clone(),
+            mixer_params: s.cl.mixer_params.clone(),
+            controller: s.cl.controller.save_state(),
+            t0: s.cl.t0,
+            steps: s.cl.steps,
+            rest: s.cl.rest,
+            saturated_steps: s.cl.saturated_steps,
+            last: s.cl.last.clone(),
+            base: s.base.clone(),
+            prefilter: s.prefilter.clone(),
+        }))
     }
     fn load(&mut self, bytes: &[u8]) -> Result<(), String> {
-        let saved: QuadSaved =
-            bincode::deserialize(bytes).map_err(|e| format!("bad FMU state: {e}"))?;
-        if saved.values.len() != self.values.len() {
-            return Err("FMU state belongs to another model".into());
-        }
+        let saved = self.read_saved::<QuadSimSaved>(bytes)?;
         let old = std::mem::replace(&mut self.values, saved.values);
         let restored = match saved.sim {
             None => None,

@@ -17,7 +17,6 @@
 //! so any positive communication step is accepted, and the FMU reproduces the native
 //! simulation with the same sub-steps bit for bit.
 
-use serde::{Deserialize, Serialize};
 
 use super::builder::{Builder, Model, ModelLayout};
 use super::{Causality, Continuous, CosimModel, EventUpdate, Kind, MeInfo, ModelInfo, StepResult};
@@ -193,20 +192,6 @@ pub(super) fn info() -> ModelInfo {
     Layout::build().0
 }
 
-#[derive(Clone, Serialize, Deserialize)]
-struct Saved {
-    values: Vec<f64>,
-    dirty: bool,
-    sim: Option<SimSaved>,
-}
-
-#[derive(Clone, Serialize, Deserialize)]
-struct SimSaved {
-    params: TrmsParams,
-    x: [f64; TRMS_NX],
-    t: f64,
-}
-
 /// The TRMS plant behind the `Trms` FMU.
 pub type TrmsModel = Model<Layout, TrmsPlant>;
 
@@ -339,29 +324,11 @@ impl CosimModel for TrmsModel {
         self.clear();
     }
     fn save(&self) -> Vec<u8> {
-        let s = Saved {
-            values: self.values.clone(),
-            dirty: self.dirty,
-            sim: self.sim.as_ref().map(|p| SimSaved {
-                params: p.params.clone(),
-                x: p.x,
-                t: p.t,
-            }),
-        };
-        bincode::serialize(&s).expect("state serialises")
+        self.save_with(self.sim.clone())
     }
     fn load(&mut self, bytes: &[u8]) -> Result<(), String> {
-        let s: Saved = bincode::deserialize(bytes).map_err(|e| format!("bad FMU state: {e}"))?;
-        if s.values.len() != self.values.len() {
-            return Err("FMU state belongs to another model".into());
-        }
-        self.values = s.values;
-        self.dirty = s.dirty;
-        self.sim = s.sim.map(|ss| TrmsPlant {
-            params: ss.params,
-            x: ss.x,
-            t: ss.t,
-        });
+        let s = self.read_saved::<TrmsPlant>(bytes)?;
+        (self.values, self.dirty, self.sim) = (s.values, s.dirty, s.sim);
         self.write_outputs();
         Ok(())
     }
