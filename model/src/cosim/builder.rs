@@ -265,3 +265,33 @@ impl<L: ModelLayout, S> Default for Model<L, S> {
         Self::new()
     }
 }
+
+/// The [`super::CosimModel`] methods every model's frame answers alike: its
+/// table, reset and copy. `frame_methods!(whole)` also saves and restores a
+/// simulation that is serialisable as it is (the plant-only models).
+macro_rules! frame_methods {
+    () => {
+        fn info(&self) -> &ModelInfo {
+            &self.info
+        }
+        fn reset(&mut self) {
+            self.clear();
+        }
+        fn boxed_clone(&self) -> Box<dyn CosimModel> {
+            Box::new(self.clone())
+        }
+    };
+    (whole) => {
+        frame_methods!();
+        fn save(&self) -> Vec<u8> {
+            self.save_with(self.sim.clone())
+        }
+        fn load(&mut self, bytes: &[u8]) -> Result<(), String> {
+            let s = self.read_saved(bytes)?;
+            (self.values, self.dirty, self.sim) = (s.values, s.dirty, s.sim);
+            self.write_outputs();
+            Ok(())
+        }
+    };
+}
+pub(super) use frame_methods;

@@ -1,7 +1,6 @@
 //! `DualNnSmc`: a registry controller alone (default the dual-NN SMC); state and
 //! reference in, rotor-speed commands out.
 
-
 use super::builder::*;
 use super::quad_parts::*;
 use super::{Causality, CosimModel, ModelInfo, StepResult, Variability};
@@ -118,9 +117,6 @@ impl ControllerModel {
 }
 
 impl CosimModel for ControllerModel {
-    fn info(&self) -> &ModelInfo {
-        &self.info
-    }
     fn get(&self, index: usize) -> f64 {
         self.values[index]
     }
@@ -176,9 +172,6 @@ impl CosimModel for ControllerModel {
             .map(|s| clock_time(s.t0, s.steps, self.values[self.l.ctrl.control_dt], s.rest))
             .unwrap_or(0.0)
     }
-    fn reset(&mut self) {
-        self.clear();
-    }
     fn save(&self) -> Vec<u8> {
         self.save_with(self.sim.as_ref().map(|s| {
             (
@@ -217,9 +210,7 @@ impl CosimModel for ControllerModel {
         self.write_outputs();
         Ok(())
     }
-    fn boxed_clone(&self) -> Box<dyn CosimModel> {
-        Box::new(self.clone())
-    }
+    frame_methods!();
 }
 
 pub(super) fn info() -> ModelInfo {

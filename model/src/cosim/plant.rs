@@ -154,9 +154,6 @@ impl PlantModel {
 }
 
 impl CosimModel for PlantModel {
-    fn info(&self) -> &ModelInfo {
-        &self.info
-    }
     fn get(&self, index: usize) -> f64 {
         let l = &self.l;
         match &self.sim {
@@ -215,24 +212,10 @@ impl CosimModel for PlantModel {
     fn time(&self) -> f64 {
         self.sim.as_ref().map(|s| s.time).unwrap_or(0.0)
     }
-    fn reset(&mut self) {
-        self.clear();
-    }
-    fn save(&self) -> Vec<u8> {
-        self.save_with(self.sim.clone())
-    }
-    fn load(&mut self, bytes: &[u8]) -> Result<(), String> {
-        let s = self.read_saved::<PlantSim>(bytes)?;
-        (self.values, self.dirty, self.sim) = (s.values, s.dirty, s.sim);
-        self.write_outputs();
-        Ok(())
-    }
-    fn boxed_clone(&self) -> Box<dyn CosimModel> {
-        Box::new(self.clone())
-    }
     fn continuous(&mut self) -> Option<&mut dyn Continuous> {
         Some(self)
     }
+    frame_methods!(whole);
 }
 
 /// Model Exchange of the plant (docs/fmu.md, "Model Exchange and Jacobians"):

@@ -135,9 +135,6 @@ impl QuadrotorModel {
 }
 
 impl CosimModel for QuadrotorModel {
-    fn info(&self) -> &ModelInfo {
-        &self.info
-    }
     #[inline]
     fn get(&self, index: usize) -> f64 {
         self.values[index]
@@ -191,9 +188,6 @@ impl CosimModel for QuadrotorModel {
     fn time(&self) -> f64 {
         self.sim.as_ref().map(|s| s.cl.time()).unwrap_or(0.0)
     }
-    fn reset(&mut self) {
-        self.clear();
-    }
     fn save(&self) -> Vec<u8> {
         self.save_with(self.sim.as_ref().map(|s| QuadSimSaved {
             plant: s.cl.plant.clone(),
@@ -238,9 +232,7 @@ impl CosimModel for QuadrotorModel {
         self.write_outputs();
         Ok(())
     }
-    fn boxed_clone(&self) -> Box<dyn CosimModel> {
-        Box::new(self.clone())
-    }
+    frame_methods!();
 }
 
 pub(super) fn info() -> ModelInfo {

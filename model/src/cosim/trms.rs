@@ -17,8 +17,7 @@
 //! so any positive communication step is accepted, and the FMU reproduces the native
 //! simulation with the same sub-steps bit for bit.
 
-
-use super::builder::{Builder, Model, ModelLayout};
+use super::builder::{frame_methods, Builder, Model, ModelLayout};
 use super::{Causality, Continuous, CosimModel, EventUpdate, Kind, MeInfo, ModelInfo, StepResult};
 use crate::params::{ParamTable, VarSpec};
 use crate::trms::{self, idx, TrmsParams, TrmsPlant, TRMS_NX};
@@ -236,9 +235,6 @@ impl TrmsModel {
 }
 
 impl CosimModel for TrmsModel {
-    fn info(&self) -> &ModelInfo {
-        &self.info
-    }
     fn get(&self, index: usize) -> f64 {
         let d = self.l.derivatives;
         match &self.sim {
@@ -320,24 +316,10 @@ impl CosimModel for TrmsModel {
     fn time(&self) -> f64 {
         self.sim.as_ref().map_or(0.0, |p| p.t)
     }
-    fn reset(&mut self) {
-        self.clear();
-    }
-    fn save(&self) -> Vec<u8> {
-        self.save_with(self.sim.clone())
-    }
-    fn load(&mut self, bytes: &[u8]) -> Result<(), String> {
-        let s = self.read_saved::<TrmsPlant>(bytes)?;
-        (self.values, self.dirty, self.sim) = (s.values, s.dirty, s.sim);
-        self.write_outputs();
-        Ok(())
-    }
-    fn boxed_clone(&self) -> Box<dyn CosimModel> {
-        Box::new(self.clone())
-    }
     fn continuous(&mut self) -> Option<&mut dyn Continuous> {
         Some(self)
     }
+    frame_methods!(whole);
 }
 
 impl TrmsModel {
