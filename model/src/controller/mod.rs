@@ -158,8 +158,10 @@ pub mod prelude {
     pub use serde::{Deserialize, Serialize};
 }
 
-/// The state save/restore and gain plumbing every controller shares: bincode of
-/// the whole (serde) controller struct, and the gain table of its `gains` field.
+/// The state save/restore and gain plumbing of a controller that implements
+/// [`Controller`] itself rather than through the cascade frame
+/// ([`parts::cascade::Cascade`]): bincode of the whole (serde) controller struct,
+/// and the gain table of its `gains` field.
 /// `controller_common!(signals, Gains)` also gives the attitude reference of an
 /// `attitude: AttitudeShaper` field and the signals of a `signals` field described
 /// by a `SIGNALS` table.
