@@ -4,7 +4,7 @@ use serde::{Deserialize, Serialize};
 
 use super::builder::*;
 use super::quad_parts::*;
-use super::{Causality, Continuous, CosimModel, EventUpdate, MeInfo, ModelInfo, StepResult};
+use super::{Continuous, CosimModel, EventUpdate, MeInfo, ModelInfo, StepResult};
 use crate::integrator::substeps;
 use crate::params::ParamTable;
 use crate::quadrotor::{self, ground_contact, ix, Actuator, Contact, QuadParams, NX, STATE_VARS};
@@ -48,15 +48,7 @@ impl ModelLayout for PlantOnlyLayout {
             b.input(&format!("omega{i}"), "rad/s", hover, (0.0, 1e5), &format!("Rotor {i} speed command (held over the step; clamped to [0, omega_max] by the actuator)"));
         }
         let (disturbance, scales) = plant_inputs(&mut b);
-        let states = b.signals(Causality::Output, "", "", &STATE_VARS, "");
-        let rotor_speeds = b.vars.len();
-        for i in 1..=4 {
-            b.output(
-                &format!("rotor_speed{i}"),
-                "rad/s",
-                &format!("Actual speed of rotor {i}"),
-            );
-        }
+        let (states, rotor_speeds) = plant_outputs(&mut b);
         let derivatives = b.vars.len();
         for s in STATE_VARS.iter() {
             b.local(

@@ -288,6 +288,21 @@ pub(super) fn plant_params_vars(b: &mut Builder) -> (usize, usize, usize) {
     (params, integration_dt, x0)
 }
 
+/// The plant's outputs: the 12 states, then the 4 actual rotor speeds (the
+/// first index of each).
+pub(super) fn plant_outputs(b: &mut Builder) -> (usize, usize) {
+    let states = b.signals(Causality::Output, "", "", &STATE_VARS, "");
+    let rotor_speeds = b.vars.len();
+    for i in 1..=4 {
+        b.output(
+            &format!("rotor_speed{i}"),
+            "rad/s",
+            &format!("Actual speed of rotor {i}"),
+        );
+    }
+    (states, rotor_speeds)
+}
+
 pub(super) fn plant_inputs(b: &mut Builder) -> (usize, usize) {
     let disturbance = b.vars.len();
     for s in DISTURBANCE_VARS.iter() {

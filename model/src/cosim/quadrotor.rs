@@ -4,10 +4,10 @@ use serde::{Deserialize, Serialize};
 
 use super::builder::*;
 use super::quad_parts::*;
-use super::{Causality, CosimModel, ModelInfo, StepResult};
+use super::{CosimModel, ModelInfo, StepResult};
 use crate::integrator::substeps;
 use crate::params::ParamTable;
-use crate::quadrotor::{QuadParams, STATE_VARS};
+use crate::quadrotor::QuadParams;
 use crate::scenario::SimSettings;
 use crate::stepper::{ClosedLoop, LastStep, QuadPlant};
 
@@ -29,15 +29,7 @@ impl ModelLayout for QuadLayout {
         let ctrl = ctrl_params(&mut b);
         let reference = ref_vars(&mut b, 1.0);
         let (disturbance, scales) = plant_inputs(&mut b);
-        let states = b.signals(Causality::Output, "", "", &STATE_VARS, "");
-        let rotor_speeds = b.vars.len();
-        for i in 1..=4 {
-            b.output(
-                &format!("rotor_speed{i}"),
-                "rad/s",
-                &format!("Actual speed of rotor {i}"),
-            );
-        }
+        let (states, rotor_speeds) = plant_outputs(&mut b);
         let controls = control_outputs(&mut b);
         let signals = ctrl_signals(&mut b);
         let sim = SimSettings::default();
