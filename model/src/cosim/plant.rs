@@ -140,8 +140,7 @@ impl PlantModel {
     fn write_outputs(&mut self) {
         let Some(s) = &self.sim else { return };
         let l = &self.l;
-        self.values[l.states..l.states + 12].copy_from_slice(&s.plant.state());
-        self.values[l.rotor_speeds..l.rotor_speeds + 4].copy_from_slice(&s.plant.rotor_speeds());
+        write_plant_outputs(&mut self.values, (l.states, l.rotor_speeds), &s.plant);
     }
 }
 

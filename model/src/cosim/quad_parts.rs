@@ -12,7 +12,9 @@ use crate::controller::{
 use crate::params::ParamTable;
 use crate::quadrotor::{MixOutput, QuadParams, DISTURBANCE_VARS, STATE_VARS};
 use crate::scenario::{SimSettings, CONTROL_DT};
-use crate::stepper::{setpoint_from_signals, CONTROL_VARS, REFERENCE_VARS, SETPOINT_VARS};
+use crate::stepper::{
+    setpoint_from_signals, QuadPlant, CONTROL_VARS, REFERENCE_VARS, SETPOINT_VARS,
+};
 use crate::virtual_control::CommandFilter;
 
 /// Indices of the variable groups shared by the models.
@@ -341,6 +343,16 @@ pub(super) fn control_outputs(b: &mut Builder) -> usize {
     let first = b.signals(Causality::Output, "", "", CONTROL_VARS, "");
     b.signals(Causality::Output, "", "", &REFERENCE_VARS[3..6], "");
     first
+}
+
+/// The values of [`plant_outputs`]: the plant's state and its rotor speeds.
+pub(super) fn write_plant_outputs(
+    values: &mut [f64],
+    (states, rotor_speeds): (usize, usize),
+    plant: &QuadPlant,
+) {
+    values[states..states + 12].copy_from_slice(&plant.state());
+    values[rotor_speeds..rotor_speeds + 4].copy_from_slice(&plant.rotor_speeds());
 }
 
 pub(super) fn write_controls(

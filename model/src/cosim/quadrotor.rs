@@ -89,8 +89,7 @@ impl QuadrotorModel {
     fn write_outputs(&mut self) {
         let Some(s) = &self.sim else { return };
         let l = &self.l;
-        self.values[l.states..l.states + 12].copy_from_slice(&s.cl.plant.state());
-        self.values[l.rotor_speeds..l.rotor_speeds + 4].copy_from_slice(&s.cl.plant.rotor_speeds());
+        write_plant_outputs(&mut self.values, (l.states, l.rotor_speeds), &s.cl.plant);
         let last = &s.cl.last;
         write_controls(
             &mut self.values,
