@@ -17,16 +17,17 @@ if command -v apt-get >/dev/null 2>&1; then
 fi
 
 # 2. Python virtual environment with pinned clients. It installs (mostly
-#    downloads) while step 3 compiles; its log is printed when it is waited for.
+#    downloads) while step 3 compiles, at the lowest CPU priority so that the
+#    compiler keeps both cores; its log is printed when it is waited for.
 venv_log=$(mktemp)
 trap 'kill "${venv_pid:-}" 2>/dev/null || true; rm -f "$venv_log"' EXIT
-(
+nice -n 19 bash -c '
   if [ ! -x .venv/bin/python ] || ! .venv/bin/python -c "import fmpy, libcosimpy, ecospy, pymavlink, mavsdk, pytest, numpy, pandas, pyarrow, gymnasium, ray, maturin" 2>/dev/null; then
     python3 -m venv .venv
     .venv/bin/pip install -q --upgrade pip
     .venv/bin/pip install -q -r tests/python/requirements.txt
   fi
-) >"$venv_log" 2>&1 &
+' >"$venv_log" 2>&1 &
 venv_pid=$!
 
 # 3. Rust: formatting and lints first (any warning fails), then build everything
