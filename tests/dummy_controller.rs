@@ -11,7 +11,7 @@
 mod common;
 
 use std::net::UdpSocket;
-use std::process::{Command, Stdio};
+use std::process::Stdio;
 use std::time::{Duration, Instant};
 
 use mavlink::dialects::common::{MavMessage, PARAM_REQUEST_LIST_DATA};
