@@ -41,13 +41,14 @@ pub const TOUCH_HEIGHT: f64 = 1e-6;
 impl ModelLayout for PlantOnlyLayout {
     fn build() -> (ModelInfo, Self) {
         let mut b = Builder::new();
-        let (params, integration_dt, x0) = plant_params_vars(&mut b);
+        let params = plant_params_vars(&mut b);
         let hover = QuadParams::default().hover_omega();
         let omega = b.vars.len();
         for i in 1..=4 {
             b.input(&format!("omega{i}"), "rad/s", hover, (0.0, 1e5), &format!("Rotor {i} speed command (held over the step; clamped to [0, omega_max] by the actuator)"));
         }
-        let (disturbance, scales) = plant_inputs(&mut b);
+        let inputs = plant_inputs(&mut b);
+        let (disturbance, scales) = inputs;
         let (states, rotor_speeds) = plant_outputs(&mut b);
         let derivatives = b.vars.len();
         for s in STATE_VARS.iter() {
@@ -109,13 +110,7 @@ impl ModelLayout for PlantOnlyLayout {
                 me: Some(me),
             },
             PlantOnlyLayout {
-                plant: PlantLayout {
-                    params,
-                    integration_dt,
-                    x0,
-                    disturbance,
-                    scales,
-                },
+                plant: PlantLayout::new(params, inputs),
                 omega,
                 states,
                 rotor_speeds,

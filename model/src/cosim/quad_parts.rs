@@ -266,6 +266,23 @@ pub(super) struct PlantLayout {
     pub(super) scales: usize,
 }
 
+impl PlantLayout {
+    /// From the indices of [`plant_params_vars`] and of [`plant_inputs`] (the
+    /// two groups are declared apart: a model puts its own variables between).
+    pub(super) fn new(
+        (params, integration_dt, x0): (usize, usize, usize),
+        (disturbance, scales): (usize, usize),
+    ) -> Self {
+        PlantLayout {
+            params,
+            integration_dt,
+            x0,
+            disturbance,
+            scales,
+        }
+    }
+}
+
 pub(super) fn plant_params_vars(b: &mut Builder) -> (usize, usize, usize) {
     let params = b.params("", QuadParams::VARS);
     let integration_dt = b.param(

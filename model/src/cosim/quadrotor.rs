@@ -25,10 +25,10 @@ pub struct QuadLayout {
 impl ModelLayout for QuadLayout {
     fn build() -> (ModelInfo, Self) {
         let mut b = Builder::new();
-        let (params, integration_dt, x0) = plant_params_vars(&mut b);
+        let params = plant_params_vars(&mut b);
         let ctrl = ctrl_params(&mut b);
         let reference = ref_vars(&mut b, 1.0);
-        let (disturbance, scales) = plant_inputs(&mut b);
+        let inputs = plant_inputs(&mut b);
         let (states, rotor_speeds) = plant_outputs(&mut b);
         let controls = control_outputs(&mut b);
         let signals = ctrl_signals(&mut b);
@@ -43,13 +43,7 @@ impl ModelLayout for QuadLayout {
                 me: None,
             },
             QuadLayout {
-                plant: PlantLayout {
-                    params,
-                    integration_dt,
-                    x0,
-                    disturbance,
-                    scales,
-                },
+                plant: PlantLayout::new(params, inputs),
                 ctrl,
                 reference,
                 states,
