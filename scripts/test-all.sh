@@ -16,32 +16,36 @@ if command -v apt-get >/dev/null 2>&1; then
   fi
 fi
 
-# 2. Python virtual environment with pinned clients. It installs (mostly
-#    downloads) while step 3 compiles, at the lowest CPU priority so that the
-#    compiler keeps both cores; its log is printed when it is waited for.
+# 2. Python virtual environment with pinned clients. The venv itself is created
+#    first, so that every cargo step below sees the same Python on PATH (PyO3's
+#    build script reads it; a different one would rebuild the Python module's
+#    crates). Its packages install (mostly download) while step 3 compiles, at
+#    the lowest CPU priority so that the compiler keeps both cores; the log is
+#    printed when it is waited for.
 venv_log=$(mktemp)
 trap 'kill "${venv_pid:-}" 2>/dev/null || true; rm -f "$venv_log"' EXIT
-nice -n 19 bash -c '
-  if [ ! -x .venv/bin/python ] || ! .venv/bin/python -c "import fmpy, libcosimpy, ecospy, pymavlink, mavsdk, pytest, numpy, pandas, pyarrow, gymnasium, ray, maturin" 2>/dev/null; then
-    python3 -m venv .venv
+venv_pid=""
+if [ ! -x .venv/bin/python ] || ! .venv/bin/python -c "import fmpy, libcosimpy, ecospy, pymavlink, mavsdk, pytest, numpy, pandas, pyarrow, gymnasium, ray, maturin" 2>/dev/null; then
+  python3 -m venv .venv
+  nice -n 19 bash -c '
     .venv/bin/pip install -q --upgrade pip
     .venv/bin/pip install -q -r tests/python/requirements.txt
-  fi
-' >"$venv_log" 2>&1 &
-venv_pid=$!
+  ' >"$venv_log" 2>&1 &
+  venv_pid=$!
+fi
+export PATH="$PWD/.venv/bin:$PATH"
 
 # 3. Rust: formatting and lints first (any warning fails), then build everything
 #    in release and run every Rust test; then the behaviour fingerprint.
 cargo fmt --all --check
 cargo clippy --release --workspace --all-targets -- -D warnings
 cargo build --release --workspace --all-targets
-if ! wait "$venv_pid"; then
+if [ -n "$venv_pid" ] && ! wait "$venv_pid"; then
   cat "$venv_log"
-  echo "setting up the Python virtual environment (.venv) failed" >&2
+  echo "installing the Python packages into .venv failed" >&2
   exit 1
 fi
 cat "$venv_log"
-export PATH="$PWD/.venv/bin:$PATH"
 cargo test --release --workspace
 # (the comparison's part of the fingerprint is checked by tests/compare_cli.rs above)
 scripts/behaviour-hashes.sh --no-compare
