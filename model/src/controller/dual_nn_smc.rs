@@ -24,13 +24,14 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use super::parts::position_loop::{select_thrust, AttitudeShaper};
+use super::parts::cascade::{Cascade, CascadeLaw, CascadeParts};
+use super::parts::position_loop::select_thrust;
 use super::parts::robust_adaptive::{project_ball, project_interval, sigma_leak, tilt_limited_vector};
 use super::{
-    wrap_angle, CommonSettings, ControlInput, Controller, ControllerConfig, ControllerContext,
+    axis_errors, ControlInput, Controller, ControllerConfig, ControllerContext,
 };
 use crate::params::VarSpec;
-use crate::quadrotor::{inverse_mixer, Actuator, QuadParams};
+use crate::quadrotor::{inverse_mixer, Actuator};
 use crate::subnormal::flush_tiny;
 use crate::virtual_control::{attitude_from_virtual, thrust_for_vertical, MIN_THRUST};
 use crate::param_table;
@@ -113,7 +114,8 @@ pub const INPUTS: usize = 15;
 const PER_AXIS: usize = 7;
 
 macro_rules! axis_signals {
-    ($( $ax:literal : $len:literal, $rate:literal, $force:literal, $kmax:literal; )* extra: [$($extra:expr),* $(,)?]) => {
+    ($( $ax:literal : $len:literal, $rate:literal, $force:literal, $kmax:literal; )*
+     extra { $( $name:ident : $unit:literal, $desc:literal $(, adapted($gain:ident))? ; )* }) => {
         &[ $(
             VarSpec::signal(concat!("e_", $ax), $len, concat!("Tracking error e = y_d - y, ", $ax, " (seed 000 eq. 6)")),
             VarSpec::signal(concat!("sliding_surface_", $ax), $rate, concat!("Sliding surface s = e_dot + lambda e, ", $ax, " (seed 000 eq. 7)")),
@@ -122,7 +124,7 @@ macro_rules! axis_signals {
             VarSpec::adapted(concat!("corrective_gain_", $ax), $force, concat!("Adaptive corrective gain k_hat, ", $ax, " (seed 000 eq. 24)"), Some(($kmax, 1.0))),
             VarSpec::adapted(concat!("slope_lambda1_", $ax), "1", concat!("Adapted slope lambda1 (weight of e_dot), ", $ax, " (seed 000 eq. 25)"), Some(("lambda1_max", 1.0))),
             VarSpec::signal(concat!("slope_lambda2_", $ax), "1/s", concat!("Scheduled slope lambda2 = c/(eps + |e|), ", $ax, " (seed 000 eq. 26)")),
-        )* $($extra),* ]
+        )* $( $crate::signal_table!(@spec $name, $unit, $desc $(, adapted($gain))?), )* ]
     };
 }
 
@@ -134,40 +136,16 @@ const SIGNALS: &[VarSpec] = axis_signals! {
     "phi": "rad", "rad/s", "N.m", "k_max_rot";
     "theta": "rad", "rad/s", "N.m", "k_max_rot";
     "psi": "rad", "rad/s", "N.m", "k_max_rot";
-    extra: [
-    VarSpec::adapted(
-        "norm_W_trans",
-        "1",
-        "Frobenius norm of the output weights W, translation network",
-        Some(("w_max_trans", 1.0)),
-    ),
-    VarSpec::adapted(
-        "norm_V_trans",
-        "1",
-        "Frobenius norm of the hidden weights V, translation network",
-        Some(("v_max", 1.0)),
-    ),
-    VarSpec::adapted(
-        "norm_W_rot",
-        "1",
-        "Frobenius norm of the output weights W, rotation network",
-        Some(("w_max_rot", 1.0)),
-    ),
-    VarSpec::adapted(
-        "norm_V_rot",
-        "1",
-        "Frobenius norm of the hidden weights V, rotation network",
-        Some(("v_max", 1.0)),
-    ),
-    VarSpec::signal("Ux", "N", "Virtual control Ux (seed 000 eq. 3)"),
-    VarSpec::signal("Uy", "N", "Virtual control Uy (seed 000 eq. 3)"),
-    VarSpec::signal("Uz", "N", "Virtual control Uz (seed 000 eq. 3)"),
-    ]
+    extra {
+        norm_W_trans: "1", "Frobenius norm of the output weights W, translation network", adapted(w_max_trans);
+        norm_V_trans: "1", "Frobenius norm of the hidden weights V, translation network", adapted(v_max);
+        norm_W_rot: "1", "Frobenius norm of the output weights W, rotation network", adapted(w_max_rot);
+        norm_V_rot: "1", "Frobenius norm of the hidden weights V, rotation network", adapted(v_max);
+        Ux: "N", "Virtual control Ux (seed 000 eq. 3)";
+        Uy: "N", "Virtual control Uy (seed 000 eq. 3)";
+        Uz: "N", "Virtual control Uz (seed 000 eq. 3)";
+    }
 };
-
-pub fn signal_vars() -> &'static [VarSpec] {
-    SIGNALS
-}
 
 /// Equivalent-control network Û_eq = Ŵᵀ σ(V̂ᵀ χ) (seed 000 eq. 14).
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -264,33 +242,20 @@ impl DualNnSmcGains {
     }
 }
 
+/// What the controller learns: the two equivalent-control networks and the six
+/// corrective networks, and the seed their initial weights are drawn from.
 #[derive(Clone, Debug, Serialize, Deserialize)]
-pub struct DualNnSmc {
-    gains: DualNnSmcGains,
-    common: CommonSettings,
+pub struct Learned {
     seed: u64,
     trans: EqNetwork,
     rot: EqNetwork,
     corrective: [Corrective; 6],
-    attitude: AttitudeShaper,
-    /// The controller's nominal model (mass and gravity of the robust feed-forward,
-    /// rotor limits of the anti-windup check).
-    nominal: QuadParams,
-    signals: Vec<f64>,
 }
 
-pub fn build(cfg: &ControllerConfig, ctx: &ControllerContext) -> Box<dyn Controller> {
-    Box::new(
-        DualNnSmc::new(cfg.dual_nn_smc.clone(), cfg.common(), ctx.seed)
-            .with_nominal(ctx.nominal.clone()),
-    )
-}
-
-impl DualNnSmc {
-    pub fn new(gains: DualNnSmcGains, common: CommonSettings, seed: u64) -> Self {
-        let mut c = DualNnSmc {
-            gains,
-            common,
+impl Learned {
+    /// Before the first reset, which draws the initial weights from `seed`.
+    pub fn new(seed: u64) -> Self {
+        Learned {
             seed,
             trans: EqNetwork::random(&mut ChaCha8Rng::seed_from_u64(0), 0.0),
             rot: EqNetwork::random(&mut ChaCha8Rng::seed_from_u64(0), 0.0),
@@ -298,19 +263,21 @@ impl DualNnSmc {
                 k_hat: 0.0,
                 lambda1: 1.0,
             }; 6],
-            attitude: AttitudeShaper::new(common.attitude_filter_omega),
-            nominal: QuadParams::default(),
-            signals: vec![0.0; signal_vars().len()],
-        };
-        c.init();
-        c
+        }
     }
+}
 
-    /// Use `nominal` as the controller's model of the plant (default: Table 1).
-    pub fn with_nominal(mut self, nominal: QuadParams) -> Self {
-        self.nominal = nominal;
-        self
-    }
+/// The dual-NN SMC: its law in the shared cascade frame.
+pub type DualNnSmc = Cascade<DualNnSmcGains>;
+
+/// The dual-NN SMC for `cfg` and `ctx` (the initial weights are drawn from `ctx.seed`).
+pub fn controller(cfg: &ControllerConfig, ctx: &ControllerContext) -> DualNnSmc {
+    let state = Learned::new(ctx.seed);
+    Cascade::new((NAME, SIGNALS), cfg.dual_nn_smc.clone(), state, cfg, ctx)
+}
+
+pub fn build(cfg: &ControllerConfig, ctx: &ControllerContext) -> Box<dyn Controller> {
+    Box::new(controller(cfg, ctx))
 }
 
 #[inline]
@@ -489,10 +456,10 @@ fn adapt_corrective(
     }
 }
 
-impl DualNnSmc {
+impl DualNnSmcGains {
     /// The robust settings of (translation, rotation), or `None` for the paper's laws.
     fn robust(&self) -> Option<(Robust, Robust)> {
-        let g = &self.gains;
+        let g = self;
         if g.adaptation >= 0.5 {
             return None;
         }
@@ -513,28 +480,24 @@ impl DualNnSmc {
     }
 }
 
-impl Controller for DualNnSmc {
-    fn name(&self) -> &'static str {
-        NAME
-    }
+impl CascadeLaw for DualNnSmcGains {
+    type State = Learned;
 
-    fn init(&mut self) {
-        let mut rng = ChaCha8Rng::seed_from_u64(self.seed);
-        self.trans = EqNetwork::random(&mut rng, self.gains.init_weight);
-        self.rot = EqNetwork::random(&mut rng, self.gains.init_weight);
-        for c in self.corrective.iter_mut() {
-            c.k_hat = self.gains.k_hat0;
+    fn reset(&self, l: &mut Learned) {
+        let mut rng = ChaCha8Rng::seed_from_u64(l.seed);
+        l.trans = EqNetwork::random(&mut rng, self.init_weight);
+        l.rot = EqNetwork::random(&mut rng, self.init_weight);
+        for c in l.corrective.iter_mut() {
+            c.k_hat = self.k_hat0;
             c.lambda1 = 1.0; // nominal Γ = [1, c/(ε+|e|)] (eq. 26)
         }
-        self.attitude.reset();
-        self.signals.iter_mut().for_each(|s| *s = 0.0);
     }
 
-    fn update(&mut self, input: &ControlInput) -> [f64; 4] {
+    fn step(&self, l: &mut Learned, c: &mut CascadeParts, input: &ControlInput) -> [f64; 4] {
         let (sp, x, dt) = (input.setpoint, input.state, input.dt);
-        let g = &self.gains;
+        let g = self;
         let axis = g.axis();
-        let robust = self.robust();
+        let robust = g.robust();
         let (rt, rr) = match &robust {
             Some((t, r)) => (Some(t), Some(r)),
             None => (None, None),
@@ -549,23 +512,23 @@ impl Controller for DualNnSmc {
             chi_t[5 * i..5 * i + 5].copy_from_slice(&[e, ed, sp.pos[i], sp.vel[i], sp.acc[i]]);
         }
         let ft = forward(
-            &self.trans,
-            &self.corrective[0..3],
+            &l.trans,
+            &l.corrective[0..3],
             &axis[0..3],
             rt,
             &chi_t,
             &err_t,
-            &mut self.signals[0..3 * PER_AXIS],
+            &mut c.signals[0..3 * PER_AXIS],
         );
         let mut u_xyz = ft.u;
         let mut tilt_limited = false;
         let (u_vec, yaw_eq4) = if robust.is_some() {
             // nominal feed-forward m (ẍ_d, ÿ_d, g + z̈_d) (docs/model.md#robust-default-laws): the network and
             // the corrective term only learn the rest, instead of carrying gravity
-            let m = g.feedforward * self.nominal.mass;
+            let m = g.feedforward * c.nominal.mass;
             u_xyz[0] += m * sp.acc[0];
             u_xyz[1] += m * sp.acc[1];
-            u_xyz[2] += m * (self.nominal.g + sp.acc[2]);
+            u_xyz[2] += m * (c.nominal.g + sp.acc[2]);
             let v = if g.tilt_vector >= 0.5 {
                 let (v, lim) = tilt_limited_vector(u_xyz, g.tilt_vector_max);
                 tilt_limited = lim;
@@ -578,62 +541,57 @@ impl Controller for DualNnSmc {
             (u_xyz, sp.yaw)
         };
         // eq. 4: thrust and attitude references, guarded (docs/model.md#virtual-control)
-        let mut cmd = attitude_from_virtual(u_vec, yaw_eq4, self.common.tilt_max);
+        let mut cmd = attitude_from_virtual(u_vec, yaw_eq4, c.common.tilt_max);
         if robust.is_some() && g.vertical_thrust >= 0.5 && cmd.thrust >= MIN_THRUST {
             // altitude priority: U1 = Uz/(cφ cθ) at the measured attitude (eq. 3
             // solved for U1). U1 = |U| gives more than Uz upward while the attitude
             // lags its reference or eq. 4 clamps it (a climb-away in a hard lean);
             // the two agree once the attitude follows its unclamped reference.
-            cmd.thrust = thrust_for_vertical(u_vec[2], x[3], x[4], self.common.tilt_max);
+            cmd.thrust = thrust_for_vertical(u_vec[2], x[3], x[4], c.common.tilt_max);
         }
         tilt_limited |= cmd.limited;
         if robust.is_some() {
-            let omega = self.common.attitude_filter_omega;
+            let omega = c.common.attitude_filter_omega;
             let ratio = g.motor_filter;
-            let omega = match (ratio > 0.0, self.nominal.actuator()) {
+            let omega = match (ratio > 0.0, c.nominal.actuator()) {
                 (true, Actuator::MotorLag { tau }) => omega.min(ratio / tau),
                 (true, Actuator::ThrustLag { omega_a }) => omega.min(ratio * omega_a),
                 _ => omega,
             };
-            self.attitude.set_bandwidth(omega);
+            c.attitude.set_bandwidth(omega);
         }
-        let (eta_d, thrust_override) = self.attitude.targets(sp, cmd.phi_d, cmd.theta_d, dt);
+        let (eta_d, thrust_override) = c.attitude.targets(sp, cmd.phi_d, cmd.theta_d, dt);
         let thrust = select_thrust(
             sp,
             thrust_override,
             cmd.thrust,
             u_vec[2],
             x,
-            self.common.tilt_max,
+            c.common.tilt_max,
         );
         // rotation subsystem: outputs φ, θ, ψ; inputs U2, U3, U4
         let mut chi_r = [0.0; INPUTS];
         let mut err_r = [(0.0, 0.0); 3];
         for i in 0..3 {
             let (yd, yd1, yd2) = eta_d[i];
-            let e = if i == 2 {
-                wrap_angle(yd - x[3 + i])
-            } else {
-                yd - x[3 + i]
-            };
-            let ed = yd1 - x[9 + i];
+            let (e, ed) = axis_errors(eta_d[i], x, i);
             err_r[i] = (e, ed);
             chi_r[5 * i..5 * i + 5].copy_from_slice(&[e, ed, yd, yd1, yd2]);
         }
         let fr = forward(
-            &self.rot,
-            &self.corrective[3..6],
+            &l.rot,
+            &l.corrective[3..6],
             &axis[3..6],
             rr,
             &chi_r,
             &err_r,
-            &mut self.signals[3 * PER_AXIS..6 * PER_AXIS],
+            &mut c.signals[3 * PER_AXIS..6 * PER_AXIS],
         );
         let u_rot = fr.u;
         // anti-windup (robust laws): no adaptation while the nominal mixer cannot
         // give the request, nor in translation while the tilt limit acts
         let (adapt_t, adapt_r) = if robust.is_some() && g.anti_windup >= 0.5 {
-            let mix = inverse_mixer(&self.nominal, &[thrust, u_rot[0], u_rot[1], u_rot[2]]);
+            let mix = inverse_mixer(&c.nominal, &[thrust, u_rot[0], u_rot[1], u_rot[2]]);
             (!mix.saturated && !tilt_limited, !mix.saturated)
         } else {
             (true, true)
@@ -649,59 +607,56 @@ impl Controller for DualNnSmc {
             kappa: g.kappa_rot,
         };
         if adapt_t {
-            adapt_network(&mut self.trans, ng_t, &ft, &chi_t, dt, rt);
-            adapt_corrective(&mut self.corrective[0..3], &axis[0..3], &ft, &err_t, dt, rt);
+            adapt_network(&mut l.trans, ng_t, &ft, &chi_t, dt, rt);
+            adapt_corrective(&mut l.corrective[0..3], &axis[0..3], &ft, &err_t, dt, rt);
         }
         if adapt_r {
-            adapt_network(&mut self.rot, ng_r, &fr, &chi_r, dt, rr);
-            adapt_corrective(&mut self.corrective[3..6], &axis[3..6], &fr, &err_r, dt, rr);
+            adapt_network(&mut l.rot, ng_r, &fr, &chi_r, dt, rr);
+            adapt_corrective(&mut l.corrective[3..6], &axis[3..6], &fr, &err_r, dt, rr);
         }
-        let (wt, vt) = self.trans.norms();
-        let (wr, vr) = self.rot.norms();
+        let (wt, vt) = l.trans.norms();
+        let (wr, vr) = l.rot.norms();
         let k = 6 * PER_AXIS;
-        self.signals[k..k + 7].copy_from_slice(&[wt, vt, wr, vr, u_vec[0], u_vec[1], u_vec[2]]);
+        c.signals[k..k + 7].copy_from_slice(&[wt, vt, wr, vr, u_vec[0], u_vec[1], u_vec[2]]);
         [thrust, u_rot[0], u_rot[1], u_rot[2]]
     }
-    fn attitude_reference(&self) -> [f64; 3] {
-        self.attitude.last()
-    }
-
-    fn signal_vars(&self) -> &'static [VarSpec] {
-        signal_vars()
-    }
-
-    fn signals(&self) -> &[f64] {
-        &self.signals
-    }
-
-    controller_common!(DualNnSmcGains);
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::controller::Setpoint;
+    use crate::quadrotor::QuadParams;
+
+    fn with_seed(seed: u64) -> DualNnSmc {
+        let ctx = ControllerContext {
+            nominal: QuadParams::default(),
+            control_dt: 1e-3,
+            seed,
+        };
+        controller(&ControllerConfig::default(), &ctx)
+    }
 
     #[test]
     fn initialisation_is_seeded_and_deterministic() {
-        let a = DualNnSmc::new(Default::default(), Default::default(), 7);
-        let b = DualNnSmc::new(Default::default(), Default::default(), 7);
-        let c = DualNnSmc::new(Default::default(), Default::default(), 8);
+        let a = with_seed(7);
+        let b = with_seed(7);
+        let c = with_seed(8);
         assert_eq!(a.save_state(), b.save_state());
         assert_ne!(a.save_state(), c.save_state());
     }
 
     #[test]
     fn signal_table_matches_signal_vector() {
-        let c = DualNnSmc::new(Default::default(), Default::default(), 1);
+        let c = with_seed(1);
         assert_eq!(c.signals().len(), c.signal_vars().len());
-        assert_eq!(signal_vars()[1].name, "sliding_surface_x");
-        assert_eq!(signal_vars()[4].name, "corrective_gain_x");
+        assert_eq!(SIGNALS[1].name, "sliding_surface_x");
+        assert_eq!(SIGNALS[4].name, "corrective_gain_x");
     }
 
     #[test]
     fn below_reference_pushes_up() {
-        let mut c = DualNnSmc::new(Default::default(), Default::default(), 1);
+        let mut c = with_seed(1);
         let sp = Setpoint::hover([0.0, 0.0, 1.0], 0.0);
         let x = [0.0; 12];
         let mut u = [0.0; 4];

@@ -145,62 +145,27 @@ pub fn wrap_angle(a: f64) -> f64 {
     w
 }
 
+/// (e, ė) of attitude axis `i` (0 roll, 1 pitch, 2 yaw, wrapped) for the target
+/// (value, rate, acceleration).
+#[inline]
+pub fn axis_errors(target: (f64, f64, f64), x: &[f64; 12], i: usize) -> (f64, f64) {
+    let e = target.0 - x[3 + i];
+    let e = if i == 2 { wrap_angle(e) } else { e };
+    (e, target.1 - x[9 + i])
+}
+
 /// What every controller file imports (`use super::prelude::*;`).
 pub mod prelude {
     pub use super::parts::cascade::{Cascade, CascadeLaw, CascadeParts};
     pub use super::parts::position_loop::AttitudeShaper;
     pub use super::{
-        wrap_angle, CommonSettings, ControlInput, Controller, ControllerConfig, ControllerContext,
+        axis_errors, wrap_angle, CommonSettings, ControlInput, Controller, ControllerConfig,
+        ControllerContext,
     };
     pub use crate::params::VarSpec;
     pub use crate::quadrotor::QuadParams;
     pub use crate::{param_table, signal_table};
     pub use serde::{Deserialize, Serialize};
-}
-
-/// The state save/restore and gain plumbing of a controller that implements
-/// [`Controller`] itself rather than through the cascade frame
-/// ([`parts::cascade::Cascade`]): bincode of the whole (serde) controller struct,
-/// and the gain table of its `gains` field.
-/// `controller_common!(signals, Gains)` also gives the attitude reference of an
-/// `attitude: AttitudeShaper` field and the signals of a `signals` field described
-/// by a `SIGNALS` table.
-#[macro_export]
-macro_rules! controller_common {
-    (signals, $gains:ty) => {
-        fn attitude_reference(&self) -> [f64; 3] {
-            self.attitude.last()
-        }
-        fn signal_vars(&self) -> &'static [$crate::params::VarSpec] {
-            SIGNALS
-        }
-        fn signals(&self) -> &[f64] {
-            &self.signals
-        }
-        $crate::controller_common!($gains);
-    };
-    ($gains:ty) => {
-        fn gain_vars(&self) -> &'static [$crate::params::VarSpec] {
-            <$gains as $crate::params::ParamTable>::VARS
-        }
-        fn gain(&self, index: usize) -> Option<f64> {
-            $crate::params::ParamTable::get(&self.gains, index)
-        }
-        fn set_gain(&mut self, index: usize, value: f64) -> Result<(), $crate::params::ParamError> {
-            $crate::params::ParamTable::set_checked(&mut self.gains, index, value, "controller")
-        }
-        fn boxed_clone(&self) -> Box<dyn $crate::controller::Controller> {
-            Box::new(self.clone())
-        }
-        fn save_state(&self) -> Vec<u8> {
-            bincode::serialize(self).expect("controller state serialises")
-        }
-        fn load_state(&mut self, bytes: &[u8]) -> Result<(), String> {
-            *self =
-                bincode::deserialize(bytes).map_err(|e| format!("bad controller state: {e}"))?;
-            Ok(())
-        }
-    };
 }
 
 /// The registry name of the default controller (CLI, FMU, bridge).

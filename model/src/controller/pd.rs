@@ -74,14 +74,8 @@ impl CascadeLaw for PdGains {
         let drag = [p.kfrx, p.kfry, p.kfrz];
         let mut tau = [0.0; 3];
         for i in 0..3 {
-            let (yd, yd1, yd2) = eta[i];
-            let e = if i == 2 {
-                wrap_angle(yd - x[3 + i])
-            } else {
-                yd - x[3 + i]
-            };
-            let ed = yd1 - x[9 + i];
-            tau[i] = inertia[i] * (yd2 + kpa[i] * e + kda[i] * ed) + drag[i] * x[9 + i];
+            let (e, ed) = axis_errors(eta[i], x, i);
+            tau[i] = inertia[i] * (eta[i].2 + kpa[i] * e + kda[i] * ed) + drag[i] * x[9 + i];
         }
         c.signals.copy_from_slice(&[a[0], a[1], a[2], u[0], u[1], u[2]]);
         [thrust, tau[0], tau[1], tau[2]]

@@ -170,12 +170,8 @@ impl CascadeLaw for Px4CascadeGains {
         let mut tau = [0.0; 3];
         let mut w_sp = [0.0; 3];
         for i in 0..3 {
-            let (yd, yd1, _) = eta[i];
-            let e = if i == 2 {
-                wrap_angle(yd - x[3 + i])
-            } else {
-                yd - x[3 + i]
-            };
+            let (e, _) = axis_errors(eta[i], x, i);
+            let yd1 = eta[i].1;
             let (kp_att, w_max, kp, ki, kd) = if i == 2 {
                 (g.yaw_p, g.yaw_rate_max, g.yawrate_p, g.yawrate_i, g.yawrate_d)
             } else {

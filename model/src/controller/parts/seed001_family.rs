@@ -13,7 +13,7 @@ use serde::{Deserialize, Serialize};
 use super::cascade::CascadeParts;
 use super::position_loop::{sat, seed001_outer};
 use super::rbf::RbfLayer;
-use crate::controller::{wrap_angle, ControlInput};
+use crate::controller::{axis_errors, ControlInput};
 
 /// The linear part of the shared law, from a member's gains.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -66,15 +66,6 @@ impl InLayerLaw {
             [(-a1 / 2.0, i), (-a1 / 2.0, -i)]
         }
     }
-}
-
-/// (e, ė) of attitude axis `i` (0 roll, 1 pitch, 2 yaw, wrapped) for the target
-/// (value, rate, acceleration).
-#[inline]
-pub fn axis_errors(target: (f64, f64, f64), x: &[f64; 12], i: usize) -> (f64, f64) {
-    let e = target.0 - x[3 + i];
-    let e = if i == 2 { wrap_angle(e) } else { e };
-    (e, target.1 - x[9 + i])
 }
 
 /// The shared law without a network (f̂ = 0: SMC and the seed-001 PD): the
