@@ -7,6 +7,8 @@
 //! control rate. Position targets carry an optional velocity feed-forward;
 //! velocity targets drop the position term and integrate the position.
 
+use rotorsim_model::controller::{wrap_angle, Setpoint};
+
 /// Per-axis target of the prefilter (internal ENU frame).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum AxisTarget {
@@ -46,39 +48,26 @@ impl Default for Limits {
     }
 }
 
-/// Reference state (pos, vel, acc) of three axes and yaw.
+/// The shaped reference: a set-point (position, velocity, acceleration of three
+/// axes, yaw with its rate and acceleration; no attitude override) that the
+/// filter moves towards its targets within `limits`.
 #[derive(Clone, Debug)]
 pub struct Prefilter {
-    pub pos: [f64; 3],
-    pub vel: [f64; 3],
-    pub acc: [f64; 3],
-    pub yaw: f64,
-    pub yaw_rate: f64,
-    pub yaw_acc: f64,
+    pub sp: Setpoint,
     pub limits: Limits,
 }
 
 impl Prefilter {
     pub fn new(pos: [f64; 3], yaw: f64) -> Self {
         Prefilter {
-            pos,
-            vel: [0.0; 3],
-            acc: [0.0; 3],
-            yaw,
-            yaw_rate: 0.0,
-            yaw_acc: 0.0,
+            sp: Setpoint::hover(pos, yaw),
             limits: Limits::default(),
         }
     }
 
     /// Restart at rest at `pos` (arming, mode changes that snap the reference).
     pub fn reset(&mut self, pos: [f64; 3], yaw: f64) {
-        self.pos = pos;
-        self.vel = [0.0; 3];
-        self.acc = [0.0; 3];
-        self.yaw = yaw;
-        self.yaw_rate = 0.0;
-        self.yaw_acc = 0.0;
+        self.sp = Setpoint::hover(pos, yaw);
     }
 
     /// Advance by `dt` towards the targets; yaw slews at most `yaw_rate_max`.
@@ -106,10 +95,12 @@ impl Prefilter {
         for (i, target) in target.iter().enumerate() {
             // a = wn^2 e + 2 wn (vel - v): critically damped while unclamped
             (v_des[i], a_ff[i]) = match *target {
-                AxisTarget::Position { pos, vel } => (vel + l.wn / 2.0 * (pos - self.pos[i]), 0.0),
+                AxisTarget::Position { pos, vel } => {
+                    (vel + l.wn / 2.0 * (pos - self.sp.pos[i]), 0.0)
+                }
                 AxisTarget::Velocity(v) => (v, 0.0),
                 AxisTarget::Track { pos, vel, acc } => {
-                    (vel + l.wn / 2.0 * (pos - self.pos[i]), acc)
+                    (vel + l.wn / 2.0 * (pos - self.sp.pos[i]), acc)
                 }
             };
         }
@@ -124,24 +115,22 @@ impl Prefilter {
         let [vx, vy] = scale_xy([v_des[0], v_des[1]], l.v_max_xy);
         v_des = [vx, vy, v_des[2].clamp(-l.v_max_down, l.v_max_up)];
         let a_cmd: [f64; 3] =
-            std::array::from_fn(|i| a_ff[i] + 2.0 * l.wn * (v_des[i] - self.vel[i]));
+            std::array::from_fn(|i| a_ff[i] + 2.0 * l.wn * (v_des[i] - self.sp.vel[i]));
         let [ax, ay] = scale_xy([a_cmd[0], a_cmd[1]], l.a_max);
         let a = [ax, ay, a_cmd[2].clamp(-l.a_max, l.a_max)];
-        self.acc = a;
-        for ((p, v), a) in self.pos.iter_mut().zip(self.vel.iter_mut()).zip(a) {
+        self.sp.acc = a;
+        for ((p, v), a) in self.sp.pos.iter_mut().zip(self.sp.vel.iter_mut()).zip(a) {
             *p += *v * dt + 0.5 * a * dt * dt;
             *v += a * dt;
         }
         // yaw: the same critically damped law on the wrapped error, rate and
         // acceleration limited
-        let err = rotorsim_model::controller::wrap_angle(yaw_target - self.yaw);
+        let err = wrap_angle(yaw_target - self.sp.yaw);
         let r_des = (yaw_rate_ff + l.wn / 2.0 * err).clamp(-l.yaw_rate_max, l.yaw_rate_max);
-        let a = (2.0 * l.wn * (r_des - self.yaw_rate)).clamp(-l.yaw_acc_max, l.yaw_acc_max);
-        self.yaw_acc = a;
-        self.yaw = rotorsim_model::controller::wrap_angle(
-            self.yaw + self.yaw_rate * dt + 0.5 * a * dt * dt,
-        );
-        self.yaw_rate += a * dt;
+        let a = (2.0 * l.wn * (r_des - self.sp.yaw_rate)).clamp(-l.yaw_acc_max, l.yaw_acc_max);
+        self.sp.yaw_acc = a;
+        self.sp.yaw = wrap_angle(self.sp.yaw + self.sp.yaw_rate * dt + 0.5 * a * dt * dt);
+        self.sp.yaw_rate += a * dt;
     }
 }
 
@@ -159,14 +148,18 @@ mod tests {
             f.step(&t, 0.0, dt);
             for (i, last) in last_v.iter_mut().enumerate() {
                 // velocity is continuous: bounded change per step
-                assert!((f.vel[i] - *last).abs() <= f.limits.a_max * dt + 1e-12);
-                *last = f.vel[i];
+                assert!((f.sp.vel[i] - *last).abs() <= f.limits.a_max * dt + 1e-12);
+                *last = f.sp.vel[i];
             }
-            assert!(f.vel[0].hypot(f.vel[1]) <= 3.0 + 1e-9 && f.vel[2] <= 1.5 + 1e-9);
+            assert!(f.sp.vel[0].hypot(f.sp.vel[1]) <= 3.0 + 1e-9 && f.sp.vel[2] <= 1.5 + 1e-9);
         }
         for i in 0..3 {
-            assert!((f.pos[i] - 5.0).abs() < 1e-3, "axis {i}: {}", f.pos[i]);
-            assert!(f.vel[i].abs() < 1e-3);
+            assert!(
+                (f.sp.pos[i] - 5.0).abs() < 1e-3,
+                "axis {i}: {}",
+                f.sp.pos[i]
+            );
+            assert!(f.sp.vel[i].abs() < 1e-3);
         }
     }
 
@@ -181,7 +174,7 @@ mod tests {
         for _ in 0..5000 {
             f.step(&t, 0.0, 0.002);
         }
-        assert!((f.vel[0] - 1.0).abs() < 1e-6);
-        assert!(f.pos[0] > 8.0);
+        assert!((f.sp.vel[0] - 1.0).abs() < 1e-6);
+        assert!(f.sp.pos[0] > 8.0);
     }
 }

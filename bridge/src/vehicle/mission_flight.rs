@@ -32,7 +32,7 @@ impl Vehicle {
         if self.mission_seq >= n {
             self.mission_seq = n - 1;
             self.mission.done = true;
-            self.hold_pos = self.pf.pos;
+            self.hold_pos = self.pf.sp.pos;
             self.text(MavSeverity::MAV_SEVERITY_INFO, "Mission finished, holding");
         }
         let mc = self.mission_current();
@@ -69,8 +69,8 @@ impl Vehicle {
             | MAV_CMD_NAV_LOITER_TIME => {
                 let mut p = self.item_position(&it).unwrap_or(here);
                 if it.command == MAV_CMD_NAV_TAKEOFF {
-                    p[0] = self.pf.pos[0];
-                    p[1] = self.pf.pos[1];
+                    p[0] = self.pf.sp.pos[0];
+                    p[1] = self.pf.sp.pos[1];
                 }
                 if it.command == MAV_CMD_NAV_WAYPOINT && it.param4.is_finite() {
                     self.nav.yaw = Some(frames::yaw_ned_to_enu((it.param4 as f64).to_radians()));
@@ -96,7 +96,7 @@ impl Vehicle {
                     self.land_xy = [p[0], p[1]];
                     self.descend_at([p[0], p[1]])
                 } else {
-                    hold([p[0], p[1], self.pf.pos[2].max(here[2])])
+                    hold([p[0], p[1], self.pf.sp.pos[2].max(here[2])])
                 }
             }
             MAV_CMD_NAV_RETURN_TO_LAUNCH => {
@@ -104,7 +104,7 @@ impl Vehicle {
                 self.rtl_phase = RtlPhase::Climb;
                 self.choose_rtl_destination();
                 self.set_mode(Mode::Rtl);
-                hold(self.pf.pos)
+                hold(self.pf.sp.pos)
             }
             MAV_CMD_NAV_DELAY | MAV_CMD_CONDITION_DELAY => {
                 if self.waited(it.param1 as f64) {
@@ -154,7 +154,7 @@ impl Vehicle {
             _ => {
                 // DO_LAND_START (a marker) and other items: nothing to fly
                 self.item_reached();
-                hold(self.pf.pos)
+                hold(self.pf.sp.pos)
             }
         }
     }

@@ -300,7 +300,7 @@ impl Vehicle {
     /// Where the vehicle is meant to be: the reference when flying, else the plant.
     fn ref_or_pos(&self) -> [f64; 3] {
         if self.flying {
-            self.pf.pos
+            self.pf.sp.pos
         } else {
             self.pos()
         }
@@ -313,7 +313,7 @@ impl Vehicle {
 
     /// Horizontal and vertical distance of the vehicle from the reference it holds.
     pub fn tracking_error(&self) -> f64 {
-        dist(self.pos(), self.pf.pos)
+        dist(self.pos(), self.pf.sp.pos)
     }
 
     pub fn ned_position(&self) -> [f64; 3] {
@@ -407,17 +407,12 @@ impl Vehicle {
             self.nav_limits();
             self.pf.step_yaw_rate(&target, yaw_t, yaw_rate_ff, dt);
             let sp = Setpoint {
-                pos: self.pf.pos,
-                vel: self.pf.vel,
-                acc: self.pf.acc,
-                yaw: self.pf.yaw,
-                yaw_rate: self.pf.yaw_rate,
-                yaw_acc: self.pf.yaw_acc,
                 attitude: if self.mode == Mode::Offboard {
                     self.ob.attitude
                 } else {
                     None
                 },
+                ..self.pf.sp
             };
             let st = self.cl.step(&sp, &[0.0; 6]);
             self.check_status(st);
@@ -460,13 +455,13 @@ impl Vehicle {
                 // return altitude above home, never below the current reference
                 let dest = self.nav.rtl_dest;
                 let alt =
-                    (self.nav.home[2] + self.params.get("RTL_RETURN_ALT")).max(self.pf.pos[2]);
+                    (self.nav.home[2] + self.params.get("RTL_RETURN_ALT")).max(self.pf.sp.pos[2]);
                 match self.rtl_phase {
                     RtlPhase::Climb => {
                         if here[2] > alt - 0.3 {
                             self.rtl_phase = RtlPhase::Return;
                         }
-                        hold([self.pf.pos[0], self.pf.pos[1], alt])
+                        hold([self.pf.sp.pos[0], self.pf.sp.pos[1], alt])
                     }
                     RtlPhase::Return => {
                         if (here[0] - dest[0]).hypot(here[1] - dest[1]) < 0.5 {
@@ -511,7 +506,7 @@ impl Vehicle {
 
     fn landing_detector(&mut self) {
         let s = self.cl.plant.state();
-        let down = self.landing() || (self.mode == Mode::Offboard && self.pf.vel[2] < 0.0);
+        let down = self.landing() || (self.mode == Mode::Offboard && self.pf.sp.vel[2] < 0.0);
         let t = self.t();
         if down && s[2] < 0.02 && s[8].abs() < 0.3 {
             let since = *self.touchdown_since.get_or_insert(t);

@@ -342,7 +342,7 @@ impl Vehicle {
             self.reject_value("CONDITION_YAW");
             return MavResult::MAV_RESULT_DENIED;
         }
-        let current_ned = frames::yaw_enu_to_ned(self.pf.yaw);
+        let current_ned = frames::yaw_enu_to_ned(self.pf.sp.yaw);
         let angle = (p[0] as f64).to_radians();
         let yaw_ned = if p[3] >= 0.5 {
             let dir = if p[2] < 0.0 { -1.0 } else { 1.0 };
@@ -381,18 +381,18 @@ impl Vehicle {
                     (phase + FRAC_PI_2 * rate.signum(), rate)
                 }
                 OrbitYawBehaviour::ORBIT_YAW_BEHAVIOUR_HOLD_INITIAL_HEADING => (o.initial_yaw, 0.0),
-                _ => (self.pf.yaw, 0.0),
+                _ => (self.pf.sp.yaw, 0.0),
             };
         }
         if let (Some(roi), Mode::Hold | Mode::Mission | Mode::Rtl) = (self.nav.roi, self.mode) {
-            let d = [roi[0] - self.pf.pos[0], roi[1] - self.pf.pos[1]];
+            let d = [roi[0] - self.pf.sp.pos[0], roi[1] - self.pf.sp.pos[1]];
             if d[0].hypot(d[1]) > 1.0 {
                 return (d[1].atan2(d[0]), 0.0);
             }
         }
         match (self.mode, self.nav.yaw) {
             (Mode::Hold | Mode::Mission, Some(y)) => (y, 0.0),
-            _ => (self.pf.yaw, 0.0),
+            _ => (self.pf.sp.yaw, 0.0),
         }
     }
 

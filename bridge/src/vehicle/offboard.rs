@@ -41,9 +41,9 @@ impl Vehicle {
         if let (Some(r), Some(y)) = (self.ob.yaw_rate, self.ob.yaw) {
             self.ob.yaw = Some(y + r * dt);
         } else if let Some(r) = self.ob.yaw_rate {
-            self.ob.yaw = Some(self.pf.yaw + r * dt);
+            self.ob.yaw = Some(self.pf.sp.yaw + r * dt);
         }
-        self.ob.yaw.unwrap_or(self.pf.yaw)
+        self.ob.yaw.unwrap_or(self.pf.sp.yaw)
     }
 
     pub(super) fn position_target(&mut self, d: &SET_POSITION_TARGET_LOCAL_NED_DATA) {

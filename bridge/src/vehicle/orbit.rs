@@ -160,7 +160,7 @@ impl Vehicle {
             yaw_behaviour,
             phase0: current.as_ref().map_or(phase0, |o| o.phase(self.t())),
             t0: self.t(),
-            initial_yaw: self.pf.yaw,
+            initial_yaw: self.pf.sp.yaw,
         });
         self.nav.paused_mission = false;
         self.set_mode(Mode::Orbit);

@@ -402,9 +402,9 @@ impl Vehicle {
                 })
             }
             POSITION_TARGET_LOCAL_NED_DATA::ID if self.flying => {
-                let [x, y, z] = ned_f32(frames::enu_to_ned(self.pf.pos));
-                let [vx, vy, vz] = ned_f32(frames::enu_to_ned(self.pf.vel));
-                let [afx, afy, afz] = ned_f32(frames::enu_to_ned(self.pf.acc));
+                let [x, y, z] = ned_f32(frames::enu_to_ned(self.pf.sp.pos));
+                let [vx, vy, vz] = ned_f32(frames::enu_to_ned(self.pf.sp.vel));
+                let [afx, afy, afz] = ned_f32(frames::enu_to_ned(self.pf.sp.acc));
                 MavMessage::POSITION_TARGET_LOCAL_NED(POSITION_TARGET_LOCAL_NED_DATA {
                     time_boot_ms: tb,
                     x,
@@ -416,8 +416,8 @@ impl Vehicle {
                     afx,
                     afy,
                     afz,
-                    yaw: frames::yaw_enu_to_ned(self.pf.yaw) as f32,
-                    yaw_rate: -self.pf.yaw_rate as f32,
+                    yaw: frames::yaw_enu_to_ned(self.pf.sp.yaw) as f32,
+                    yaw_rate: -self.pf.sp.yaw_rate as f32,
                     type_mask: PositionTargetTypemask::empty(),
                     coordinate_frame: MavFrame::MAV_FRAME_LOCAL_NED,
                 })
@@ -429,7 +429,7 @@ impl Vehicle {
                 else {
                     return None;
                 };
-                let (lat, lon, alt) = h.ned_to_global(frames::enu_to_ned(self.pf.pos));
+                let (lat, lon, alt) = h.ned_to_global(frames::enu_to_ned(self.pf.sp.pos));
                 MavMessage::POSITION_TARGET_GLOBAL_INT(POSITION_TARGET_GLOBAL_INT_DATA {
                     lat_int: (lat * 1e7) as i32,
                     lon_int: (lon * 1e7) as i32,
@@ -450,7 +450,7 @@ impl Vehicle {
             NAV_CONTROLLER_OUTPUT_DATA::ID if self.flying => {
                 // the navigation target is the prefilter's reference
                 let r = frames::euler_enu_to_ned(self.cl.last.attitude_ref);
-                let tgt = frames::enu_to_ned(self.pf.pos);
+                let tgt = frames::enu_to_ned(self.pf.sp.pos);
                 let (dn, de) = (tgt[0] - ned[0], tgt[1] - ned[1]);
                 MavMessage::NAV_CONTROLLER_OUTPUT(NAV_CONTROLLER_OUTPUT_DATA {
                     nav_roll: r[0].to_degrees() as f32,
@@ -520,7 +520,7 @@ mod tests {
         };
         // NED: down = -up of the prefilter reference
         assert!(
-            (p.z + v.pf.pos[2] as f32).abs() < 1e-4 && p.z < -1.0,
+            (p.z + v.pf.sp.pos[2] as f32).abs() < 1e-4 && p.z < -1.0,
             "{}",
             p.z
         );
