@@ -4,7 +4,9 @@
 
 use anyhow::{anyhow, bail, Context, Result};
 use rotorsim_model::ident::signals::SnrReference;
-use rotorsim_model::ident::siso::{identify_siso, NarxReport, SisoConfig, SisoData, SisoReport};
+use rotorsim_model::ident::siso::{
+    identify_siso, NarxReport, SisoConfig, SisoData, SisoRecords, SisoReport,
+};
 use rotorsim_model::ident::trms_paths::{
     experiment_records, identify_all, summarize, IdentSummary, TrmsIdentConfig,
 };
@@ -341,12 +343,14 @@ fn read_csv_data(path: &Path, args: &IdentifyArgs) -> Result<SisoData> {
         input_name: input.to_string(),
         output_name: output.to_string(),
         ts,
-        u_est: u[..n_est].to_vec(),
-        y_est: y[..n_est].to_vec(),
-        y_est_true: None,
-        u_val: u[n_est..].to_vec(),
-        y_val: y[n_est..].to_vec(),
-        y_val_true: None,
+        records: SisoRecords {
+            u_est: u[..n_est].to_vec(),
+            y_est: y[..n_est].to_vec(),
+            y_est_true: None,
+            u_val: u[n_est..].to_vec(),
+            y_val: y[n_est..].to_vec(),
+            y_val_true: None,
+        },
         detrend_u: Detrend::Mean,
         detrend_y: if args.integrating {
             Detrend::Initial

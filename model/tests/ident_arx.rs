@@ -109,7 +109,7 @@ fn transfer_function_poles_zeros_and_tustin() {
 /// free run follows the growing data, so it has a fit) and never wins the verdict.
 #[test]
 fn an_unstable_model_is_flagged_and_not_ranked() {
-    use rotorsim_model::ident::siso::{identify_siso, SisoConfig, SisoData};
+    use rotorsim_model::ident::siso::{identify_siso, SisoConfig, SisoData, SisoRecords};
     use rotorsim_model::ident::validate::{Detrend, ModelStatus};
     let record = |seed: u64| {
         let u = white_noise(300, 1.0, 0.0, seed);
@@ -126,12 +126,14 @@ fn an_unstable_model_is_flagged_and_not_ranked() {
         input_name: "u".into(),
         output_name: "y".into(),
         ts: 0.1,
-        u_est,
-        y_est,
-        y_est_true: None,
-        u_val,
-        y_val,
-        y_val_true: None,
+        records: SisoRecords {
+            u_est,
+            y_est,
+            y_est_true: None,
+            u_val,
+            y_val,
+            y_val_true: None,
+        },
         detrend_u: Detrend::None,
         detrend_y: Detrend::None,
         true_step: None,

@@ -24,14 +24,9 @@ pub struct SisoData {
     pub input_name: String,
     pub output_name: String,
     pub ts: f64,
-    pub u_est: Vec<f64>,
-    /// Measured (possibly noisy) output.
-    pub y_est: Vec<f64>,
-    /// Noise-free output, when known (simulation).
-    pub y_est_true: Option<Vec<f64>>,
-    pub u_val: Vec<f64>,
-    pub y_val: Vec<f64>,
-    pub y_val_true: Option<Vec<f64>>,
+    /// The estimation and validation records, as measured.
+    #[serde(flatten)]
+    pub records: SisoRecords,
     pub detrend_u: Detrend,
     pub detrend_y: Detrend,
     /// Response of the true system (deviation from its operating point) to a step of
@@ -80,15 +75,42 @@ impl Default for SisoConfig {
     }
 }
 
-/// Signals as used for identification (after detrending), for plots.
+/// The input and output of the estimation and the validation record: as measured
+/// ([`SisoData::records`]) or as identified, after detrending
+/// ([`SisoReport::signals`], for plots).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct PreparedSignals {
+pub struct SisoRecords {
     pub u_est: Vec<f64>,
+    /// Measured (possibly noisy) output.
     pub y_est: Vec<f64>,
+    /// Noise-free output, when known (simulation).
     pub y_est_true: Option<Vec<f64>>,
     pub u_val: Vec<f64>,
     pub y_val: Vec<f64>,
     pub y_val_true: Option<Vec<f64>>,
+}
+
+impl SisoRecords {
+    /// The records with the input's and the output's trend removed; a noise-free
+    /// output loses the trend of the measured one.
+    pub fn detrended(&self, detrend_u: Detrend, detrend_y: Detrend) -> SisoRecords {
+        let (u_est, _) = detrend(&self.u_est, detrend_u);
+        let (y_est, tr_est) = detrend(&self.y_est, detrend_y);
+        let (u_val, _) = detrend(&self.u_val, detrend_u);
+        let (y_val, tr_val) = detrend(&self.y_val, detrend_y);
+        let sub = |y: &Option<Vec<f64>>, tr: &[f64]| {
+            y.as_ref()
+                .map(|y| y.iter().zip(tr).map(|(a, b)| a - b).collect::<Vec<_>>())
+        };
+        SisoRecords {
+            y_est_true: sub(&self.y_est_true, &tr_est),
+            y_val_true: sub(&self.y_val_true, &tr_val),
+            u_est,
+            y_est,
+            u_val,
+            y_val,
+        }
+    }
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -227,7 +249,7 @@ pub struct SisoReport {
     pub detrend_y: Detrend,
     pub integrating: bool,
     pub step_amplitude: f64,
-    pub signals: PreparedSignals,
+    pub signals: SisoRecords,
     pub true_step: Option<Vec<f64>>,
     pub arx: ArxReport,
     pub narx: Vec<NarxReport>,
@@ -271,7 +293,8 @@ fn check_finite(name: &str, col: &str, x: &[f64]) -> Result<(), IdentError> {
 /// Identify one SISO path.
 pub fn identify_siso(data: &SisoData, cfg: &SisoConfig) -> Result<SisoReport, IdentError> {
     let nm = &data.name;
-    if data.u_est.len() != data.y_est.len() || data.u_val.len() != data.y_val.len() {
+    let raw = &data.records;
+    if raw.u_est.len() != raw.y_est.len() || raw.u_val.len() != raw.y_val.len() {
         return Err(IdentError::new(format!(
             "{nm}: input and output records have different lengths"
         )));
@@ -280,23 +303,21 @@ pub fn identify_siso(data: &SisoData, cfg: &SisoConfig) -> Result<SisoReport, Id
         return Err(IdentError::new(format!("{nm}: sampling time must be > 0")));
     }
     for (c, x) in [
-        ("estimation input", &data.u_est),
-        ("estimation output", &data.y_est),
-        ("validation input", &data.u_val),
-        ("validation output", &data.y_val),
+        ("estimation input", &raw.u_est),
+        ("estimation output", &raw.y_est),
+        ("validation input", &raw.u_val),
+        ("validation output", &raw.y_val),
     ] {
         check_finite(nm, c, x)?;
     }
-    let (u_est, _) = detrend(&data.u_est, data.detrend_u);
-    let (y_est, tr_est) = detrend(&data.y_est, data.detrend_y);
-    let (u_val, _) = detrend(&data.u_val, data.detrend_u);
-    let (y_val, tr_val) = detrend(&data.y_val, data.detrend_y);
-    let sub = |y: &Option<Vec<f64>>, tr: &[f64]| {
-        y.as_ref()
-            .map(|y| y.iter().zip(tr).map(|(a, b)| a - b).collect::<Vec<_>>())
-    };
-    let y_est_true = sub(&data.y_est_true, &tr_est);
-    let y_val_true = sub(&data.y_val_true, &tr_val);
+    let signals = raw.detrended(data.detrend_u, data.detrend_y);
+    let SisoRecords {
+        u_est,
+        y_est,
+        u_val,
+        y_val,
+        ..
+    } = &signals;
     let ts = data.ts;
     let a_step = data.step_amplitude;
 
@@ -632,20 +653,13 @@ pub fn identify_siso(data: &SisoData, cfg: &SisoConfig) -> Result<SisoReport, Id
         input_name: data.input_name.clone(),
         output_name: data.output_name.clone(),
         ts,
-        n_est: data.u_est.len(),
-        n_val: data.u_val.len(),
+        n_est: raw.u_est.len(),
+        n_val: raw.u_val.len(),
         detrend_u: data.detrend_u,
         detrend_y: data.detrend_y,
         integrating: data.integrating,
         step_amplitude: a_step,
-        signals: PreparedSignals {
-            u_est,
-            y_est,
-            y_est_true,
-            u_val,
-            y_val,
-            y_val_true,
-        },
+        signals,
         true_step: data.true_step.clone(),
         arx: arx_report,
         narx,

@@ -20,7 +20,7 @@
 //! with a new multisine (new random phases) and new noise.
 
 use super::signals::{multisine, noise_sigma, white_noise, SnrReference, DEFAULT_SNR_DB};
-use super::siso::{identify_siso, SisoConfig, SisoData, SisoReport};
+use super::siso::{identify_siso, SisoConfig, SisoData, SisoRecords, SisoReport};
 use super::validate::{detrend, Detrend, ModelStatus};
 use super::IdentError;
 use crate::trms::{TrmsParams, TrmsPlant};
@@ -305,12 +305,14 @@ pub fn path_data(cfg: &TrmsIdentConfig, path: TrmsPath) -> SisoData {
         input_name: format!("u{input}"),
         output_name: if path.output_is_pitch() { "psi" } else { "phi" }.to_string(),
         ts: cfg.ts,
-        u_est,
-        y_est,
-        y_est_true: Some(y_est_true),
-        u_val,
-        y_val,
-        y_val_true: Some(y_val_true),
+        records: SisoRecords {
+            u_est,
+            y_est,
+            y_est_true: Some(y_est_true),
+            u_val,
+            y_val,
+            y_val_true: Some(y_val_true),
+        },
         detrend_u: Detrend::Mean,
         detrend_y,
         true_step: Some(true_step),
