@@ -244,6 +244,35 @@ fn infeasible_text(c: &ControllerSummary) -> String {
     format!("{} ({} passed)", c.infeasible, c.infeasible_passes)
 }
 
+/// The figures of a controller's row, as printed and as written to the results
+/// page: success and its Wilson interval [%], the RMSE quantiles p50, p90, p99
+/// and max [cm], the infeasible samples and the failures.
+struct RowCells {
+    success: String,
+    wilson: [String; 2],
+    rmse: [String; 4],
+    infeasible: String,
+    failures: String,
+}
+
+impl RowCells {
+    fn of(c: &ControllerSummary) -> Self {
+        let q = c.position_rmse.as_ref();
+        RowCells {
+            success: format!("{:.1}", 100.0 * c.success_rate),
+            wilson: c.wilson95.map(|w| format!("{:.1}", 100.0 * w)),
+            rmse: [
+                cm(q.map(|q| q.p50)),
+                cm(q.map(|q| q.p90)),
+                cm(q.map(|q| q.p99)),
+                cm(q.map(|q| q.max)),
+            ],
+            infeasible: infeasible_text(c),
+            failures: failures(c),
+        }
+    }
+}
+
 pub fn print(s: &Summary) {
     println!(
         "campaign {}: {} samples, seed {}",
@@ -261,19 +290,11 @@ pub fn print(s: &Summary) {
         "infeasible"
     );
     for c in &s.controllers {
-        let q = c.position_rmse.as_ref();
+        let r = RowCells::of(c);
+        let [p50, p90, p99, max] = &r.rmse;
         println!(
-            "{:<18} {:>6.1}% {:>7.1}–{:<5.1} % {:>9} {:>9} {:>9} {:>9}  {:<16} {}",
-            c.controller,
-            100.0 * c.success_rate,
-            100.0 * c.wilson95[0],
-            100.0 * c.wilson95[1],
-            cm(q.map(|q| q.p50)),
-            cm(q.map(|q| q.p90)),
-            cm(q.map(|q| q.p99)),
-            cm(q.map(|q| q.max)),
-            infeasible_text(c),
-            failures(c)
+            "{:<18} {:>6}% {:>7}–{:<5} % {p50:>9} {p90:>9} {p99:>9} {max:>9}  {:<16} {}",
+            c.controller, r.success, r.wilson[0], r.wilson[1], r.infeasible, r.failures
         );
     }
     if s.controllers.iter().any(|c| c.infeasible > 0) {
@@ -541,18 +562,18 @@ are counted apart, with how many still passed (docs/sweep.md).\n",
     );
     sec += "| controller | success | Wilson 95 % | RMSE p50 | RMSE p90 | failures | infeasible samples |\n|---|---:|---:|---:|---:|---|---|\n";
     for c in &s.controllers {
-        let q = c.position_rmse.as_ref();
+        let r = RowCells::of(c);
         let _ = writeln!(
             sec,
-            "| {} | {:.1} % | {:.1}–{:.1} % | {} cm | {} cm | {} | {} |",
+            "| {} | {} % | {}–{} % | {} cm | {} cm | {} | {} |",
             c.controller,
-            100.0 * c.success_rate,
-            100.0 * c.wilson95[0],
-            100.0 * c.wilson95[1],
-            cm(q.map(|q| q.p50)),
-            cm(q.map(|q| q.p90)),
-            failures(c),
-            infeasible_text(c)
+            r.success,
+            r.wilson[0],
+            r.wilson[1],
+            r.rmse[0],
+            r.rmse[1],
+            r.failures,
+            r.infeasible
         );
     }
     if let (Some(rule), Some(c)) = (&l.campaign.claim, s.controllers.first()) {
