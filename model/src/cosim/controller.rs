@@ -84,7 +84,7 @@ impl ControllerModel {
         let l = &self.l;
         let att = s.controller.attitude_reference();
         write_controls(&mut self.values, l.controls, &s.u, &s.mix, &att);
-        let sel = self.values[l.ctrl.controller] as usize;
+        let sel = l.ctrl.selected(&self.values);
         write_signals(&mut self.values, &l.signals, sel, s.controller.as_ref());
     }
     fn build(&self, start_time: f64) -> Result<CtrlSim, String> {
@@ -95,14 +95,7 @@ impl ControllerModel {
         let u = [nominal.mass * nominal.g, 0.0, 0.0, 0.0];
         let mix = inverse_mixer(&nominal, &u);
         // The prefilter starts at the measured state given at initialisation.
-        let mut prefilter = Prefilter::default();
-        let x = l.states;
-        prefilter.reset([
-            self.values[x],
-            self.values[x + 1],
-            self.values[x + 2],
-            self.values[x + 5],
-        ]);
+        let prefilter = Prefilter::at_pose(&self.values, l.states);
         Ok(CtrlSim {
             nominal,
             controller,
@@ -123,13 +116,8 @@ impl CosimModel for ControllerModel {
     fn set(&mut self, index: usize, value: f64) -> Result<(), String> {
         if set_checked(&self.info, &mut self.values, index, value)? {
             if let Some(s) = &mut self.sim {
-                let sel = self.values[self.l.ctrl.controller] as usize;
-                let (first, n) = self.l.ctrl.gains[sel];
-                if (first..first + n).contains(&index) {
-                    s.controller
-                        .set_gain(index - first, value)
-                        .map_err(|e| e.to_string())?;
-                }
+                let c = s.controller.as_mut();
+                self.l.ctrl.set_gain(&self.values, c, index, value)?;
             }
         }
         Ok(())

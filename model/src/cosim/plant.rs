@@ -6,7 +6,6 @@ use super::builder::*;
 use super::quad_parts::*;
 use super::{Continuous, CosimModel, EventUpdate, MeInfo, ModelInfo, StepResult};
 use crate::integrator::substeps;
-use crate::params::ParamTable;
 use crate::quadrotor::{self, ground_contact, ix, Actuator, Contact, QuadParams, NX, STATE_VARS};
 use crate::scenario::SimSettings;
 use crate::stepper::QuadPlant;
@@ -152,20 +151,15 @@ impl CosimModel for PlantModel {
     }
     fn set(&mut self, index: usize, value: f64) -> Result<(), String> {
         if set_checked(&self.info, &mut self.values, index, value)? {
-            let p = &self.l.plant;
-            if (p.params..p.params + QuadParams::VARS.len()).contains(&index)
-                || (p.scales..p.scales + 3).contains(&index)
-            {
-                self.dirty = true;
-            }
+            self.dirty |= self.l.plant.changes_params(index);
         }
         Ok(())
     }
     fn initialize(&mut self, start_time: f64) -> Result<(), String> {
         let p = &self.l.plant;
-        let base = plant_params(&self.values, p.params)?;
+        let (base, scaled) = p.params_of(&self.values)?;
         let mut plant = QuadPlant::new(base.clone(), &x0(&self.values, p.x0));
-        plant.params = scaled_params(&self.values, &base, p.scales);
+        plant.params = scaled;
         self.sim = Some(PlantSim {
             plant,
             base,
@@ -180,13 +174,12 @@ impl CosimModel for PlantModel {
         let s = self.sim.as_mut().ok_or_else(not_initialized)?;
         check_step(h)?;
         if self.dirty {
-            s.base = plant_params(&self.values, l.plant.params)?;
-            s.plant.params = scaled_params(&self.values, &s.base, l.plant.scales);
+            (s.base, s.plant.params) = l.plant.params_of(&self.values)?;
             self.dirty = false;
         }
         let omega: [f64; 4] =
             std::array::from_fn(|i| self.values[l.omega + i].min(s.plant.params.omega_max));
-        let d: [f64; 6] = std::array::from_fn(|i| self.values[l.plant.disturbance + i]);
+        let d = l.plant.disturbance_of(&self.values);
         let n = substeps(h, self.values[l.plant.integration_dt]);
         let t = s.time;
         let status = s.plant.advance(&omega, &d, h, n);
@@ -215,9 +208,8 @@ impl PlantModel {
     /// at once in Model Exchange).
     fn params_now(&self, s: &PlantSim) -> QuadParams {
         if self.dirty {
-            let p = &self.l.plant;
-            match plant_params(&self.values, p.params) {
-                Ok(base) => scaled_params(&self.values, &base, p.scales),
+            match self.l.plant.params_of(&self.values) {
+                Ok((_, scaled)) => scaled,
                 Err(_) => s.plant.params.clone(),
             }
         } else {
@@ -228,7 +220,7 @@ impl PlantModel {
         std::array::from_fn(|i| self.values[self.l.omega + i].min(p.omega_max))
     }
     fn d_now(&self) -> [f64; 6] {
-        std::array::from_fn(|i| self.values[self.l.plant.disturbance + i])
+        self.l.plant.disturbance_of(&self.values)
     }
     /// Resting on the ground: held there while the rotors cannot lift it.
     fn resting(&self, s: &PlantSim, raw: &[f64; 12]) -> bool {
@@ -315,9 +307,8 @@ impl Continuous for PlantModel {
         };
         // Tunable parameters and scales set in event mode apply from here on.
         if self.dirty {
-            if let Ok(base) = plant_params(&self.values, l.plant.params) {
-                s.plant.params = scaled_params(&self.values, &base, l.plant.scales);
-                s.base = base;
+            if let Ok((base, scaled)) = l.plant.params_of(&self.values) {
+                (s.base, s.plant.params) = (base, scaled);
                 self.dirty = false;
             }
         }

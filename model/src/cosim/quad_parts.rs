@@ -72,9 +72,11 @@ pub(super) fn ref_vars(b: &mut Builder, default_z: f64) -> RefLayout {
 pub(super) struct Prefilter(pub(super) [CommandFilter; 4]);
 
 impl Prefilter {
-    /// Start at rest on `r` (the initial position and yaw).
-    pub(super) fn reset(&mut self, r: [f64; 4]) {
-        self.0 = r.map(|y| CommandFilter::at_rest(0.0, y));
+    /// At rest on the position and yaw of the 12 states from `values[first]`
+    /// (the vehicle's initial or measured state).
+    pub(super) fn at_pose(values: &[f64], first: usize) -> Self {
+        let pose = [first, first + 1, first + 2, first + 5].map(|i| values[i]);
+        Prefilter(pose.map(|y| CommandFilter::at_rest(0.0, y)))
     }
 }
 
@@ -113,6 +115,30 @@ pub(super) struct CtrlLayout {
     pub(super) attitude_filter_omega: usize,
     /// (first index, count) of each registry controller's gains.
     pub(super) gains: Vec<(usize, usize)>,
+}
+
+impl CtrlLayout {
+    /// The registry index of the selected controller.
+    pub(super) fn selected(&self, values: &[f64]) -> usize {
+        values[self.controller] as usize
+    }
+
+    /// Give `value`, just set at `index`, to the running controller `c` when it is
+    /// one of its gains.
+    pub(super) fn set_gain(
+        &self,
+        values: &[f64],
+        c: &mut dyn Controller,
+        index: usize,
+        value: f64,
+    ) -> Result<(), String> {
+        let (first, n) = self.gains[self.selected(values)];
+        if (first..first + n).contains(&index) {
+            c.set_gain(index - first, value)
+                .map_err(|e| e.to_string())?;
+        }
+        Ok(())
+    }
 }
 
 pub(super) fn prefix(name: &str) -> String {
@@ -220,7 +246,7 @@ pub(super) fn build_controller(
     l: &CtrlLayout,
     nominal: &QuadParams,
 ) -> Result<Box<dyn Controller>, String> {
-    let idx = values[l.controller] as usize;
+    let idx = l.selected(values);
     let entry = controller::REGISTRY
         .get(idx)
         .ok_or_else(|| format!("no controller with index {idx}"))?;
@@ -280,6 +306,25 @@ impl PlantLayout {
             disturbance,
             scales,
         }
+    }
+
+    /// Whether variable `index` is a plant parameter or a scale input: setting it
+    /// changes the parameters the plant flies with.
+    pub(super) fn changes_params(&self, index: usize) -> bool {
+        (self.params..self.params + QuadParams::VARS.len()).contains(&index)
+            || (self.scales..self.scales + 3).contains(&index)
+    }
+
+    /// The plant parameters of `values`, and them scaled by the scale inputs.
+    pub(super) fn params_of(&self, values: &[f64]) -> Result<(QuadParams, QuadParams), String> {
+        let base = plant_params(values, self.params)?;
+        let scaled = scaled_params(values, &base, self.scales);
+        Ok((base, scaled))
+    }
+
+    /// The disturbance inputs of `values`.
+    pub(super) fn disturbance_of(&self, values: &[f64]) -> [f64; 6] {
+        std::array::from_fn(|i| values[self.disturbance + i])
     }
 }
 

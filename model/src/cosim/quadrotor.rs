@@ -6,7 +6,6 @@ use super::builder::*;
 use super::quad_parts::*;
 use super::{CosimModel, ModelInfo, StepResult};
 use crate::integrator::substeps;
-use crate::params::ParamTable;
 use crate::quadrotor::QuadParams;
 use crate::scenario::SimSettings;
 use crate::stepper::{ClosedLoop, LastStep, QuadPlant};
@@ -92,25 +91,23 @@ impl QuadrotorModel {
             &last.mix,
             &last.attitude_ref,
         );
-        let sel = self.values[l.ctrl.controller] as usize;
+        let sel = l.ctrl.selected(&self.values);
         write_signals(&mut self.values, &l.signals, sel, s.cl.controller.as_ref());
     }
 
     fn build(&self, start_time: f64) -> Result<QuadSim, String> {
         let l = &self.l;
         let v = &self.values;
-        let params = plant_params(v, l.plant.params)?;
+        let (params, scaled) = l.plant.params_of(v)?;
         let ctrl = build_controller(v, &l.ctrl, &params)?;
         let plant = QuadPlant::new(params.clone(), &x0(v, l.plant.x0));
         let dt = v[l.ctrl.control_dt];
         let n = substeps(dt, v[l.plant.integration_dt]);
         let mut cl = ClosedLoop::new(plant, params.clone(), ctrl, dt, n);
         cl.t0 = start_time;
-        cl.plant.params = scaled_params(v, &params, l.plant.scales);
+        cl.plant.params = scaled;
         // The prefilter starts where the vehicle starts.
-        let mut prefilter = Prefilter::default();
-        let x = l.plant.x0;
-        prefilter.reset([v[x], v[x + 1], v[x + 2], v[x + 5]]);
+        let prefilter = Prefilter::at_pose(v, l.plant.x0);
         Ok(QuadSim {
             cl,
             base: params,
@@ -129,20 +126,10 @@ impl CosimModel for QuadrotorModel {
             return Ok(());
         }
         let l = &self.l;
-        let p = &l.plant;
-        if (p.params..p.params + QuadParams::VARS.len()).contains(&index)
-            || (p.scales..p.scales + 3).contains(&index)
-        {
-            self.dirty = true;
-        }
+        self.dirty |= l.plant.changes_params(index);
         if let Some(s) = &mut self.sim {
-            let sel = self.values[l.ctrl.controller] as usize;
-            let (first, n) = l.ctrl.gains[sel];
-            if (first..first + n).contains(&index) {
-                s.cl.controller
-                    .set_gain(index - first, value)
-                    .map_err(|e| e.to_string())?;
-            }
+            let c = s.cl.controller.as_mut();
+            l.ctrl.set_gain(&self.values, c, index, value)?;
         }
         Ok(())
     }
@@ -156,12 +143,11 @@ impl CosimModel for QuadrotorModel {
         let l = self.l.clone();
         let s = self.sim.as_mut().ok_or_else(not_initialized)?;
         if self.dirty {
-            s.base = plant_params(&self.values, l.plant.params)?;
-            s.cl.plant.params = scaled_params(&self.values, &s.base, l.plant.scales);
+            (s.base, s.cl.plant.params) = l.plant.params_of(&self.values)?;
             self.dirty = false;
         }
         check_step(h)?;
-        let d: [f64; 6] = std::array::from_fn(|i| self.values[l.plant.disturbance + i]);
+        let d = l.plant.disturbance_of(&self.values);
         let (values, prefilter) = (&self.values, &mut s.prefilter);
         let dt = s.cl.control_dt;
         let a =
