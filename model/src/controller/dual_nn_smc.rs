@@ -25,7 +25,6 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 use super::parts::cascade::{Cascade, CascadeLaw, CascadeParts};
-use super::parts::position_loop::select_thrust;
 use super::parts::robust_adaptive::{project_ball, project_interval, sigma_leak, tilt_limited_vector};
 use super::{
     axis_errors, ControlInput, Controller, ControllerConfig, ControllerContext,
@@ -560,15 +559,7 @@ impl CascadeLaw for DualNnSmcGains {
             };
             c.attitude.set_bandwidth(omega);
         }
-        let (eta_d, thrust_override) = c.attitude.targets(sp, cmd.phi_d, cmd.theta_d, dt);
-        let thrust = select_thrust(
-            sp,
-            thrust_override,
-            cmd.thrust,
-            u_vec[2],
-            x,
-            c.common.tilt_max,
-        );
+        let (eta_d, thrust) = c.attitude.targets_and_thrust(input, &cmd, u_vec[2], c.common.tilt_max);
         // rotation subsystem: outputs φ, θ, ψ; inputs U2, U3, U4
         let mut chi_r = [0.0; INPUTS];
         let mut err_r = [(0.0, 0.0); 3];

@@ -3,7 +3,6 @@
 
 use super::prelude::*;
 
-use super::parts::position_loop::select_thrust;
 use crate::virtual_control::attitude_from_virtual;
 
 pub const NAME: &str = "pd";
@@ -43,7 +42,7 @@ impl CascadeLaw for PdGains {
     type State = ();
 
     fn step(&self, _: &mut (), c: &mut CascadeParts, input: &ControlInput) -> [f64; 4] {
-        let (sp, x, dt) = (input.setpoint, input.state, input.dt);
+        let (sp, x) = (input.setpoint, input.state);
         let (g, p) = (self, &c.nominal);
         let (kp, kd) = ([g.kp_xy, g.kp_xy, g.kp_z], [g.kd_xy, g.kd_xy, g.kd_z]);
         let mut a = [0.0; 3];
@@ -57,15 +56,7 @@ impl CascadeLaw for PdGains {
             p.mass * (a[2] + p.g) + p.kftz * x[8],
         ];
         let cmd = attitude_from_virtual(u, sp.yaw, c.common.tilt_max);
-        let (eta, thrust_override) = c.attitude.targets(sp, cmd.phi_d, cmd.theta_d, dt);
-        let thrust = select_thrust(
-            sp,
-            thrust_override,
-            cmd.thrust,
-            u[2],
-            x,
-            c.common.tilt_max,
-        );
+        let (eta, thrust) = c.attitude.targets_and_thrust(input, &cmd, u[2], c.common.tilt_max);
         let inertia = [p.ixx, p.iyy, p.izz];
         let (kpa, kda) = (
             [g.kp_att, g.kp_att, g.kp_yaw],

@@ -15,7 +15,6 @@
 
 use super::prelude::*;
 
-use super::parts::position_loop::select_thrust;
 use super::parts::robust_adaptive::tilt_limited_vector;
 use crate::virtual_control::attitude_from_virtual;
 
@@ -163,8 +162,7 @@ impl CascadeLaw for Px4CascadeGains {
             }
         }
         let cmd = attitude_from_virtual(f, sp.yaw, tilt);
-        let (eta, thrust_override) = c.attitude.targets(sp, cmd.phi_d, cmd.theta_d, dt);
-        let thrust = select_thrust(sp, thrust_override, cmd.thrust, f[2], x, tilt);
+        let (eta, thrust) = c.attitude.targets_and_thrust(input, &cmd, f[2], tilt);
         // attitude P → rate set-point (reference rates fed forward), then rate PID
         let tau_max = torque_authority(p);
         let mut tau = [0.0; 3];

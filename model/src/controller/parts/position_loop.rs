@@ -3,11 +3,11 @@
 //! and the attitude-target selection (position-loop references through the
 //! command filter, or the set-point's attitude override).
 
-use crate::controller::Setpoint;
+use crate::controller::{ControlInput, Setpoint};
 use serde::{Deserialize, Serialize};
 
 use crate::quadrotor::QuadParams;
-use crate::virtual_control::CommandFilter;
+use crate::virtual_control::{AttitudeCommand, CommandFilter};
 
 /// Output of the seed-001 outer loop.
 #[derive(Clone, Copy, Debug, Default)]
@@ -103,6 +103,24 @@ impl AttitudeShaper {
         }
         self.last = [eta[0].0, eta[1].0, eta[2].0];
         (eta, thrust)
+    }
+
+    /// The stage after seed 000 eq. 4: the targets for `cmd` and the thrust,
+    /// `cmd`'s or, under an attitude override, the altitude hold of
+    /// [`select_thrust`] with the vertical force `uz` (`tilt_max` bounds its lean).
+    pub fn targets_and_thrust(
+        &mut self,
+        input: &ControlInput,
+        cmd: &AttitudeCommand,
+        uz: f64,
+        tilt_max: f64,
+    ) -> ([(f64, f64, f64); 3], f64) {
+        let (sp, x) = (input.setpoint, input.state);
+        let (eta, thrust_override) = self.targets(sp, cmd.phi_d, cmd.theta_d, input.dt);
+        (
+            eta,
+            select_thrust(sp, thrust_override, cmd.thrust, uz, x, tilt_max),
+        )
     }
 
     /// (φ_d, θ_d, ψ_d) of the last [`AttitudeShaper::targets`].
