@@ -437,37 +437,34 @@ impl Reference {
                 circle_start,
                 start_altitude,
                 yaw,
-            } => orbit(
-                t,
+            }
+            | Reference::Helix {
                 center,
                 radius,
                 omega,
-                0.0,
                 ramp_time,
                 circle_start,
                 start_altitude,
                 yaw,
-            ),
-            Reference::Helix {
-                center,
-                radius,
-                omega,
-                climb_rate,
-                ramp_time,
-                circle_start,
-                start_altitude,
-                yaw,
-            } => orbit(
-                t,
-                center,
-                radius,
-                omega,
-                climb_rate,
-                ramp_time,
-                circle_start,
-                start_altitude,
-                yaw,
-            ),
+                ..
+            } => {
+                // a circle is a helix that does not climb
+                let climb_rate = match *self {
+                    Reference::Helix { climb_rate, .. } => climb_rate,
+                    _ => 0.0,
+                };
+                orbit(
+                    t,
+                    center,
+                    radius,
+                    omega,
+                    climb_rate,
+                    ramp_time,
+                    circle_start,
+                    start_altitude,
+                    yaw,
+                )
+            }
             Reference::Figure8 {
                 center,
                 amplitude,
