@@ -295,7 +295,7 @@ impl Reference {
             }
             Reference::Circle {
                 center,
-                radius,
+                radius: size,
                 omega,
                 ramp_time,
                 circle_start,
@@ -304,40 +304,36 @@ impl Reference {
             }
             | Reference::Helix {
                 center,
-                radius,
+                radius: size,
                 omega,
                 ramp_time,
                 circle_start,
                 start_altitude,
                 yaw,
                 ..
-            } => {
-                finite("center", center)?;
-                nonneg("circle_start", *circle_start)?;
-                nonneg("radius", *radius)?;
-                finite("omega", &[*omega])?;
-                finite("start_altitude", &[*start_altitude])?;
-                finite("yaw", &[*yaw])?;
-                if let Reference::Helix { climb_rate, .. } = self {
-                    finite("climb_rate", &[*climb_rate])?;
-                }
-                nonneg("ramp_time", *ramp_time)
             }
-            Reference::Figure8 {
+            | Reference::Figure8 {
                 center,
-                amplitude,
+                amplitude: size,
                 omega,
                 ramp_time,
                 circle_start,
                 start_altitude,
                 yaw,
             } => {
+                let size_field = match self {
+                    Reference::Figure8 { .. } => "amplitude",
+                    _ => "radius",
+                };
                 finite("center", center)?;
                 nonneg("circle_start", *circle_start)?;
-                nonneg("amplitude", *amplitude)?;
+                nonneg(size_field, *size)?;
                 finite("omega", &[*omega])?;
                 finite("start_altitude", &[*start_altitude])?;
                 finite("yaw", &[*yaw])?;
+                if let Reference::Helix { climb_rate, .. } = self {
+                    finite("climb_rate", &[*climb_rate])?;
+                }
                 nonneg("ramp_time", *ramp_time)
             }
             Reference::Waypoints {

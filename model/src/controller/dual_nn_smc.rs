@@ -270,13 +270,10 @@ impl Learned {
 pub type DualNnSmc = Cascade<DualNnSmcGains>;
 
 /// The dual-NN SMC for `cfg` and `ctx` (the initial weights are drawn from `ctx.seed`).
-pub fn controller(cfg: &ControllerConfig, ctx: &ControllerContext) -> DualNnSmc {
-    let state = Learned::new(ctx.seed);
-    Cascade::new((NAME, SIGNALS), cfg.dual_nn_smc.clone(), state, cfg, ctx)
-}
-
 pub fn build(cfg: &ControllerConfig, ctx: &ControllerContext) -> Box<dyn Controller> {
-    Box::new(controller(cfg, ctx))
+    let learned = Learned::new(ctx.seed);
+    let c: DualNnSmc = Cascade::new((NAME, SIGNALS), cfg.dual_nn_smc.clone(), learned, cfg, ctx);
+    Box::new(c)
 }
 
 #[inline]
@@ -619,13 +616,13 @@ mod tests {
     use crate::controller::Setpoint;
     use crate::quadrotor::QuadParams;
 
-    fn with_seed(seed: u64) -> DualNnSmc {
+    fn with_seed(seed: u64) -> Box<dyn Controller> {
         let ctx = ControllerContext {
             nominal: QuadParams::default(),
             control_dt: 1e-3,
             seed,
         };
-        controller(&ControllerConfig::default(), &ctx)
+        build(&ControllerConfig::default(), &ctx)
     }
 
     #[test]

@@ -349,8 +349,8 @@ pub fn identify_siso(data: &SisoData, cfg: &SisoConfig) -> Result<SisoReport, Id
     if u_est.len() < 3 || u_val.len() < 3 {
         return Err(IdentError::new(format!("{nm}: records are too short")));
     }
-    let (wu_est, wy_est) = work(&u_est, &y_est);
-    let (wu_val, wy_val) = work(&u_val, &y_val);
+    let (wu_est, wy_est) = work(u_est, y_est);
+    let (wu_val, wy_val) = work(u_val, y_val);
     // One-step prediction of the output from a working-signal prediction.
     let one_step = |wp: &[f64], y: &[f64]| -> Vec<f64> {
         if integ {
@@ -392,7 +392,7 @@ pub fn identify_siso(data: &SisoData, cfg: &SisoConfig) -> Result<SisoReport, Id
         &arx.simulate(&wu_val, &wy_val[..s0.min(wy_val.len())]),
         y_val[0],
     );
-    let y_pred_val = one_step(&arx.predict(&wu_val, &wy_val), &y_val);
+    let y_pred_val = one_step(&arx.predict(&wu_val, &wy_val), y_val);
     let y_sim_est = to_output(
         &arx.simulate(&wu_est, &wy_est[..s0.min(wy_est.len())]),
         y_est[0],
@@ -406,7 +406,7 @@ pub fn identify_siso(data: &SisoData, cfg: &SisoConfig) -> Result<SisoReport, Id
         .iter()
         .map(|p| p.norm())
         .fold(0.0, f64::max);
-    let arx_status = if diverged(&y_val, &y_sim_val) || diverged(&y_est, &y_sim_est) {
+    let arx_status = if diverged(y_val, &y_sim_val) || diverged(y_est, &y_sim_est) {
         ModelStatus::Diverged
     } else if max_pole_modulus.is_nan() || max_pole_modulus >= 1.0 {
         ModelStatus::Unstable
@@ -427,9 +427,9 @@ pub fn identify_siso(data: &SisoData, cfg: &SisoConfig) -> Result<SisoReport, Id
             .collect(),
         bode: dtf.bode(w_min, cfg.bode_points),
         resid,
-        fit_val_pct: fit(&y_val, &y_sim_val),
-        fit_val_one_step_pct: fit(&y_val, &y_pred_val),
-        fit_est_pct: fit(&y_est, &y_sim_est),
+        fit_val_pct: fit(y_val, &y_sim_val),
+        fit_val_one_step_pct: fit(y_val, &y_pred_val),
+        fit_est_pct: fit(y_est, &y_sim_est),
         max_pole_modulus,
         status: arx_status,
         gain_above_band_db: None,
@@ -491,7 +491,7 @@ pub fn identify_siso(data: &SisoData, cfg: &SisoConfig) -> Result<SisoReport, Id
         });
         let y_sim_val = to_output(&sv, y_val[0]);
         let y_sim_est = to_output(&se, y_est[0]);
-        let y_pred_val = one_step(&pv, &y_val);
+        let y_pred_val = one_step(&pv, y_val);
         let mut step = to_output(&ws, 0.0);
         step.truncate(n);
         (y_sim_val, y_sim_est, y_pred_val, step)
@@ -499,9 +499,9 @@ pub fn identify_siso(data: &SisoData, cfg: &SisoConfig) -> Result<SisoReport, Id
     for (method, c) in nets {
         let tr = train_narx(&wu_est, &wy_est, c)?;
         let (y_sim_val, y_sim_est, y_pred_val, step) = responses(std::slice::from_ref(&tr.net));
-        let single_fit_val = fit(&y_val, &y_sim_val);
-        let single_fit_one = fit(&y_val, &y_pred_val);
-        let single_fit_est = fit(&y_est, &y_sim_est);
+        let single_fit_val = fit(y_val, &y_sim_val);
+        let single_fit_one = fit(y_val, &y_pred_val);
+        let single_fit_est = fit(y_est, &y_sim_est);
         let members = tr.ensemble_nets();
         let (ensemble, y_sim_val, y_sim_est, y_pred_val, step) = if members.is_empty() {
             (None, y_sim_val, y_sim_est, y_pred_val, step)
@@ -542,7 +542,7 @@ pub fn identify_siso(data: &SisoData, cfg: &SisoConfig) -> Result<SisoReport, Id
         } else {
             tr.ensemble.iter().all(|&i| tr.candidates[i].settles)
         };
-        let status = if diverged(&y_val, &y_sim_val) || diverged(&y_est, &y_sim_est) {
+        let status = if diverged(y_val, &y_sim_val) || diverged(y_est, &y_sim_est) {
             ModelStatus::Diverged
         } else if !all_settle {
             ModelStatus::Unstable
@@ -558,9 +558,9 @@ pub fn identify_siso(data: &SisoData, cfg: &SisoConfig) -> Result<SisoReport, Id
             curve: tr.curve.clone(),
             best_epoch_series_parallel: tr.series_parallel.best_epoch,
             best_epoch_parallel: tr.parallel.as_ref().map(|p| p.best_epoch),
-            fit_val_pct: fit(&y_val, &y_sim_val),
-            fit_val_one_step_pct: fit(&y_val, &y_pred_val),
-            fit_est_pct: fit(&y_est, &y_sim_est),
+            fit_val_pct: fit(y_val, &y_sim_val),
+            fit_val_one_step_pct: fit(y_val, &y_pred_val),
+            fit_est_pct: fit(y_est, &y_sim_est),
             y_sim_est,
             y_sim_val,
             step,
