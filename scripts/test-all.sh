@@ -25,7 +25,7 @@ fi
 venv_log=$(mktemp)
 trap 'kill "${venv_pid:-}" 2>/dev/null || true; rm -f "$venv_log"' EXIT
 venv_pid=""
-if [ ! -x .venv/bin/python ] || ! .venv/bin/python -c "import fmpy, libcosimpy, ecospy, pymavlink, mavsdk, pytest, numpy, pandas, pyarrow, gymnasium, ray, maturin" 2>/dev/null; then
+if [ ! -x .venv/bin/python ] || ! .venv/bin/python -c "import fmpy, libcosimpy, ecospy, pymavlink, mavsdk, pytest, xdist, numpy, pandas, pyarrow, gymnasium, ray, maturin" 2>/dev/null; then
   python3 -m venv .venv
   nice -n 19 bash -c '
     .venv/bin/pip install -q --upgrade pip
@@ -60,9 +60,12 @@ scripts/behaviour-hashes.sh --no-compare
 .venv/bin/pip install -q --force-reinstall --no-deps target/wheels/rotorsim-*-abi3-*.whl
 
 # 5. Python client tests (fmpy, libcosimpy, ecospy, pymavlink, MAVSDK, MAVProxy,
-#    the rotorsim module with gymnasium and a local Ray instance).
+#    the rotorsim module with gymnasium and a local Ray instance). Four workers
+#    (pytest-xdist) on the two cores: most of these tests wait on a bridge flying in
+#    real time or on a client's timeout, so four keep both cores busy. Every test
+#    starts its own servers on free loopback ports, so they do not meet.
 if ls tests/python/test_*.py >/dev/null 2>&1; then
-  .venv/bin/python -m pytest -q tests/python
+  .venv/bin/python -m pytest -q -n 4 tests/python
 fi
 # 6. A controller is one file plus one registry line: the feature-gated test
 #    controller is found by every front end. Last, because it rebuilds the
