@@ -11,7 +11,7 @@
 use super::prelude::*;
 
 use super::elm_smc::surface_weights;
-use super::parts::seed001_family::{network_member_step, InLayerLaw, Learning, Networks};
+use super::parts::seed001_family::{seed001_gain_table, network_member_step, InLayerLaw, Learning, Networks};
 
 pub const NAME: &str = "bp-nn-smc";
 pub const SUMMARY: &str = "ELM-SMC's law with a back-propagation-trained RBF network (same size and initial parameters as the ELM)";
@@ -19,13 +19,9 @@ pub const SOURCE: &str = "seed 001 baseline";
 /// This controller's `[controller.<name>]` table.
 pub type Gains = BpNnSmcGains;
 
-param_table! {
+seed001_gain_table! {
     /// Gains: the SMC's, plus the ELM's network settings and learning rate.
     pub struct BpNnSmcGains {
-        kp_xy: "1/s2" = 4.0, [0.0, 1e6], tunable, "Position PD proportional gain (seed 001 eq. 17)";
-        kd_xy: "1/s" = 4.0, [0.0, 1e6], tunable, "Position PD derivative gain (seed 001 eq. 17)";
-        c1_z: "1/s" = 3.0, [0.0, 1e4], tunable, "Altitude backstepping gain c1 (seed 001 eq. 21)";
-        c2_z: "1/s" = 3.0, [0.0, 1e4], tunable, "Altitude backstepping gain c2 (seed 001 eq. 21)";
         k1: "1/s2" = 200.0, [0.0, 1e7], tunable, "Error-feedback gain k1 on e (same law and value as ELM-SMC)";
         k2: "1/s" = 20.0, [0.0, 1e5], tunable, "Error-feedback gain k2 on e_dot (same as ELM-SMC)";
         q_e: "1" = 200.0, [1e-9, 1e9], fixed, "Q = diag(q_e, 1) of the Lyapunov equation giving s = e^T P B (same as ELM-SMC)";
@@ -79,7 +75,6 @@ impl CascadeLaw for BpNnSmcGains {
 
     fn step(&self, nets: &mut Networks, c: &mut CascadeParts, input: &ControlInput) -> [f64; 4] {
         let learn = Learning::new(self.learning_rate, self.hidden_rate, self.beta_max);
-        let outer = [self.kp_xy, self.kd_xy, self.c1_z, self.c2_z];
-        network_member_step(nets, c, input, outer, (in_layer_law(self), learn))
+        network_member_step(nets, c, input, self.outer_gains(), (in_layer_law(self), learn))
     }
 }

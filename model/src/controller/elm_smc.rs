@@ -15,7 +15,7 @@ use super::prelude::*;
 use nalgebra::DMatrix;
 
 use super::parts::lyapunov::{companion2, solve_lyapunov};
-use super::parts::seed001_family::{network_member_step, InLayerLaw, Learning, Networks};
+use super::parts::seed001_family::{seed001_gain_table, network_member_step, InLayerLaw, Learning, Networks};
 use super::parts::rbf::RbfLayer;
 
 pub const NAME: &str = "elm-smc";
@@ -24,17 +24,13 @@ pub const SOURCE: &str = "seed 001 (docs/model.md#seed-001-controllers)";
 /// This controller's `[controller.<name>]` table.
 pub type Gains = ElmSmcGains;
 
-param_table! {
+seed001_gain_table! {
     /// Seed 001's numeric gains were lost in extraction; these follow one design
     /// rule shared by all seed-001 controllers (docs/results.md): position poles
     /// 2 rad/s, altitude 3 rad/s, in-layer attitude error poles at 20 rad/s (double):
     /// ë + (k2 + η/Φ) ė + (k1 + c η/Φ) e = 0 with c = P12/P22 = k2 q_e/(q_e + k1) = 10
     /// gives (s + 20)² for k = (200, 20), η/Φ = 20 (docs/model.md#seed-001-controllers).
     pub struct ElmSmcGains {
-        kp_xy: "1/s2" = 4.0, [0.0, 1e6], tunable, "Position PD proportional gain (seed 001 eq. 17, pole placement)";
-        kd_xy: "1/s" = 4.0, [0.0, 1e6], tunable, "Position PD derivative gain (seed 001 eq. 17)";
-        c1_z: "1/s" = 3.0, [0.0, 1e4], tunable, "Altitude backstepping gain c1 (seed 001 eq. 21)";
-        c2_z: "1/s" = 3.0, [0.0, 1e4], tunable, "Altitude backstepping gain c2 (seed 001 eq. 21)";
         k1: "1/s2" = 200.0, [0.0, 1e7], tunable, "Error-feedback gain k1 on e (seed 001 eq. 23-24); with the sliding term's in-layer share the error poles are (s + 20)^2";
         k2: "1/s" = 20.0, [0.0, 1e5], tunable, "Error-feedback gain k2 on e_dot (seed 001 eq. 23-24)";
         q_e: "1" = 200.0, [1e-9, 1e9], fixed, "Q = diag(q_e, 1) of A^T P + P A = -Q (seed 001 eq. 35); 200 puts s = e^T P B on e_dot + 10 e";
@@ -137,8 +133,7 @@ impl CascadeLaw for ElmSmcGains {
     fn step(&self, nets: &mut Networks, c: &mut CascadeParts, input: &ControlInput) -> [f64; 4] {
         // the ELM's hidden layer is frozen: no hidden-layer learning rate
         let learn = Learning::new(self.learning_rate, 0.0, self.beta_max);
-        let outer = [self.kp_xy, self.kd_xy, self.c1_z, self.c2_z];
-        let u = network_member_step(nets, c, input, outer, (in_layer_law(self), learn));
+        let u = network_member_step(nets, c, input, self.outer_gains(), (in_layer_law(self), learn));
         let (p12, p22) = surface_weights(self.k1, self.k2, self.q_e);
         c.signals[9] = p12;
         c.signals[10] = p22;

@@ -6,7 +6,7 @@
 
 use super::prelude::*;
 
-use super::parts::seed001_family::{static_member_step, InLayerLaw};
+use super::parts::seed001_family::{seed001_gain_table, static_member_step, InLayerLaw};
 
 pub const NAME: &str = "seed001-pd";
 pub const SUMMARY: &str =
@@ -15,13 +15,9 @@ pub const SOURCE: &str = "seed 001 baseline";
 /// This controller's `[controller.<name>]` table.
 pub type Gains = Seed001PdGains;
 
-param_table! {
+seed001_gain_table! {
     /// The seed-001 outer loop's gains and the family's attitude error poles (s + 20)².
     pub struct Seed001PdGains {
-        kp_xy: "1/s2" = 4.0, [0.0, 1e6], tunable, "Position PD proportional gain (seed 001 eq. 17)";
-        kd_xy: "1/s" = 4.0, [0.0, 1e6], tunable, "Position PD derivative gain (seed 001 eq. 17)";
-        c1_z: "1/s" = 3.0, [0.0, 1e4], tunable, "Altitude backstepping gain c1 (seed 001 eq. 21)";
-        c2_z: "1/s" = 3.0, [0.0, 1e4], tunable, "Altitude backstepping gain c2 (seed 001 eq. 21)";
         kp_att: "1/s2" = 400.0, [0.0, 1e7], tunable, "Attitude proportional gain, all three axes (error poles (s + 20)^2)";
         kd_att: "1/s" = 40.0, [0.0, 1e5], tunable, "Attitude derivative gain, all three axes";
     }
@@ -51,8 +47,7 @@ impl CascadeLaw for Seed001PdGains {
     type State = ();
 
     fn step(&self, _: &mut (), c: &mut CascadeParts, input: &ControlInput) -> [f64; 4] {
-        let outer = [self.kp_xy, self.kd_xy, self.c1_z, self.c2_z];
-        let (u, _, acc) = static_member_step(c, input, outer, in_layer_law(self));
+        let (u, _, acc) = static_member_step(c, input, self.outer_gains(), in_layer_law(self));
         c.signals.copy_from_slice(&acc);
         u
     }

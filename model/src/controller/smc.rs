@@ -9,7 +9,7 @@
 
 use super::prelude::*;
 
-use super::parts::seed001_family::{static_member_step, InLayerLaw};
+use super::parts::seed001_family::{seed001_gain_table, static_member_step, InLayerLaw};
 
 pub const NAME: &str = "smc";
 pub const SUMMARY: &str = "Standard sliding-mode attitude control with a boundary layer (seed-001 outer loop)";
@@ -17,13 +17,9 @@ pub const SOURCE: &str = "seed 001 baseline";
 /// This controller's `[controller.<name>]` table.
 pub type Gains = SmcGains;
 
-param_table! {
+seed001_gain_table! {
     /// Standard SMC gains (seed 001's values lost; same design rule as ELM-SMC).
     pub struct SmcGains {
-        kp_xy: "1/s2" = 4.0, [0.0, 1e6], tunable, "Position PD proportional gain (seed 001 eq. 17)";
-        kd_xy: "1/s" = 4.0, [0.0, 1e6], tunable, "Position PD derivative gain (seed 001 eq. 17)";
-        c1_z: "1/s" = 3.0, [0.0, 1e4], tunable, "Altitude backstepping gain c1 (seed 001 eq. 21)";
-        c2_z: "1/s" = 3.0, [0.0, 1e4], tunable, "Altitude backstepping gain c2 (seed 001 eq. 21)";
         lambda: "1/s" = 20.0, [0.0, 1e5], tunable, "Sliding surface slope lambda, s = e_dot + lambda e";
         eta: "rad/s2" = 10.0, [0.0, 1e5], tunable, "Sliding gain eta >= disturbance bound D";
         boundary_layer: "rad/s" = 0.5, [1e-9, 1e4], tunable, "Boundary layer Phi of sat(s/Phi)";
@@ -55,8 +51,7 @@ impl CascadeLaw for SmcGains {
     type State = ();
 
     fn step(&self, _: &mut (), c: &mut CascadeParts, input: &ControlInput) -> [f64; 4] {
-        let outer = [self.kp_xy, self.kd_xy, self.c1_z, self.c2_z];
-        let (u, surfaces, _) = static_member_step(c, input, outer, in_layer_law(self));
+        let (u, surfaces, _) = static_member_step(c, input, self.outer_gains(), in_layer_law(self));
         c.signals.copy_from_slice(&surfaces);
         u
     }

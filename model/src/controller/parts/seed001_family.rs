@@ -15,6 +15,33 @@ use super::position_loop::{sat, seed001_outer};
 use super::rbf::RbfLayer;
 use crate::controller::{axis_errors, ControlInput};
 
+/// The gain table of a seed-001 member: the outer loop's gains (seed 001 eq. 17
+/// and 21), the same for every member and declared here once, then the member's
+/// own, as [`param_table!`](crate::param_table) lines. The table also gets
+/// `outer_gains()`, the four in the order [`outer_and_targets`] takes them.
+macro_rules! seed001_gain_table {
+    ($(#[$meta:meta])* pub struct $name:ident { $($own:tt)* }) => {
+        $crate::param_table! {
+            $(#[$meta])*
+            pub struct $name {
+                kp_xy: "1/s2" = 4.0, [0.0, 1e6], tunable, "Position PD proportional gain (seed 001 eq. 17)";
+                kd_xy: "1/s" = 4.0, [0.0, 1e6], tunable, "Position PD derivative gain (seed 001 eq. 17)";
+                c1_z: "1/s" = 3.0, [0.0, 1e4], tunable, "Altitude backstepping gain c1 (seed 001 eq. 21)";
+                c2_z: "1/s" = 3.0, [0.0, 1e4], tunable, "Altitude backstepping gain c2 (seed 001 eq. 21)";
+                $($own)*
+            }
+        }
+
+        impl $name {
+            /// [kp_xy, kd_xy, c1_z, c2_z] of the outer loop (seed 001 eq. 17–21).
+            pub fn outer_gains(&self) -> [f64; 4] {
+                [self.kp_xy, self.kd_xy, self.c1_z, self.c2_z]
+            }
+        }
+    };
+}
+pub(crate) use seed001_gain_table;
+
 /// The linear part of the shared law, from a member's gains.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct InLayerLaw {
