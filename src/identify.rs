@@ -529,12 +529,12 @@ fn path_section(r: &SisoReport) -> String {
         for c in &n.selection {
             h.push_str(&format!(
                 "<tr><td>{}</td><td>{}</td><td>{:?}</td><td>{:.4e}</td><td>{:.2e}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
-                c.hidden,
-                c.restart,
-                c.chosen_phase,
-                c.val_mse,
-                c.val_se,
-                if c.settles { "yes" } else { "no" },
+                c.score.hidden,
+                c.score.restart,
+                c.score.chosen_phase,
+                c.score.val_mse,
+                c.score.val_se,
+                if c.score.settles { "yes" } else { "no" },
                 if c.kept { "&#10003;" } else { "" },
                 if c.ensemble_member { "&#10003;" } else { "" }
             ));

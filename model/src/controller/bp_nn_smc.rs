@@ -10,7 +10,7 @@
 
 use super::prelude::*;
 
-use super::elm_smc::surface_weights;
+use super::elm_smc::lyapunov_surface_law;
 use super::parts::seed001_family::{seed001_gain_table, network_member_step, InLayerLaw, Learning, Networks};
 
 pub const NAME: &str = "bp-nn-smc";
@@ -38,14 +38,7 @@ seed001_gain_table! {
 
 /// The shared seed-001 law of these gains (the same as ELM-SMC's for the same gains).
 pub fn in_layer_law(g: &BpNnSmcGains) -> InLayerLaw {
-    let (p12, p22) = surface_weights(g.k1, g.k2, g.q_e);
-    InLayerLaw {
-        k1: g.k1,
-        k2: g.k2,
-        slope: p12 / p22,
-        eta: g.eta,
-        phi: g.boundary_layer,
-    }
+    lyapunov_surface_law(g.k1, g.k2, g.q_e, g.eta, g.boundary_layer)
 }
 
 const SIGNALS: &[VarSpec] = &signal_table![

@@ -62,13 +62,20 @@ pub fn network_input(e: f64, e_dot: f64, rate: f64, acc_ref: f64) -> [f64; INPUT
 /// The shared seed-001 law of these gains (docs/model.md#seed-001-controllers): kᵀe,
 /// the surface slope P12/P22 of s = eᵀPB and the sliding term.
 pub fn in_layer_law(g: &ElmSmcGains) -> InLayerLaw {
-    let (p12, p22) = surface_weights(g.k1, g.k2, g.q_e);
+    lyapunov_surface_law(g.k1, g.k2, g.q_e, g.eta, g.boundary_layer)
+}
+
+/// The law of ELM-SMC and BP-NN-SMC from its gains: kᵀe = k1 e + k2 ė, the surface
+/// s = eᵀPB normalised by P22 (P of A^T P + P A = -diag(q_e, 1), seed 001 eq. 35 and
+/// 39) and the sliding term η sat(s/Φ).
+pub fn lyapunov_surface_law(k1: f64, k2: f64, q_e: f64, eta: f64, phi: f64) -> InLayerLaw {
+    let (p12, p22) = surface_weights(k1, k2, q_e);
     InLayerLaw {
-        k1: g.k1,
-        k2: g.k2,
+        k1,
+        k2,
         slope: p12 / p22,
-        eta: g.eta,
-        phi: g.boundary_layer,
+        eta,
+        phi,
     }
 }
 

@@ -17,7 +17,7 @@
 //! so any positive communication step is accepted, and the FMU reproduces the native
 //! simulation with the same sub-steps bit for bit.
 
-use super::builder::{frame_methods, Builder, Model, ModelLayout};
+use super::builder::{check_step, frame_methods, not_initialized, Builder, Model, ModelLayout};
 use super::{Causality, Continuous, CosimModel, EventUpdate, Kind, MeInfo, ModelInfo, StepResult};
 use crate::params::{ParamTable, VarSpec};
 use crate::trms::{self, idx, TrmsParams, TrmsPlant, TRMS_NX};
@@ -280,9 +280,7 @@ impl CosimModel for TrmsModel {
         Ok(())
     }
     fn step(&mut self, h: f64) -> Result<StepResult, String> {
-        if !(h > 0.0 && h.is_finite()) {
-            return Err(format!("communication step must be > 0, got {h}"));
-        }
+        check_step(h)?;
         let params = if self.dirty {
             Some(self.params()?)
         } else {
@@ -291,10 +289,7 @@ impl CosimModel for TrmsModel {
         let l = self.l.clone();
         let (u1, u2) = (self.values[l.u1], self.values[l.u2]);
         let n = Self::substeps(h, self.values[l.integration_dt]);
-        let plant = self
-            .sim
-            .as_mut()
-            .ok_or_else(|| "the model is not initialised".to_string())?;
+        let plant = self.sim.as_mut().ok_or_else(not_initialized)?;
         if let Some(p) = params {
             plant.params = p;
             self.dirty = false;
@@ -343,10 +338,7 @@ impl TrmsModel {
 /// in `step`; no events.
 impl Continuous for TrmsModel {
     fn check(&self) -> Result<(), String> {
-        self.sim
-            .as_ref()
-            .map(|_| ())
-            .ok_or_else(|| "the model is not initialised".to_string())
+        self.sim.as_ref().map(|_| ()).ok_or_else(not_initialized)
     }
     fn set_time(&mut self, t: f64) {
         if let Some(p) = &mut self.sim {
@@ -357,10 +349,7 @@ impl Continuous for TrmsModel {
         self.sim.as_ref().map(|p| p.x.to_vec()).unwrap_or_default()
     }
     fn set_states(&mut self, x: &[f64]) -> Result<(), String> {
-        let p = self
-            .sim
-            .as_mut()
-            .ok_or_else(|| "the model is not initialised".to_string())?;
+        let p = self.sim.as_mut().ok_or_else(not_initialized)?;
         if x.len() != TRMS_NX {
             return Err(format!(
                 "{} continuous states given, the model has {TRMS_NX}",

@@ -6,7 +6,7 @@
 
 use super::arx::{arx_order_search, ArxModel, OrderCandidate, OrderSearch};
 use super::narx::{
-    train_narx, EnsembleRule, NarxConfig, NarxNet, NarxStructure, TrainPhase, TrainPoint,
+    train_narx, EnsembleRule, NarxConfig, NarxNet, NarxScore, NarxStructure, TrainPhase, TrainPoint,
 };
 use super::spectrum::{scale_by, welch_frf, SpectralEstimate};
 use super::tf::{BodePoint, ContinuousTf, Cplx, DiscreteTf};
@@ -223,13 +223,8 @@ pub struct NarxSingleFit {
 /// One candidate of the NARX selection (see [`super::narx::NarxConfig::hidden_candidates`]).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct NarxSelectionEntry {
-    pub hidden: usize,
-    pub restart: usize,
-    pub chosen_phase: TrainPhase,
-    /// Free-run MSE on the held-out tail of the estimation record (scaled units).
-    pub val_mse: f64,
-    pub val_se: f64,
-    pub settles: bool,
+    #[serde(flatten)]
+    pub score: NarxScore,
     /// This candidate is the kept network.
     pub kept: bool,
     /// This candidate is a member of the ensemble (if the model is one).
@@ -514,10 +509,10 @@ pub fn identify_siso(data: &SisoData, cfg: &SisoConfig) -> Result<SisoReport, Id
                     .ensemble
                     .iter()
                     .map(|&i| NarxMember {
-                        hidden: tr.candidates[i].hidden,
-                        restart: tr.candidates[i].restart,
-                        chosen_phase: tr.candidates[i].chosen_phase,
-                        val_mse: tr.candidates[i].val_mse,
+                        hidden: tr.candidates[i].score.hidden,
+                        restart: tr.candidates[i].score.restart,
+                        chosen_phase: tr.candidates[i].score.chosen_phase,
+                        val_mse: tr.candidates[i].score.val_mse,
                     })
                     .collect(),
                 single: NarxSingleFit {
@@ -540,7 +535,7 @@ pub fn identify_siso(data: &SisoData, cfg: &SisoConfig) -> Result<SisoReport, Id
         let all_settle = if tr.ensemble.is_empty() {
             tr.settles
         } else {
-            tr.ensemble.iter().all(|&i| tr.candidates[i].settles)
+            tr.ensemble.iter().all(|&i| tr.candidates[i].score.settles)
         };
         let status = if diverged(y_val, &y_sim_val) || diverged(y_est, &y_sim_est) {
             ModelStatus::Diverged
@@ -569,12 +564,7 @@ pub fn identify_siso(data: &SisoData, cfg: &SisoConfig) -> Result<SisoReport, Id
                 .iter()
                 .enumerate()
                 .map(|(i, c)| NarxSelectionEntry {
-                    hidden: c.hidden,
-                    restart: c.restart,
-                    chosen_phase: c.chosen_phase,
-                    val_mse: c.val_mse,
-                    val_se: c.val_se,
-                    settles: c.settles,
+                    score: c.score,
                     kept: c.theta == tr.net.theta,
                     ensemble_member: tr.ensemble.contains(&i),
                 })

@@ -224,7 +224,7 @@ impl NarxTraining {
         self.ensemble
             .iter()
             .map(|&i| NarxNet {
-                hidden: self.candidates[i].hidden,
+                hidden: self.candidates[i].score.hidden,
                 theta: self.candidates[i].theta.clone(),
                 ..self.net.clone()
             })
@@ -232,9 +232,9 @@ impl NarxTraining {
     }
 }
 
-/// One trained candidate of the hidden-size / initialisation selection.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct NarxCandidate {
+/// How one trained candidate of the hidden-size / initialisation selection scored.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct NarxScore {
     pub hidden: usize,
     /// 0 = linear start (tanh) or the first random draw.
     pub restart: usize,
@@ -245,6 +245,13 @@ pub struct NarxCandidate {
     pub val_se: f64,
     /// Whether the network passes the settling test (see [`SETTLE_STEPS`]).
     pub settles: bool,
+}
+
+/// One trained candidate of the hidden-size / initialisation selection.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct NarxCandidate {
+    #[serde(flatten)]
+    pub score: NarxScore,
     /// Trained parameters (same layout as [`NarxNet::theta`]).
     pub theta: Vec<f64>,
 }

@@ -7,21 +7,23 @@ use super::{EnsembleRule, NarxCandidate};
 /// early-stopping measure and, with `require_settling`, only the settling ones unless
 /// none settles.
 fn admissible(c: &[NarxCandidate], require_settling: bool) -> Vec<usize> {
-    let any_ok = require_settling && c.iter().any(|x| x.settles && x.val_mse.is_finite());
+    let any_ok = require_settling
+        && c.iter()
+            .any(|x| x.score.settles && x.score.val_mse.is_finite());
     (0..c.len())
-        .filter(|&i| c[i].val_mse.is_finite() && (c[i].settles || !any_ok))
+        .filter(|&i| c[i].score.val_mse.is_finite() && (c[i].score.settles || !any_ok))
         .collect()
 }
 
 /// One-standard-error threshold around candidate `best`: its measure plus its standard
 /// error (none if that is not finite).
 fn one_se_threshold(c: &[NarxCandidate], best: usize) -> f64 {
-    let se = if c[best].val_se.is_finite() {
-        c[best].val_se
+    let se = if c[best].score.val_se.is_finite() {
+        c[best].score.val_se
     } else {
         0.0
     };
-    c[best].val_mse + se
+    c[best].score.val_mse + se
 }
 
 /// Indices of the ensemble members for `rule` (see [`EnsembleRule`]), lowest measure
@@ -32,7 +34,7 @@ pub(super) fn ensemble_members(
     require_settling: bool,
 ) -> Vec<usize> {
     let mut pool = admissible(c, require_settling);
-    pool.sort_by(|&a, &b| c[a].val_mse.total_cmp(&c[b].val_mse));
+    pool.sort_by(|&a, &b| c[a].score.val_mse.total_cmp(&c[b].score.val_mse));
     match rule {
         EnsembleRule::Single => Vec::new(),
         EnsembleRule::BestK(k) => pool.into_iter().take(k.max(1)).collect(),
@@ -41,7 +43,9 @@ pub(super) fn ensemble_members(
                 return Vec::new();
             };
             let thr = one_se_threshold(c, best);
-            pool.into_iter().filter(|&i| c[i].val_mse <= thr).collect()
+            pool.into_iter()
+                .filter(|&i| c[i].score.val_mse <= thr)
+                .collect()
         }
     }
 }
@@ -64,11 +68,11 @@ pub(super) fn select_candidate(
     }
     let best = *pool
         .iter()
-        .min_by(|&&a, &&b| c[a].val_mse.total_cmp(&c[b].val_mse))
+        .min_by(|&&a, &&b| c[a].score.val_mse.total_cmp(&c[b].score.val_mse))
         .expect("non-empty");
     if !one_se_rule {
         return Some(best);
     }
     let thr = one_se_threshold(c, best);
-    pool.into_iter().find(|&i| c[i].val_mse <= thr)
+    pool.into_iter().find(|&i| c[i].score.val_mse <= thr)
 }

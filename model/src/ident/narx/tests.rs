@@ -4,12 +4,14 @@ use super::*;
 
 fn cand(hidden: usize, restart: usize, val_mse: f64, val_se: f64, settles: bool) -> NarxCandidate {
     NarxCandidate {
-        hidden,
-        restart,
-        chosen_phase: TrainPhase::Parallel,
-        val_mse,
-        val_se,
-        settles,
+        score: NarxScore {
+            hidden,
+            restart,
+            chosen_phase: TrainPhase::Parallel,
+            val_mse,
+            val_se,
+            settles,
+        },
         theta: Vec::new(),
     }
 }
@@ -39,7 +41,7 @@ fn selection_lowest_one_se_and_settling() {
         .iter()
         .cloned()
         .map(|mut x| {
-            x.settles = false;
+            x.score.settles = false;
             x
         })
         .collect();

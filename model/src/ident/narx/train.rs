@@ -6,7 +6,9 @@ use super::net::{
     DIVERGED,
 };
 use super::select::{ensemble_members, select_candidate};
-use super::{EnsembleRule, NarxCandidate, NarxConfig, NarxTraining, TrainPhase, TrainPoint};
+use super::{
+    EnsembleRule, NarxCandidate, NarxConfig, NarxScore, NarxTraining, TrainPhase, TrainPoint,
+};
 use crate::ident::lm::{levenberg_marquardt, LeastSquaresProblem};
 use crate::ident::IdentError;
 use nalgebra::{DMatrix, DVector};
@@ -270,12 +272,14 @@ pub fn train_narx(u: &[f64], y: &[f64], cfg: &NarxConfig) -> Result<NarxTraining
             };
             let cand = train_from(&un, &yn, cfg, hidden, &theta0, n_train, n_val, scaling);
             candidates.push(NarxCandidate {
-                hidden,
-                restart,
-                chosen_phase: cand.chosen,
-                val_mse: cand.val_mse,
-                val_se: cand.val_se,
-                settles: cand.settles,
+                score: NarxScore {
+                    hidden,
+                    restart,
+                    chosen_phase: cand.chosen,
+                    val_mse: cand.val_mse,
+                    val_se: cand.val_se,
+                    settles: cand.settles,
+                },
                 theta: cand.net.theta.clone(),
             });
             runs.push(cand);
