@@ -62,3 +62,28 @@ fn elm_and_bp_share_the_law_and_the_outer_loop() {
         assert_eq!((kp, kd, c1, c2), (e.kp_xy, e.kd_xy, e.c1_z, e.c2_z));
     }
 }
+
+/// The networks keep the last Lyapunov solve; a gain tuned at run time is solved
+/// again, and every answer is the fresh solve's, bit for bit.
+#[test]
+fn cached_surface_weights_follow_tuned_gains() {
+    use rotorsim_model::controller::elm_smc::surface_weights;
+    use rotorsim_model::controller::parts::seed001_family::Networks;
+    let mut nets = Networks::new(1);
+    for (k1, k2, q_e) in [
+        (200.0, 20.0, 200.0),
+        (200.0, 20.0, 200.0),
+        (100.0, 20.0, 200.0),
+        (100.0, 15.0, 200.0),
+        (100.0, 15.0, 50.0),
+        (200.0, 20.0, 200.0),
+    ] {
+        let (a, b) = nets.surface_weights(k1, k2, q_e);
+        let (c, d) = surface_weights(k1, k2, q_e);
+        assert_eq!(
+            (a.to_bits(), b.to_bits()),
+            (c.to_bits(), d.to_bits()),
+            "k = ({k1}, {k2}), q_e = {q_e}"
+        );
+    }
+}

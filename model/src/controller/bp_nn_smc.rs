@@ -10,7 +10,7 @@
 
 use super::prelude::*;
 
-use super::elm_smc::lyapunov_surface_law;
+use super::elm_smc::{lyapunov_surface_law, surface_law};
 use super::parts::seed001_family::{seed001_gain_table, network_member_step, InLayerLaw, Learning, Networks};
 
 pub const NAME: &str = "bp-nn-smc";
@@ -68,6 +68,8 @@ impl CascadeLaw for BpNnSmcGains {
 
     fn step(&self, nets: &mut Networks, c: &mut CascadeParts, input: &ControlInput) -> [f64; 4] {
         let learn = Learning::new(self.learning_rate, self.hidden_rate, self.beta_max);
-        network_member_step(nets, c, input, self.outer_gains(), (in_layer_law(self), learn))
+        let w = nets.surface_weights(self.k1, self.k2, self.q_e);
+        let law = surface_law(self.k1, self.k2, w, self.eta, self.boundary_layer);
+        network_member_step(nets, c, input, self.outer_gains(), (law, learn))
     }
 }

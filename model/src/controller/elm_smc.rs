@@ -69,7 +69,11 @@ pub fn in_layer_law(g: &ElmSmcGains) -> InLayerLaw {
 /// s = eᵀPB normalised by P22 (P of A^T P + P A = -diag(q_e, 1), seed 001 eq. 35 and
 /// 39) and the sliding term η sat(s/Φ).
 pub fn lyapunov_surface_law(k1: f64, k2: f64, q_e: f64, eta: f64, phi: f64) -> InLayerLaw {
-    let (p12, p22) = surface_weights(k1, k2, q_e);
+    surface_law(k1, k2, surface_weights(k1, k2, q_e), eta, phi)
+}
+
+/// [`lyapunov_surface_law`] from the surface weights (P12, P22) already solved.
+pub fn surface_law(k1: f64, k2: f64, (p12, p22): (f64, f64), eta: f64, phi: f64) -> InLayerLaw {
     InLayerLaw {
         k1,
         k2,
@@ -140,10 +144,10 @@ impl CascadeLaw for ElmSmcGains {
     fn step(&self, nets: &mut Networks, c: &mut CascadeParts, input: &ControlInput) -> [f64; 4] {
         // the ELM's hidden layer is frozen: no hidden-layer learning rate
         let learn = Learning::new(self.learning_rate, 0.0, self.beta_max);
-        let u = network_member_step(nets, c, input, self.outer_gains(), (in_layer_law(self), learn));
-        let (p12, p22) = surface_weights(self.k1, self.k2, self.q_e);
-        c.signals[9] = p12;
-        c.signals[10] = p22;
+        let w = nets.surface_weights(self.k1, self.k2, self.q_e);
+        let law = surface_law(self.k1, self.k2, w, self.eta, self.boundary_layer);
+        let u = network_member_step(nets, c, input, self.outer_gains(), (law, learn));
+        (c.signals[9], c.signals[10]) = w;
         u
     }
 }

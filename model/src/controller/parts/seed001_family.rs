@@ -228,6 +228,11 @@ pub struct Networks {
     seed: u64,
     pub hidden: Vec<RbfLayer>,
     pub beta: Vec<Vec<f64>>,
+    /// The last solve of the surface weights (P12, P22) with the gains it was
+    /// solved for: the gains change only when tuned, so the Lyapunov equation is not
+    /// solved at every step. Not saved: a restored controller solves it again.
+    #[serde(skip)]
+    surface: Option<([f64; 3], (f64, f64))>,
 }
 
 impl Networks {
@@ -237,6 +242,21 @@ impl Networks {
             seed,
             hidden: Vec::new(),
             beta: Vec::new(),
+            surface: None,
+        }
+    }
+
+    /// (P12, P22) of [`surface_weights`](crate::controller::elm_smc::surface_weights)
+    /// for these gains, solved again only when one of them changes.
+    pub fn surface_weights(&mut self, k1: f64, k2: f64, q_e: f64) -> (f64, f64) {
+        let gains = [k1, k2, q_e];
+        match self.surface {
+            Some((solved_for, w)) if solved_for.map(f64::to_bits) == gains.map(f64::to_bits) => w,
+            _ => {
+                let w = crate::controller::elm_smc::surface_weights(k1, k2, q_e);
+                self.surface = Some((gains, w));
+                w
+            }
         }
     }
 
