@@ -193,3 +193,23 @@ fn suggestions_of_names() {
     assert_eq!(did_you_mean("seed000-tund", names), Some("seed000-tuned"));
     assert_eq!(did_you_mean("quadrotor", names), None);
 }
+
+#[test]
+fn a_gain_the_law_cannot_take_is_refused_by_name() {
+    // k1 = 0 or k2 = 0 leaves the Lyapunov equation of ELM-SMC's and BP-NN-SMC's
+    // surface (seed 001 eq. 35) without a solution
+    for (ctrl, gain) in [
+        ("elm-smc", "k1"),
+        ("elm-smc", "k2"),
+        ("bp-nn-smc", "k1"),
+        ("bp-nn-smc", "k2"),
+    ] {
+        let e = err(&format!(
+            "[controller]\nname = \"{ctrl}\"\n[controller.{ctrl}]\n{gain} = 0.0\n"
+        ));
+        assert!(
+            e.contains(&format!("controller.{ctrl}.{gain}")) && e.contains("out of range"),
+            "{e}"
+        );
+    }
+}

@@ -22,8 +22,8 @@ pub type Gains = BpNnSmcGains;
 seed001_gain_table! {
     /// Gains: the SMC's, plus the ELM's network settings and learning rate.
     pub struct BpNnSmcGains {
-        k1: "1/s2" = 200.0, [0.0, 1e7], tunable, "Error-feedback gain k1 on e (same law and value as ELM-SMC)";
-        k2: "1/s" = 20.0, [0.0, 1e5], tunable, "Error-feedback gain k2 on e_dot (same as ELM-SMC)";
+        k1: "1/s2" = 200.0, [1e-9, 1e7], tunable, "Error-feedback gain k1 on e (same law and value as ELM-SMC)";
+        k2: "1/s" = 20.0, [1e-9, 1e5], tunable, "Error-feedback gain k2 on e_dot (same as ELM-SMC)";
         q_e: "1" = 200.0, [1e-9, 1e9], fixed, "Q = diag(q_e, 1) of the Lyapunov equation giving s = e^T P B (same as ELM-SMC)";
         eta: "rad/s2" = 10.0, [0.0, 1e5], tunable, "Sliding gain eta (same as ELM-SMC)";
         boundary_layer: "rad/s" = 0.5, [1e-9, 1e4], tunable, "Boundary layer Phi of sat(s/Phi) on the normalised surface (same as ELM-SMC)";

@@ -31,8 +31,8 @@ seed001_gain_table! {
     /// ë + (k2 + η/Φ) ė + (k1 + c η/Φ) e = 0 with c = P12/P22 = k2 q_e/(q_e + k1) = 10
     /// gives (s + 20)² for k = (200, 20), η/Φ = 20 (docs/model.md#seed-001-controllers).
     pub struct ElmSmcGains {
-        k1: "1/s2" = 200.0, [0.0, 1e7], tunable, "Error-feedback gain k1 on e (seed 001 eq. 23-24); with the sliding term's in-layer share the error poles are (s + 20)^2";
-        k2: "1/s" = 20.0, [0.0, 1e5], tunable, "Error-feedback gain k2 on e_dot (seed 001 eq. 23-24)";
+        k1: "1/s2" = 200.0, [1e-9, 1e7], tunable, "Error-feedback gain k1 on e (seed 001 eq. 23-24); with the sliding term's in-layer share the error poles are (s + 20)^2";
+        k2: "1/s" = 20.0, [1e-9, 1e5], tunable, "Error-feedback gain k2 on e_dot (seed 001 eq. 23-24)";
         q_e: "1" = 200.0, [1e-9, 1e9], fixed, "Q = diag(q_e, 1) of A^T P + P A = -Q (seed 001 eq. 35); 200 puts s = e^T P B on e_dot + 10 e";
         learning_rate: "1" = 2.0, [0.0, 1e7], tunable, "gamma P22: output-weight learning rate on the normalised surface s/P22 (seed 001 eq. 37); adaptation ~10x slower than the error poles";
         eta: "rad/s2" = 10.0, [0.0, 1e5], tunable, "Sliding gain eta >= disturbance bound D (seed 001 eq. 39)";
