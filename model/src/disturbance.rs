@@ -2,6 +2,8 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::params::Num;
+
 fn one() -> f64 {
     1.0
 }
@@ -192,7 +194,7 @@ impl Disturbance {
         let check = |field: &str, xs: &[f64]| match xs.iter().find(|x| !x.is_finite()) {
             Some(x) => Err(crate::params::ParamError {
                 field: format!("disturbance.{field}"),
-                message: format!("must be finite, got {x}"),
+                message: format!("must be finite, got {}", Num(*x)),
             }),
             None => Ok(()),
         };
@@ -229,7 +231,7 @@ impl Disturbance {
                     } else {
                         Err(crate::params::ParamError {
                             field: format!("disturbance.{field}"),
-                            message: format!("{v} is out of range [{lo}, {hi}]"),
+                            message: format!("{} is out of range [{lo}, {hi}]", Num(v)),
                         })
                     }
                 };

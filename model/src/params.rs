@@ -114,6 +114,23 @@ pub fn unknown_name_message<'a>(
     format!("unknown {what} `{name}`{hint}; known: {}", list.join(", "))
 }
 
+/// A number as a message shows it: the shortest form that reads back to the same
+/// value, in exponent form when it is very large or very small (`1e-9`,
+/// `1e300`), so that an error never spells out hundreds of digits.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Num(pub f64);
+
+impl std::fmt::Display for Num {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let a = self.0.abs();
+        if a == 0.0 || !a.is_finite() || (1e-4..1e16).contains(&a) {
+            write!(f, "{}", self.0)
+        } else {
+            write!(f, "{:e}", self.0)
+        }
+    }
+}
+
 /// Check one value against its declaration.
 pub fn check(spec: &VarSpec, prefix: &str, v: f64) -> Result<(), ParamError> {
     let field = || {
@@ -126,15 +143,18 @@ pub fn check(spec: &VarSpec, prefix: &str, v: f64) -> Result<(), ParamError> {
     if !v.is_finite() {
         return Err(ParamError {
             field: field(),
-            message: format!("must be a finite number, got {v}"),
+            message: format!("must be a finite number, got {}", Num(v)),
         });
     }
     if v < spec.min || v > spec.max {
         return Err(ParamError {
             field: field(),
             message: format!(
-                "{v} is out of range [{}, {}] {}",
-                spec.min, spec.max, spec.unit
+                "{} is out of range [{}, {}] {}",
+                Num(v),
+                Num(spec.min),
+                Num(spec.max),
+                spec.unit
             ),
         });
     }

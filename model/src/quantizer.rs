@@ -34,7 +34,7 @@ impl QuantizerConfig {
         if !(self.rho.is_finite() && self.rho > 0.0 && self.rho < 1.0) {
             return Err(crate::params::ParamError {
                 field: "sim.quantizer.rho".into(),
-                message: format!("must be in (0, 1), got {}", self.rho),
+                message: format!("must be in (0, 1), got {}", crate::params::Num(self.rho)),
             });
         }
         if self.a.iter().any(|a| !(a.is_finite() && *a > 0.0)) {

@@ -3,6 +3,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::controller::Setpoint;
+use crate::params::Num;
 
 /// A scalar signal with its first two time derivatives.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -251,7 +252,7 @@ impl Reference {
         };
         let finite = |field: &str, xs: &[f64]| -> Result<(), crate::params::ParamError> {
             match xs.iter().find(|x| !x.is_finite()) {
-                Some(x) => bad(field, format!("must be finite, got {x}")),
+                Some(x) => bad(field, format!("must be finite, got {}", Num(*x))),
                 None => Ok(()),
             }
         };
@@ -259,7 +260,7 @@ impl Reference {
             if x.is_finite() && x >= 0.0 {
                 Ok(())
             } else {
-                bad(field, format!("must be >= 0, got {x}"))
+                bad(field, format!("must be >= 0, got {}", Num(x)))
             }
         };
         match self {
@@ -348,12 +349,15 @@ impl Reference {
                     finite("points", p)?;
                 }
                 if !(segment_time.is_finite() && *segment_time > 0.0) {
-                    return bad("segment_time", format!("must be > 0, got {segment_time}"));
+                    return bad(
+                        "segment_time",
+                        format!("must be > 0, got {}", Num(*segment_time)),
+                    );
                 }
                 if !(prefilter_omega.is_finite() && *prefilter_omega > 0.0) {
                     return bad(
                         "prefilter_omega",
-                        format!("must be > 0, got {prefilter_omega}"),
+                        format!("must be > 0, got {}", Num(*prefilter_omega)),
                     );
                 }
                 Ok(())

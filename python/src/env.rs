@@ -24,6 +24,7 @@ use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 use rotorsim_model::campaign::Sampler;
 use rotorsim_model::controller::{self, wrap_angle, ControlInput, Controller, ControllerContext};
+use rotorsim_model::params::Num;
 use rotorsim_model::scenario::{Scenario, ScenarioSim};
 use rotorsim_model::stepper::{setpoint_from_signals, setpoint_signals, Command, StepStatus};
 
@@ -206,18 +207,21 @@ impl EnvCore {
             {
                 if !(v.is_finite() && v >= 0.0) {
                     return Err(bad(format!(
-                        "init_noise.{name}: must be finite and >= 0, got {v}"
+                        "init_noise.{name}: must be finite and >= 0, got {}",
+                        Num(v)
                     )));
                 }
             }
             if !(max_position_error.is_finite() && max_position_error > 0.0) {
                 return Err(bad(format!(
-                    "max_position_error: must be finite and > 0, got {max_position_error}"
+                    "max_position_error: must be finite and > 0, got {}",
+                    Num(max_position_error)
                 )));
             }
             if !(max_tilt.is_finite() && max_tilt > 0.0) {
                 return Err(bad(format!(
-                    "max_tilt: must be finite and > 0, got {max_tilt}"
+                    "max_tilt: must be finite and > 0, got {}",
+                    Num(max_tilt)
                 )));
             }
             let sampler = match campaign {
@@ -340,7 +344,10 @@ impl EnvCore {
                 )));
             }
             if let Some(((i, j), v)) = a.indexed_iter().find(|(_, v)| !v.is_finite()) {
-                return Err(bad(format!("actions[{i}, {j}]: must be finite, got {v}")));
+                return Err(bad(format!(
+                    "actions[{i}, {j}]: must be finite, got {}",
+                    Num(*v)
+                )));
             }
             let cmds: Vec<Command> = a
                 .rows()

@@ -5,6 +5,7 @@
 //! [`rotorsim_model::cosim::Continuous`]; nothing here knows the physics.
 
 use rotorsim_model::cosim::{EventUpdate, MeInfo};
+use rotorsim_model::params::Num;
 
 use super::{Instance, Mode, Status};
 
@@ -105,7 +106,7 @@ impl Instance {
             return s;
         }
         if !t.is_finite() {
-            return self.error(&format!("{func}: time must be finite, got {t}"));
+            return self.error(&format!("{func}: time must be finite, got {}", Num(t)));
         }
         if let Some(c) = self.model.continuous() {
             c.set_time(t);

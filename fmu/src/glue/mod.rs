@@ -15,6 +15,7 @@
 use std::ffi::{c_void, CStr, CString};
 
 use rotorsim_model::cosim::{Causality, CosimModel, Kind, StepResult, Variability, MODELS};
+use rotorsim_model::params::Num;
 
 mod entry;
 mod me;
@@ -428,7 +429,8 @@ impl Instance {
         }
         if h <= 0.0 || !h.is_finite() {
             return self.error(&format!(
-                "{func}: communication step size must be > 0, got {h}"
+                "{func}: communication step size must be > 0, got {}",
+                Num(h)
             ));
         }
         let now = self.model.time();

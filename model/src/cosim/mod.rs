@@ -29,6 +29,8 @@ mod system;
 mod tests;
 mod trms;
 
+use crate::params::Num;
+
 pub use controller::ControllerModel;
 pub use plant::PlantModel;
 pub use quadrotor::QuadrotorModel;
@@ -120,16 +122,24 @@ impl CosimVar {
     /// Check a value against the declaration (finite, in range, integral).
     pub fn check(&self, v: f64) -> Result<(), String> {
         if !v.is_finite() {
-            return Err(format!("`{}`: value must be finite, got {v}", self.name));
+            return Err(format!(
+                "`{}`: value must be finite, got {}",
+                self.name,
+                Num(v)
+            ));
         }
         if v < self.min || v > self.max {
             return Err(format!(
-                "`{}`: {v} is out of range [{}, {}] {}",
-                self.name, self.min, self.max, self.unit
+                "`{}`: {} is out of range [{}, {}] {}",
+                self.name,
+                Num(v),
+                Num(self.min),
+                Num(self.max),
+                self.unit
             ));
         }
         if self.kind != Kind::Real && v.fract() != 0.0 {
-            return Err(format!("`{}`: {v} is not an integer", self.name));
+            return Err(format!("`{}`: {} is not an integer", self.name, Num(v)));
         }
         Ok(())
     }

@@ -19,7 +19,7 @@
 
 use super::builder::{check_step, frame_methods, not_initialized, Builder, Model, ModelLayout};
 use super::{Causality, Continuous, CosimModel, EventUpdate, Kind, MeInfo, ModelInfo, StepResult};
-use crate::params::{ParamTable, VarSpec};
+use crate::params::{Num, ParamTable, VarSpec};
 use crate::trms::{self, idx, TrmsParams, TrmsPlant, TRMS_NX};
 
 /// The plant parameters held in `values` (in [`TrmsParams::VARS`] order).
@@ -206,7 +206,7 @@ impl TrmsModel {
             ("Tp", p.tp),
         ] {
             if v <= 0.0 {
-                return Err(format!("`{n}` must be > 0, got {v}"));
+                return Err(format!("`{n}` must be > 0, got {}", Num(v)));
             }
         }
         Ok(p)

@@ -14,7 +14,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::controller::ControllerConfig;
 use crate::disturbance::Disturbance;
-use crate::params::{ParamError, ParamTable, VarSpec};
+use crate::params::{Num, ParamError, ParamTable, VarSpec};
 use crate::quadrotor::QuadParams;
 use crate::reference::Reference;
 
@@ -222,7 +222,7 @@ impl Scenario {
             } else {
                 Err(ConfigError {
                     field: format!("sim.{field}"),
-                    message: format!("must be in (0, {max}], got {v}"),
+                    message: format!("must be in (0, {}], got {}", Num(max), Num(v)),
                 })
             }
         };
@@ -233,7 +233,7 @@ impl Scenario {
         {
             return Err(ConfigError {
                 field: "sim.metrics_start".into(),
-                message: format!("must be in [0, duration), got {}", s.metrics_start),
+                message: format!("must be in [0, duration), got {}", Num(s.metrics_start)),
             });
         }
         if s.log_every == 0 {
@@ -265,7 +265,7 @@ impl Scenario {
                 if !(v.is_finite() && v >= 0.0) || (f != "t" && f != "drag" && v == 0.0) {
                     return Err(ConfigError {
                         field: format!("events.param_change[{i}].{f}"),
-                        message: format!("must be finite and positive, got {v}"),
+                        message: format!("must be finite and positive, got {}", Num(v)),
                     });
                 }
             }
