@@ -11,6 +11,7 @@ use rotorsim_model::ident::trms_paths::{
     experiment_records, identify_all, summarize, IdentSummary, TrmsIdentConfig,
 };
 use rotorsim_model::ident::validate::Detrend;
+use rotorsim_model::params::Num;
 use rotorsim_model::trms::{TrmsParams, TrmsPreset};
 use std::path::{Path, PathBuf};
 
@@ -290,20 +291,6 @@ fn read_csv_data(path: &Path, args: &IdentifyArgs) -> Result<SisoData> {
             t.push(get(c, headers.get(c).unwrap_or("t"))?);
         }
     }
-    let ts = match args.ts {
-        Some(ts) if ts > 0.0 && ts.is_finite() => ts,
-        Some(ts) => bail!("--ts must be > 0, got {ts}"),
-        None => {
-            if t.len() < 2 {
-                bail!("no --ts given and no 't'/'time' column to infer the sampling time from");
-            }
-            let ts = (t[t.len() - 1] - t[0]) / (t.len() - 1) as f64;
-            if ts.is_nan() || ts <= 0.0 {
-                bail!("the time column is not increasing; give --ts");
-            }
-            ts
-        }
-    };
     let n = u.len();
     if n < 40 {
         bail!(
@@ -311,6 +298,14 @@ fn read_csv_data(path: &Path, args: &IdentifyArgs) -> Result<SisoData> {
             path.display()
         );
     }
+    let ts = match args.ts {
+        Some(ts) if ts > 0.0 && ts.is_finite() => ts,
+        Some(ts) => bail!("--ts must be > 0, got {}", Num(ts)),
+        None if ct.is_none() => {
+            bail!("no --ts given and no 't'/'time' column to infer the sampling time from")
+        }
+        None => sampling_time(&t).map_err(|e| anyhow!("{}: {e}", path.display()))?,
+    };
     if !(0.05..=0.9).contains(&args.val_fraction) {
         bail!("--val-fraction must be within [0.05, 0.9]");
     }
@@ -796,4 +791,44 @@ fn html_report(s: &IdentSummary, reports: &[SisoReport]) -> String {
         body.push_str(&path_section(r));
     }
     page("rotorsim identify", &body)
+}
+
+/// The sampling time of a time column: its mean step, when the steps differ by
+/// at most 1 % of it. Identification assumes one sampling time (the regressors
+/// of every model here are lagged samples), so an uneven or decreasing column is
+/// refused rather than averaged; `--ts` overrides the column. Rows are counted
+/// as in the file (the header is row 1).
+fn sampling_time(t: &[f64]) -> Result<f64, String> {
+    // six significant digits: the step between two printed times is not exact
+    let short = |x: f64| {
+        let scale = 10f64.powi(5 - x.abs().log10().floor() as i32);
+        Num((x * scale).round() / scale)
+    };
+    let steps = t.windows(2).map(|w| w[1] - w[0]);
+    let (mut lo, mut hi) = ((f64::INFINITY, 0), (f64::NEG_INFINITY, 0));
+    for (k, step) in steps.enumerate() {
+        let row = k + 3;
+        if !(step > 0.0) {
+            return Err(format!(
+                "the time column is not increasing at row {row} ({} after {}); give --ts",
+                Num(t[k + 1]),
+                Num(t[k])
+            ));
+        }
+        lo = if step < lo.0 { (step, row) } else { lo };
+        hi = if step > hi.0 { (step, row) } else { hi };
+    }
+    let ts = (t[t.len() - 1] - t[0]) / (t.len() - 1) as f64;
+    if hi.0 - lo.0 > 0.01 * ts {
+        return Err(format!(
+            "the time column is not evenly sampled: its steps range from {} s (to row {}) \
+             to {} s (to row {}); resample the file, or give --ts to take its rows as \
+             evenly spaced",
+            short(lo.0),
+            lo.1,
+            short(hi.0),
+            hi.1
+        ));
+    }
+    Ok(ts)
 }

@@ -349,6 +349,85 @@ fn csv_mode_errors_are_clear() {
     assert!(!out.join("identify.json").exists(), "no summary on error");
 }
 
+/// The sampling time is read from the time column only when the column has one:
+/// a log whose rate changes half-way, or whose time goes back, is refused with
+/// the rows that show it, and `--ts` takes the rows as evenly spaced. A file too
+/// short to identify says so, not that it lacks a time column.
+#[test]
+fn csv_time_column_must_be_evenly_sampled() {
+    let tmp = tempfile::tempdir().unwrap();
+    let write = |name: &str, times: &[f64]| {
+        let mut text = String::from("t,u,y\n");
+        let mut y = 0.0;
+        for (k, t) in times.iter().enumerate() {
+            let u = if (k / 20) % 2 == 0 { -1.0 } else { 1.0 };
+            y = 0.9 * y + 0.1 * u;
+            text.push_str(&format!("{t},{u},{y}\n"));
+        }
+        let path = tmp.path().join(name);
+        std::fs::write(&path, text).unwrap();
+        path
+    };
+    let identify = |csv: &std::path::Path, extra: &[&str]| {
+        let out = tmp
+            .path()
+            .join(format!("id-{}", csv.file_stem().unwrap().to_str().unwrap()));
+        let mut args = vec![
+            "identify",
+            "--csv",
+            csv.to_str().unwrap(),
+            "--input",
+            "u",
+            "--output",
+            "y",
+            "--force",
+            "--out",
+            out.to_str().unwrap(),
+        ];
+        args.extend_from_slice(extra);
+        rotorsim(&args)
+    };
+    // 200 rows at 100 Hz, then 200 at 20 Hz
+    let times: Vec<f64> = (0..400)
+        .map(|k| {
+            if k < 200 {
+                k as f64 * 0.01
+            } else {
+                2.0 + (k - 200) as f64 * 0.05
+            }
+        })
+        .collect();
+    let uneven = write("uneven.csv", &times);
+    let o = identify(&uneven, &[]);
+    assert!(!o.status.success());
+    let e = stderr(&o);
+    assert!(
+        e.contains("not evenly sampled") && e.contains("0.01 s") && e.contains("0.05 s"),
+        "{e}"
+    );
+    assert!(e.contains("--ts"), "the way out is named: {e}");
+    let o = identify(&uneven, &["--ts", "0.01"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    // time that goes back at one row (row 52 of the file: the header is row 1)
+    let mut times: Vec<f64> = (0..100).map(|k| k as f64 * 0.01).collect();
+    times[50] = 0.2;
+    let o = identify(&write("back.csv", &times), &[]);
+    assert!(!o.status.success());
+    let e = stderr(&o);
+    assert!(e.contains("not increasing at row 52"), "{e}");
+    // timing jitter of 0.2 % of the step is a steady rate
+    let times: Vec<f64> = (0..200)
+        .map(|k| k as f64 * 0.01 + if k % 2 == 0 { 1e-5 } else { -1e-5 })
+        .collect();
+    let o = identify(&write("jitter.csv", &times), &[]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    // a header with no rows
+    let o = identify(&write("empty.csv", &[]), &[]);
+    assert!(!o.status.success());
+    let e = stderr(&o);
+    assert!(e.contains("0 data rows are too few"), "{e}");
+}
+
 /// A model whose free run leaves the data is reported "diverged" with no fit number
 /// and does not win the verdict: on the seed000 log, U4 → psi (the closed loop holds
 /// the yaw at 0; ARX's free run explodes, measured −3.65e83 % before this check).
