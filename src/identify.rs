@@ -808,7 +808,8 @@ fn sampling_time(t: &[f64]) -> Result<f64, String> {
     let (mut lo, mut hi) = ((f64::INFINITY, 0), (f64::NEG_INFINITY, 0));
     for (k, step) in steps.enumerate() {
         let row = k + 3;
-        if !(step > 0.0) {
+        // the times are finite: a row with another value is refused when read
+        if step <= 0.0 {
             return Err(format!(
                 "the time column is not increasing at row {row} ({} after {}); give --ts",
                 Num(t[k + 1]),

@@ -123,20 +123,26 @@ impl Vehicle {
         use MavResult::*;
         let result = match cmd {
             MAV_CMD_COMPONENT_ARM_DISARM => {
-                if p[0] >= 0.5 {
+                // PX4 Commander: param1 rounds to 1 (arm) or 0 (disarm), anything
+                // else is unsupported; param2 rounds to the force value
+                let forced = p[1].round() == FORCE_MAGIC;
+                let action = p[0].round();
+                if action == 1.0 {
                     self.arm()
-                } else if self.flying && p[1] != FORCE_MAGIC {
+                } else if action != 0.0 {
+                    self.text(
+                        MavSeverity::MAV_SEVERITY_CRITICAL,
+                        &format!("Unsupported ARM_DISARM param: {:.3}", p[0]),
+                    );
+                    MAV_RESULT_UNSUPPORTED
+                } else if self.flying && !forced {
                     self.text(
                         MavSeverity::MAV_SEVERITY_WARNING,
                         "Disarming denied: not landed",
                     );
                     MAV_RESULT_DENIED
                 } else {
-                    self.disarm(if p[1] == FORCE_MAGIC {
-                        "forced"
-                    } else {
-                        "command"
-                    });
+                    self.disarm(if forced { "forced" } else { "command" });
                     MAV_RESULT_ACCEPTED
                 }
             }
@@ -424,7 +430,19 @@ mod tests {
             Some(MavResult::MAV_RESULT_DENIED)
         );
         assert!(v.armed);
-        let force = [0.0, FORCE_MAGIC, 0.0, 0.0, 0.0, 0.0, 0.0];
+        // param1 is 0 or 1 once rounded (PX4): 2, -1 and NaN are unsupported,
+        // whatever param2 says, and change nothing
+        for p1 in [2.0, -1.0, f32::NAN, 281.3] {
+            let p = [p1, FORCE_MAGIC, 0.0, 0.0, 0.0, 0.0, 0.0];
+            assert_eq!(
+                cmd(&mut v, MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, p, 255),
+                Some(MavResult::MAV_RESULT_UNSUPPORTED),
+                "param1 = {p1}"
+            );
+            assert!(v.armed && v.flying);
+        }
+        // the force value is read rounded, like param1
+        let force = [0.3, FORCE_MAGIC + 0.2, 0.0, 0.0, 0.0, 0.0, 0.0];
         let before = v.ned_position();
         assert_eq!(
             cmd(&mut v, MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, force, 255),

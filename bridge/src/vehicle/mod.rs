@@ -36,6 +36,8 @@ use crate::prefilter::{AxisTarget, Prefilter};
 mod commands;
 mod failsafe;
 mod fence;
+#[cfg(test)]
+mod message_fuzz;
 mod mission;
 mod mission_flight;
 mod nav;
