@@ -97,11 +97,7 @@ impl Sampler {
             }
             values.push((v.key.clone(), x));
         }
-        let mut scenario: Scenario =
-            serde_path_to_error::deserialize(value).map_err(|e| ConfigError {
-                field: e.path().to_string(),
-                message: e.into_inner().to_string(),
-            })?;
+        let mut scenario = Scenario::from_document(value)?;
         scenario.name = format!("{}-{index}", self.campaign.name);
         if let Some(f) = &self.campaign.reference {
             let mut rng = stream(seed, index, "reference");

@@ -67,6 +67,16 @@ fn errors_name_the_field() {
     check("controllers = [\"nope\"]", "controllers");
     check("[pass]\nmax_rmse = -1", "pass.max_rmse");
     check("[set]\n\"plant.mass\" = -1.0", "plant.mass");
+    // a drawn value of the wrong type: one line, as a scenario file's error is
+    let text = "[vary]\n\"plant.mass\" = { choice = [\"heavy\"] }";
+    let e = Campaign::from_toml(text)
+        .and_then(|c| c.prepare(&base).map(|_| ()))
+        .expect_err(text);
+    assert_eq!(e.field, "plant.mass");
+    assert_eq!(
+        e.message,
+        "invalid type: string \"heavy\", expected f64 (in sample 0)"
+    );
 }
 
 #[test]

@@ -199,11 +199,17 @@ impl Scenario {
             message: format!("internal: preset does not serialise: {e}"),
         })?;
         merge(&mut merged, toml::Value::Table(user));
-        let scenario: Scenario = serde_path_to_error::deserialize(merged.clone()).map_err(|e| {
-            config_error::explain(&e.path().to_string(), &e.inner().to_string(), &merged)
-        })?;
+        let scenario = Scenario::from_document(merged)?;
         scenario.validate()?;
         Ok(scenario)
+    }
+
+    /// Read a whole scenario document (every table present, as a preset
+    /// serialises), without [`Scenario::validate`]. A value of the wrong type or
+    /// an unknown key is an error that names its full path.
+    pub fn from_document(doc: toml::Value) -> Result<Scenario, ConfigError> {
+        serde_path_to_error::deserialize(doc.clone())
+            .map_err(|e| config_error::explain(&e.path().to_string(), &e.inner().to_string(), &doc))
     }
 
     /// Check every number; the first problem is returned, naming its field.
