@@ -30,6 +30,11 @@ use rotorsim_model::stepper::{setpoint_from_signals, setpoint_signals, Command, 
 
 use crate::{guarded, value_error};
 
+/// The most environments one vector holds: 2^20 of them take about 4 GB, and
+/// a larger count would fail to allocate, which aborts the process instead of
+/// raising.
+const MAX_ENVS: usize = 1 << 20;
+
 /// Values in an observation.
 pub const OBS_DIM: usize = 20;
 /// Reward of the step that terminates an episode.
@@ -201,6 +206,12 @@ impl EnvCore {
             if n == 0 {
                 return Err(bad("num_envs: must be >= 1".into()));
             }
+            if n > MAX_ENVS {
+                return Err(bad(format!(
+                    "num_envs: at most {MAX_ENVS} (each environment holds a whole simulation, \
+                     about 4 kB), got {n}"
+                )));
+            }
             for (name, v) in ["position", "attitude", "velocity", "rates"]
                 .iter()
                 .zip(init_noise)
@@ -239,13 +250,15 @@ impl EnvCore {
             let first = base
                 .build()
                 .map_err(|e| value_error(anyhow::anyhow!("{e}")))?;
-            let vehicles = (0..n)
-                .map(|_| Vehicle {
-                    sim: Mutex::new(first.clone()),
-                    steps: 0,
-                    ended: true,
-                })
-                .collect();
+            let mut vehicles = Vec::new();
+            vehicles
+                .try_reserve_exact(n)
+                .map_err(|_| bad(format!("num_envs: not enough memory for {n} environments")))?;
+            vehicles.extend((0..n).map(|_| Vehicle {
+                sim: Mutex::new(first.clone()),
+                steps: 0,
+                ended: true,
+            }));
             Ok(EnvCore {
                 base,
                 sampler,

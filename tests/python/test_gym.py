@@ -116,5 +116,9 @@ def test_bad_actions_raise():
         rotorsim.gym.HoverEnv(campaign="no-such")
     with pytest.raises(ValueError, match="init_noise"):
         rotorsim.gym.HoverEnv(init_noise=(-1, 0, 0, 0))
+    # a billion vehicles would not fit in memory: refused before allocating
+    # (the allocation failure would abort the interpreter)
+    with pytest.raises(ValueError, match="num_envs: at most 1048576"):
+        rotorsim.gym.HoverVecEnv(num_envs=10**9)
     obs, *_ = env.step(np.zeros(4))
     assert np.isfinite(obs).all()

@@ -9,6 +9,12 @@
 use crate::metrics::Metrics;
 use crate::scenario::{ConfigError, Scenario};
 
+/// The most samples a campaign draws. A run keeps the list of its (sample,
+/// controller) pairs and the report reads every row back, so 10^10 samples
+/// would exhaust the memory before the first flight; a million samples of
+/// every registry controller is some 11 million rows.
+pub const MAX_SAMPLES: i64 = 1_000_000;
+
 fn err<T>(field: impl Into<String>, message: impl Into<String>) -> Result<T, ConfigError> {
     Err(ConfigError {
         field: field.into(),
@@ -609,6 +615,15 @@ impl Campaign {
     pub fn with_samples(mut self, n: i64) -> Result<Campaign, ConfigError> {
         if n <= 0 {
             return err("samples", format!("must be >= 1, got {n}"));
+        }
+        if n > MAX_SAMPLES {
+            return err(
+                "samples",
+                format!(
+                    "at most {MAX_SAMPLES}, got {n} (the run lists its samples, and the \
+                     report reads every row of samples.csv)"
+                ),
+            );
         }
         self.samples = n as u64;
         Ok(self)

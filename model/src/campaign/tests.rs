@@ -64,6 +64,8 @@ fn errors_name_the_field() {
         "plant.mass",
     );
     check("samples = 0", "samples");
+    // 10^10 samples would exhaust the memory before the first flight
+    check("samples = 10000000000", "samples");
     check("controllers = [\"nope\"]", "controllers");
     check("[pass]\nmax_rmse = -1", "pass.max_rmse");
     check("[set]\n\"plant.mass\" = -1.0", "plant.mass");
