@@ -12,6 +12,11 @@ use rotorsim_model::sink::RowSink;
 
 use crate::{guarded, value_error};
 
+/// The most trace `simulate` keeps in memory. A longer run would grow its
+/// columns until an allocation fails, which aborts the interpreter instead of
+/// raising; 8 GB is about three hours of flight at 1 kHz.
+const MAX_TRACE_BYTES: u64 = 8_000_000_000;
+
 /// The trace, one growing vector per column.
 struct Columns(Vec<Vec<f64>>);
 
@@ -48,8 +53,25 @@ fn simulate<'py>(
         let mut sim = s.build().map_err(|e| value_error(anyhow::anyhow!("{e}")))?;
         let columns = sim.closed_loop.columns();
         let units = sim.closed_loop.units();
+        let log_every = s.sim.log_every.max(1) as u64;
+        let all_rows = sim.total_steps / log_every + 2;
+        let bytes = all_rows.saturating_mul(8 * columns.len() as u64);
+        if bytes > MAX_TRACE_BYTES {
+            // the smallest log_every whose trace fits
+            let max_rows = MAX_TRACE_BYTES / (8 * columns.len() as u64);
+            let every = sim.total_steps.div_ceil(max_rows.saturating_sub(2).max(1));
+            return Err(value_error(anyhow::anyhow!(
+                "the trace of this run would take {:.1} GB in memory ({all_rows} rows of {} \
+                 columns), more than the {} GB kept: set sim.log_every to {every} or more, \
+                 shorten the duration, or run `rotorsim simulate`, which streams its trace \
+                 to a file",
+                bytes as f64 / 1e9,
+                columns.len(),
+                MAX_TRACE_BYTES / 1_000_000_000
+            )));
+        }
         // room for the whole trace up front (up to a million rows; it grows beyond)
-        let rows = (sim.total_steps / s.sim.log_every.max(1) as u64 + 2).min(1 << 20) as usize;
+        let rows = all_rows.min(1 << 20) as usize;
         let mut trace = Columns(vec![Vec::with_capacity(rows); columns.len()]);
         // The run holds no Python object: it runs with the interpreter released and
         // looks for Ctrl-C (SIGINT) every 1000 steps.

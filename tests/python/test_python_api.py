@@ -147,6 +147,9 @@ def test_a_crash_is_a_status_not_an_exception():
         ({"scenario": "hover", "duration": float("nan")}, ValueError, r"duration"),
         ({"scenario": "hover", "duration": "3"}, TypeError, r"duration"),
         ({"scenario": "[plant\nmass = ="}, ValueError, r"TOML"),
+        # 10^6 s at 1 kHz: a 700 GB trace, refused before the flight (it grew until
+        # an allocation failed and aborted the interpreter)
+        ({"scenario": "hover", "duration": 1e6}, ValueError, r"sim\.log_every to \d+ or more"),
     ],
 )
 def test_bad_input_raises_a_clear_exception(kwargs, exc, pattern):
