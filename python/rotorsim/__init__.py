@@ -346,6 +346,8 @@ class Controller:
     ``Controller("pd", scenario=env.scenario_toml)`` builds it for that
     scenario's vehicle and control period; ``update(t, state, setpoint)`` gives
     the U1..U4 it requests (``env.setpoint()`` is the 12-value reference).
+    A command that is not finite (a state far beyond what the law can act on)
+    raises ``ValueError``; ``reset()`` then starts the controller afresh.
     """
 
     def __init__(self, name: str, scenario: ScenarioSource = None, overrides: Optional[Mapping[str, Any]] = None):

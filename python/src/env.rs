@@ -512,12 +512,23 @@ impl ControllerCore {
             }
             let sp = setpoint_from_signals(&r);
             let ctrl = self.ctrl.get_mut().unwrap_or_else(|p| p.into_inner());
-            Ok(ctrl.update(&ControlInput {
+            let u = ctrl.update(&ControlInput {
                 t,
                 dt: self.control_dt,
                 setpoint: &sp,
                 state: &x,
-            }))
+            });
+            // A non-finite command is no command: say so rather than hand it over
+            // (an adaptive law that met such a state keeps non-finite weights
+            // until reset, so every later command would be NaN too).
+            if u.iter().any(|v| !v.is_finite()) {
+                return Err(bad(format!(
+                    "the controller's command at t = {} is not finite ({u:?}): the state \
+                     is beyond what it can act on; call reset() before using it again",
+                    Num(t)
+                )));
+            }
+            Ok(u)
         })
     }
 

@@ -120,5 +120,24 @@ def test_bad_actions_raise():
     # (the allocation failure would abort the interpreter)
     with pytest.raises(ValueError, match="num_envs: at most 1048576"):
         rotorsim.gym.HoverVecEnv(num_envs=10**9)
+
+
+def test_a_controller_never_hands_over_a_non_finite_command():
+    setpoint = np.zeros(12)
+    setpoint[2] = 1.0
+    for name in ["dual-nn-smc", "pd"]:
+        c = rotorsim.Controller(name, scenario="hover")
+        hover = c.update(0.0, np.zeros(12), setpoint)
+        # a finite but absurd state: the PD command overflows at once; the dual-NN
+        # SMC's adaptation takes in non-finite weights and fails on the next call
+        with pytest.raises(ValueError, match="not finite.*reset"):
+            for k in range(3):
+                c.update(0.001 * (k + 1), np.full(12, 1e300), setpoint)
+        if name == "dual-nn-smc":
+            # its weights stay non-finite until reset
+            with pytest.raises(ValueError, match="not finite"):
+                c.update(0.01, np.zeros(12), setpoint)
+        c.reset()
+        np.testing.assert_array_equal(c.update(0.0, np.zeros(12), setpoint), hover)
     obs, *_ = env.step(np.zeros(4))
     assert np.isfinite(obs).all()
