@@ -120,6 +120,8 @@ def test_bad_actions_raise():
     # (the allocation failure would abort the interpreter)
     with pytest.raises(ValueError, match="num_envs: at most 1048576"):
         rotorsim.gym.HoverVecEnv(num_envs=10**9)
+    obs, *_ = env.step(np.zeros(4))
+    assert np.isfinite(obs).all()
 
 
 def test_a_controller_never_hands_over_a_non_finite_command():
@@ -139,5 +141,3 @@ def test_a_controller_never_hands_over_a_non_finite_command():
                 c.update(0.01, np.zeros(12), setpoint)
         c.reset()
         np.testing.assert_array_equal(c.update(0.0, np.zeros(12), setpoint), hover)
-    obs, *_ = env.step(np.zeros(4))
-    assert np.isfinite(obs).all()
