@@ -150,6 +150,15 @@ impl CosimModel for ControllerModel {
             });
             s.mix = inverse_mixer(&s.nominal, &s.u);
             s.steps += 1;
+            if s.u.iter().any(|u| !u.is_finite()) {
+                // a measured state far beyond what the law can act on; an
+                // adaptive law keeps the non-finite weights, so it cannot go on
+                self.write_outputs();
+                return Ok(StepResult::Terminated {
+                    reason: format!("the controller's command at t = {t} s is not finite"),
+                    last_successful_time: t,
+                });
+            }
         }
         self.write_outputs();
         Ok(StepResult::Ok)

@@ -368,6 +368,37 @@ fn controller_model_keeps_its_own_clock() {
     assert_eq!(changed, 4); // at 1, 2, 3 and 4 ms
 }
 
+/// A measured state the law cannot act on (finite, 1e300 m) ends the run with
+/// the reason, as the plant models end theirs on a non-finite state: the
+/// controller alone never hands a host a NaN rotor-speed command.
+#[test]
+fn controller_model_terminates_on_a_non_finite_command() {
+    let mut c = ControllerModel::new();
+    let info = c.info().clone();
+    c.set(info.index_of("z_ref").unwrap(), 1.0).unwrap();
+    c.initialize(0.0).unwrap();
+    assert_eq!(c.step(5e-3).unwrap(), StepResult::Ok);
+    for name in ["x", "y", "z", "x_dot", "y_dot", "z_dot"] {
+        c.set(info.index_of(name).unwrap(), 1e300).unwrap();
+    }
+    let mut ended = None;
+    for _ in 0..10 {
+        match c.step(1e-3).unwrap() {
+            StepResult::Ok => {}
+            StepResult::Terminated {
+                reason,
+                last_successful_time,
+            } => {
+                ended = Some((reason, last_successful_time));
+                break;
+            }
+        }
+    }
+    let (reason, t) = ended.expect("a non-finite command ends the run");
+    assert!(reason.contains("not finite"), "{reason}");
+    assert!((0.005..0.016).contains(&t), "ended at {t}");
+}
+
 #[test]
 fn any_step_save_load_and_crash() {
     // a state saved inside a control period replays bit for bit
