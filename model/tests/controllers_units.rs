@@ -5,6 +5,7 @@ use rotorsim_model::controller::lqr::{bryson, hover_linearisation, LqrGains};
 use rotorsim_model::controller::parts::lyapunov::{companion2, lyapunov_residual, solve_lyapunov};
 use rotorsim_model::controller::parts::observer::HighGainObserver;
 use rotorsim_model::controller::parts::riccati::{care_residual, lqr_gain};
+use rotorsim_model::controller::parts::robust_adaptive::{euclidean_norm, project_ball};
 use rotorsim_model::controller::{self, ControllerConfig, ControllerContext, Setpoint};
 use rotorsim_model::quadrotor::QuadParams;
 use rotorsim_model::quantizer::{HysteresisQuantizer, QuantizerConfig, WrenchQuantizer};
@@ -236,4 +237,27 @@ fn lqr_closed_loop_poles_are_twelve_and_stable() {
     );
     assert_eq!(ev.len(), 12);
     assert!(ev.iter().all(|(re, _)| *re < 0.0), "{ev:?}");
+}
+
+/// The projection of the robust laws (Lavretsky & Wise 11.4) acts on weights
+/// whose squares overflow: it scales them onto the ball, where the plain sum of
+/// squares (inf) made the scale factor 0 and zeroed them.
+#[test]
+fn the_weight_projection_holds_for_weights_whose_squares_overflow() {
+    let mut w = [3e200, -4e200, 0.0];
+    let close = |a: f64, b: f64| (a - b).abs() <= 1e-15 * b.abs();
+    assert!(close(euclidean_norm(&w), 5e200), "{}", euclidean_norm(&w));
+    let before = project_ball(&mut w, 10.0);
+    assert!(close(before, 5e200));
+    assert!((euclidean_norm(&w) - 10.0).abs() < 1e-12, "{w:?}");
+    assert!(
+        (w[0] - 6.0).abs() < 1e-12 && (w[1] + 8.0).abs() < 1e-12,
+        "{w:?}"
+    );
+    // below the overflow the norm is the plain one, bit for bit
+    let small = [0.1, 0.2, 0.3];
+    let plain = small.iter().map(|x| x * x).sum::<f64>().sqrt();
+    assert_eq!(euclidean_norm(&small).to_bits(), plain.to_bits());
+    // an infinite weight stays non-finite (the run then reports it)
+    assert!(!euclidean_norm(&[f64::INFINITY, 1.0]).is_finite());
 }

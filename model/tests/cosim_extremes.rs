@@ -3,7 +3,8 @@
 //! input alone at either end of its range (a gain with its controller selected), then random combinations of them at
 //! random steps from 1e-7 s to 2 s (values within ±1e4), with a save and a restore at the end. A value
 //! outside what a model can fly is refused by `set` or `initialize`, or the run
-//! ends in a reported crash; it never unwinds into the FMI glue.
+//! ends in a reported crash; it never unwinds into the FMI glue, and a step that
+//! goes on leaves every output finite.
 
 use rotorsim_model::controller::registry;
 use rotorsim_model::cosim::{
@@ -37,7 +38,14 @@ fn fly(entry: &ModelEntry, values: &[(usize, f64)], h: f64, steps: usize) -> Res
     m.initialize(0.0)?;
     for _ in 0..steps {
         if let StepResult::Terminated { .. } = m.step(h)? {
-            break;
+            return Ok(());
+        }
+        // a step that goes on hands the host finite outputs
+        let vars = &m.info().vars;
+        if let Some(i) = (0..vars.len())
+            .find(|&i| vars[i].causality == Causality::Output && !m.get(i).is_finite())
+        {
+            panic!("{} is {} after a step that went on", vars[i].name, m.get(i));
         }
     }
     let mut copy = m.boxed_clone();

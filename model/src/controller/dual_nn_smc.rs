@@ -25,7 +25,9 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 use super::parts::cascade::{Cascade, CascadeLaw, CascadeParts};
-use super::parts::robust_adaptive::{project_ball, project_interval, sigma_leak, tilt_limited_vector};
+use super::parts::robust_adaptive::{
+    euclidean_norm, project_ball, project_interval, sigma_leak, tilt_limited_vector,
+};
 use super::{
     axis_errors, ControlInput, Controller, ControllerConfig, ControllerContext,
 };
@@ -172,9 +174,10 @@ impl EqNetwork {
     }
 
     fn norms(&self) -> (f64, f64) {
-        let w: f64 = self.w.iter().flatten().map(|x| x * x).sum();
-        let v: f64 = self.v.iter().flatten().map(|x| x * x).sum();
-        (w.sqrt(), v.sqrt())
+        (
+            euclidean_norm(self.w.as_flattened()),
+            euclidean_norm(self.v.as_flattened()),
+        )
     }
 }
 

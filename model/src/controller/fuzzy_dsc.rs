@@ -19,6 +19,7 @@
 use super::prelude::*;
 
 use super::parts::observer::HighGainObserver;
+use super::parts::robust_adaptive::euclidean_norm;
 
 pub const NAME: &str = "fuzzy-dsc";
 pub const SUMMARY: &str = "Adaptive fuzzy dynamic surface control with a high-gain velocity observer";
@@ -181,7 +182,7 @@ impl DscChannel {
     }
 
     fn norm(&self) -> f64 {
-        self.theta.iter().map(|t| t * t).sum::<f64>().sqrt()
+        euclidean_norm(&self.theta)
     }
 }
 

@@ -29,10 +29,22 @@ pub fn sigma_leak(drive: f64, sigma: f64, theta: f64) -> f64 {
     drive - sigma * theta
 }
 
+/// ‖w‖₂. The plain sum of squares overflows once an entry passes about 1e154,
+/// although the norm itself is finite: the norm is then taken on `w` scaled by
+/// its largest entry. (The plain sum keeps every result below that bit for bit.)
+pub fn euclidean_norm(w: &[f64]) -> f64 {
+    let n = w.iter().map(|x| x * x).sum::<f64>().sqrt();
+    if !n.is_infinite() {
+        return n;
+    }
+    let m = w.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    m * w.iter().map(|x| (x / m) * (x / m)).sum::<f64>().sqrt()
+}
+
 /// Scale `w` back onto the ball ‖w‖₂ ≤ `max` if it left it (Lavretsky & Wise §11.4).
 /// Returns the norm before the projection.
 pub fn project_ball(w: &mut [f64], max: f64) -> f64 {
-    let n = w.iter().map(|x| x * x).sum::<f64>().sqrt();
+    let n = euclidean_norm(w);
     if n > max && n > 0.0 {
         let k = max / n;
         w.iter_mut().for_each(|x| *x *= k);
