@@ -235,6 +235,13 @@ fn run_health_warnings_are_printed_and_recorded() {
             "adapted_at_bound",
             Some("elm_beta_norm_phi"),
         ),
+        // the fuzzy weights' rate at the top of its range: the discrete update
+        // explodes and the weights go NaN while the clamped commands stay finite
+        (
+            "preset = \"hover\"\n[controller]\nname = \"fuzzy-dsc\"\n[controller.fuzzy-dsc]\nr_pos = 1e6\n[sim]\nduration = 5.0\nmetrics_start = 0.0\n",
+            "adapted_non_finite",
+            Some("fuzzy_weights_norm_z"),
+        ),
         ("preset = \"hover\"\n[sim]\nduration = 8.0\n", "", None),
     ];
     for (toml, kind, signal) in cases {

@@ -12,7 +12,10 @@
 //!   window; *growing without limit*: the largest |value| rises in every quarter of
 //!   the window, to at least [`GROWTH_RATIO`] times the first quarter's, and the rise
 //!   does not slow down (the last quarter's increase is at least half the second's),
-//!   which tells a drift (the paper laws' k̂) from an estimate that converges.
+//!   which tells a drift (the paper laws' k̂) from an estimate that converges;
+//!   *not finite*: the estimate is NaN or infinite in some row. The commands can
+//!   stay finite (a clamp or a saturation passes a number on), so the run goes
+//!   on and ends "ok" while its adaptation has diverged.
 //!
 //! Only the signals' declarations are read: no check knows a controller.
 
@@ -58,6 +61,9 @@ struct Watch {
     seen: [bool; 4],
     at_bound: u64,
     exceeded: bool,
+    /// Rows where the value is not finite, and the first such time.
+    non_finite: u64,
+    first_non_finite: f64,
 }
 
 /// A [`RowSink`] that accumulates the checks; [`HealthMonitor::warnings`] reads them.
@@ -103,6 +109,8 @@ impl HealthMonitor {
                     seen: [false; 4],
                     at_bound: 0,
                     exceeded: false,
+                    non_finite: 0,
+                    first_non_finite: f64::NAN,
                 })
             })
             .collect();
@@ -155,6 +163,19 @@ impl HealthMonitor {
             });
         }
         for w in &self.watches {
+            if w.non_finite > 0 {
+                out.push(HealthWarning {
+                    kind: "adapted_non_finite".into(),
+                    signal: Some(w.name.into()),
+                    message: format!(
+                        "{} is not finite from t = {:.3} s ({:.1} % of the metrics window): the adaptation diverged, whatever the commands look like",
+                        w.name,
+                        w.first_non_finite,
+                        100.0 * share(w.non_finite)
+                    ),
+                });
+                continue;
+            }
             if let Some((gain, b)) = w.bound {
                 let s = share(w.at_bound);
                 if !w.exceeded && s >= AT_BOUND_SHARE {
@@ -215,6 +236,10 @@ impl RowSink for HealthMonitor {
         for w in &mut self.watches {
             let v = row[w.col].abs();
             if !v.is_finite() {
+                if w.non_finite == 0 {
+                    w.first_non_finite = t;
+                }
+                w.non_finite += 1;
                 continue;
             }
             w.quarter_max[q] = w.quarter_max[q].max(v);
@@ -297,6 +322,23 @@ mod tests {
             "{w:#?}"
         );
         assert_eq!(w.len(), 4, "{w:#?}");
+    }
+
+    #[test]
+    fn a_non_finite_estimate_is_named_with_its_first_time() {
+        let w = monitor((0..1000).map(|k| {
+            let t = k as f64 * 0.01;
+            let settles = if t >= 7.5 { f64::NAN } else { 1.0 - (-t).exp() };
+            [t, 0.0, 0.0, 0.0, 1.0, 1.0, settles, 0.0]
+        }));
+        assert_eq!(w.len(), 1, "{w:#?}");
+        assert_eq!(w[0].kind, "adapted_non_finite");
+        assert_eq!(w[0].signal.as_deref(), Some("settles"));
+        assert!(
+            w[0].message.contains("from t = 7.500 s (25.0 % of"),
+            "{}",
+            w[0].message
+        );
     }
 
     #[test]
