@@ -17,9 +17,18 @@
 //!   after eq. 4, which keeps |U| and loses the vertical component.
 
 /// Parameter projection onto [lo, hi] (Ioannou & Sun §4.6).
+///
+/// A NaN estimate stays NaN: the projection bounds an adaptation that runs
+/// away, it does not repair one that has diverged. (`f64::max` would return
+/// `lo` for NaN, and the run would fly on as if nothing had happened, unseen by
+/// the run-health check of adapted estimates.) [`project_ball`] does the same.
 #[inline]
 pub fn project_interval(x: f64, lo: f64, hi: f64) -> f64 {
-    x.max(lo).min(hi)
+    if x.is_nan() {
+        x
+    } else {
+        x.max(lo).min(hi)
+    }
 }
 
 /// σ-modification: the adaptation signal `drive` with the leakage −σ θ
@@ -84,6 +93,14 @@ mod tests {
         assert_eq!(project_interval(-1.0, 0.0, 2.0), 0.0);
         assert_eq!(project_interval(3.0, 0.0, 2.0), 2.0);
         assert_eq!(project_interval(1.5, 0.0, 2.0), 1.5);
+        assert_eq!(project_interval(f64::INFINITY, 0.0, 2.0), 2.0);
+        assert!(project_interval(f64::NAN, 0.0, 2.0).is_nan());
+        let mut w = [f64::NAN, 1.0];
+        project_ball(&mut w, 1.0);
+        assert!(
+            w[0].is_nan(),
+            "the ball projection leaves a diverged weight NaN too"
+        );
         let mut w = [3.0, 4.0];
         assert_eq!(project_ball(&mut w, 1.0), 5.0);
         assert!((w[0] - 0.6).abs() < 1e-12 && (w[1] - 0.8).abs() < 1e-12);
