@@ -398,6 +398,27 @@ pub fn write_run(
     )
 }
 
+/// A directory holds one run. An earlier run's trace in the other format
+/// would stay beside this run's files as if it were theirs (`trace.csv` of a
+/// CSV run next to the `trace.parquet` of a later run), so it is removed, and
+/// stderr says so.
+fn remove_other_traces(out: &Path, format: TraceFormat) -> Result<()> {
+    use clap::ValueEnum;
+    for other in TraceFormat::value_variants() {
+        let path = out.join(other.file_name());
+        if *other != format && path.exists() {
+            std::fs::remove_file(&path)
+                .with_context(|| format!("removing {} of an earlier run", path.display()))?;
+            eprintln!(
+                "note: removed {} of an earlier run (this run writes {})",
+                path.display(),
+                format.file_name()
+            );
+        }
+    }
+    Ok(())
+}
+
 /// [`write_run`] with the runner built by `build` (around an imported plant FMU
 /// for `simulate --plant-fmu`).
 pub fn write_run_with<P: Plant>(
@@ -407,9 +428,13 @@ pub fn write_run_with<P: Plant>(
     format: TraceFormat,
     done: impl FnOnce(&Summary, u64) -> Result<()>,
 ) -> Result<i32> {
-    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
-    std::fs::write(out.join("scenario.toml"), s.to_toml())?;
+    // Built before anything is written: a run that cannot start leaves the
+    // directory of an earlier run as it was, not with this scenario.toml beside
+    // that run's trace and metrics.
     let mut sim = build(s)?;
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    remove_other_traces(out, format)?;
+    std::fs::write(out.join("scenario.toml"), s.to_toml())?;
     let columns = sim.closed_loop.columns();
     let units = sim.closed_loop.units();
     let mut csv = TraceSink::create(format, out, &columns, &units)?;

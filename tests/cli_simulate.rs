@@ -186,6 +186,61 @@ fn usage_errors_exit_1_like_every_other_bad_input() {
     assert_eq!(out.status.code(), Some(0));
 }
 
+/// The servers' numeric options past their ends: each is refused at once, with
+/// exit code 1 and the option named, before anything is bound. (A `--speed` of
+/// 1e-300 and a `--lost-after` of 1e300 used to panic when turned into a
+/// `Duration`, an `--integration-dt` of 1e-300 never finished a tick, and a
+/// NaN `--duration` ran for ever.)
+#[test]
+fn server_options_past_their_ends_are_refused_by_name() {
+    let links = ["--api", "127.0.0.1:9", "--gcs", "127.0.0.1:9"];
+    let mut cases: Vec<(Vec<&str>, &str)> = Vec::new();
+    for v in ["0", "-1", "nan", "inf", "1e-300", "1e300"] {
+        cases.push((vec!["bridge", "--speed", v], "--speed"));
+        cases.push((vec!["bridge", "--rate", v], "--rate"));
+        cases.push((vec!["bridge", "--integration-dt", v], "--integration-dt"));
+        for sim in ["px4-sim", "ardupilot-sim"] {
+            cases.push((vec![sim, "--lost-after", v], "--lost-after"));
+        }
+    }
+    for v in ["0", "-1", "nan", "inf", "-1e300"] {
+        cases.push((vec!["bridge", "--duration", v], "--duration"));
+        for sim in ["px4-sim", "ardupilot-sim"] {
+            cases.push((vec![sim, "--duration", v], "--duration"));
+        }
+    }
+    for (args, named) in cases {
+        let mut c = rotorsim();
+        c.args(&args[..1]).arg(format!("{}={}", args[1], args[2]));
+        if args[0] == "bridge" {
+            c.args(links);
+        } else {
+            c.args(["--port", "0"]);
+        }
+        let mut child = c
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        let t0 = std::time::Instant::now();
+        while child.try_wait().unwrap().is_none() {
+            if t0.elapsed() > std::time::Duration::from_secs(10) {
+                child.kill().unwrap();
+                panic!("{args:?} runs on instead of being refused");
+            }
+            std::thread::sleep(std::time::Duration::from_millis(20));
+        }
+        let out = child.wait_with_output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{args:?}: {err}");
+        assert!(
+            err.starts_with("error: ") && err.contains(named) && !err.contains("panicked"),
+            "{args:?} should name {named}: {err}"
+        );
+        assert!(err.len() < 160, "{args:?}: {err}");
+    }
+}
+
 #[test]
 fn the_terminal_table_gives_units() {
     let dir = tempfile::tempdir().unwrap();
@@ -409,6 +464,69 @@ fn scenario_toml_is_written_and_reruns_the_same_run() {
         let y = std::fs::read(b.path().join(f)).unwrap();
         assert!(x == y, "{f} differs when re-run from scenario.toml");
     }
+}
+
+/// A directory holds one run: a rerun in the other trace format removes the
+/// earlier trace (and says so), and a run that cannot start leaves the earlier
+/// run's files as they were (its scenario.toml still matches its metrics).
+#[test]
+fn an_output_directory_holds_one_run() {
+    let d = tempfile::tempdir().unwrap();
+    let short = ["--scenario", "hover", "--duration", "0.5"];
+    common::assert_ok(&simulate(d.path(), &short));
+    assert!(d.path().join("trace.csv").is_file());
+
+    let out = simulate(d.path(), &[&short[..], &["--format", "parquet"]].concat());
+    common::assert_ok(&out);
+    assert!(d.path().join("trace.parquet").is_file());
+    assert!(
+        !d.path().join("trace.csv").exists(),
+        "the CSV trace of the earlier run is left"
+    );
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("removed") && err.contains("trace.csv"),
+        "{err}"
+    );
+
+    let before: Vec<Vec<u8>> = [
+        "scenario.toml",
+        "metrics.json",
+        "report.html",
+        "trace.parquet",
+    ]
+    .iter()
+    .map(|f| std::fs::read(d.path().join(f)).unwrap())
+    .collect();
+    let bogus = d.path().join("bogus.fmu");
+    std::fs::write(&bogus, "not a zip").unwrap();
+    let out = simulate(
+        d.path(),
+        &[
+            "--scenario",
+            "seed000",
+            "--plant-fmu",
+            bogus.to_str().unwrap(),
+            "--map",
+            d.path().join("missing.toml").to_str().unwrap(),
+        ],
+    );
+    common::assert_exit(&out, 1);
+    for (f, b) in [
+        "scenario.toml",
+        "metrics.json",
+        "report.html",
+        "trace.parquet",
+    ]
+    .iter()
+    .zip(&before)
+    {
+        assert!(
+            &std::fs::read(d.path().join(f)).unwrap() == b,
+            "{f} changed by a run that did not start"
+        );
+    }
+    assert!(!d.path().join("trace.csv").exists());
 }
 
 #[test]
