@@ -10,7 +10,7 @@ use clap::Args;
 use rotorsim_autopilot::airframe::AirframeMap;
 use rotorsim_autopilot::sensors::SensorParams;
 use rotorsim_autopilot::{ardupilot, px4};
-use rotorsim_model::params::{unknown_name_message, ParamTable};
+use rotorsim_model::params::{unknown_name_message, Num, ParamTable};
 use rotorsim_model::quadrotor::{self, QuadParams};
 
 /// Options both front ends share.
@@ -86,12 +86,33 @@ impl CommonArgs {
     }
 }
 
-/// `--lost-after` as a duration (a positive number of seconds).
+/// Longest `--lost-after` [s]: a day. (A socket timeout of a few hundred
+/// million years would not fit a `Duration`, and one of under a millisecond
+/// reads as none at all.)
+const LOST_AFTER_RANGE: (f64, f64) = (1e-3, 86_400.0);
+
+/// `--lost-after` as a duration, in [`LOST_AFTER_RANGE`].
 fn lost_after(s: f64) -> anyhow::Result<Duration> {
-    if !(s > 0.0 && s.is_finite()) {
-        anyhow::bail!("--lost-after must be a positive number of seconds");
+    let (lo, hi) = LOST_AFTER_RANGE;
+    if !(lo..=hi).contains(&s) {
+        anyhow::bail!(
+            "--lost-after: {} is out of range [{}, {}] s",
+            Num(s),
+            Num(lo),
+            Num(hi)
+        );
     }
     Ok(Duration::from_secs_f64(s))
+}
+
+/// `--duration`: a positive, finite number of simulated seconds.
+fn sim_duration(d: Option<f64>) -> anyhow::Result<Option<f64>> {
+    match d {
+        Some(d) if !(d > 0.0 && d.is_finite()) => {
+            anyhow::bail!("--duration: {} is not a positive number of seconds", Num(d))
+        }
+        _ => Ok(d),
+    }
 }
 
 #[derive(Args, Debug)]
@@ -109,7 +130,7 @@ pub fn run_px4(a: &Px4SimArgs) -> anyhow::Result<i32> {
     let cfg = px4::ServeConfig {
         bind: c.bind(px4::port(c.instance)),
         lost_after: lost_after(c.lost_after)?,
-        duration: c.duration,
+        duration: sim_duration(c.duration)?,
         tlog: a.tlog.clone(),
     };
     let summary = px4::serve(&mut sim, &cfg, &mut std::io::stderr())?;
@@ -129,7 +150,7 @@ pub fn run_ardupilot(a: &ArduSimArgs) -> anyhow::Result<i32> {
     let cfg = ardupilot::ServeConfig {
         bind: c.bind(ardupilot::port(c.instance)),
         lost_after: lost_after(c.lost_after)?,
-        duration: c.duration,
+        duration: sim_duration(c.duration)?,
     };
     let summary = ardupilot::serve(&mut sim, &cfg, &mut std::io::stderr())?;
     println!("{}", serde_json::to_string(&summary)?);

@@ -32,7 +32,7 @@ pub struct BridgeArgs {
     #[arg(long, default_value_t = 500.0)]
     pub rate: f64,
     /// Longest RK4 integration step [s].
-    #[arg(long, default_value_t = 0.001)]
+    #[arg(long, default_value_t = rotorsim_model::scenario::INTEGRATION_DT.start)]
     pub integration_dt: f64,
     /// Simulation speed as a multiple of real time.
     #[arg(long, default_value_t = 1.0)]
@@ -232,6 +232,7 @@ pub fn run(args: &BridgeArgs) -> anyhow::Result<i32> {
     let stop = Arc::new(AtomicBool::new(false));
     let mut threads = Vec::new();
     let base = config(args)?;
+    base.validate()?;
     for n in first..first + args.count {
         let mut cfg = base.clone();
         px4_instance(&mut cfg, n);
@@ -263,6 +264,7 @@ pub fn run(args: &BridgeArgs) -> anyhow::Result<i32> {
 }
 
 fn run_one(cfg: BridgeConfig, stop: Arc<AtomicBool>) -> anyhow::Result<i32> {
+    cfg.validate()?;
     eprintln!(
         "rotorsim-bridge: system {}: controller {} at {} Hz, plant {}, speed {}x, signing {}",
         cfg.system_id,

@@ -27,7 +27,9 @@ use anyhow::Context;
 use mavlink::{SigningConfig, SigningData};
 use rotorsim_model::controller::{self, ControllerConfig, ControllerContext};
 use rotorsim_model::integrator::substeps;
+use rotorsim_model::params::Num;
 use rotorsim_model::quadrotor::QuadParams;
+use rotorsim_model::scenario::INTEGRATION_DT;
 use rotorsim_model::{ClosedLoop, Plant, QuadPlant};
 use tokio::sync::mpsc as tmpsc;
 
@@ -104,7 +106,7 @@ impl Default for BridgeConfig {
         BridgeConfig {
             controller: "dual-nn-smc".into(),
             rate_hz: 500.0,
-            integration_dt: 0.001,
+            integration_dt: INTEGRATION_DT.start,
             speed: 1.0,
             remotes: vec![
                 "127.0.0.1:14540".parse().unwrap(),
@@ -134,10 +136,7 @@ impl Default for BridgeConfig {
 
 /// Build the one closed loop from the registry and the variable tables.
 pub fn build_closed_loop(cfg: &BridgeConfig) -> anyhow::Result<VehicleLoop> {
-    anyhow::ensure!(
-        cfg.rate_hz >= 50.0 && cfg.rate_hz <= 10_000.0,
-        "--rate must be in [50, 10000] Hz"
-    );
+    cfg.validate()?;
     let control_dt = 1.0 / cfg.rate_hz;
     let ccfg = ControllerConfig {
         name: cfg.controller.clone(),
@@ -175,6 +174,33 @@ fn load_timestamp(p: &Option<PathBuf>) -> u64 {
 }
 
 impl BridgeConfig {
+    /// Check the numbers; an error names its command-line option.
+    pub fn validate(&self) -> anyhow::Result<()> {
+        anyhow::ensure!(
+            (50.0..=10_000.0).contains(&self.rate_hz),
+            "--rate: {} is out of range [50, 10000] Hz",
+            Num(self.rate_hz)
+        );
+        rotorsim_model::params::check(&INTEGRATION_DT, "", self.integration_dt)
+            .map_err(|e| anyhow::anyhow!("--integration-dt: {}", e.message))?;
+        let (lo, hi) = SPEED_RANGE;
+        anyhow::ensure!(
+            (lo..=hi).contains(&self.speed),
+            "--speed: {} is out of range [{}, {}] (a multiple of real time)",
+            Num(self.speed),
+            Num(lo),
+            Num(hi)
+        );
+        if let Some(d) = self.duration {
+            anyhow::ensure!(
+                d > 0.0 && d.is_finite(),
+                "--duration: {} is not a positive number of seconds",
+                Num(d)
+            );
+        }
+        Ok(())
+    }
+
     /// The vehicle's part of the configuration.
     pub fn vehicle_config(&self) -> VehicleConfig {
         VehicleConfig {
@@ -190,12 +216,13 @@ impl BridgeConfig {
     }
 }
 
+/// `speed` × real time: from a hundredth (a 500 Hz loop then ticks every
+/// 0.2 s, still well inside a client's heartbeat timeout) to a hundred.
+pub const SPEED_RANGE: (f64, f64) = (0.01, 100.0);
+
 /// Run the bridge until `stop` is set, `duration` (real seconds) passes, or a signal.
 pub fn run(cfg: BridgeConfig, stop: Arc<AtomicBool>) -> anyhow::Result<Report> {
-    anyhow::ensure!(
-        cfg.speed > 0.0 && cfg.speed <= 100.0,
-        "--speed must be in (0, 100]"
-    );
+    cfg.validate()?;
     anyhow::ensure!(!cfg.remotes.is_empty(), "at least one link is needed");
     let cl = build_closed_loop(&cfg)?;
     let counters = Arc::new(Counters::default());

@@ -52,6 +52,8 @@ fn cases() -> Vec<(&'static str, String)> {
             format!("duration = 1.0\nmetrics_start = {x}\ninitial_position = {a}\ninitial_attitude = {a}\ninitial_velocity = {a}\ninitial_rates = {a}"),
             format!("duration = {x}\nmetrics_start = 0.0"),
             format!("duration = 1.0\nmetrics_start = 0.0\ncontrol_dt = {x}\nintegration_dt = {x}"),
+            // alone, since control_dt refuses most of these values first
+            format!("duration = 1.0\nmetrics_start = 0.0\nintegration_dt = {x}"),
         ];
         out.extend(sim.into_iter().map(|s| ("sim", s)));
     }
@@ -108,6 +110,11 @@ fn a_refused_number_reads_as_it_was_written() {
     assert_eq!(
         refusal("duration = 1e300"),
         "config field `sim.duration`: must be in (0, 1000000], got 1e300"
+    );
+    // 1e-300 s would be 1e297 sub-steps per control period: a run that never ends
+    assert_eq!(
+        refusal("integration_dt = 1e-300"),
+        "config field `sim.integration_dt`: 1e-300 is out of range [1e-7, 1] s"
     );
     assert_eq!(
         refusal("control_dt = 0.25e-6"),

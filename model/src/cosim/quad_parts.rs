@@ -11,7 +11,7 @@ use crate::controller::{
 };
 use crate::params::ParamTable;
 use crate::quadrotor::{MixOutput, QuadParams, DISTURBANCE_VARS, STATE_VARS};
-use crate::scenario::{SimSettings, CONTROL_DT};
+use crate::scenario::{SimSettings, CONTROL_DT, INTEGRATION_DT};
 use crate::stepper::{
     setpoint_from_signals, QuadPlant, CONTROL_VARS, REFERENCE_VARS, SETPOINT_VARS,
 };
@@ -331,12 +331,12 @@ impl PlantLayout {
 pub(super) fn plant_params_vars(b: &mut Builder) -> (usize, usize, usize) {
     let params = b.params("", QuadParams::VARS);
     let integration_dt = b.param(
-        "integration_dt",
-        "s",
+        INTEGRATION_DT.name,
+        INTEGRATION_DT.unit,
         Kind::Real,
         SimSettings::default().integration_dt,
-        (1e-7, 1.0),
-        "Longest internal RK4 step; the plant is sub-stepped inside each step",
+        (INTEGRATION_DT.min, INTEGRATION_DT.max),
+        INTEGRATION_DT.description,
     );
     let x0 = b.vars.len();
     for s in STATE_VARS.iter() {

@@ -74,7 +74,7 @@ impl Default for SimSettings {
         SimSettings {
             duration: 40.0,
             control_dt: CONTROL_DT.start,
-            integration_dt: 0.001,
+            integration_dt: INTEGRATION_DT.start,
             seed: 1,
             metrics_start: 5.0,
             log_every: 1,
@@ -137,6 +137,23 @@ pub const CONTROL_DT: VarSpec = VarSpec {
     max: 1.0,
     tunable: false,
     description: "Control period (controller rate = 1/control_dt)",
+    adapted: None,
+};
+
+/// The longest RK4 step's declaration, shared by the scenario's `[sim]` table,
+/// the quadrotor FMUs' `integration_dt` parameter and the bridge's
+/// `--integration-dt`. The plant takes ceil(period / integration_dt) equal
+/// steps per period, so the lower bound keeps that count finite: at 1e-7 s a
+/// 1 ms control period is 10,000 steps. (A bound of 0 let 1e-300 through, and
+/// the run never finished its first period.)
+pub const INTEGRATION_DT: VarSpec = VarSpec {
+    name: "integration_dt",
+    unit: "s",
+    start: 0.001,
+    min: 1e-7,
+    max: 1.0,
+    tunable: false,
+    description: "Longest internal RK4 step; the plant is sub-stepped inside each step",
     adapted: None,
 };
 
@@ -234,7 +251,7 @@ impl Scenario {
         };
         positive("duration", s.duration, 1e6)?;
         crate::params::check(&CONTROL_DT, "sim", s.control_dt)?;
-        positive("integration_dt", s.integration_dt, 1.0)?;
+        crate::params::check(&INTEGRATION_DT, "sim", s.integration_dt)?;
         if !(s.metrics_start.is_finite() && s.metrics_start >= 0.0 && s.metrics_start < s.duration)
         {
             return Err(ConfigError {
