@@ -59,9 +59,7 @@ pub fn run(args: &ClaimsArgs) -> Result<i32> {
             );
         }
     }
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(args.threads.unwrap_or(0))
-        .build()?;
+    let pool = crate::worker_pool::build("--threads", args.threads)?;
     for name in CAMPAIGNS {
         if !args.only.is_empty() && !args.only.iter().any(|o| o == name) {
             continue;

@@ -65,10 +65,7 @@ pub fn run(args: &CompareArgs) -> Result<i32> {
     let jobs: Vec<(usize, usize)> = (0..scenarios.len())
         .flat_map(|i| (0..controllers.len()).map(move |j| (i, j)))
         .collect();
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(args.jobs.unwrap_or(0))
-        .build()
-        .context("thread pool")?;
+    let pool = crate::worker_pool::build("--jobs", args.jobs)?;
     let start = Instant::now();
     let results: Vec<(Row, f64)> = pool.install(|| {
         jobs.par_iter()

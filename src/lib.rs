@@ -18,3 +18,4 @@ pub mod seed_claims;
 pub mod simulate;
 pub mod sweep;
 pub mod trace_writer;
+pub mod worker_pool;

@@ -165,6 +165,24 @@ fn usage_errors_exit_1_like_every_other_bad_input() {
         (&["no-such-command"], "no-such-command"),
         (&["compare", "--controllers"], "--controllers"),
         (&["identify", "--snr-db", "x"], "--snr-db"),
+        // worker threads: 0 is not a count, and a count in the billions was
+        // created thread by thread until the system refused
+        (&["compare", "--jobs", "0"], "--jobs"),
+        (&["compare", "--jobs", "99999999999"], "--jobs"),
+        (
+            &["sweep", "--campaign", "robustness", "--threads", "0"],
+            "--threads",
+        ),
+        (
+            &[
+                "sweep",
+                "--campaign",
+                "robustness",
+                "--threads",
+                "99999999999",
+            ],
+            "--threads",
+        ),
     ];
     for (args, named) in cases {
         let out = rotorsim()

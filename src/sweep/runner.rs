@@ -288,6 +288,9 @@ pub fn append_rows(out: &Path, records: &[Vec<String>]) -> Result<()> {
 /// Run (or resume) the campaign into `out/samples.csv`. 0 when complete, 130
 /// when interrupted by SIGINT (the file then holds every finished row).
 pub fn campaign(l: &Loaded, args: &SweepArgs, out: &Path) -> Result<i32> {
+    // before samples.csv is created: a refused count leaves no file behind
+    // that the next run would have to --resume
+    let pool = crate::worker_pool::build("--threads", args.threads)?;
     let Pending { jobs, done, tally } = begin(l, out, args.resume)?;
     let csv_path = out.join("samples.csv");
     let nc = l.campaign.controllers.len();
@@ -319,14 +322,6 @@ pub fn campaign(l: &Loaded, args: &SweepArgs, out: &Path) -> Result<i32> {
     let stop = Arc::new(AtomicBool::new(false));
     let sig = signal_hook::flag::register(signal_hook::consts::SIGINT, Arc::clone(&stop))
         .context("installing the SIGINT handler")?;
-    let mut pool = rayon::ThreadPoolBuilder::new();
-    if let Some(n) = args.threads {
-        if n == 0 {
-            bail!("--threads must be >= 1");
-        }
-        pool = pool.num_threads(n);
-    }
-    let pool = pool.build()?;
     let threads = pool.current_num_threads();
     let start = Instant::now();
     let cpu0 = cpu_seconds();
