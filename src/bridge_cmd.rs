@@ -155,11 +155,18 @@ fn parse_allow(s: &str) -> anyhow::Result<Vec<(u8, u8)>> {
     s.split(',')
         .filter(|x| !x.trim().is_empty())
         .map(|p| {
-            let (a, b) = p
-                .trim()
-                .split_once(':')
-                .context("allow-list entries are system:component")?;
-            Ok((a.parse()?, b.parse()?))
+            let (a, b) = p.trim().split_once(':').with_context(|| {
+                format!("--allow: `{}`: entries are system:component", p.trim())
+            })?;
+            let id = |x: &str| {
+                x.trim().parse::<u8>().with_context(|| {
+                    format!(
+                        "--allow: `{}`: ids are whole numbers from 0 to 255",
+                        p.trim()
+                    )
+                })
+            };
+            Ok((id(a)?, id(b)?))
         })
         .collect()
 }
@@ -170,10 +177,14 @@ pub fn config(args: &BridgeArgs) -> anyhow::Result<BridgeConfig> {
         .split(',')
         .map(|x| x.trim().parse::<f64>())
         .collect::<Result<_, _>>()
-        .context("--home is lat,lon,alt")?;
-    if h.len() != 3 || !h.iter().all(|v| v.is_finite()) || h[0].abs() > 89.0 || h[1].abs() > 180.0 {
-        bail!("--home is lat,lon,alt (finite, |lat| <= 89)");
-    }
+        .context("--home is lat,lon,alt (deg, deg, m AMSL)")?;
+    let [lat, lon, alt] = h[..] else {
+        bail!(
+            "--home is lat,lon,alt (deg, deg, m AMSL): three numbers, got {}",
+            h.len()
+        );
+    };
+    let home = Home::new(lat, lon, alt).map_err(|e| anyhow::anyhow!("--home: {e}"))?;
     let signing_key = match &args.signing_key_file {
         Some(p) => Some(
             parse_key(
@@ -196,11 +207,7 @@ pub fn config(args: &BridgeArgs) -> anyhow::Result<BridgeConfig> {
         speed: args.speed,
         remotes,
         bind_ip: args.bind_ip,
-        home: Home {
-            lat_deg: h[0],
-            lon_deg: h[1],
-            alt_m: h[2],
-        },
+        home,
         allow: parse_allow(&args.allow)?,
         signing_key,
         signing_state: args.signing_state.clone(),

@@ -207,8 +207,8 @@ fn usage_errors_exit_1_like_every_other_bad_input() {
 /// The servers' numeric options past their ends: each is refused at once, with
 /// exit code 1 and the option named, before anything is bound. (A `--speed` of
 /// 1e-300 and a `--lost-after` of 1e300 used to panic when turned into a
-/// `Duration`, an `--integration-dt` of 1e-300 never finished a tick, and a
-/// NaN `--duration` ran for ever.)
+/// `Duration`, an `--integration-dt` of 1e-300 never finished a tick, a NaN
+/// `--duration` ran for ever, and a home 1e300 m up gave a NaN barometer.)
 #[test]
 fn server_options_past_their_ends_are_refused_by_name() {
     let links = ["--api", "127.0.0.1:9", "--gcs", "127.0.0.1:9"];
@@ -226,6 +226,12 @@ fn server_options_past_their_ends_are_refused_by_name() {
         for sim in ["px4-sim", "ardupilot-sim"] {
             cases.push((vec![sim, "--duration", v], "--duration"));
         }
+    }
+    for home in ["0,0,1e300", "0,181,0", "90,0,0", "nan,0,0", "1,2"] {
+        cases.push((vec!["bridge", "--home", home], "--home"));
+    }
+    for allow in ["999:1", "1", "a:b"] {
+        cases.push((vec!["bridge", "--allow", allow], "--allow"));
     }
     for (args, named) in cases {
         let mut c = rotorsim();

@@ -24,6 +24,7 @@
 //! Global positions use a flat-earth tangent plane at the configurable home.
 
 use rotorsim_model::controller::wrap_angle;
+use rotorsim_model::params::Num;
 use std::f64::consts::FRAC_PI_2;
 
 /// Mean earth radius used for the tangent-plane conversion [m].
@@ -153,6 +154,39 @@ pub struct Home {
 }
 
 impl Home {
+    /// Latitudes a home may have [deg]. East maps to longitude through
+    /// 1/cos(lat), so the poles themselves are left out.
+    pub const LAT_RANGE: (f64, f64) = (-89.0, 89.0);
+    /// Longitudes [deg].
+    pub const LON_RANGE: (f64, f64) = (-180.0, 180.0);
+    /// Altitudes AMSL [m]: the barometer's ISA troposphere
+    /// ([`crate::vehicle::sensors::isa`]) with room to climb; past 44 km its
+    /// temperature goes below zero and the pressure is NaN.
+    pub const ALT_RANGE: (f64, f64) = (-1e3, 1e4);
+
+    /// A home within the ranges above; the error names the part that is not.
+    pub fn new(lat_deg: f64, lon_deg: f64, alt_m: f64) -> Result<Home, String> {
+        for (what, v, (lo, hi), unit) in [
+            ("latitude", lat_deg, Self::LAT_RANGE, "deg"),
+            ("longitude", lon_deg, Self::LON_RANGE, "deg"),
+            ("altitude", alt_m, Self::ALT_RANGE, "m AMSL"),
+        ] {
+            if !(lo..=hi).contains(&v) {
+                return Err(format!(
+                    "{what} {} is out of range [{}, {}] {unit}",
+                    Num(v),
+                    Num(lo),
+                    Num(hi)
+                ));
+            }
+        }
+        Ok(Home {
+            lat_deg,
+            lon_deg,
+            alt_m,
+        })
+    }
+
     /// Local NED (north, east, down) [m] → (lat deg, lon deg, alt AMSL m).
     pub fn ned_to_global(&self, ned: [f64; 3]) -> (f64, f64, f64) {
         let lat = self.lat_deg + (ned[0] / EARTH_RADIUS).to_degrees();
@@ -172,6 +206,32 @@ impl Home {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// One declaration of where a home may be, for `--home` and
+    /// SET_GPS_GLOBAL_ORIGIN alike; the refusal names the part.
+    #[test]
+    fn home_ranges() {
+        let h = Home::new(47.397742, 8.545594, 488.0).unwrap();
+        assert_eq!(h.ned_to_global([0.0; 3]), (47.397742, 8.545594, 488.0));
+        assert_eq!(
+            Home::new(90.0, 0.0, 0.0).unwrap_err(),
+            "latitude 90 is out of range [-89, 89] deg"
+        );
+        assert!(Home::new(0.0, 180.5, 0.0)
+            .unwrap_err()
+            .starts_with("longitude 180.5"));
+        assert!(Home::new(0.0, 0.0, 1e300)
+            .unwrap_err()
+            .starts_with("altitude 1e300"));
+        assert!(Home::new(f64::NAN, 0.0, 0.0)
+            .unwrap_err()
+            .starts_with("latitude NaN"));
+        // the barometer is defined over the whole altitude range
+        for alt in [Home::ALT_RANGE.0, Home::ALT_RANGE.1] {
+            let (p, t) = crate::vehicle::sensors::isa(alt);
+            assert!(p.is_finite() && p > 0.0 && t > 0.0, "{alt}: {p} Pa, {t} K");
+        }
+    }
 
     fn close(a: f64, b: f64) -> bool {
         (a - b).abs() < 1e-9

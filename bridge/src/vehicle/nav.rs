@@ -480,19 +480,14 @@ impl Vehicle {
             d.longitude as f64 * 1e-7,
             d.altitude as f64 * 1e-3,
         );
-        if self.flying
-            || !(-90.0..=90.0).contains(&lat)
-            || !(-180.0..=180.0).contains(&lon)
-            || !(-1e3..=1e4).contains(&alt)
-        {
-            self.reject_value("SET_GPS_GLOBAL_ORIGIN");
-            return;
-        }
-        self.cfg.home = frames::Home {
-            lat_deg: lat,
-            lon_deg: lon,
-            alt_m: alt,
+        let home = match frames::Home::new(lat, lon, alt) {
+            Ok(h) if !self.flying => h,
+            _ => {
+                self.reject_value("SET_GPS_GLOBAL_ORIGIN");
+                return;
+            }
         };
+        self.cfg.home = home;
         let m = self.gps_global_origin();
         self.send(None, m);
     }
