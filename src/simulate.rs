@@ -398,6 +398,36 @@ pub fn write_run(
     )
 }
 
+/// A trace this large [bytes] is announced before the run.
+const LARGE_TRACE: f64 = 1e9;
+
+/// Before a run whose trace may pass [`LARGE_TRACE`]: how large it may get, and
+/// the `--log-every` that keeps it under. Measured on the presets, a CSV value
+/// takes 6 (mostly zeros, as in `hover`) to 18 bytes (seed000, seed002); the
+/// parquet trace holds at most its 8-byte doubles.
+fn large_trace_note(
+    steps: u64,
+    log_every: u32,
+    columns: usize,
+    format: TraceFormat,
+) -> Option<String> {
+    let per_value = match format {
+        TraceFormat::Csv => 18.0,
+        TraceFormat::Parquet => 8.0,
+    };
+    let rows = steps / log_every.max(1) as u64 + 1;
+    let bytes = rows as f64 * columns as f64 * per_value;
+    (bytes > LARGE_TRACE).then(|| {
+        let every = (steps as f64 * columns as f64 * per_value / LARGE_TRACE).ceil() as u64;
+        format!(
+            "note: this run logs {rows} rows of {columns} columns, up to about {:.1} GB of {}; \
+             --log-every {every} keeps it under 1 GB",
+            bytes / 1e9,
+            format.file_name()
+        )
+    })
+}
+
 /// A directory holds one run. An earlier run's trace in the other format
 /// would stay beside this run's files as if it were theirs (`trace.csv` of a
 /// CSV run next to the `trace.parquet` of a later run), so it is removed, and
@@ -437,6 +467,9 @@ pub fn write_run_with<P: Plant>(
     std::fs::write(out.join("scenario.toml"), s.to_toml())?;
     let columns = sim.closed_loop.columns();
     let units = sim.closed_loop.units();
+    if let Some(note) = large_trace_note(sim.total_steps, s.sim.log_every, columns.len(), format) {
+        eprintln!("{note}");
+    }
     let mut csv = TraceSink::create(format, out, &columns, &units)?;
     let mut plots = Decimator::new(
         &columns,
@@ -622,5 +655,36 @@ mod tests {
         // steps 0..=3000 were logged before the panic
         assert_eq!(trace.nrows(), 3001);
         assert_eq!(sim.closed_loop.steps, 3001);
+    }
+
+    /// The note before a large trace: none for seed000 (64 MB), one for ten
+    /// hours at 1 kHz, and its --log-every brings the estimate under 1 GB.
+    #[test]
+    fn a_large_trace_is_announced_with_the_log_every_that_fits() {
+        assert_eq!(large_trace_note(40_000, 1, 91, TraceFormat::Csv), None);
+        let steps = 36_000_000;
+        let note = large_trace_note(steps, 1, 91, TraceFormat::Csv).unwrap();
+        assert!(
+            note.contains("36000001 rows of 91 columns, up to about 59.0 GB of trace.csv"),
+            "{note}"
+        );
+        let every: u32 = note
+            .rsplit("--log-every ")
+            .next()
+            .unwrap()
+            .split(' ')
+            .next()
+            .unwrap()
+            .parse()
+            .unwrap();
+        assert_eq!(
+            large_trace_note(steps, every, 91, TraceFormat::Csv),
+            None,
+            "{every}"
+        );
+        assert!(large_trace_note(steps, every - 1, 91, TraceFormat::Csv).is_some());
+        assert!(large_trace_note(steps, 1, 91, TraceFormat::Parquet)
+            .unwrap()
+            .contains("26.2 GB of trace.parquet"));
     }
 }
