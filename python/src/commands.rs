@@ -15,10 +15,17 @@ struct Argv<A: Args> {
     args: A,
 }
 
+/// The arguments, or clap's message as a ValueError: its first line, without
+/// the `error: ` prefix and the "try '--help'" advice that suit a terminal.
 fn parse<A: Args>(argv: Vec<String>) -> PyResult<A> {
     Argv::<A>::try_parse_from(argv)
         .map(|a| a.args)
-        .map_err(|e| value_error(anyhow::anyhow!("{}", e.render().to_string().trim())))
+        .map_err(|e| {
+            let text = e.render().to_string();
+            let first = text.lines().find(|l| !l.trim().is_empty()).unwrap_or("");
+            let first = first.trim().strip_prefix("error: ").unwrap_or(first.trim());
+            value_error(anyhow::anyhow!("{first}"))
+        })
 }
 
 /// `rotorsim compare` with these arguments; its exit code (the files are in --out).

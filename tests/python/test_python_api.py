@@ -166,8 +166,17 @@ def test_bad_arguments_of_the_commands():
         rotorsim.sweep("robustness", backend="spark")
     with pytest.raises(ValueError, match="controller"):
         rotorsim.compare(scenarios=["hover"], controllers=["nope"])
-    with pytest.raises(ValueError, match="--seed"):
+    with pytest.raises(ValueError, match="--seed") as e:
         rotorsim.identify(seed="x")
+    # one line, without the terminal's "error: " and "try '--help'"
+    assert "\n" not in str(e.value) and "--help" not in str(e.value), str(e.value)
+    assert not str(e.value).startswith("error:"), str(e.value)
+    # worker threads: 0 and counts in the billions are refused before any thread starts
+    for jobs in (0, 10**11):
+        with pytest.raises(ValueError, match="--jobs: .* give 1 to 1024"):
+            rotorsim.compare(scenarios=["hover"], controllers=["pd"], jobs=jobs)
+    with pytest.raises(ValueError, match="--threads: .* give 1 to 1024"):
+        rotorsim.sweep("robustness", samples=1, threads=10**11)
 
 
 def test_a_rust_panic_becomes_an_exception():
