@@ -38,11 +38,22 @@ pub fn run(args: &LinearizeArgs) -> Result<i32> {
     let r = s.reference.sample(0.0);
     let (a, b) = quadrotor::hover_jacobians(&s.plant, r.yaw);
     let states: Vec<&str> = STATE_VARS.iter().map(|v| v.name).collect();
+    // The Jacobians are of the unsaturated model; a trim beyond the rotor limit
+    // is a hover this plant cannot hold.
+    let (omega, omega_max) = (s.plant.hover_omega(), s.plant.omega_max);
+    let feasible = omega <= omega_max;
+    if !feasible {
+        eprintln!(
+            "warning: the trim rotor speed {omega:.3} rad/s is above omega_max = {} rad/s: \
+             this plant cannot hover (the matrices are of the model without the rotor limit)",
+            rotorsim_model::params::Num(omega_max)
+        );
+    }
     if args.json {
         let j = serde_json::json!({
             "scenario": s.name,
             "trim": { "position": r.pos, "yaw": r.yaw, "U1": s.plant.mass * s.plant.g,
-                      "rotor_speed": s.plant.hover_omega() },
+                      "rotor_speed": omega, "omega_max": omega_max, "feasible": feasible },
             "states": states, "inputs": INPUTS, "A": a, "B": b,
         });
         println!("{}", serde_json::to_string_pretty(&j)?);

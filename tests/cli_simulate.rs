@@ -589,4 +589,24 @@ fn linearize_prints_the_hover_jacobians() {
         .unwrap();
     assert_eq!(bad.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&bad.stderr).contains("nope"));
+    assert_eq!(j["trim"]["feasible"], true);
+    assert!(
+        out.stderr.is_empty(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+
+    // a plant whose rotors cannot lift it: the trim is printed, and said to be unreachable
+    let d = tempfile::tempdir().unwrap();
+    let cfg = d.path().join("heavy.toml");
+    std::fs::write(&cfg, "preset = \"hover\"\n[plant]\nmass = 100.0\n").unwrap();
+    let out = rotorsim()
+        .args(["linearize", "--json", "--config", cfg.to_str().unwrap()])
+        .output()
+        .unwrap();
+    common::assert_ok(&out);
+    let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(j["trim"]["feasible"], false);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("above omega_max = 400 rad/s"), "{err}");
 }
