@@ -86,9 +86,9 @@ impl CommonArgs {
     }
 }
 
-/// Longest `--lost-after` [s]: a day. (A socket timeout of a few hundred
-/// million years would not fit a `Duration`, and one of under a millisecond
-/// reads as none at all.)
+/// `--lost-after` [s], from a millisecond to a day. (A socket timeout of
+/// 1e300 s does not fit a `Duration`, and one that rounds to 0 ns is refused by
+/// the socket.)
 const LOST_AFTER_RANGE: (f64, f64) = (1e-3, 86_400.0);
 
 /// `--lost-after` as a duration, in [`LOST_AFTER_RANGE`].

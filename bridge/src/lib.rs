@@ -216,8 +216,10 @@ impl BridgeConfig {
     }
 }
 
-/// `speed` × real time: from a hundredth (a 500 Hz loop then ticks every
-/// 0.2 s, still well inside a client's heartbeat timeout) to a hundred.
+/// `speed` × real time, from a hundredth to a hundred. Streams and timeouts run
+/// in simulated time, so at a hundredth the 1 Hz heartbeat already comes every
+/// 100 s of wall time, past most clients' link timeouts; at 1e-300 the tick
+/// period did not fit a `Duration`.
 pub const SPEED_RANGE: (f64, f64) = (0.01, 100.0);
 
 /// Run the bridge until `stop` is set, `duration` (real seconds) passes, or a signal.
