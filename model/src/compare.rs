@@ -2,8 +2,12 @@
 //! turn each run into a table row, and judge each seed's claim from the rows.
 //! Pure: no I/O, no clocks; the same inputs give bit-identical rows.
 
-use crate::metrics::{self, Metrics, Trace};
+use std::ops::ControlFlow;
+
+use crate::metrics::{Metrics, Trace};
+use crate::online_metrics::OnlineMetrics;
 use crate::scenario::{preset, Claim, Scenario};
+use crate::sink::RowSink;
 
 /// The presets judged under a claim (their `claim` tag), in list order.
 pub fn claim_scenarios(claim: Claim) -> Vec<&'static str> {
@@ -102,6 +106,8 @@ pub fn completed_status(f: Focus, m: &Metrics) -> &'static str {
     }
 }
 
+/// Fly `base` with `controller`: its row of the matrix, with every
+/// `plot_every`-th logged row kept for the plots (at most [`MAX_PLOT_ROWS`]).
 pub fn run_one(base: &Scenario, controller: &str, plot_every: usize) -> Row {
     let mut s = base.clone();
     s.controller.name = controller.to_string();
@@ -123,10 +129,21 @@ pub fn run_one(base: &Scenario, controller: &str, plot_every: usize) -> Row {
             return row;
         }
     };
-    let r = sim.run(s.sim.log_every, |_| {});
-    row.t_end = r.t_end;
-    let m = metrics::compute(&r.trace, s.sim.metrics_start);
-    row.status = match r.status {
+    // The metrics are taken online (bit for bit the batch metrics of the whole
+    // trace, tests/online_metrics.rs) and only the plot's rows are kept, so a
+    // flight of any length runs in bounded memory: an in-memory trace of a
+    // 10^6 s flight grew by 200 MB/s until the allocation failed.
+    let columns = sim.closed_loop.columns();
+    let mut online = OnlineMetrics::new(&columns, s.sim.metrics_start);
+    let logged = sim.total_steps / s.sim.log_every.max(1) as u64 + 1;
+    let every = (plot_every as u64).max(logged.div_ceil(MAX_PLOT_ROWS));
+    let mut plot = PlotRows::new(&columns, every);
+    let end = sim.run_with(s.sim.log_every, &mut (&mut online, &mut plot), |_| {
+        ControlFlow::Continue(())
+    });
+    row.t_end = end.t_end;
+    let m = online.finish();
+    row.status = match end.status {
         crate::stepper::StepStatus::Crashed { .. } => "crashed".into(),
         crate::stepper::StepStatus::NonFinite => "non-finite".into(),
         crate::stepper::StepStatus::PlantFault => "plant fault".into(),
@@ -139,39 +156,71 @@ pub fn run_one(base: &Scenario, controller: &str, plot_every: usize) -> Row {
         row.primary = primary_metric(m, f);
     }
     row.metrics = m;
-    // keep a decimated trace of the tracked axes for the overlay plots
-    let cols = [
-        "t",
-        "x",
-        "y",
-        "z",
-        "phi",
-        "theta",
-        "psi",
-        "x_ref",
-        "y_ref",
-        "z_ref",
-        "phi_ref",
-        "theta_ref",
-        "psi_ref",
-        "U1",
-        "U2",
-        "U3",
-        "U4",
-    ];
-    let idx: Vec<Option<usize>> = cols.iter().map(|c| r.trace.index(c)).collect();
-    let mut plot = Trace::new(cols.iter().map(|c| c.to_string()).collect());
-    let every = plot_every.max(1);
-    for i in (0..r.trace.nrows()).step_by(every) {
-        let src = r.trace.row(i);
-        let v: Vec<f64> = idx
-            .iter()
-            .map(|k| k.map(|k| src[k]).unwrap_or(f64::NAN))
-            .collect();
-        plot.push(&v);
-    }
-    row.plot = Some(plot);
+    row.plot = Some(plot.trace);
     row
+}
+
+/// Most rows a run keeps for its plots: a long flight is thinned further than
+/// `plot_every` asks (17 columns, 13.6 MB).
+pub const MAX_PLOT_ROWS: u64 = 100_000;
+
+/// The tracked axes and controls kept for the overlay plots.
+const PLOT_COLUMNS: [&str; 17] = [
+    "t",
+    "x",
+    "y",
+    "z",
+    "phi",
+    "theta",
+    "psi",
+    "x_ref",
+    "y_ref",
+    "z_ref",
+    "phi_ref",
+    "theta_ref",
+    "psi_ref",
+    "U1",
+    "U2",
+    "U3",
+    "U4",
+];
+
+/// Every `every`-th logged row, [`PLOT_COLUMNS`] only (NaN for a column the
+/// run does not have).
+struct PlotRows {
+    idx: Vec<Option<usize>>,
+    every: u64,
+    seen: u64,
+    trace: Trace,
+}
+
+impl PlotRows {
+    fn new(columns: &[String], every: u64) -> Self {
+        PlotRows {
+            idx: PLOT_COLUMNS
+                .iter()
+                .map(|c| columns.iter().position(|n| n == c))
+                .collect(),
+            every: every.max(1),
+            seen: 0,
+            trace: Trace::new(PLOT_COLUMNS.iter().map(|c| c.to_string()).collect()),
+        }
+    }
+}
+
+impl RowSink for PlotRows {
+    fn push(&mut self, row: &[f64]) -> ControlFlow<()> {
+        if self.seen.is_multiple_of(self.every) {
+            let v: Vec<f64> = self
+                .idx
+                .iter()
+                .map(|k| k.map(|k| row[k]).unwrap_or(f64::NAN))
+                .collect();
+            self.trace.push(&v);
+        }
+        self.seen += 1;
+        ControlFlow::Continue(())
+    }
 }
 
 /// The scenarios by name (unknown names are an error naming them).
@@ -393,6 +442,28 @@ pub fn verdicts(rows: &[Row]) -> Vec<Verdict> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A long flight keeps at most MAX_PLOT_ROWS plot rows (its metrics are
+    /// online), and its metrics are those of the whole in-memory trace.
+    #[test]
+    fn a_long_flight_runs_in_bounded_memory() {
+        let mut s = crate::scenario::preset("hover").unwrap();
+        s.sim.duration = 250.0;
+        let row = run_one(&s, "pd", 1);
+        let plot = row.plot.as_ref().unwrap();
+        // 250,000 logged rows, every 3rd kept
+        assert_eq!(plot.nrows(), 83_334);
+        assert!(plot.nrows() as u64 <= MAX_PLOT_ROWS);
+        assert_eq!(row.status, "ok");
+        let mut short = s.clone();
+        short.sim.duration = 20.0;
+        short.controller.name = "pd".into();
+        let batch = short.build().unwrap().run(1, |_| {});
+        let m = crate::metrics::compute(&batch.trace, short.sim.metrics_start);
+        let online = run_one(&short, "pd", 20);
+        assert_eq!(format!("{:?}", online.metrics), format!("{m:?}"));
+        assert_eq!(online.plot.unwrap().nrows(), 1000);
+    }
 
     #[test]
     fn a_position_task_is_judged_on_position_and_yaw_only() {
