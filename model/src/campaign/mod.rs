@@ -80,6 +80,9 @@ pub struct Families {
 
 pub const FAMILIES: &[&str] = &["circle", "figure8", "helix", "waypoints"];
 
+/// Most random waypoints of a `[reference]` route (`points`).
+pub const MAX_ROUTE_POINTS: u64 = 10_000;
+
 /// `[pass]`: what counts as a successful flight (besides no crash, no divergence
 /// and finite values).
 #[derive(Clone, Debug, PartialEq)]
@@ -423,6 +426,15 @@ fn parse_families(v: &toml::Value) -> Result<Families, ConfigError> {
                 let [a, b] = range(x, &field)?;
                 if a < 1.0 || a.fract() != 0.0 || b.fract() != 0.0 {
                     return err(field, "expects two whole numbers >= 1");
+                }
+                if b > MAX_ROUTE_POINTS as f64 {
+                    return err(
+                        field,
+                        format!(
+                            "at most {MAX_ROUTE_POINTS} random waypoints (each run holds its route; 10^8 took 18 GB), got {}",
+                            crate::params::Num(b)
+                        ),
+                    );
                 }
                 f.points = [a as u64, b as u64];
             }

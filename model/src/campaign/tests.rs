@@ -188,3 +188,23 @@ fn a_claim_table_gives_its_verdict_and_bad_claims_name_the_field() {
             .unwrap_err();
     assert_eq!(e.field, "claim.extra");
 }
+
+/// A route's random waypoints are bounded: `points = [1e8, 1e8]` held 18 GB, and
+/// 1e12 would not fit any machine.
+#[test]
+fn route_points_are_bounded() {
+    let with = |points: &str| {
+        Campaign::from_toml(&TEXT.replace(
+            "speed = [0.5, 3.0]",
+            &format!("speed = [0.5, 3.0]\npoints = {points}"),
+        ))
+    };
+    assert!(with(&format!("[3, {MAX_ROUTE_POINTS}]")).is_ok());
+    let e = with("[1000000000000, 1000000000000]").unwrap_err();
+    assert_eq!(e.field, "reference.points");
+    assert!(
+        e.message.contains("at most 10000 random waypoints")
+            && e.message.contains("got 1000000000000"),
+        "{e}"
+    );
+}
