@@ -10,7 +10,7 @@ use clap::Args;
 use rotorsim_autopilot::airframe::AirframeMap;
 use rotorsim_autopilot::sensors::SensorParams;
 use rotorsim_autopilot::{ardupilot, px4};
-use rotorsim_model::params::{unknown_name_message, Num, ParamTable};
+use rotorsim_model::params::{out_of_range, unknown_name_message, Num, ParamTable};
 use rotorsim_model::quadrotor::{self, QuadParams};
 
 /// Options both front ends share.
@@ -93,14 +93,8 @@ const LOST_AFTER_RANGE: (f64, f64) = (1e-3, 86_400.0);
 
 /// `--lost-after` as a duration, in [`LOST_AFTER_RANGE`].
 fn lost_after(s: f64) -> anyhow::Result<Duration> {
-    let (lo, hi) = LOST_AFTER_RANGE;
-    if !(lo..=hi).contains(&s) {
-        anyhow::bail!(
-            "--lost-after: {} is out of range [{}, {}] s",
-            Num(s),
-            Num(lo),
-            Num(hi)
-        );
+    if let Some(e) = out_of_range(s, LOST_AFTER_RANGE, "s") {
+        anyhow::bail!("--lost-after: {e}");
     }
     Ok(Duration::from_secs_f64(s))
 }

@@ -24,7 +24,7 @@
 //! Global positions use a flat-earth tangent plane at the configurable home.
 
 use rotorsim_model::controller::wrap_angle;
-use rotorsim_model::params::Num;
+use rotorsim_model::params::out_of_range;
 use std::f64::consts::FRAC_PI_2;
 
 /// Mean earth radius used for the tangent-plane conversion [m].
@@ -166,18 +166,13 @@ impl Home {
 
     /// A home within the ranges above; the error names the part that is not.
     pub fn new(lat_deg: f64, lon_deg: f64, alt_m: f64) -> Result<Home, String> {
-        for (what, v, (lo, hi), unit) in [
+        for (what, v, range, unit) in [
             ("latitude", lat_deg, Self::LAT_RANGE, "deg"),
             ("longitude", lon_deg, Self::LON_RANGE, "deg"),
             ("altitude", alt_m, Self::ALT_RANGE, "m AMSL"),
         ] {
-            if !(lo..=hi).contains(&v) {
-                return Err(format!(
-                    "{what} {} is out of range [{}, {}] {unit}",
-                    Num(v),
-                    Num(lo),
-                    Num(hi)
-                ));
+            if let Some(e) = out_of_range(v, range, unit) {
+                return Err(format!("{what} {e}"));
             }
         }
         Ok(Home {

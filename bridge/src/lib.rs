@@ -27,7 +27,7 @@ use anyhow::Context;
 use mavlink::{SigningConfig, SigningData};
 use rotorsim_model::controller::{self, ControllerConfig, ControllerContext};
 use rotorsim_model::integrator::substeps;
-use rotorsim_model::params::Num;
+use rotorsim_model::params::{out_of_range, Num};
 use rotorsim_model::quadrotor::QuadParams;
 use rotorsim_model::scenario::INTEGRATION_DT;
 use rotorsim_model::{ClosedLoop, Plant, QuadPlant};
@@ -176,21 +176,26 @@ fn load_timestamp(p: &Option<PathBuf>) -> u64 {
 impl BridgeConfig {
     /// Check the numbers; an error names its command-line option.
     pub fn validate(&self) -> anyhow::Result<()> {
-        anyhow::ensure!(
-            (50.0..=10_000.0).contains(&self.rate_hz),
-            "--rate: {} is out of range [50, 10000] Hz",
-            Num(self.rate_hz)
-        );
-        rotorsim_model::params::check(&INTEGRATION_DT, "", self.integration_dt)
-            .map_err(|e| anyhow::anyhow!("--integration-dt: {}", e.message))?;
-        let (lo, hi) = SPEED_RANGE;
-        anyhow::ensure!(
-            (lo..=hi).contains(&self.speed),
-            "--speed: {} is out of range [{}, {}] (a multiple of real time)",
-            Num(self.speed),
-            Num(lo),
-            Num(hi)
-        );
+        let dt = INTEGRATION_DT;
+        for (option, v, range, unit) in [
+            ("--rate", self.rate_hz, RATE_RANGE, "Hz"),
+            (
+                "--integration-dt",
+                self.integration_dt,
+                (dt.min, dt.max),
+                dt.unit,
+            ),
+            (
+                "--speed",
+                self.speed,
+                SPEED_RANGE,
+                "(a multiple of real time)",
+            ),
+        ] {
+            if let Some(e) = out_of_range(v, range, unit) {
+                anyhow::bail!("{option}: {e}");
+            }
+        }
         if let Some(d) = self.duration {
             anyhow::ensure!(
                 d > 0.0 && d.is_finite(),
@@ -216,6 +221,9 @@ impl BridgeConfig {
     }
 }
 
+/// Control rate [Hz].
+pub const RATE_RANGE: (f64, f64) = (50.0, 10_000.0);
+
 /// `speed` × real time, from a hundredth to a hundred. Streams and timeouts run
 /// in simulated time, so at a hundredth the 1 Hz heartbeat already comes every
 /// 100 s of wall time, past most clients' link timeouts; at 1e-300 the tick
@@ -224,7 +232,6 @@ pub const SPEED_RANGE: (f64, f64) = (0.01, 100.0);
 
 /// Run the bridge until `stop` is set, `duration` (real seconds) passes, or a signal.
 pub fn run(cfg: BridgeConfig, stop: Arc<AtomicBool>) -> anyhow::Result<Report> {
-    cfg.validate()?;
     anyhow::ensure!(!cfg.remotes.is_empty(), "at least one link is needed");
     let cl = build_closed_loop(&cfg)?;
     let counters = Arc::new(Counters::default());

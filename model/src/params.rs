@@ -146,19 +146,26 @@ pub fn check(spec: &VarSpec, prefix: &str, v: f64) -> Result<(), ParamError> {
             message: format!("must be a finite number, got {}", Num(v)),
         });
     }
-    if v < spec.min || v > spec.max {
-        return Err(ParamError {
+    match out_of_range(v, (spec.min, spec.max), spec.unit) {
+        Some(message) => Err(ParamError {
             field: field(),
-            message: format!(
-                "{} is out of range [{}, {}] {}",
-                Num(v),
-                Num(spec.min),
-                Num(spec.max),
-                spec.unit
-            ),
-        });
+            message,
+        }),
+        None => Ok(()),
     }
-    Ok(())
+}
+
+/// `None` when `lo <= v <= hi`, else the message every range check gives:
+/// "`v` is out of range [`lo`, `hi`] `unit`" (a NaN is out of every range).
+pub fn out_of_range(v: f64, (lo, hi): (f64, f64), unit: &str) -> Option<String> {
+    (!(lo..=hi).contains(&v)).then(|| {
+        format!(
+            "{} is out of range [{}, {}] {unit}",
+            Num(v),
+            Num(lo),
+            Num(hi)
+        )
+    })
 }
 
 /// A struct of f64 parameters declared by [`param_table!`].
