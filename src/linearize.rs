@@ -41,12 +41,11 @@ pub fn run(args: &LinearizeArgs) -> Result<i32> {
     // The Jacobians are of the unsaturated model; a trim beyond the rotor limit
     // is a hover this plant cannot hold.
     let (omega, omega_max) = (s.plant.hover_omega(), s.plant.omega_max);
-    let feasible = omega <= omega_max;
-    if !feasible {
+    let feasible = s.plant.can_hover();
+    if let Some(w) = rotorsim_model::health::hover_warning(&s.plant, []) {
         eprintln!(
-            "warning: the trim rotor speed {omega:.3} rad/s is above omega_max = {} rad/s: \
-             this plant cannot hover (the matrices are of the model without the rotor limit)",
-            rotorsim_model::params::Num(omega_max)
+            "warning: {} (the matrices are of the model without the rotor limit)",
+            w.message
         );
     }
     if args.json {

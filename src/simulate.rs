@@ -14,7 +14,7 @@ use std::time::Instant;
 
 use anyhow::{Context, Result};
 use clap::Args;
-use rotorsim_model::health::{HealthMonitor, HealthWarning};
+use rotorsim_model::health::{self, HealthMonitor, HealthWarning};
 use rotorsim_model::metrics::Metrics;
 use rotorsim_model::online_metrics::OnlineMetrics;
 use rotorsim_model::scenario::{self, Scenario, ScenarioSim};
@@ -282,6 +282,14 @@ pub struct Outcome {
     pub fault: Option<String>,
 }
 
+/// Known before the flight: whether the rotors can carry the plant's weight, at
+/// the start and after each parameter change. A plant FMU keeps its parameters
+/// behind its interface, so it is not checked.
+pub fn hover_check<P: Plant>(s: &Scenario, sim: &ScenarioSim<P>) -> Option<HealthWarning> {
+    let plant = sim.closed_loop.plant.params()?;
+    health::hover_warning(plant, s.events.param_change.iter().map(|e| (e.t, e.mass)))
+}
+
 /// Run `sim` (built from `s`) to its end through [`run_guarded`], with the online
 /// metrics and the health monitor beside `sink`. Every front end that runs one
 /// scenario (the CLI's files, the Python module's columns) goes through here.
@@ -310,6 +318,7 @@ pub fn observe_run<S: RowSink, P: Plant>(
         col: t_col,
         t: None,
     };
+    let cannot_hover = hover_check(s, sim);
     let start = Instant::now();
     let ending = run_guarded(
         sim,
@@ -323,7 +332,7 @@ pub fn observe_run<S: RowSink, P: Plant>(
         t_end: sim.closed_loop.time(),
         steps: sim.closed_loop.steps,
         metrics: online.finish(),
-        warnings: health.warnings(),
+        warnings: cannot_hover.into_iter().chain(health.warnings()).collect(),
         last_row_t: last_t.t,
         fault: sim.closed_loop.plant.fault(),
     }
@@ -469,6 +478,9 @@ pub fn write_run_with<P: Plant>(
     let units = sim.closed_loop.units();
     if let Some(note) = large_trace_note(sim.total_steps, s.sim.log_every, columns.len(), format) {
         eprintln!("{note}");
+    }
+    if let Some(w) = hover_check(s, &sim) {
+        eprintln!("warning: {}", w.message);
     }
     let mut csv = TraceSink::create(format, out, &columns, &units)?;
     let mut plots = Decimator::new(

@@ -291,8 +291,9 @@ fn the_terminal_table_gives_units() {
 }
 
 /// Run health: a warning is printed, written to metrics.json and shown in the report,
-/// for a high saturation share, an attitude at the tilt limit and an adapted estimate
-/// held at its bound; a healthy run has none.
+/// for a high saturation share, an attitude at the tilt limit, an adapted estimate
+/// held at its bound or gone NaN, and a plant the rotors cannot lift (from the
+/// start or after a parameter change); a healthy run has none.
 #[test]
 fn run_health_warnings_are_printed_and_recorded() {
     let cases = [
@@ -320,6 +321,18 @@ fn run_health_warnings_are_printed_and_recorded() {
             "preset = \"hover\"\n[controller]\nname = \"fuzzy-dsc\"\n[controller.fuzzy-dsc]\nr_pos = 1e6\n[sim]\nduration = 5.0\nmetrics_start = 0.0\n",
             "adapted_non_finite",
             Some("fuzzy_weights_norm_z"),
+        ),
+        // a plant its rotors cannot lift (hover trim 2000 rad/s, omega_max 400)
+        (
+            "preset = \"hover\"\n[plant]\nmass = 100.0\n[sim]\nduration = 8.0\n",
+            "cannot_hover",
+            None,
+        ),
+        // one it can, until a payload of four times its mass is hooked on at 2 s
+        (
+            "preset = \"hover\"\n[sim]\nduration = 8.0\n[[events.param_change]]\nt = 2.0\nmass = 5.0\n",
+            "cannot_hover",
+            None,
         ),
         ("preset = \"hover\"\n[sim]\nduration = 8.0\n", "", None),
     ];

@@ -18,12 +18,18 @@
 //!   on and ends "ok" while its adaptation has diverged.
 //!
 //! Only the signals' declarations are read: no check knows a controller.
+//!
+//! One check comes before the flight, from the plant's parameters alone
+//! ([`hover_warning`]): rotors that cannot carry the weight even at `omega_max`.
+//! Such a run still ends "ok" (it sits on the ground, or falls to it, saturated),
+//! and the saturation share alone does not say why.
 
 use std::ops::ControlFlow;
 
 use serde::{Deserialize, Serialize};
 
-use crate::params::VarSpec;
+use crate::params::{Num, VarSpec};
+use crate::quadrotor::QuadParams;
 use crate::sink::RowSink;
 
 pub const SATURATION_SHARE: f64 = 0.10;
@@ -49,6 +55,37 @@ fn num(v: f64) -> String {
     } else {
         format!("{v:.3e}")
     }
+}
+
+/// `cannot_hover`: the four rotors at `omega_max` cannot carry the plant's weight,
+/// from the start or after the first parameter change (at time t, mass × factor)
+/// that makes it so. `None` when every mass the run flies can hover.
+pub fn hover_warning(
+    plant: &QuadParams,
+    mass_changes: impl IntoIterator<Item = (f64, f64)>,
+) -> Option<HealthWarning> {
+    let first = std::iter::once((None, 1.0))
+        .chain(mass_changes.into_iter().map(|(t, m)| (Some(t), m)))
+        .find(|(_, m)| !plant.scaled(*m, 1.0, 1.0).can_hover())?;
+    let (t, factor) = first;
+    let p = plant.scaled(factor, 1.0, 1.0);
+    let when = match t {
+        None => String::new(),
+        Some(t) => format!(
+            " from the parameter change at t = {} s (mass × {})",
+            Num(t),
+            Num(factor)
+        ),
+    };
+    Some(HealthWarning {
+        kind: "cannot_hover".into(),
+        signal: None,
+        message: format!(
+            "this plant cannot hover{when}: its weight needs {:.1} rad/s on every rotor, above omega_max = {} rad/s",
+            p.hover_omega(),
+            Num(p.omega_max)
+        ),
+    })
 }
 
 struct Watch {
@@ -367,5 +404,25 @@ mod tests {
             ]
         }));
         assert!(!w.iter().any(|x| x.kind == "adapted_at_bound"), "{w:#?}");
+    }
+
+    #[test]
+    fn a_plant_the_rotors_cannot_lift_is_named_with_the_change_that_makes_it_so() {
+        let p = QuadParams::default();
+        let limit = (p.omega_max / p.hover_omega()).powi(2); // mass factor at the limit
+        assert!(hover_warning(&p, []).is_none());
+        assert!(
+            hover_warning(&p, [(3.0, 0.999 * limit)]).is_none(),
+            "below the limit it hovers"
+        );
+        let w = hover_warning(&p, [(1.0, 0.5), (3.0, 1.01 * limit), (4.0, 9.0)]).unwrap();
+        assert_eq!(w.kind, "cannot_hover");
+        assert!(w.message.contains("at t = 3 s"), "{}", w.message);
+        let heavy = p.scaled(2.0 * limit, 1.0, 1.0);
+        let w = hover_warning(&heavy, []).unwrap();
+        assert!(!w.message.contains("parameter change"), "{}", w.message);
+        assert!(w
+            .message
+            .contains(&format!("omega_max = {} rad/s", p.omega_max)));
     }
 }

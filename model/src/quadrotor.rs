@@ -108,6 +108,12 @@ impl QuadParams {
         (self.mass * self.g / (4.0 * self.kp)).sqrt()
     }
 
+    /// The four rotors at `omega_max` carry the weight (the hover trim is within
+    /// the rotor limit).
+    pub fn can_hover(&self) -> bool {
+        self.hover_omega() <= self.omega_max
+    }
+
     /// Scale mass, inertias and drag coefficients (parameter-change events).
     pub fn scaled(&self, mass: f64, inertia: f64, drag: f64) -> Self {
         let mut p = self.clone();
