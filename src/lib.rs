@@ -13,6 +13,7 @@ pub mod decimate;
 pub mod identify;
 pub mod linearize;
 pub mod plant_fmu;
+pub mod platform;
 pub mod report;
 pub mod seed_claims;
 pub mod simulate;

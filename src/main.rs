@@ -2,7 +2,7 @@
 
 use rotorsim::{autopilot_cmd, bridge_cmd, claims, compare, identify, linearize, simulate, sweep};
 
-use clap::{Parser, Subcommand};
+use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
 
 #[derive(Parser, Debug)]
 #[command(
@@ -54,7 +54,21 @@ enum Command {
 const EXIT_BAD_INPUT: i32 = 1;
 
 fn main() {
-    let cli = match Cli::try_parse() {
+    // `--version` also names the math library path the results depend on
+    // (src/platform.rs); built once, at start-up
+    let long_version: &'static str = Box::leak(
+        format!(
+            "{}\nplatform: {}",
+            env!("CARGO_PKG_VERSION"),
+            rotorsim::platform::math_platform()
+        )
+        .into_boxed_str(),
+    );
+    let parsed = Cli::command()
+        .long_version(long_version)
+        .try_get_matches()
+        .and_then(|m| Cli::from_arg_matches(&m));
+    let cli = match parsed {
         Ok(cli) => cli,
         Err(e) => {
             // --help and --version are not errors: they print to stdout and exit 0

@@ -200,6 +200,14 @@ fn usage_errors_exit_1_like_every_other_bad_input() {
         assert_eq!(out.status.code(), Some(0), "{flag}");
         assert!(!out.stdout.is_empty(), "{flag} prints to stdout");
     }
+    // --version names the math library path the published results hold on
+    let out = rotorsim().arg("--version").output().unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.lines()
+            .any(|l| l.starts_with("platform: ") && l.contains(std::env::consts::ARCH)),
+        "{text}"
+    );
     let out = rotorsim().args(["simulate", "--help"]).output().unwrap();
     assert_eq!(out.status.code(), Some(0));
 }

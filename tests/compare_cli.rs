@@ -96,9 +96,25 @@ fn committed_results_md_is_what_compare_produces_today() {
             .zip(f.lines())
             .position(|(a, b)| a != b)
             .unwrap_or(c.lines().count().min(f.lines().count()));
+        let platform = |t: &str| {
+            t.lines()
+                .find_map(|l| l.strip_prefix("Platform: "))
+                .and_then(|l| l.split(". ").next())
+                .unwrap_or("")
+                .to_string()
+        };
+        let (pc, pf) = (platform(&c), platform(&f));
+        let hint = if pc != pf {
+            format!(
+                "\nthe file was generated on another platform ({pc}; this is {pf}): crash times and \
+                 the errors of diverging runs depend on the math library's last bits (README, \
+                 \"Reproducing the results\"); check it on that platform"
+            )
+        } else {
+            "\nregenerate with `cargo run --release -- compare --results docs/results.md`".into()
+        };
         panic!(
-            "docs/results.md is stale; first differing line {}:\n committed: {:?}\n fresh:     {:?}\n\
-             regenerate with `cargo run --release -- compare --results docs/results.md`",
+            "docs/results.md is stale; first differing line {}:\n committed: {:?}\n fresh:     {:?}{hint}",
             first + 1,
             c.lines().nth(first),
             f.lines().nth(first)
