@@ -92,6 +92,9 @@ impl Vehicle {
                 if id.starts_with("MPC_") {
                     self.apply_limits();
                 }
+                if matches!(p.source, Source::Plant(_)) {
+                    self.warn_if_it_cannot_hover(id, v);
+                }
             }
             Some(why) => {
                 inc(&self.counters.rejected_values);
@@ -101,6 +104,21 @@ impl Vehicle {
         // echo (new or unchanged) value to every link
         let pv = self.param_value(i);
         self.send(None, pv);
+    }
+
+    /// A plant parameter is the user's to set, also to a vehicle its rotors cannot
+    /// lift (a take-off that fails is a test too); the ground station is told.
+    fn warn_if_it_cannot_hover(&mut self, id: &str, v: f64) {
+        let Some(p) = self.cl.plant.params() else {
+            return;
+        };
+        if rotorsim_model::health::hover_warning(p, []).is_some() {
+            let (need, max) = (p.hover_omega(), p.omega_max);
+            self.text(
+                MavSeverity::MAV_SEVERITY_WARNING,
+                &format!("{id}={v}: cannot hover, {need:.0}>{max:.0} rad/s"),
+            );
+        }
     }
 
     /// The prefilter's speed limits from the MPC_* parameters.
@@ -154,6 +172,27 @@ mod tests {
             })
             .collect();
         assert_eq!(why, ["RP_MASS=-2 refused: range [0.001, 1000]"]);
+        // a plant its rotors cannot lift is taken, and the ground station warned
+        let texts = |v: &Vehicle| -> Vec<(MavSeverity, String)> {
+            sent(v)
+                .filter_map(|m| match m {
+                    MavMessage::STATUSTEXT(t) => {
+                        Some((t.severity, t.text.to_str().unwrap_or("").to_string()))
+                    }
+                    _ => None,
+                })
+                .collect()
+        };
+        assert_eq!(set(&mut v, "RP_MASS", 100.0), Some(100.0));
+        assert_eq!(
+            texts(&v),
+            [(
+                MavSeverity::MAV_SEVERITY_WARNING,
+                "RP_MASS=100: cannot hover, 2869>400 rad/s".to_string()
+            )]
+        );
+        assert_eq!(set(&mut v, "RP_MASS", 0.5), Some(0.5));
+        assert!(texts(&v).is_empty(), "a plant that can hover: no warning");
         // a list request answers every parameter once, with its index
         v.out.clear();
         v.handle(inbound(
