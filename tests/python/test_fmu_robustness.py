@@ -263,3 +263,34 @@ def test_wrong_guid_is_refused():
         f.instantiate(callbacks=log.fmi2_callbacks())
     assert e.type is Exception
     assert "matches none of this binary's models" in log.text()
+
+
+@pytest.mark.parametrize("version", VERSIONS)
+@pytest.mark.parametrize("model", ["Quadrotor", "QuadrotorPlant"])
+def test_a_plant_its_rotors_cannot_lift_is_a_warning(version, model):
+    """Parameters that leave four rotors at omega_max below the weight are taken:
+    initialisation ends with the warning status and says why, and the FMU steps."""
+    s = Slave(version, model, logging_on=True)
+    try:
+        s.set("mass", 100.0)
+        if version == "fmi2":
+            s.fmu.setupExperiment(startTime=0.0)
+            s.fmu.enterInitializationMode()
+            assert s.fmu.exitInitializationMode() == 1  # fmi2Warning
+        else:
+            s.fmu.enterInitializationMode(startTime=0.0)
+            assert s.fmu.fmi3ExitInitializationMode(s.fmu.component) == 1  # fmi3Warning
+        warned = [(st, c, m) for st, c, m in s.log.messages if "cannot hover" in m]
+        assert warned, s.log.messages
+        assert all(st == 1 and c == "logStatusWarning" for st, c, _ in warned), warned
+        assert "above omega_max = 400 rad/s" in warned[0][2]
+        steps(s, 0.0, 5)
+    finally:
+        s.close()
+    # a plant that can hover initialises with the OK status and no such message
+    s = Slave(version, model, logging_on=True)
+    try:
+        s.init()
+        assert not any("cannot hover" in m for _, _, m in s.log.messages)
+    finally:
+        s.close()

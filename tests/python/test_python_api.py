@@ -130,6 +130,8 @@ def test_a_crash_is_a_status_not_an_exception():
     assert r.status.startswith("crashed at t = "), r.status
     assert r.summary["stopped_reason"] == "vehicle crashed"
     assert len(r.trace["t"]) > 0 and r.trace["t"][-1] < 20.0
+    # and the summary said before the flight that these rotors cannot lift it
+    assert [w["kind"] for w in r.summary["warnings"]][:1] == ["cannot_hover"], r.summary["warnings"]
 
 
 @pytest.mark.parametrize(

@@ -405,7 +405,15 @@ impl Instance {
                     "logEvents",
                     &format!("initialised at t = {}", self.start_time),
                 );
-                Status::Ok
+                let warnings = self.model.warnings();
+                for w in &warnings {
+                    self.log(Status::Warning, "logStatusWarning", &format!("{func}: {w}"));
+                }
+                if warnings.is_empty() {
+                    Status::Ok
+                } else {
+                    Status::Warning
+                }
             }
             Err(e) => self.error(&format!("{func}: {e}")),
         }

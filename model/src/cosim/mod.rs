@@ -278,6 +278,12 @@ pub trait CosimModel: Send {
     fn set(&mut self, index: usize, value: f64) -> Result<(), String>;
     /// Build the model from the parameters; `start_time` becomes its time.
     fn initialize(&mut self, start_time: f64) -> Result<(), String>;
+    /// What the initialised model has to say that is not an error (a plant its
+    /// rotors cannot lift): the glue logs each as a warning, and exiting
+    /// initialisation returns the warning status.
+    fn warnings(&self) -> Vec<String> {
+        Vec::new()
+    }
     /// Advance from `time()` by any `h` > 0 with the inputs held.
     fn step(&mut self, h: f64) -> Result<StepResult, String>;
     fn time(&self) -> f64;

@@ -117,6 +117,15 @@ impl QuadrotorModel {
 }
 
 impl CosimModel for QuadrotorModel {
+    fn warnings(&self) -> Vec<String> {
+        let Some(s) = &self.sim else {
+            return Vec::new();
+        };
+        crate::health::hover_warning(&s.cl.plant.params, [])
+            .map(|w| w.message)
+            .into_iter()
+            .collect()
+    }
     #[inline]
     fn get(&self, index: usize) -> f64 {
         self.values[index]
