@@ -1,6 +1,6 @@
-//! Which math library code path this process runs (glibc's, on x86-64). Every run is deterministic,
+//! Which math library code path this process runs. Every run is deterministic,
 //! but `sin`, `cos`, `exp` and `tanh` come from the platform's libm, and its
-//! variants round the last bit differently: glibc on x86-64 picks, when the
+//! builds round the last bit differently: glibc on x86-64 picks, when the
 //! program starts, an FMA build of them on CPUs with FMA and AVX2 and an SSE2/AVX
 //! build otherwise (`GLIBC_TUNABLES=glibc.cpu.hwcaps=...` can force either). A
 //! run that stays on its reference agrees across them to round-off; a run that
