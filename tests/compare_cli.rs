@@ -104,17 +104,24 @@ fn committed_results_md_is_what_compare_produces_today() {
                 .to_string()
         };
         let (pc, pf) = (platform(&c), platform(&f));
-        let hint = if pc != pf {
-            format!(
-                "\nthe file was generated on another platform ({pc}; this is {pf}): crash times and \
-                 the errors of diverging runs depend on the math library's last bits (README, \
-                 \"Reproducing the results\"); check it on that platform"
+        let (lead, hint) = if pc != pf {
+            (
+                "docs/results.md was generated on another platform",
+                format!(
+                    "\nit was made on {pc}, this is {pf}: crash times and the errors of diverging \
+                     runs depend on the math library's last bits (README, \"Reproducing the \
+                     results\"); check it on that platform"
+                ),
             )
         } else {
-            "\nregenerate with `cargo run --release -- compare --results docs/results.md`".into()
+            (
+                "docs/results.md is stale",
+                "\nregenerate with `cargo run --release -- compare --results docs/results.md`"
+                    .into(),
+            )
         };
         panic!(
-            "docs/results.md is stale; first differing line {}:\n committed: {:?}\n fresh:     {:?}{hint}",
+            "{lead}; first differing line {}:\n committed: {:?}\n fresh:     {:?}{hint}",
             first + 1,
             c.lines().nth(first),
             f.lines().nth(first)
