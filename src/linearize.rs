@@ -41,8 +41,9 @@ pub fn run(args: &LinearizeArgs) -> Result<i32> {
     // The Jacobians are of the unsaturated model; a trim beyond the rotor limit
     // is a hover this plant cannot hold.
     let (omega, omega_max) = (s.plant.hover_omega(), s.plant.omega_max);
-    let feasible = s.plant.can_hover();
-    if let Some(w) = rotorsim_model::health::hover_warning(&s.plant, []) {
+    let cannot_hover = rotorsim_model::health::hover_warning(&s.plant, []);
+    let feasible = cannot_hover.is_none();
+    if let Some(w) = cannot_hover {
         eprintln!(
             "warning: {} (the matrices are of the model without the rotor limit)",
             w.message

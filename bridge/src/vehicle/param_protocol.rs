@@ -112,7 +112,7 @@ impl Vehicle {
         let Some(p) = self.cl.plant.params() else {
             return;
         };
-        if rotorsim_model::health::hover_warning(p, []).is_some() {
+        if !p.can_hover() {
             let (need, max) = (p.hover_omega(), p.omega_max);
             self.text(
                 MavSeverity::MAV_SEVERITY_WARNING,
