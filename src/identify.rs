@@ -299,7 +299,20 @@ fn read_csv_data(path: &Path, args: &IdentifyArgs) -> Result<SisoData> {
         );
     }
     let ts = match args.ts {
-        Some(ts) if ts > 0.0 && ts.is_finite() => ts,
+        Some(ts) if ts > 0.0 && ts.is_finite() => {
+            // --ts may stand in for an uneven time column, but one that is off its
+            // mean step scales every fitted time constant and frequency
+            let mean_step = (t.len() > 1).then(|| (t[t.len() - 1] - t[0]) / (t.len() - 1) as f64);
+            if let Some(m) = mean_step.filter(|m| (ts - m).abs() > 0.01 * m.abs()) {
+                eprintln!(
+                    "warning: --ts {} s is not the time column's mean step, {} s; the fitted \
+                     time constants and frequencies follow --ts",
+                    Num(ts),
+                    Num(m)
+                );
+            }
+            ts
+        }
         Some(ts) => bail!("--ts must be > 0, got {}", Num(ts)),
         None if ct.is_none() => {
             bail!("no --ts given and no 't'/'time' column to infer the sampling time from")

@@ -408,6 +408,12 @@ fn csv_time_column_must_be_evenly_sampled() {
     assert!(e.contains("--ts"), "the way out is named: {e}");
     let o = identify(&uneven, &["--ts", "0.01"]);
     assert!(o.status.success(), "{}", stderr(&o));
+    // taken, and said to be off the column's mean step (11.95 s / 399 rows)
+    let e = stderr(&o);
+    assert!(
+        e.contains("--ts 0.01 s is not the time column's mean step, 0.0299"),
+        "{e}"
+    );
     // time that goes back at one row (row 52 of the file: the header is row 1)
     let mut times: Vec<f64> = (0..100).map(|k| k as f64 * 0.01).collect();
     times[50] = 0.2;
@@ -419,8 +425,13 @@ fn csv_time_column_must_be_evenly_sampled() {
     let times: Vec<f64> = (0..200)
         .map(|k| k as f64 * 0.01 + if k % 2 == 0 { 1e-5 } else { -1e-5 })
         .collect();
-    let o = identify(&write("jitter.csv", &times), &[]);
+    let jitter = write("jitter.csv", &times);
+    let o = identify(&jitter, &[]);
     assert!(o.status.success(), "{}", stderr(&o));
+    // a --ts that agrees with the column is not remarked on
+    let o = identify(&jitter, &["--ts", "0.01"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(!stderr(&o).contains("mean step"), "{}", stderr(&o));
     // a header with no rows
     let o = identify(&write("empty.csv", &[]), &[]);
     assert!(!o.status.success());

@@ -98,7 +98,8 @@ class RotorsimEnv(gymnasium.Env):
         action: ``"rotor"`` or ``"wrench"``.
         campaign: a campaign whose samples randomize each reset.
         init_noise: half-widths of the uniform initial-state draw: position [m],
-            attitude [rad], velocity [m/s], rates [rad/s].
+            attitude [rad], velocity [m/s], rates [rad/s]; each at least 0,
+            attitude at most pi, the others at most 1e6.
         max_position_error, max_tilt: termination bounds [m], [rad].
     """
 

@@ -64,6 +64,16 @@ fn bad(msg: String) -> PyErr {
     PyValueError::new_err(msg)
 }
 
+/// The components of `init_noise`: name, unit and the largest half-width. An
+/// attitude offset past half a turn only wraps round; the others are bounded
+/// so that a draw stays a number the integrator can take.
+const INIT_NOISE_LIMITS: [(&str, &str, f64); 4] = [
+    ("position", "m", 1e6),
+    ("attitude", "rad", std::f64::consts::PI),
+    ("velocity", "m/s", 1e6),
+    ("rates", "rad/s", 1e6),
+];
+
 /// N vehicles on one scenario (optionally drawn from a campaign at each reset).
 #[pyclass(module = "rotorsim._native")]
 pub struct EnvCore {
@@ -212,13 +222,11 @@ impl EnvCore {
                      about 4 kB), got {n}"
                 )));
             }
-            for (name, v) in ["position", "attitude", "velocity", "rates"]
-                .iter()
-                .zip(init_noise)
-            {
-                if !(v.is_finite() && v >= 0.0) {
+            for ((name, unit, max), v) in INIT_NOISE_LIMITS.iter().zip(init_noise) {
+                if !(v.is_finite() && (0.0..=*max).contains(&v)) {
                     return Err(bad(format!(
-                        "init_noise.{name}: must be finite and >= 0, got {}",
+                        "init_noise.{name}: must be in [0, {}] {unit}, got {}",
+                        Num(*max),
                         Num(v)
                     )));
                 }

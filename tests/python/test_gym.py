@@ -116,12 +116,28 @@ def test_bad_actions_raise():
         rotorsim.gym.HoverEnv(campaign="no-such")
     with pytest.raises(ValueError, match="init_noise"):
         rotorsim.gym.HoverEnv(init_noise=(-1, 0, 0, 0))
+    # a half-width so large that the draw's range overflows was a caught
+    # Rust panic; past half a turn an attitude offset only wraps round
+    with pytest.raises(ValueError, match=r"init_noise.velocity: must be in \[0, 1000000\] m/s"):
+        rotorsim.gym.HoverEnv(init_noise=(0, 0, 1e308, 0))
+    with pytest.raises(ValueError, match="init_noise.attitude"):
+        rotorsim.gym.HoverEnv(init_noise=(0, 4.0, 0, 0))
     # a billion vehicles would not fit in memory: refused before allocating
     # (the allocation failure would abort the interpreter)
     with pytest.raises(ValueError, match="num_envs: at most 1048576"):
         rotorsim.gym.HoverVecEnv(num_envs=10**9)
     obs, *_ = env.step(np.zeros(4))
     assert np.isfinite(obs).all()
+
+
+def test_the_widest_initial_draw_resets_and_steps():
+    env = rotorsim.gym.HoverEnv(init_noise=(1e6, np.pi, 1e6, 1e6))
+    for seed in range(5):
+        obs, _ = env.reset(seed=seed)
+        assert np.isfinite(obs).all()
+        obs, reward, terminated, truncated, _ = env.step(np.zeros(4))
+        assert np.isfinite(obs).all() and np.isfinite(reward)
+        assert terminated  # millions of metres off the set point
 
 
 def test_a_controller_never_hands_over_a_non_finite_command():
