@@ -294,3 +294,50 @@ def test_a_plant_its_rotors_cannot_lift_is_a_warning(version, model):
         assert not any("cannot hover" in m for _, _, m in s.log.messages)
     finally:
         s.close()
+
+
+def raw_step(s, t, h):
+    """doStep's status (fmpy's wrappers return it only for FMI 2.0)."""
+    from ctypes import byref
+    if s.version == "fmi2":
+        return s.fmu.fmi2DoStep(s.fmu.component, t, h, 1)
+    from fmpy.fmi3 import fmi3Boolean, fmi3Float64
+    flags = [fmi3Boolean() for _ in range(3)]
+    last = fmi3Float64()
+    return s.fmu.fmi3DoStep(s.fmu.component, t, h, fmi3Boolean(True),
+                            *[byref(f) for f in flags], byref(last))
+
+
+@pytest.mark.parametrize("version", VERSIONS)
+@pytest.mark.parametrize("model", ["Quadrotor", "QuadrotorPlant"])
+def test_an_input_that_leaves_the_plant_unliftable_warns_once(version, model):
+    """A mass_scale driven mid-run to a plant the rotors cannot lift: the step
+    that takes it returns the warning status and logs why, once; the steps after
+    it are OK; lifting it again and dropping it again warns again."""
+    s = Slave(version, model, logging_on=True)
+    try:
+        s.init()
+        h, t = 1e-3, 0.0
+        for _ in range(3):
+            assert raw_step(s, t, h) == 0
+            t += h
+        s.log.clear()
+        s.set("mass_scale", 20.0)  # 20 x 0.486 kg needs 894 rad/s; omega_max is 400
+        assert raw_step(s, t, h) == 1  # Warning
+        t += h
+        warned = [(st, c, m) for st, c, m in s.log.messages if "cannot hover" in m]
+        assert len(warned) == 1, s.log.messages
+        assert warned[0][0] == 1 and warned[0][1] == "logStatusWarning", warned
+        assert "DoStep to t = 0.004" in warned[0][2], warned  # the step that took it
+        s.log.clear()
+        for _ in range(3):
+            assert raw_step(s, t, h) == 0
+            t += h
+        assert not any("cannot hover" in m for _, _, m in s.log.messages), s.log.messages
+        s.set("mass_scale", 1.0)
+        assert raw_step(s, t, h) == 0
+        t += h
+        s.set("mass_scale", 20.0)
+        assert raw_step(s, t, h) == 1
+    finally:
+        s.close()

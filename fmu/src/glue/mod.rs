@@ -94,6 +94,9 @@ pub struct Instance {
     pub last_successful_time: f64,
     /// Instantiated for Model Exchange (else co-simulation).
     pub me: bool,
+    /// The model's warnings as last reported: a step logs only those that are
+    /// new (an input changed the plant), not the same ones at every step.
+    pub warned: Vec<String>,
 }
 
 fn cstr<'a>(p: *const std::ffi::c_char) -> Option<&'a str> {
@@ -177,6 +180,7 @@ impl Instance {
                     terminated_by_model: false,
                     last_successful_time: 0.0,
                     me,
+                    warned: Vec::new(),
                 });
                 inst.log(
                     Status::Ok,
@@ -405,18 +409,33 @@ impl Instance {
                     "logEvents",
                     &format!("initialised at t = {}", self.start_time),
                 );
-                let warnings = self.model.warnings();
-                for w in &warnings {
-                    self.log(Status::Warning, "logStatusWarning", &format!("{func}: {w}"));
-                }
-                if warnings.is_empty() {
-                    Status::Ok
-                } else {
-                    Status::Warning
-                }
+                self.warned.clear();
+                self.report_new_warnings(|| func.to_string())
             }
             Err(e) => self.error(&format!("{func}: {e}")),
         }
+    }
+
+    /// Log the model's warnings that were not in its last report, each under
+    /// `logStatusWarning`: `Warning` when there is one, else `Ok`.
+    /// `context` (the call, and the time) is formatted only when there is one:
+    /// this runs at every step.
+    fn report_new_warnings(&mut self, context: impl Fn() -> String) -> Status {
+        let now = self.model.warnings();
+        if now == self.warned {
+            return Status::Ok;
+        }
+        let mut status = Status::Ok;
+        for w in now.iter().filter(|w| !self.warned.contains(w)) {
+            self.log(
+                Status::Warning,
+                "logStatusWarning",
+                &format!("{}: {w}", context()),
+            );
+            status = Status::Warning;
+        }
+        self.warned = now;
+        status
     }
 
     /// One communication step. `Discard` when the model terminated.
@@ -459,7 +478,8 @@ impl Instance {
         match self.model.step(h) {
             Ok(StepResult::Ok) => {
                 self.last_successful_time = self.model.time();
-                Status::Ok
+                let t = self.last_successful_time;
+                self.report_new_warnings(|| format!("{func} to t = {t}"))
             }
             Ok(StepResult::Terminated {
                 reason,
@@ -512,6 +532,7 @@ impl Instance {
         self.stop_time = None;
         self.terminated_by_model = false;
         self.last_successful_time = 0.0;
+        self.warned.clear();
         self.log(Status::Ok, "logEvents", &format!("{func}: reset"));
         Status::Ok
     }

@@ -39,6 +39,8 @@ impl Instance {
         self.stop_time = s.stop_time;
         self.terminated_by_model = s.terminated_by_model;
         self.last_successful_time = s.last_successful_time;
+        // what the restored model would report is already known to the host
+        self.warned = self.model.warnings();
     }
 
     /// Serialized snapshot: a small glue header, then the model's bytes.
