@@ -1,11 +1,11 @@
 //! The MAVSDK test's mission (take-off to 3 m, 3.3 m north, 3 m east and up
-//! to 3.5 m), flown headless: deterministic, no sockets, no real time.
+//! to 3.5 m), flown headless: deterministic, no sockets, no real time. The
+//! vehicle flies every leg and holds at the last item, as PX4 loiters there.
 //!
-//! It FAILS with the default controller (dual-nn-smc): on the first leg the
-//! roll reaches 0.47 rad, on the second the vehicle climbs away (55 m after
-//! 9 s) and crashes; tilt up to 1.8 rad. Ignored until the controller is
-//! mended; run it with
-//! `cargo test --release -p rotorsim-bridge --test mission_legs -- --ignored --nocapture`.
+//! Before the robust dual-NN SMC this failed: on the first leg the roll reached
+//! 0.47 rad, on the second the vehicle climbed away and crashed. Until the
+//! mission hold was mended it then ended 0.98 m short of the last item, where
+//! the smoothed set-point was when the 1 m acceptance radius was reached.
 
 use std::sync::Arc;
 
@@ -54,7 +54,6 @@ fn item(seq: u16, command: MavCmd, lat: f64, lon: f64, z: f32) -> MavMessage {
 }
 
 #[test]
-#[ignore = "fails: dual-nn-smc diverges on the mission's 3 m legs (see the file doc)"]
 fn mavsdk_mission_is_flown_to_its_last_item() {
     let cfg = BridgeConfig::default();
     let cl = build_closed_loop(&cfg).unwrap();
@@ -104,5 +103,14 @@ fn mavsdk_mission_is_flown_to_its_last_item() {
     );
     assert!(started && !v.crashed, "crashed");
     assert!((-p[2] - 3.5).abs() < 0.3, "altitude {}", -p[2]);
+    // the last item, in metres north and east of home
+    let last = cfg
+        .home
+        .global_to_ned(lat + 3e-5, lon + 4e-5, cfg.home.alt_m);
+    let off = (p[0] - last[0]).hypot(p[1] - last[1]);
+    assert!(
+        off < 0.1,
+        "holding {off:.3} m from the last item ({last:?})"
+    );
     assert!(max_tilt < 0.5, "max tilt {max_tilt} rad");
 }

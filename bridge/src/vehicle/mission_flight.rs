@@ -25,6 +25,7 @@ impl Vehicle {
 
     /// Make item `next` current (the end of the list finishes the mission).
     fn advance_item(&mut self, next: usize) {
+        let finished = self.mission_seq;
         self.mission_seq = next;
         self.mission.land_started = false;
         self.mission.hold_until = None;
@@ -32,7 +33,21 @@ impl Vehicle {
         if self.mission_seq >= n {
             self.mission_seq = n - 1;
             self.mission.done = true;
-            self.hold_pos = self.pf.sp.pos;
+            // PX4 loiters at the last waypoint, which the vehicle reached within
+            // the acceptance radius: not where the smoothed set-point has got to
+            use MavCmd::*;
+            let flown_to = matches!(
+                self.mission.items[0].get(finished).map(|i| i.command),
+                Some(
+                    MAV_CMD_NAV_TAKEOFF
+                        | MAV_CMD_NAV_WAYPOINT
+                        | MAV_CMD_NAV_LOITER_UNLIM
+                        | MAV_CMD_NAV_LOITER_TIME
+                )
+            );
+            if !flown_to {
+                self.hold_pos = self.pf.sp.pos;
+            }
             self.text(MavSeverity::MAV_SEVERITY_INFO, "Mission finished, holding");
         }
         let mc = self.mission_current();

@@ -140,13 +140,7 @@ impl PlantModel {
 
 impl CosimModel for PlantModel {
     fn warnings(&self) -> Vec<String> {
-        let Some(s) = &self.sim else {
-            return Vec::new();
-        };
-        crate::health::hover_warning(&s.plant.params, [])
-            .map(|w| w.message)
-            .into_iter()
-            .collect()
+        hover_warnings(self.sim.as_ref().map(|s| &s.plant))
     }
     fn get(&self, index: usize) -> f64 {
         let l = &self.l;

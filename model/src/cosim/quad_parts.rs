@@ -407,6 +407,17 @@ pub(super) fn control_outputs(b: &mut Builder) -> usize {
     first
 }
 
+/// [`CosimModel::warnings`](super::CosimModel::warnings) of a model with a
+/// plant (once initialised): the plant as it flies now, its rotors unable to
+/// carry its weight.
+pub(super) fn hover_warnings(plant: Option<&QuadPlant>) -> Vec<String> {
+    plant
+        .and_then(|p| crate::health::hover_warning(&p.params, []))
+        .map(|w| w.message)
+        .into_iter()
+        .collect()
+}
+
 /// The values of [`plant_outputs`]: the plant's state and its rotor speeds.
 pub(super) fn write_plant_outputs(
     values: &mut [f64],

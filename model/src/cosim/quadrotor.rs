@@ -118,13 +118,7 @@ impl QuadrotorModel {
 
 impl CosimModel for QuadrotorModel {
     fn warnings(&self) -> Vec<String> {
-        let Some(s) = &self.sim else {
-            return Vec::new();
-        };
-        crate::health::hover_warning(&s.cl.plant.params, [])
-            .map(|w| w.message)
-            .into_iter()
-            .collect()
+        hover_warnings(self.sim.as_ref().map(|s| &s.cl.plant))
     }
     #[inline]
     fn get(&self, index: usize) -> f64 {
