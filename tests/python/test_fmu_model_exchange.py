@@ -195,3 +195,31 @@ def test_directional_derivatives_match_central_differences(version, model, tmp_p
         print(model, version, "worst relative error AD vs central FD:", worst)
     finally:
         m.close()
+
+
+@pytest.mark.parametrize("version", VERSIONS)
+def test_an_input_that_leaves_the_plant_unliftable_warns_at_the_next_integrator_step(version, tmp_path):
+    """Model Exchange applies mass_scale at once; the integrator step that
+    completes with it returns the warning status (once), as doStep does."""
+    from ctypes import byref
+    m = Me(version, "QuadrotorPlant", tmp_path)
+    if version == "fmi2":
+        from fmpy.fmi2 import fmi2Boolean as Bool
+        raw = m.fmu.fmi2CompletedIntegratorStep
+    else:
+        from fmpy.fmi3 import fmi3Boolean as Bool
+        raw = m.fmu.fmi3CompletedIntegratorStep
+
+    def completed():
+        event, terminate = Bool(), Bool()
+        return raw(m.fmu.component, Bool(True), byref(event), byref(terminate))
+
+    try:
+        assert completed() == 0
+        m.set([m.vr["mass_scale"]], [20.0])  # 20 x 0.486 kg needs 894 rad/s; omega_max is 400
+        assert completed() == 1  # Warning
+        assert completed() == 0  # said once
+        m.set([m.vr["mass_scale"]], [1.0])
+        assert completed() == 0
+    finally:
+        m.close()

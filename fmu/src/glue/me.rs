@@ -92,11 +92,17 @@ impl Instance {
         }
     }
 
-    /// fmi2CompletedIntegratorStep / fmi3CompletedIntegratorStep: nothing to
-    /// do (the events are state events); returns (enterEventMode, terminate).
+    /// fmi2CompletedIntegratorStep / fmi3CompletedIntegratorStep: the events
+    /// are state events, so there is none to ask for; a warning the inputs set
+    /// since the last accepted step brought (a plant its rotors cannot lift) is
+    /// reported here, as `doStep` reports it. Returns (enterEventMode, terminate).
     pub fn completed_integrator_step(&mut self, func: &str) -> (Status, bool, bool) {
         match self.me_check(func, &[Mode::Continuous]) {
-            Ok(_) => (Status::Ok, false, self.terminated_by_model),
+            Ok(_) => {
+                let t = self.model.time();
+                let status = self.report_new_warnings(|| format!("{func} at t = {t}"));
+                (status, false, self.terminated_by_model)
+            }
             Err(s) => (s, false, false),
         }
     }

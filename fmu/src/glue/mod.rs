@@ -420,7 +420,7 @@ impl Instance {
     /// `logStatusWarning`: `Warning` when there is one, else `Ok`.
     /// `context` (the call, and the time) is formatted only when there is one:
     /// this runs at every step.
-    fn report_new_warnings(&mut self, context: impl Fn() -> String) -> Status {
+    pub(super) fn report_new_warnings(&mut self, context: impl Fn() -> String) -> Status {
         let now = self.model.warnings();
         if now == self.warned {
             return Status::Ok;

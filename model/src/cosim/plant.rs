@@ -140,7 +140,8 @@ impl PlantModel {
 
 impl CosimModel for PlantModel {
     fn warnings(&self) -> Vec<String> {
-        hover_warnings(self.sim.as_ref().map(|s| &s.plant))
+        // with the scale inputs as set now: Model Exchange applies them at once
+        hover_warnings(self.sim.as_ref().map(|s| self.params_now(s)).as_ref())
     }
     fn get(&self, index: usize) -> f64 {
         let l = &self.l;

@@ -408,11 +408,11 @@ pub(super) fn control_outputs(b: &mut Builder) -> usize {
 }
 
 /// [`CosimModel::warnings`](super::CosimModel::warnings) of a model with a
-/// plant (once initialised): the plant as it flies now, its rotors unable to
-/// carry its weight.
-pub(super) fn hover_warnings(plant: Option<&QuadPlant>) -> Vec<String> {
+/// plant (once initialised): the plant's parameters as it flies now, its rotors
+/// unable to carry its weight.
+pub(super) fn hover_warnings(plant: Option<&QuadParams>) -> Vec<String> {
     plant
-        .and_then(|p| crate::health::hover_warning(&p.params, []))
+        .and_then(|p| crate::health::hover_warning(p, []))
         .map(|w| w.message)
         .into_iter()
         .collect()

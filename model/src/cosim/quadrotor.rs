@@ -118,7 +118,7 @@ impl QuadrotorModel {
 
 impl CosimModel for QuadrotorModel {
     fn warnings(&self) -> Vec<String> {
-        hover_warnings(self.sim.as_ref().map(|s| &s.cl.plant))
+        hover_warnings(self.sim.as_ref().map(|s| &s.cl.plant.params))
     }
     #[inline]
     fn get(&self, index: usize) -> f64 {
