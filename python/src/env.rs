@@ -93,7 +93,8 @@ impl EnvCore {
     fn draw(&mut self) -> anyhow::Result<ScenarioSim> {
         let mut s = match &self.sampler {
             Some(sm) => {
-                let k = self.rng.gen::<u64>() >> 1;
+                // one of the campaign's samples, as a sweep of it runs them
+                let k = self.rng.gen_range(0..sm.campaign.samples);
                 let mut x = sm
                     .sample(k)
                     .map_err(|e| anyhow::anyhow!("campaign sample {k}: {e}"))?

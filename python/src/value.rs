@@ -3,13 +3,33 @@
 
 use std::path::Path;
 
-use pyo3::exceptions::PyTypeError;
+use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
 use rotorsim_model::scenario::{self, Scenario};
 
+/// How deep a scenario value may nest: a scenario's deepest value is a few
+/// tables down. A dict or list that contains itself would recurse for ever.
+const MAX_DEPTH: usize = 32;
+
 /// A Python value as TOML; `path` names it in errors.
 pub fn to_toml(v: &Bound<'_, PyAny>, path: &str) -> PyResult<toml::Value> {
+    to_toml_at(v, path, 0)
+}
+
+fn too_deep(path: &str) -> PyErr {
+    // the first levels name where it starts; a cycle repeats the same keys
+    let shown: Vec<&str> = path.split('.').take(4).collect();
+    PyValueError::new_err(format!(
+        "`{}…`: nested more than {MAX_DEPTH} levels deep (a dict or list that contains itself?)",
+        shown.join(".")
+    ))
+}
+
+fn to_toml_at(v: &Bound<'_, PyAny>, path: &str, depth: usize) -> PyResult<toml::Value> {
+    if depth > MAX_DEPTH {
+        return Err(too_deep(path));
+    }
     if v.is_instance_of::<PyBool>() {
         return Ok(toml::Value::Boolean(v.extract()?));
     }
@@ -25,12 +45,12 @@ pub fn to_toml(v: &Bound<'_, PyAny>, path: &str) -> PyResult<toml::Value> {
         return Ok(toml::Value::String(v.extract()?));
     }
     if let Ok(d) = v.cast::<PyDict>() {
-        return table(d, path).map(toml::Value::Table);
+        return table_at(d, path, depth + 1).map(toml::Value::Table);
     }
     if v.is_instance_of::<PyList>() || v.is_instance_of::<PyTuple>() {
         let mut out = Vec::new();
         for (i, x) in v.try_iter()?.enumerate() {
-            out.push(to_toml(&x?, &format!("{path}[{i}]"))?);
+            out.push(to_toml_at(&x?, &format!("{path}[{i}]"), depth + 1)?);
         }
         return Ok(toml::Value::Array(out));
     }
@@ -46,6 +66,13 @@ pub fn to_toml(v: &Bound<'_, PyAny>, path: &str) -> PyResult<toml::Value> {
 
 /// A dict as a TOML table; a dotted key (`"sim.duration"`) is a nested one.
 pub fn table(d: &Bound<'_, PyDict>, path: &str) -> PyResult<toml::Table> {
+    table_at(d, path, 0)
+}
+
+fn table_at(d: &Bound<'_, PyDict>, path: &str, depth: usize) -> PyResult<toml::Table> {
+    if depth > MAX_DEPTH {
+        return Err(too_deep(path));
+    }
     let mut t = toml::Table::new();
     for (k, v) in d.iter() {
         let key: String = k.extract().map_err(|_| {
@@ -58,7 +85,7 @@ pub fn table(d: &Bound<'_, PyDict>, path: &str) -> PyResult<toml::Table> {
         };
         let mut parts: Vec<&str> = key.split('.').collect();
         let last = parts.pop().unwrap_or_default();
-        let value = to_toml(&v, &full)?;
+        let value = to_toml_at(&v, &full, depth + 1)?;
         let mut nested = toml::Table::new();
         nested.insert(last.to_string(), value);
         for p in parts.into_iter().rev() {
@@ -98,13 +125,8 @@ pub fn scenario(
                     return Ok(Ok(scenario::preset(&name).expect("checked")));
                 }
                 preset_table(&name)
-            } else if name.contains('\n') || name.contains('=') {
-                // scenario file text, as `Result.scenario_toml` or a file holds it
-                match name.parse::<toml::Table>() {
-                    Ok(t) => t,
-                    Err(e) => return Ok(Err(anyhow::anyhow!("scenario text: TOML syntax: {e}"))),
-                }
-            } else if Path::new(&name).is_file() {
+            } else if !name.contains('\n') && Path::new(&name).is_file() {
+                // a file first: a path may hold an `=` too
                 let text = match std::fs::read_to_string(&name) {
                     Ok(t) => t,
                     Err(e) => return Ok(Err(anyhow::anyhow!("reading {name}: {e}"))),
@@ -112,6 +134,12 @@ pub fn scenario(
                 match text.parse::<toml::Table>() {
                     Ok(t) => t,
                     Err(e) => return Ok(Err(anyhow::anyhow!("{name}: TOML syntax: {e}"))),
+                }
+            } else if name.contains('\n') || name.contains('=') {
+                // scenario file text, as `Result.scenario_toml` or a file holds it
+                match name.parse::<toml::Table>() {
+                    Ok(t) => t,
+                    Err(e) => return Ok(Err(anyhow::anyhow!("scenario text: TOML syntax: {e}"))),
                 }
             } else {
                 return Ok(Err(anyhow::anyhow!(

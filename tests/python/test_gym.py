@@ -81,6 +81,28 @@ def test_domain_randomization_draws_the_campaign():
     assert len(set(np.round(falls, 9))) == 4
 
 
+@pytest.mark.parametrize("samples", [1, 2])
+def test_domain_randomization_draws_only_the_campaigns_samples(tmp_path, samples):
+    """A campaign of N samples is N plants: every reset is one of them."""
+    camp = tmp_path / "few.toml"
+    camp.write_text(f"""name = "few"
+base = "hover"
+controllers = ["pd"]
+samples = {samples}
+seed = 1
+[vary]
+"plant.mass" = {{ uniform = [0.3, 0.9] }}
+""")
+    env = rotorsim.gym.HoverEnv(campaign=str(camp), init_noise=(0, 0, 0, 0))
+    falls = set()
+    for seed in range(8):
+        env.reset(seed=seed)
+        for _ in range(50):
+            obs, *_ = env.step(np.zeros(4))
+        falls.add(round(float(obs[8]), 12))
+    assert len(falls) == samples, falls
+
+
 def test_vector_env_matches_its_single_vehicles_and_autoresets():
     n = 8
     envs = gym.make_vec("rotorsim/Hover-v0", num_envs=n, vectorization_mode="vector_entry_point")

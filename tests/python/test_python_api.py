@@ -221,3 +221,29 @@ def test_ctrl_c_stops_a_long_run_with_keyboard_interrupt():
         signal.signal(signal.SIGINT, previous)
     assert time.monotonic() - t < 5.0
     assert rotorsim.simulate("hover", duration=0.5).ok
+
+
+def test_a_dict_that_contains_itself_is_an_error_not_a_crash():
+    """A scenario value nested past any scenario's depth (a dict or list that
+    contains itself) raises; it overflowed the stack and killed the interpreter."""
+    d = {}
+    d["self"] = d
+    with pytest.raises(ValueError, match="nested more than 32 levels"):
+        rotorsim.simulate("hover", duration=0.5, overrides={"plant": d})
+    loop = []
+    loop.append(loop)
+    with pytest.raises(ValueError, match="contains itself"):
+        rotorsim.simulate({"preset": "hover", "sim": {"initial_position": loop}})
+    deep = 0.0
+    for _ in range(10_000):
+        deep = [deep]
+    with pytest.raises(ValueError, match="nested more than"):
+        rotorsim.Controller("pd", overrides={"plant": {"mass": deep}})
+
+
+def test_a_scenario_path_with_an_equals_sign_is_a_file(tmp_path):
+    p = tmp_path / "mass=0.6.toml"
+    p.write_text('preset = "hover"\n[sim]\nduration = 6.0\n')
+    r = rotorsim.simulate(p)
+    assert r.summary["status"] == "ok"
+    assert r.summary["t_end"] == 6.0
