@@ -246,11 +246,15 @@ impl Plant for QuadPlant {
 /// periods computed in floating point (`start + n·h`, `t + h`) land on the update
 /// instants and replay the fixed-step loop bit for bit; the second covers the
 /// rounding a time of magnitude |t| carries (a host that sums its steps drifts
-/// by about 1e-13·|t| over 10^5 steps), so that this holds at any time. No
+/// by about 1e-13·|t| over 10^5 steps), so that this holds at any time, up to
+/// [`TOL_MAX`]·control_dt: past |t| = 10^10·control_dt (10^7 s at 1 ms) that
+/// term would swallow whole periods, and a step would integrate nothing. No
 /// integration piece is ever shorter than the tolerance.
 pub const SNAP: f64 = 1e-9;
 /// See [`SNAP`].
 pub const TIME_REL: f64 = 1e-12;
+/// See [`SNAP`]: the largest tolerance, as a fraction of the control period.
+pub const TOL_MAX: f64 = 0.01;
 
 /// Time of a sampled-data clock: `t0 + ticks·dt` (counted, never accumulated)
 /// minus `rest`, the part of the current period not yet integrated.
@@ -294,7 +298,7 @@ impl Split {
         Split {
             left: h,
             dt,
-            tol: SNAP * dt + TIME_REL * t.abs(),
+            tol: SNAP * dt + (TIME_REL * t.abs()).min(TOL_MAX * dt),
         }
     }
 

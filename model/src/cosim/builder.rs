@@ -158,12 +158,28 @@ pub(super) fn status_result(status: StepStatus, t_start: f64, t_end: f64) -> Opt
 
 /// A communication step must be positive and finite; any such length is taken
 /// (docs/fmu.md, "Timing").
-pub(super) fn check_step(h: f64) -> Result<(), String> {
-    if h > 0.0 && h.is_finite() {
-        Ok(())
-    } else {
-        Err(format!("communication step {h} s must be > 0 and finite"))
+/// The most periods (control updates or integration steps) one communication
+/// step may take: 10^8, a minute or two of CPU. A step of 1e300 s is a host's
+/// error, and it would otherwise run for ever.
+pub const MAX_PERIODS_PER_STEP: f64 = 1e8;
+
+/// A communication step of `h` over a clock of `period` (`what`: its name).
+pub(super) fn check_step(h: f64, period: f64, what: &str) -> Result<(), String> {
+    if !(h > 0.0 && h.is_finite()) {
+        return Err(format!("communication step {h} s must be > 0 and finite"));
     }
+    let n = h / period;
+    if n > MAX_PERIODS_PER_STEP {
+        return Err(format!(
+            "communication step {} s is {} {what}s of {} s; one step takes at most {} \
+             (step in shorter pieces)",
+            crate::params::Num(h),
+            crate::params::Num(n.ceil()),
+            crate::params::Num(period),
+            crate::params::Num(MAX_PERIODS_PER_STEP)
+        ));
+    }
+    Ok(())
 }
 
 pub(super) fn not_initialized() -> String {

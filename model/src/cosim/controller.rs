@@ -130,8 +130,8 @@ impl CosimModel for ControllerModel {
     fn step(&mut self, h: f64) -> Result<StepResult, String> {
         let l = self.l.clone();
         let s = self.sim.as_mut().ok_or_else(not_initialized)?;
-        check_step(h)?;
         let dt = self.values[l.ctrl.control_dt];
+        check_step(h, dt, "control period")?;
         let state: [f64; 12] = std::array::from_fn(|i| self.values[l.states + i]);
         // The controller's own clock: an update at every instant t0 + k·dt in
         // [t, t + h), the measured state held over the step (docs/fmu.md, "Timing").

@@ -176,7 +176,7 @@ impl CosimModel for PlantModel {
     fn step(&mut self, h: f64) -> Result<StepResult, String> {
         let l = self.l.clone();
         let s = self.sim.as_mut().ok_or_else(not_initialized)?;
-        check_step(h)?;
+        check_step(h, self.values[l.plant.integration_dt], "integration step")?;
         if self.dirty {
             (s.base, s.plant.params) = l.plant.params_of(&self.values)?;
             self.dirty = false;

@@ -145,11 +145,11 @@ impl CosimModel for QuadrotorModel {
     fn step(&mut self, h: f64) -> Result<StepResult, String> {
         let l = self.l.clone();
         let s = self.sim.as_mut().ok_or_else(not_initialized)?;
+        check_step(h, s.cl.control_dt, "control period")?;
         if self.dirty {
             (s.base, s.cl.plant.params) = l.plant.params_of(&self.values)?;
             self.dirty = false;
         }
-        check_step(h)?;
         let d = l.plant.disturbance_of(&self.values);
         let (values, prefilter) = (&self.values, &mut s.prefilter);
         let dt = s.cl.control_dt;

@@ -441,3 +441,63 @@ fn any_step_save_load_and_crash() {
         assert!(t < 1.0);
     }
 }
+
+/// A host whose clock starts at a large time (a Unix time of 1.7e9 s, or 1e10):
+/// every model advances by each step, and the closed loop flies as it does from
+/// 0. The relative snap tolerance once grew to a whole control period there, and
+/// the models with a controller clock then integrated nothing, stepping "OK".
+#[test]
+fn every_model_advances_at_large_start_times() {
+    for start in [1.7e9, 1e10] {
+        for entry in MODELS {
+            let mut m = (entry.create)();
+            m.initialize(start).unwrap();
+            for k in 1..=2000u32 {
+                assert_eq!(m.step(1e-3).unwrap(), StepResult::Ok, "{}", entry.name);
+                let want = start + f64::from(k) * 1e-3;
+                // a time of 1e10 s resolves to about 2e-6 s; the models that
+                // take any step sum them, so a rounding each
+                assert!(
+                    (m.time() - want).abs() <= f64::from(k + 4) * f64::EPSILON * start,
+                    "{} from {start}: at {} after {k} steps, not {want}",
+                    entry.name,
+                    m.time()
+                );
+            }
+        }
+        // the closed loop climbs to its 1 m reference as it does from 0
+        let (mut late, mut early) = (QuadrotorModel::new(), QuadrotorModel::new());
+        late.initialize(start).unwrap();
+        early.initialize(0.0).unwrap();
+        for _ in 0..2000 {
+            late.step(1e-3).unwrap();
+            early.step(1e-3).unwrap();
+        }
+        let z = late.info().index_of("z").unwrap();
+        assert!(
+            (late.get(z) - early.get(z)).abs() < 1e-6,
+            "z {} from {start}, {} from 0",
+            late.get(z),
+            early.get(z)
+        );
+    }
+}
+
+/// A step of 1e300 s (or any that is more than 10^8 periods of the model's
+/// clock) is refused at once with the count; it ran for ever.
+#[test]
+fn a_step_of_more_than_1e8_periods_is_refused() {
+    for entry in MODELS {
+        let mut m = (entry.create)();
+        m.initialize(0.0).unwrap();
+        let e = m.step(1e300).unwrap_err();
+        assert!(
+            e.contains("one step takes at most 100000000"),
+            "{}: {e}",
+            entry.name
+        );
+        // nothing moved: the next ordinary step is the first
+        assert_eq!(m.time(), 0.0, "{}", entry.name);
+        assert_eq!(m.step(1e-3).unwrap(), StepResult::Ok, "{}", entry.name);
+    }
+}

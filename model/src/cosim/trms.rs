@@ -280,7 +280,7 @@ impl CosimModel for TrmsModel {
         Ok(())
     }
     fn step(&mut self, h: f64) -> Result<StepResult, String> {
-        check_step(h)?;
+        check_step(h, self.values[self.l.integration_dt], "integration step")?;
         let params = if self.dirty {
             Some(self.params()?)
         } else {
