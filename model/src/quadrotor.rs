@@ -3,7 +3,7 @@
 
 use crate::dual::{Dual, Scalar};
 use crate::param_table;
-use crate::params::{ParamTable, VarSpec};
+use crate::params::{Num, ParamTable, VarSpec};
 
 param_table! {
     /// Physical parameters (seed 000 Table 1 defaults; docs/model.md#quadrotor-plant).
@@ -112,6 +112,46 @@ impl QuadParams {
     /// the rotor limit).
     pub fn can_hover(&self) -> bool {
         self.hover_omega() <= self.omega_max
+    }
+
+    /// The drag's fastest linear decay rate [1/s] (seed 000 eq. 1: a drag
+    /// coefficient over the mass or the inertia it slows), with the names of
+    /// the coefficient and of what it divides.
+    pub fn fastest_drag_rate(&self) -> (f64, &'static str, &'static str) {
+        [
+            (self.kftx / self.mass, "kftx", "mass"),
+            (self.kfty / self.mass, "kfty", "mass"),
+            (self.kftz / self.mass, "kftz", "mass"),
+            (self.kfrx / self.ixx, "kfrx", "ixx"),
+            (self.kfry / self.iyy, "kfry", "iyy"),
+            (self.kfrz / self.izz, "kfrz", "izz"),
+        ]
+        .into_iter()
+        .fold((0.0, "kftx", "mass"), |a, b| if b.0 > a.0 { b } else { a })
+    }
+
+    /// Whether RK4 steps of `h` [s] are stable on the drag, whose decay RK4
+    /// amplifies once `h` times its rate exceeds [`RK4_STABILITY`]. Past it a
+    /// run is numbers, not flight: on the ground, where the contact zeroes the
+    /// attitude every step, it even stays finite. The error names the
+    /// coefficient and the longest stable step.
+    pub fn check_rk4_step(&self, h: f64) -> Result<(), String> {
+        let (rate, drag, by) = self.fastest_drag_rate();
+        if h * rate <= RK4_STABILITY {
+            return Ok(());
+        }
+        // four significant digits
+        let sig = |x: f64| {
+            let scale = 10f64.powi(3 - x.abs().log10().floor() as i32);
+            Num((x * scale).round() / scale)
+        };
+        Err(format!(
+            "{drag} / {by} = {} 1/s is too fast a drag for RK4 steps of {} s (unstable \
+             past {RK4_STABILITY} / rate = {} s)",
+            sig(rate),
+            Num(h),
+            sig(RK4_STABILITY / rate)
+        ))
     }
 
     /// Scale mass, inertias and drag coefficients (parameter-change events).
@@ -410,6 +450,10 @@ pub fn ground_contact(p: &QuadParams, x: &mut [f64; NX]) -> Contact {
         Contact::OnGround
     }
 }
+
+/// Where explicit RK4 stops being stable on a decay: the real-axis bound of its
+/// stability region, |1 + z + z²/2 + z³/6 + z⁴/24| = 1 at z ≈ −2.785.
+pub const RK4_STABILITY: f64 = 2.78;
 
 /// The named airframes: `seed000` (seed 000 Table 1, the default) and `iris`.
 pub const AIRFRAMES: [&str; 2] = ["seed000", "iris"];

@@ -213,3 +213,45 @@ fn a_gain_the_law_cannot_take_is_refused_by_name() {
         );
     }
 }
+
+/// A drag too fast for the RK4 step (kfrx = 20 N·m·s/rad is within its range,
+/// but kfrx/ixx = 5236 1/s at a 1 ms step): refused, naming the coefficient and
+/// the longest stable step. It flew "ok" on the ground with roll angles of
+/// 1e44 rad, since the ground contact zeroes the attitude at every step.
+#[test]
+fn a_drag_too_fast_for_the_integration_step_is_named() {
+    let e = err("[plant]\nkfrx = 20.0\n");
+    assert!(
+        e.contains("plant.kfrx") && e.contains("kfrx / ixx = 5236 1/s") && e.contains("0.000531 s"),
+        "{e}"
+    );
+    // a 50 Hz loop and plant with a drag 3600 times the paper's
+    let e = err("[sim]\ncontrol_dt = 0.02\nintegration_dt = 0.02\n[plant]\nkfry = 2.0\n");
+    assert!(
+        e.contains("plant.kfry") && e.contains("RK4 steps of 0.02 s"),
+        "{e}"
+    );
+    // a finer integration step takes it
+    let ok = "[sim]\ncontrol_dt = 0.02\nintegration_dt = 0.005\n[plant]\nkfry = 2.0\n";
+    assert!(Scenario::from_toml(ok).is_ok());
+    // a parameter change that makes the drag so, within the run; not one after it
+    let e = err("[sim]\nduration = 10.0\n[[events.param_change]]\nt = 2.0\ndrag = 30000.0\n");
+    assert!(
+        e.contains("events.param_change[0]") && e.contains("drag × 30000"),
+        "{e}"
+    );
+    let later = "[sim]\nduration = 10.0\n[[events.param_change]]\nt = 20.0\ndrag = 30000.0\n";
+    assert!(Scenario::from_toml(later).is_ok());
+}
+
+/// A start below the ground is refused: the ground contact lifted it to z = 0 in
+/// the first step, a jump of metres the trace showed as a flight.
+#[test]
+fn a_start_below_the_ground_is_refused() {
+    let e = err("[sim]\ninitial_position = [0.0, 0.0, -2.0]\n");
+    assert!(
+        e.contains("sim.initial_position") && e.contains("z = -2 m is below the ground"),
+        "{e}"
+    );
+    assert!(Scenario::from_toml("[sim]\ninitial_position = [0.0, 0.0, 0.0]\n").is_ok());
+}

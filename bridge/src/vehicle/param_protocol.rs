@@ -6,7 +6,7 @@ use mavlink::dialects::common::*;
 use super::Vehicle;
 use crate::codec::inc;
 use crate::params::{Kind, Source};
-use rotorsim_model::params::{ParamError, ParamTable};
+use rotorsim_model::params::{Num, ParamError, ParamTable};
 
 impl Vehicle {
     /// The PARAM_* requests (the dispatch sends only these).
@@ -75,13 +75,30 @@ impl Vehicle {
             let set = match p.source {
                 Source::Own => Ok(()),
                 Source::Gain(k) => self.cl.controller.set_gain(k, v),
-                Source::Plant(k) => match self.cl.plant.params_mut() {
-                    Some(pp) => pp.set_checked(k, v, "plant"),
-                    None => Err(ParamError {
-                        field: "plant".into(),
-                        message: "the plant is imported; its parameters are set by the map".into(),
-                    }),
-                },
+                Source::Plant(k) => {
+                    let h = self.cl.control_dt / self.cl.substeps as f64;
+                    match self.cl.plant.params_mut() {
+                        // a drag too fast for the RK4 step is refused like a
+                        // value out of range: past it a flight is numbers only
+                        Some(pp) => {
+                            let mut next = pp.clone();
+                            next.set_checked(k, v, "plant").and_then(|()| {
+                                // (a STATUSTEXT holds 50 bytes: the short form)
+                                next.check_rk4_step(h).map_err(|_| ParamError {
+                                    field: "plant".into(),
+                                    message: format!("too fast for RK4 at {} s", Num(h)),
+                                })?;
+                                *pp = next;
+                                Ok(())
+                            })
+                        }
+                        None => Err(ParamError {
+                            field: "plant".into(),
+                            message: "the plant is imported; its parameters are set by the map"
+                                .into(),
+                        }),
+                    }
+                }
             };
             set.err()
                 .map(|e| format!("{id}={v} refused: {}", e.message))
@@ -193,6 +210,17 @@ mod tests {
         );
         assert_eq!(set(&mut v, "RP_MASS", 0.5), Some(0.5));
         assert!(texts(&v).is_empty(), "a plant that can hover: no warning");
+        // a drag within its range but too fast for the RK4 step (kfrx / ixx =
+        // 5236 1/s at 1 ms): refused, the plant unchanged
+        assert_eq!(set(&mut v, "RP_KFRX", 20.0), Some(5.56e-4));
+        assert_eq!(
+            texts(&v),
+            [(
+                MavSeverity::MAV_SEVERITY_ERROR,
+                "RP_KFRX=20 refused: too fast for RK4 at 0.001 s".to_string()
+            )]
+        );
+        assert_eq!(set(&mut v, "RP_KFRX", 1.0), Some(1.0));
         // a list request answers every parameter once, with its index
         v.out.clear();
         v.handle(inbound(

@@ -181,10 +181,13 @@ impl CosimModel for PlantModel {
             (s.base, s.plant.params) = l.plant.params_of(&self.values)?;
             self.dirty = false;
         }
+        let n = substeps(h, self.values[l.plant.integration_dt]);
+        // checked here, not at initialisation: Model Exchange integrates with
+        // the host's solver, and a step's RK4 sub-step depends on h
+        check_rk4_step(&s.plant.params, h / n as f64)?;
         let omega: [f64; 4] =
             std::array::from_fn(|i| self.values[l.omega + i].min(s.plant.params.omega_max));
         let d = l.plant.disturbance_of(&self.values);
-        let n = substeps(h, self.values[l.plant.integration_dt]);
         let t = s.time;
         let status = s.plant.advance(&omega, &d, h, n);
         s.time = t + h;

@@ -282,6 +282,14 @@ pub(super) fn plant_params(values: &[f64], first: usize) -> Result<QuadParams, S
     Ok(p)
 }
 
+/// The plant's drag against the RK4 sub-step `h` it is integrated with (the
+/// inputs' scales applied): past RK4's stability bound the error names the
+/// coefficient and the longest stable step.
+pub(super) fn check_rk4_step(p: &QuadParams, h: f64) -> Result<(), String> {
+    p.check_rk4_step(h)
+        .map_err(|e| format!("{e}: lower integration_dt, the drag or drag_scale"))
+}
+
 /// Plant side: parameters, scale inputs, initial state, integration step.
 #[derive(Clone, Debug)]
 pub(super) struct PlantLayout {

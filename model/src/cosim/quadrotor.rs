@@ -103,6 +103,7 @@ impl QuadrotorModel {
         let plant = QuadPlant::new(params.clone(), &x0(v, l.plant.x0));
         let dt = v[l.ctrl.control_dt];
         let n = substeps(dt, v[l.plant.integration_dt]);
+        check_rk4_step(&scaled, dt / n as f64)?;
         let mut cl = ClosedLoop::new(plant, params.clone(), ctrl, dt, n);
         cl.t0 = start_time;
         cl.plant.params = scaled;
@@ -147,7 +148,9 @@ impl CosimModel for QuadrotorModel {
         let s = self.sim.as_mut().ok_or_else(not_initialized)?;
         check_step(h, s.cl.control_dt, "control period")?;
         if self.dirty {
-            (s.base, s.cl.plant.params) = l.plant.params_of(&self.values)?;
+            let (base, scaled) = l.plant.params_of(&self.values)?;
+            check_rk4_step(&scaled, s.cl.control_dt / s.cl.substeps as f64)?;
+            (s.base, s.cl.plant.params) = (base, scaled);
             self.dirty = false;
         }
         let d = l.plant.disturbance_of(&self.values);

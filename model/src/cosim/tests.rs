@@ -501,3 +501,54 @@ fn a_step_of_more_than_1e8_periods_is_refused() {
         assert_eq!(m.step(1e-3).unwrap(), StepResult::Ok, "{}", entry.name);
     }
 }
+
+/// A drag within its range but too fast for the RK4 sub-step (kfrx / ixx =
+/// 5236 1/s at 1 ms) is an error naming it: at initialisation for the closed
+/// loop, at the step for the plant (whose sub-step depends on the step, and
+/// which Model Exchange integrates with the host's solver). A drag_scale input
+/// that makes it so is refused by the step that takes it, nothing moved.
+#[test]
+fn a_drag_too_fast_for_the_rk4_step_is_an_error() {
+    let mut q = QuadrotorModel::new();
+    let kfrx = q.info().index_of("kfrx").unwrap();
+    q.set(kfrx, 20.0).unwrap();
+    let e = q.initialize(0.0).unwrap_err();
+    assert!(
+        e.contains("kfrx / ixx = 5236 1/s") && e.contains("lower integration_dt"),
+        "{e}"
+    );
+
+    let mut p = PlantModel::new();
+    let ix = |n: &str| p.info().index_of(n).unwrap();
+    let (kfrx, dt, drag_scale) = (ix("kfrx"), ix("integration_dt"), ix("drag_scale"));
+    p.set(kfrx, 20.0).unwrap();
+    p.initialize(0.0).unwrap();
+    assert!(p.step(1e-3).unwrap_err().contains("kfrx / ixx"));
+    // a finer sub-step takes it (stable below 0.000531 s)
+    p.set(dt, 5e-4).unwrap();
+    assert_eq!(p.step(1e-3).unwrap(), StepResult::Ok);
+
+    // kfrx = 5: 1309 1/s, stable at 1 ms; a drag_scale of 3 makes it 3927 1/s
+    let mut q = QuadrotorModel::new();
+    let iq = |n: &str| q.info().index_of(n).unwrap();
+    let (q_kfrx, q_drag_scale, phi) = (iq("kfrx"), iq("drag_scale"), iq("phi"));
+    q.set(q_kfrx, 5.0).unwrap();
+    q.initialize(0.0).unwrap();
+    assert_eq!(q.step(1e-3).unwrap(), StepResult::Ok);
+    q.set(q_drag_scale, 3.0).unwrap();
+    let e = q.step(1e-3).unwrap_err();
+    assert!(
+        e.contains("kfrx / ixx = 3927 1/s") && e.contains("drag_scale"),
+        "{e}"
+    );
+    assert_eq!(q.time(), 1e-3);
+    // back to a stable scale, it flies on
+    q.set(q_drag_scale, 1.0).unwrap();
+    assert_eq!(q.step(1e-3).unwrap(), StepResult::Ok);
+    assert!(q.get(phi).is_finite());
+
+    p.set(drag_scale, 3.0).unwrap();
+    p.set(kfrx, 5.0).unwrap();
+    p.set(dt, 1e-3).unwrap();
+    assert!(p.step(1e-3).unwrap_err().contains("3927 1/s"));
+}

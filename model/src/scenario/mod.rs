@@ -278,6 +278,16 @@ impl Scenario {
                 });
             }
         }
+        if s.initial_position[2] < 0.0 {
+            // the ground contact would lift it to z = 0 in the first step
+            return Err(ConfigError {
+                field: "sim.initial_position".into(),
+                message: format!(
+                    "z = {} m is below the ground (z = 0, up positive)",
+                    Num(s.initial_position[2])
+                ),
+            });
+        }
         for (i, ev) in self.events.param_change.iter().enumerate() {
             for (f, v) in [
                 ("t", ev.t),
@@ -291,6 +301,47 @@ impl Scenario {
                         message: format!("must be finite and positive, got {}", Num(v)),
                     });
                 }
+            }
+            // the plant it makes is within the `[plant]` ranges too
+            let scaled = self.plant.scaled(ev.mass, ev.inertia, ev.drag);
+            if let Err(e) = scaled.validate("plant") {
+                return Err(ConfigError {
+                    field: format!("events.param_change[{i}]"),
+                    message: format!("the plant it makes has {}: {}", e.field, e.message),
+                });
+            }
+        }
+        self.check_rk4_step()
+    }
+
+    /// The plant's drag against the RK4 step the run takes (its integration
+    /// step fitted into the control period), as configured and after each
+    /// parameter change that comes within the run.
+    fn check_rk4_step(&self) -> Result<(), ConfigError> {
+        let s = &self.sim;
+        let h = s.control_dt / crate::integrator::substeps(s.control_dt, s.integration_dt) as f64;
+        if let Err(e) = self.plant.check_rk4_step(h) {
+            let (_, drag, _) = self.plant.fastest_drag_rate();
+            return Err(ConfigError {
+                field: format!("plant.{drag}"),
+                message: format!("{e}: lower sim.integration_dt or the drag"),
+            });
+        }
+        for (i, ev) in self.events.param_change.iter().enumerate() {
+            if ev.t >= s.duration {
+                continue;
+            }
+            let p = self.plant.scaled(ev.mass, ev.inertia, ev.drag);
+            if let Err(e) = p.check_rk4_step(h) {
+                return Err(ConfigError {
+                    field: format!("events.param_change[{i}]"),
+                    message: format!(
+                        "the plant it makes (mass × {}, inertia × {}, drag × {}): {e}",
+                        Num(ev.mass),
+                        Num(ev.inertia),
+                        Num(ev.drag)
+                    ),
+                });
             }
         }
         Ok(())
