@@ -18,6 +18,11 @@ pub struct QuantizerConfig {
     pub a: [f64; 4],
 }
 
+/// The finest density: levels 1e-6 apart. With it every band index of a finite
+/// input from any `a` > 0 fits an `i32` (ln(f64::MAX / f64::MIN_POSITIVE) / 1e-6
+/// ≈ 1.4e9), so [`HysteresisQuantizer`] finds it directly.
+pub const RHO_MAX: f64 = 0.999_999;
+
 impl Default for QuantizerConfig {
     /// Our choice (seed 002's values were lost in extraction): ρ = 0.95
     /// (δ ≈ 2.6 %), a = 0.05 N for the thrust and 1e-4 N m for the torques.
@@ -31,10 +36,13 @@ impl Default for QuantizerConfig {
 
 impl QuantizerConfig {
     pub fn validate(&self) -> Result<(), crate::params::ParamError> {
-        if !(self.rho.is_finite() && self.rho > 0.0 && self.rho < 1.0) {
+        if !(self.rho.is_finite() && self.rho > 0.0 && self.rho <= RHO_MAX) {
             return Err(crate::params::ParamError {
                 field: "sim.quantizer.rho".into(),
-                message: format!("must be in (0, 1), got {}", crate::params::Num(self.rho)),
+                message: format!(
+                    "must be in (0, {RHO_MAX}] (levels at most 1e-6 apart), got {}",
+                    crate::params::Num(self.rho)
+                ),
             });
         }
         if self.a.iter().any(|a| !(a.is_finite() && *a > 0.0)) {
@@ -68,7 +76,13 @@ impl HysteresisQuantizer {
 
     /// p_j = a ρ^(1−j), j >= 1 (seed 002 eq. 7).
     pub fn level(&self, j: i32) -> f64 {
-        self.a * self.rho.powi(1 - j)
+        let f = self.rho.powi(1 - j);
+        if f.is_finite() {
+            self.a * f
+        } else {
+            // ρ^(1−j) past f64::MAX while a·ρ^(1−j) is not (a tiny `a`): in logs
+            ((1 - j) as f64).mul_add(self.rho.ln(), self.a.ln()).exp()
+        }
     }
 
     /// Q(u) for u >= 0 given the previous output magnitude `prev` (>= 0) — the
@@ -79,9 +93,12 @@ impl HysteresisQuantizer {
         if u <= self.a / (1.0 + d) {
             return 0.0; // dead zone, eq. 7 third case
         }
-        // band index j with p_j/(1+δ) < u <= p_{j+1}/(1+δ)
-        let r = (u * (1.0 + d) / self.a).ln() / (1.0 / self.rho).ln();
-        let mut j = (r.ceil() as i32).clamp(1, 2000);
+        // band index j with p_j/(1+δ) < u <= p_{j+1}/(1+δ): from the logarithm,
+        // then one band or two either way for its rounding (a clamp of j to 2000
+        // once made a fine ρ walk hundreds of thousands of bands per call)
+        // (in logs: u / a overflows for a tiny `a`)
+        let r = (u.ln() + d.ln_1p() - self.a.ln()) / -self.rho.ln();
+        let mut j = (r.ceil() as i32).clamp(1, i32::MAX - 1);
         while j > 1 && u <= self.level(j) / (1.0 + d) {
             j -= 1;
         }
@@ -170,6 +187,34 @@ mod tests {
             // quantisation error is bounded by δ|u| outside the dead zone
             assert!((y - u.abs()).abs() <= d * u.abs() + 1e-12 || u.abs() < qz.a);
         }
+    }
+
+    /// The finest density and the widest range of inputs: each output is
+    /// within δ of its input, found at once (the band search once walked up to
+    /// hundreds of thousands of bands per call, so a run took hours).
+    #[test]
+    fn the_finest_density_finds_its_band_at_once() {
+        for a in [1e-300, 1e-4, 0.05] {
+            let mut qz = HysteresisQuantizer::new(a, RHO_MAX);
+            let d = qz.delta();
+            for k in 0..2000 {
+                let u = 10f64.powf(-200.0 + 0.25 * k as f64);
+                if u <= a || !u.is_finite() {
+                    continue;
+                }
+                let y = qz.apply(u);
+                assert!((y - u).abs() <= d * u * (1.0 + 1e-9), "a {a}: Q({u}) = {y}");
+            }
+        }
+        let too_fine = QuantizerConfig {
+            rho: 0.9999999,
+            ..QuantizerConfig::default()
+        };
+        let e = too_fine.validate().unwrap_err();
+        assert!(
+            e.field == "sim.quantizer.rho" && e.message.contains("0.999999"),
+            "{e:?}"
+        );
     }
 
     #[test]
