@@ -82,9 +82,9 @@ pub fn run(args: &CompareArgs) -> Result<i32> {
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating {}", args.out.display()))?;
     let md = markdown_tables(&rows, &scenarios);
-    std::fs::write(args.out.join("compare.md"), &md)?;
-    std::fs::write(args.out.join("compare.csv"), csv_table(&rows))?;
-    std::fs::write(
+    crate::write_file(args.out.join("compare.md"), &md)?;
+    crate::write_file(args.out.join("compare.csv"), csv_table(&rows))?;
+    crate::write_file(
         args.out.join("compare.html"),
         html_report(&rows, &scenarios),
     )?;
@@ -96,7 +96,7 @@ pub fn run(args: &CompareArgs) -> Result<i32> {
     for (r, w) in &results {
         let _ = writeln!(timing, "| {} | {} | {w:.3} |", r.scenario, r.controller);
     }
-    std::fs::write(args.out.join("timing.md"), timing)?;
+    crate::write_file(args.out.join("timing.md"), timing)?;
     if let Some(path) = &args.results {
         if let Some(dir) = path.parent() {
             std::fs::create_dir_all(dir).ok();

@@ -30,39 +30,39 @@ pub struct IdentifyArgs {
     #[arg(long)]
     pub json: bool,
     /// Seed of the excitation and noise (TRMS mode).
-    #[arg(long, default_value_t = 3)]
+    #[arg(long, default_value_t = 3, conflicts_with = "csv")]
     pub seed: u64,
     /// Output noise SNR in dB (TRMS mode; seed 003: 25 dB).
-    #[arg(long, default_value_t = 25.0)]
+    #[arg(long, default_value_t = 25.0, conflicts_with = "csv")]
     pub snr_db: f64,
     /// What the SNR is measured against (TRMS mode): `signal` (the output's variance)
     /// or `0dBW` (Matlab's `awgn(y, snr)` without 'measured': σ = 10^(−snr/20)).
-    #[arg(long, default_value = "signal", value_parser = parse_snr_reference)]
+    #[arg(long, default_value = "signal", value_parser = parse_snr_reference, conflicts_with = "csv")]
     pub snr_reference: SnrReference,
     /// TRMS parameter preset (TRMS mode).
-    #[arg(long, value_enum, default_value = "manual")]
+    #[arg(long, value_enum, default_value = "manual", conflicts_with = "csv")]
     pub preset: PresetArg,
     /// Identify a user's CSV instead of the TRMS: path of the file.
     #[arg(long)]
     pub csv: Option<PathBuf>,
     /// Input column of the CSV.
-    #[arg(long)]
+    #[arg(long, requires = "csv")]
     pub input: Option<String>,
     /// Output column of the CSV.
-    #[arg(long)]
+    #[arg(long, requires = "csv")]
     pub output: Option<String>,
     /// Sampling time [s] of the CSV (default: from a `t` or `time` column).
-    #[arg(long)]
+    #[arg(long, requires = "csv")]
     pub ts: Option<f64>,
     /// Fraction of the CSV (its tail) kept for validation.
-    #[arg(long, default_value_t = 0.3)]
+    #[arg(long, default_value_t = 0.3, requires = "csv")]
     pub val_fraction: f64,
     /// The CSV output integrates (e.g. an angle driven by a rate): fit increments.
-    #[arg(long)]
+    #[arg(long, requires = "csv")]
     pub integrating: bool,
     /// TRMS mode: also write the noise-free experiment records (t, u1, u2, psi, phi;
     /// experiments A = u1 excited, B = u2 excited) to DIR/trms_record_{A,B}_{estimation,validation}.csv.
-    #[arg(long)]
+    #[arg(long, conflicts_with = "csv")]
     pub records: bool,
 }
 

@@ -20,3 +20,13 @@ pub mod simulate;
 pub mod sweep;
 pub mod trace_writer;
 pub mod worker_pool;
+
+/// `std::fs::write` whose error names the file (a full disk or a folder
+/// without write permission says which output it could not write).
+pub fn write_file(
+    path: impl AsRef<std::path::Path>,
+    contents: impl AsRef<[u8]>,
+) -> anyhow::Result<()> {
+    let path = path.as_ref();
+    std::fs::write(path, contents).map_err(|e| anyhow::anyhow!("writing {}: {e}", path.display()))
+}

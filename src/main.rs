@@ -77,6 +77,19 @@ fn main() {
             std::process::exit(code);
         }
     };
+    // A command whose reader goes away (`rotorsim controllers | head -1`) ends
+    // quietly, as other Unix tools do, instead of panicking on the write. The
+    // vehicle front ends keep the error return: a TCP link's peer that hangs up
+    // must not end the vehicle.
+    if !matches!(
+        cli.command,
+        Command::Bridge(_) | Command::Px4Sim(_) | Command::ArdupilotSim(_)
+    ) {
+        // SAFETY: set once at start-up, before any thread is started.
+        unsafe {
+            libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+        }
+    }
     let result = match cli.command {
         Command::Simulate(args) => simulate::run(&args),
         Command::Compare(args) => compare::run(&args),

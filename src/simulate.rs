@@ -166,6 +166,29 @@ pub fn status_text(s: &StepStatus, t: f64) -> String {
     }
 }
 
+/// `out/<name>`, the default output folder of a run named `name`, always one
+/// folder inside `out/`: a name is text from a scenario file, so path
+/// separators and other characters a file name should not hold become `_`, and
+/// a name of dots only or none at all is `unnamed`.
+pub fn default_out(name: &str) -> PathBuf {
+    let clean: String = name
+        .chars()
+        .map(|c| {
+            if c.is_alphanumeric() || "_.-+".contains(c) {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect();
+    let clean = if clean.chars().all(|c| c == '.') {
+        "unnamed".to_string()
+    } else {
+        clean
+    };
+    PathBuf::from("out").join(clean)
+}
+
 /// Exit code of a run stopped by SIGINT (Ctrl-C): 128 + 2, the shell convention.
 pub const EXIT_INTERRUPTED: i32 = 130;
 /// Exit code of a run stopped by SIGTERM: 128 + 15.
@@ -234,10 +257,7 @@ pub fn run(args: &SimulateArgs) -> Result<i32> {
         s.validate()
             .map_err(|e| anyhow::anyhow!("--log-every: {e}"))?;
     }
-    let out = args
-        .out
-        .clone()
-        .unwrap_or_else(|| PathBuf::from("out").join(&s.name));
+    let out = args.out.clone().unwrap_or_else(|| default_out(&s.name));
     let trace = args.format.file_name();
     let done = |summary: &Summary, rows: u64| -> Result<()> {
         if args.json {
@@ -283,11 +303,16 @@ pub struct Outcome {
 }
 
 /// Known before the flight: whether the rotors can carry the plant's weight, at
-/// the start and after each parameter change. A plant FMU keeps its parameters
-/// behind its interface, so it is not checked.
+/// the start and after each parameter change that comes within the run. A
+/// plant FMU keeps its parameters behind its interface, so it is not checked.
 pub fn hover_check<P: Plant>(s: &Scenario, sim: &ScenarioSim<P>) -> Option<HealthWarning> {
     let plant = sim.closed_loop.plant.params()?;
-    health::hover_warning(plant, s.events.param_change.iter().map(|e| (e.t, e.mass)))
+    let within = s
+        .events
+        .param_change
+        .iter()
+        .filter(|e| e.t < s.sim.duration);
+    health::hover_warning(plant, within.map(|e| (e.t, e.mass)))
 }
 
 /// Run `sim` (built from `s`) to its end through [`run_guarded`], with the online
@@ -473,7 +498,7 @@ pub fn write_run_with<P: Plant>(
     let mut sim = build(s)?;
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     remove_other_traces(out, format)?;
-    std::fs::write(out.join("scenario.toml"), s.to_toml())?;
+    crate::write_file(out.join("scenario.toml"), s.to_toml())?;
     let columns = sim.closed_loop.columns();
     let units = sim.closed_loop.units();
     if let Some(note) = large_trace_note(sim.total_steps, s.sim.log_every, columns.len(), format) {
@@ -548,7 +573,7 @@ pub fn write_run_with<P: Plant>(
         _ => outcome.status(),
     };
     let summary = outcome.summary(s, status, reason);
-    std::fs::write(
+    crate::write_file(
         out.join("metrics.json"),
         serde_json::to_string_pretty(&summary)?,
     )?;
@@ -565,7 +590,7 @@ pub fn write_run_with<P: Plant>(
             .map(|w| w.message.clone())
             .collect::<Vec<_>>(),
     );
-    std::fs::write(out.join("report.html"), html)?;
+    crate::write_file(out.join("report.html"), html)?;
     csv_result?;
     done(&summary, rows)?;
     Ok(code)
@@ -648,6 +673,25 @@ fn print_table(s: &Summary) {
 mod tests {
     use super::*;
     use rotorsim_model::metrics::Trace;
+
+    /// A scenario's `name` picks the default output folder: never one outside
+    /// `out/` (a name of `../../x` or `/tmp/x` wrote there), never `out/` itself.
+    #[test]
+    fn the_default_output_folder_is_one_folder_inside_out() {
+        for (name, dir) in [
+            ("seed000", "seed000"),
+            ("hover+file", "hover+file"),
+            ("../../escaped", ".._.._escaped"),
+            ("/tmp/abs", "_tmp_abs"),
+            ("a\\b", "a_b"),
+            ("", "unnamed"),
+            ("..", "unnamed"),
+        ] {
+            let p = default_out(name);
+            assert_eq!(p, PathBuf::from("out").join(dir), "{name:?}");
+            assert_eq!(p.components().count(), 2, "{name:?}");
+        }
+    }
 
     #[test]
     fn a_panic_in_the_run_keeps_the_rows_and_its_message() {

@@ -631,3 +631,45 @@ fn linearize_prints_the_hover_jacobians() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("above omega_max = 400 rad/s"), "{err}");
 }
+
+/// An output that cannot be written is named in the error (it said only "Is a
+/// directory (os error 21)", without saying which file).
+#[test]
+fn an_output_that_cannot_be_written_is_named() {
+    let d = tempfile::tempdir().unwrap();
+    std::fs::create_dir_all(d.path().join("metrics.json")).unwrap();
+    let out = simulate(d.path(), &["--scenario", "hover", "--duration", "0.5"]);
+    common::assert_exit(&out, 1);
+    let err = common::stderr(&out);
+    assert!(
+        err.contains("writing ") && err.contains("metrics.json"),
+        "{err}"
+    );
+    // the trace before it is written whole
+    assert!(d.path().join("trace.csv").is_file());
+}
+
+/// A reader that goes away (`rotorsim controllers | head -1`) ends the command
+/// quietly, as other Unix tools do: it panicked on the write, exit 101.
+#[test]
+fn a_closed_pipe_ends_a_listing_quietly() {
+    use std::os::unix::process::ExitStatusExt;
+    use std::process::Stdio;
+    for args in [&["controllers"][..], &["scenarios", "--show", "seed000"]] {
+        let mut child = rotorsim()
+            .args(args)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        drop(child.stdout.take()); // the reader is gone before anything is written
+        let out = child.wait_with_output().unwrap();
+        let err = common::stderr(&out);
+        assert!(!err.contains("panicked"), "{args:?}: {err}");
+        assert!(
+            out.status.success() || out.status.signal() == Some(libc::SIGPIPE),
+            "{args:?}: {:?} {err}",
+            out.status
+        );
+    }
+}

@@ -331,6 +331,35 @@ fn csv_mode_errors_are_clear() {
     ]);
     assert!(!o.status.success());
     assert!(stderr(&o).contains("--records"), "{}", stderr(&o));
+    // every option of one mode given to the other is refused by name (they were
+    // silently ignored: --seed 4 with --csv ran the CSV, --ts without it the TRMS)
+    for opt in [
+        &["--seed", "4"][..],
+        &["--snr-db", "10"],
+        &["--snr-reference", "0dBW"],
+        &["--preset", "manual"],
+    ] {
+        let mut args = vec![
+            "identify", "--csv", csv_s, "--input", "U1", "--output", "z_dot", "--out", out_s,
+        ];
+        args.extend_from_slice(opt);
+        let o = rotorsim(&args);
+        assert_eq!(o.status.code(), Some(1), "{opt:?}: {}", stderr(&o));
+        assert!(stderr(&o).contains(opt[0]), "{opt:?}: {}", stderr(&o));
+    }
+    for opt in [
+        &["--input", "U1"][..],
+        &["--output", "z"],
+        &["--ts", "0.01"],
+        &["--val-fraction", "0.2"],
+        &["--integrating"],
+    ] {
+        let mut args = vec!["identify", "--out", out_s];
+        args.extend_from_slice(opt);
+        let o = rotorsim(&args);
+        assert_eq!(o.status.code(), Some(1), "{opt:?}: {}", stderr(&o));
+        assert!(stderr(&o).contains("--csv"), "{opt:?}: {}", stderr(&o));
+    }
     // A file that does not exist.
     let missing = tmp.path().join("missing.csv");
     let o = rotorsim(&[

@@ -213,7 +213,7 @@ pub fn run(args: &SweepArgs) -> Result<i32> {
     let out = args
         .out
         .clone()
-        .unwrap_or_else(|| PathBuf::from("out").join(format!("sweep-{}", l.campaign.name)));
+        .unwrap_or_else(|| crate::simulate::default_out(&format!("sweep-{}", l.campaign.name)));
     let controllers = match &args.controller {
         Some(c) if !l.campaign.controllers.contains(c) => bail!(
             "--controller `{c}` is not in the campaign's controllers ({})",
@@ -253,11 +253,11 @@ pub fn finish(l: &Loaded, out: &Path, results: Option<&Path>, print: bool) -> Re
     runner::sort_rows(l, &csv_path)?;
     let rows = runner::read_rows(&csv_path)?;
     let summary = report::summarize(l, &rows);
-    std::fs::write(
+    crate::write_file(
         out.join("summary.json"),
         serde_json::to_string_pretty(&summary)?,
     )?;
-    std::fs::write(out.join("report.html"), report::html(l, &rows, &summary))?;
+    crate::write_file(out.join("report.html"), report::html(l, &rows, &summary))?;
     if print {
         report::print(&summary);
     }

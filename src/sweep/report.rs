@@ -617,7 +617,7 @@ pub fn replace_results_section(path: &Path, name: &str, body: &str) -> Result<()
             t + &sec
         }
     };
-    std::fs::write(path, new)?;
+    crate::write_file(path, new)?;
     Ok(())
 }
 

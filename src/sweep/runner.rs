@@ -256,7 +256,7 @@ pub fn begin(l: &Loaded, out: &Path, resume: bool) -> Result<Pending> {
             }
         }
     } else {
-        std::fs::write(&id_path, &id)?;
+        crate::write_file(&id_path, &id)?;
         let mut w = csv::Writer::from_path(&csv_path)?;
         w.write_record(&header)?;
         w.flush()?;
@@ -445,7 +445,7 @@ pub fn replay(l: &Loaded, k: u64, controllers: &[String], out: &Path) -> Result<
             },
         )?;
         // the sweep's own export of the sample (its seeds and overrides spelled out)
-        std::fs::write(dir.join("scenario.toml"), super::export_toml(&s))?;
+        crate::write_file(dir.join("scenario.toml"), super::export_toml(&s))?;
     }
     Ok(0)
 }
