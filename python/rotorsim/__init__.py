@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import csv
 import json
+import numbers
 import os
 import tempfile
 from dataclasses import dataclass, field
@@ -108,6 +109,75 @@ def _source(scenario: ScenarioSource) -> Any:
     )
 
 
+def _type(value: Any) -> str:
+    return type(value).__name__
+
+
+def _real(value: Any, name: str) -> float:
+    """A number argument as a float (a bool or a numeric string is no number)."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise TypeError(f"{name}: expected a number, got {_type(value)}")
+    try:
+        return float(value)
+    except OverflowError:
+        raise ValueError(f"{name}: {value} is beyond the float range") from None
+
+
+def _whole(value: Any, name: str) -> int:
+    """A count argument: an int, a numpy integer or a float without a fraction."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise TypeError(f"{name}: expected a whole number, got {_type(value)}")
+    if isinstance(value, numbers.Integral):
+        return int(value)
+    if not float(value).is_integer():
+        raise ValueError(f"{name}: must be a whole number, got {value!r}")
+    return int(value)
+
+
+def _flag(value: Any, name: str) -> bool:
+    if not isinstance(value, (bool, np.bool_)):
+        raise TypeError(f"{name}: expected True or False, got {_type(value)}")
+    return bool(value)
+
+
+def _name(value: Any, name: str, what: str) -> str:
+    """A name argument (``what`` says of what, for the message)."""
+    if not isinstance(value, str):
+        raise TypeError(f"{name}: expected {what} (str), got {_type(value)}")
+    return value
+
+
+def _path(value: Any, name: str, what: str = "a path") -> str:
+    if not isinstance(value, (str, os.PathLike)):
+        raise TypeError(f"{name}: expected {what} (str or os.PathLike), got {_type(value)}")
+    path = os.fspath(value)
+    if not isinstance(path, str):
+        raise TypeError(f"{name}: expected {what} (str or os.PathLike), got {_type(path)}")
+    return path
+
+
+def _mapping(value: Any, name: str) -> Optional[Dict[str, Any]]:
+    if value is None:
+        return None
+    if not isinstance(value, Mapping):
+        raise TypeError(f"{name}: expected a dict, got {_type(value)}")
+    return dict(value)
+
+
+def _array(value: Any, shape: tuple, name: str) -> np.ndarray:
+    """Numbers of exactly this shape as a contiguous float64 array: nothing is
+    reshaped, broadcast or truncated."""
+    try:
+        a = np.asarray(value)
+    except (TypeError, ValueError):  # a ragged list
+        a = None
+    if a is None or a.dtype.kind not in "iuf":
+        raise TypeError(f"{name}: expected numbers of shape {shape}, got {_type(value)}")
+    if a.shape != shape:
+        raise ValueError(f"{name}: expected shape {shape}, got shape {a.shape}")
+    return np.ascontiguousarray(a, dtype=np.float64)
+
+
 def simulate(
     scenario: ScenarioSource = None,
     controller: Optional[str] = None,
@@ -122,7 +192,11 @@ def simulate(
             "sim": {"duration": 5.0}}``). Default ``seed000``.
         controller: a registry name (see :func:`controllers`); default the
             scenario's.
-        duration: simulated seconds; default the scenario's.
+        duration: simulated seconds; default the scenario's. A duration that
+            ends before the scenario's ``metrics_start`` measures the whole run,
+            as ``rotorsim simulate --duration`` does; a ``metrics_start`` given
+            in ``overrides`` is kept (and one at or past the duration raises
+            ValueError).
         overrides: values merged into the scenario, nested
             (``{"plant": {"mass": 2.0}}``) or dotted (``{"plant.mass": 2.0}``).
 
@@ -136,15 +210,13 @@ def simulate(
         TypeError: a value of a type no scenario field takes.
         KeyboardInterrupt: Ctrl-C during the run.
     """
-    if duration is not None and not isinstance(duration, (int, float)):
-        raise TypeError(f"duration: expected a number, got {type(duration).__name__}")
-    if overrides is not None and not isinstance(overrides, Mapping):
-        raise TypeError(f"overrides: expected a dict, got {type(overrides).__name__}")
+    if controller is not None:
+        _name(controller, "controller", "a registry name")
     cols, units, arrays, summary, toml = _native.simulate(
         _source(scenario),
         controller,
-        None if duration is None else float(duration),
-        None if overrides is None else dict(overrides),
+        None if duration is None else _real(duration, "duration"),
+        _mapping(overrides, "overrides"),
     )
     return Result(
         trace=dict(zip(cols, arrays)),
@@ -161,7 +233,7 @@ def scenarios() -> List[Dict[str, str]]:
 
 def scenario_toml(name: str) -> str:
     """A preset as a complete scenario file (``rotorsim scenarios --show NAME``)."""
-    return _native.scenario_toml(name)
+    return _native.scenario_toml(_name(name, "name", "a preset name"))
 
 
 def controllers() -> List[Dict[str, str]]:
@@ -180,7 +252,20 @@ def campaigns() -> List[Dict[str, Any]]:
 def _out_dir(out: Optional[Union[str, "os.PathLike[str]"]], prefix: str) -> str:
     if out is None:
         return tempfile.mkdtemp(prefix=f"rotorsim-{prefix}-")
-    return os.fspath(out)
+    return _path(out, "out", "a folder")
+
+
+def _list(value: Any, name: str, what: str, paths: bool = False) -> List[str]:
+    """A list argument; a single string (or path) is a list of one."""
+    if value is None:
+        return []
+    if isinstance(value, (str, os.PathLike)):
+        value = [value]
+    elif not isinstance(value, (list, tuple)):
+        raise TypeError(f"{name}: expected {what} or a list of them, got {_type(value)}")
+    if paths:
+        return [_path(v, f"{name}[{i}]", what) for i, v in enumerate(value)]
+    return [_name(v, f"{name}[{i}]", what) for i, v in enumerate(value)]
 
 
 def _number(text: str) -> Any:
@@ -207,10 +292,12 @@ def compare(
     """Controllers x scenarios in parallel, as ``rotorsim compare``.
 
     Args:
-        scenarios: preset names (default: hover and every seed preset, unless
-            ``configs`` is given).
-        controllers: registry names (default: the whole registry).
-        configs: scenario TOML files, next to the presets.
+        scenarios: preset names, or one name (default: hover and every seed
+            preset, unless ``configs`` is given).
+        controllers: registry names, or one string of comma-separated names as
+            ``--controllers`` takes them (``"pd,lqr"``); default: the whole
+            registry.
+        configs: scenario TOML files, or one file, next to the presets.
         out: folder for compare.md, compare.csv, compare.html and timing.md
             (default: a new temporary folder).
         jobs: worker threads (default: one per core).
@@ -221,14 +308,15 @@ def compare(
     """
     out = _out_dir(out, "compare")
     argv = ["--out", out]
-    for s in scenarios or []:
-        argv += ["--scenario", str(s)]
-    for c in configs or []:
-        argv += ["--config", os.fspath(c)]
-    if controllers:
-        argv += ["--controllers", ",".join(controllers)]
+    for s in _list(scenarios, "scenarios", "a preset name"):
+        argv += ["--scenario", s]
+    for c in _list(configs, "configs", "a scenario file", paths=True):
+        argv += ["--config", c]
+    names = _list(controllers, "controllers", "a registry name")
+    if names:
+        argv += ["--controllers", ",".join(names)]
     if jobs is not None:
-        argv += ["--jobs", str(int(jobs))]
+        argv += ["--jobs", str(_whole(jobs, "jobs"))]
     code = _native.compare(argv)
     return {"out": out, "exit_code": code, "rows": _read_csv(os.path.join(out, "compare.csv"))}
 
@@ -238,8 +326,8 @@ def identify(
     csv: Optional[Union[str, "os.PathLike[str]"]] = None,
     input: Optional[str] = None,
     output: Optional[str] = None,
-    seed: int = 3,
-    snr_db: float = 25.0,
+    seed: Optional[int] = None,
+    snr_db: Optional[float] = None,
     **options: Any,
 ) -> Dict[str, Any]:
     """TRMS identification (ARX and NN-NARX) or a CSV column pair, as
@@ -247,19 +335,42 @@ def identify(
 
     Other ``rotorsim identify`` options are keywords with ``_`` for ``-``
     (``ts=0.01``, ``val_fraction=0.3``, ``integrating=True``, ``preset="manual"``,
-    ``snr_reference="0dBW"``).
+    ``snr_reference="0dBW"``). ``input``, ``output``, ``ts``, ``val_fraction``
+    and ``integrating`` are options of ``csv=``; ``seed`` (default 3),
+    ``snr_db`` (default 25), ``snr_reference``, ``preset`` and ``records`` of the
+    TRMS mode (no ``csv``). An option of the other mode raises ValueError.
     """
+    given = dict(options, input=input, output=output, seed=seed, snr_db=snr_db)
+    # None (and False for a switch) is an option not given
+    given = {k: v for k, v in given.items() if v is not None and v is not False}
+    if csv is None:
+        wrong = [k for k in _CSV_ONLY if k in given]
+        if wrong:
+            raise ValueError(f"{wrong[0]}: only with csv= (the TRMS mode does not use it)")
+    else:
+        wrong = [k for k in _TRMS_ONLY if k in given]
+        if wrong:
+            raise ValueError(f"{wrong[0]}: only without csv= (an option of the TRMS mode)")
     out = _out_dir(out, "identify")
-    argv = ["--out", out, "--force", "--seed", str(seed), "--snr-db", str(snr_db)]
+    argv = ["--out", out, "--force"]
+    if seed is not None:
+        argv += ["--seed", str(seed)]
+    if snr_db is not None:
+        argv += ["--snr-db", str(snr_db)]
     if csv is not None:
-        argv += ["--csv", os.fspath(csv)]
+        argv += ["--csv", _path(csv, "csv", "a CSV file")]
     if input is not None:
-        argv += ["--input", input]
+        argv += ["--input", _name(input, "input", "a column name")]
     if output is not None:
-        argv += ["--output", output]
+        argv += ["--output", _name(output, "output", "a column name")]
     argv += _options(options)
     summary = json.loads(_native.identify(argv))
     return summary
+
+
+#: Options of ``identify(csv=...)`` and of its TRMS mode.
+_CSV_ONLY = ("input", "output", "ts", "val_fraction", "integrating")
+_TRMS_ONLY = ("seed", "snr_db", "snr_reference", "preset", "records")
 
 
 def _options(options: Mapping[str, Any]) -> List[str]:
@@ -302,25 +413,35 @@ def sweep(
         threads: local backend: worker threads (default every core).
         chunk_size: Ray backend: (sample, controller) pairs per task (default:
             about four tasks per CPU of the cluster).
-        results: also write the robustness section of this results file.
+        results: also write the robustness section of this results file. Its
+            folder must exist, and the file be writable, before the campaign
+            runs.
 
     Returns:
         summary.json's content, with ``"out"`` the campaign folder. A campaign
         interrupted by Ctrl-C raises KeyboardInterrupt; its finished rows stay
         in samples.csv for ``resume=True``.
     """
+    campaign = _path(campaign, "campaign", "a campaign name or file")
+    if samples is not None:
+        samples = _whole(samples, "samples")
+    resume = _flag(resume, "resume")
+    results = _results_file(results)
+    if threads is not None and backend != "local":
+        raise ValueError("threads: only with backend='local' (chunk_size= divides a Ray sweep)")
+    if chunk_size is not None and backend != "ray":
+        raise ValueError("chunk_size: only with backend='ray' (threads= sets the local pool)")
     out = _out_dir(out, "sweep")
-    campaign = os.fspath(campaign)
     if backend == "local":
         argv = ["--campaign", campaign, "--out", out, "--quiet"]
         if samples is not None:
-            argv += ["--samples", str(int(samples))]
+            argv += ["--samples", str(samples)]
         if resume:
             argv.append("--resume")
         if threads is not None:
-            argv += ["--threads", str(int(threads))]
+            argv += ["--threads", str(_whole(threads, "threads"))]
         if results is not None:
-            argv += ["--results", os.fspath(results)]
+            argv += ["--results", results]
         code, summary = _native.sweep_local(argv)
         if code == 130:
             raise KeyboardInterrupt(f"sweep interrupted; finished rows are in {out}/samples.csv")
@@ -332,6 +453,8 @@ def sweep(
         except ImportError as e:
             raise ImportError(f"backend='ray' needs the ray package (pip install ray): {e}") from e
 
+        if chunk_size is not None:
+            chunk_size = _whole(chunk_size, "chunk_size")
         summary = _ray.sweep(campaign, out, samples, resume, chunk_size, results)
     else:
         raise ValueError(f"backend: expected 'local' or 'ray', got {backend!r}")
@@ -340,25 +463,48 @@ def sweep(
     return s
 
 
+def _results_file(results: Any) -> Optional[str]:
+    """The results file of a sweep, checked before the campaign runs: a file
+    (or a new one) in an existing folder, readable and writable."""
+    if results is None:
+        return None
+    path = _path(results, "results", "a results file")
+    if os.path.isdir(path):
+        raise ValueError(f"results: {path} is a folder, not a file")
+    folder = os.path.dirname(os.path.abspath(path))
+    if not os.path.isdir(folder):
+        raise ValueError(f"results: the folder of {path} ({folder}) does not exist")
+    if os.path.exists(path):
+        if not os.access(path, os.R_OK | os.W_OK):
+            raise ValueError(f"results: {path} is not readable and writable")
+    elif not os.access(folder, os.W_OK | os.X_OK):
+        raise ValueError(f"results: cannot create {path}: its folder is not writable")
+    return path
+
+
 class Controller:
     """A registry controller on its own, for scripted policies and tests.
 
     ``Controller("pd", scenario=env.scenario_toml)`` builds it for that
     scenario's vehicle and control period; ``update(t, state, setpoint)`` gives
     the U1..U4 it requests (``env.setpoint()`` is the 12-value reference).
+    ``state`` and ``setpoint`` are 12 values each (shape ``(12,)``: pass
+    ``obs[:12]`` of an environment's observation).
     A command that is not finite (a state far beyond what the law can act on)
     raises ``ValueError``; ``reset()`` then starts the controller afresh.
     """
 
     def __init__(self, name: str, scenario: ScenarioSource = None, overrides: Optional[Mapping[str, Any]] = None):
-        self._core = _native.ControllerCore(name, _source(scenario), None if overrides is None else dict(overrides))
+        self._core = _native.ControllerCore(
+            _name(name, "name", "a registry name"), _source(scenario), _mapping(overrides, "overrides")
+        )
         self.name: str = self._core.name
 
     def update(self, t: float, state: Any, setpoint: Any) -> np.ndarray:
         u = self._core.update(
-            float(t),
-            np.ascontiguousarray(state, dtype=np.float64),
-            np.ascontiguousarray(setpoint, dtype=np.float64),
+            _real(t, "t"),
+            _array(state, (12,), "state"),
+            _array(setpoint, (12,), "setpoint"),
         )
         return np.asarray(u)
 

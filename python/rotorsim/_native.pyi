@@ -11,6 +11,7 @@ import numpy.typing as npt
 
 __version__: str
 OBS_DIM: int
+MAX_ENVS: int
 CRASH_REWARD: float
 
 def simulate(

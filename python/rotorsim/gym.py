@@ -43,7 +43,7 @@ from gymnasium import spaces
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from . import _native
+from . import _array, _mapping, _native, _path, _real, _source, _type, _whole
 
 __all__ = ["RotorsimEnv", "RotorsimVecEnv", "HOVER", "TRACK", "OBS_DIM"]
 
@@ -69,17 +69,38 @@ def _core(n: int, scenario: Any, overrides: Optional[Mapping[str, Any]], action:
           max_tilt: float, render_mode: Optional[str]) -> Any:
     if render_mode is not None:
         raise ValueError("render_mode: rotorsim environments do not render")
+    if not isinstance(action, str):
+        raise TypeError(f"action: expected 'rotor' or 'wrench', got {_type(action)}")
+    if not isinstance(init_noise, (list, tuple, np.ndarray)):
+        raise TypeError(f"init_noise: expected 4 numbers, got {_type(init_noise)}")
+    if len(init_noise) != 4:
+        raise ValueError(
+            f"init_noise: expected 4 half-widths (position, attitude, velocity, rates), "
+            f"got {len(init_noise)}"
+        )
     return _native.EnvCore(
-        HOVER if scenario is None else scenario,
-        None if overrides is None else dict(overrides),
+        HOVER if scenario is None else _source(scenario),
+        _mapping(overrides, "overrides"),
         n,
         action,
-        campaign,
-        [float(v) for v in init_noise],
-        float(max_position_error),
-        float(max_tilt),
+        None if campaign is None else _path(campaign, "campaign", "a campaign name or file"),
+        [_real(v, f"init_noise[{i}]") for i, v in enumerate(init_noise)],
+        _real(max_position_error, "max_position_error"),
+        _real(max_tilt, "max_tilt"),
         0,
     )
+
+
+def _num_envs(num_envs: Any) -> int:
+    n = _whole(num_envs, "num_envs")
+    if n < 1:
+        raise ValueError(f"num_envs: must be >= 1, got {n}")
+    if n > _native.MAX_ENVS:
+        raise ValueError(
+            f"num_envs: at most {_native.MAX_ENVS} (each environment holds a whole "
+            f"simulation, about 4 kB), got {n}"
+        )
+    return n
 
 
 def _spaces(core: Any) -> Tuple[spaces.Box, spaces.Box]:
@@ -130,7 +151,7 @@ class RotorsimEnv(gymnasium.Env):
         return self._core.reset()[0], {}
 
     def step(self, action: Any) -> Tuple[np.ndarray, float, bool, bool, Dict[str, Any]]:
-        a = np.asarray(action, dtype=np.float64).reshape(1, 4)
+        a = _array(action, (4,), "action").reshape(1, 4)
         obs, reward, terminated, truncated = self._core.step(a)
         return obs[0], float(reward[0]), bool(terminated[0]), bool(truncated[0]), {}
 
@@ -167,9 +188,10 @@ class RotorsimVecEnv(VectorEnv):
         max_tilt: float = 1.2,
         render_mode: Optional[str] = None,
     ) -> None:
-        self._core = _core(int(num_envs), scenario, overrides, action, campaign, init_noise,
+        n = _num_envs(num_envs)
+        self._core = _core(n, scenario, overrides, action, campaign, init_noise,
                            max_position_error, max_tilt, render_mode)
-        self.num_envs = int(num_envs)
+        self.num_envs = n
         self.single_action_space, self.single_observation_space = _spaces(self._core)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
@@ -183,7 +205,7 @@ class RotorsimVecEnv(VectorEnv):
         return self._core.reset(), {}
 
     def step(self, actions: Any) -> Tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, Dict[str, Any]]:
-        a = np.ascontiguousarray(actions, dtype=np.float64).reshape(self.num_envs, 4)
+        a = _array(actions, (self.num_envs, 4), "actions")
         obs, reward, terminated, truncated = self._core.step(a)
         return obs, reward, terminated, truncated, {}
 

@@ -508,14 +508,23 @@ impl ControllerCore {
             let x: [f64; 12] = state
                 .as_slice()
                 .ok()
-                .and_then(|s| s.get(..12))
                 .and_then(|s| s.try_into().ok())
-                .ok_or_else(|| bad("state: expected at least 12 contiguous values".into()))?;
+                .ok_or_else(|| {
+                    bad(format!(
+                        "state: expected 12 contiguous values, shape (12,), got shape ({},)",
+                        state.as_array().len()
+                    ))
+                })?;
             let r: [f64; 12] = setpoint
                 .as_slice()
                 .ok()
                 .and_then(|s| s.try_into().ok())
-                .ok_or_else(|| bad("setpoint: expected 12 contiguous values".into()))?;
+                .ok_or_else(|| {
+                    bad(format!(
+                        "setpoint: expected 12 contiguous values, shape (12,), got shape ({},)",
+                        setpoint.as_array().len()
+                    ))
+                })?;
             if !t.is_finite() || x.iter().chain(&r).any(|v| !v.is_finite()) {
                 return Err(bad("t, state and setpoint must be finite".into()));
             }
@@ -560,6 +569,7 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<EnvCore>()?;
     m.add_class::<ControllerCore>()?;
     m.add("OBS_DIM", OBS_DIM)?;
+    m.add("MAX_ENVS", MAX_ENVS)?;
     m.add("CRASH_REWARD", CRASH_REWARD)?;
     Ok(())
 }

@@ -48,8 +48,19 @@ fn simulate<'py>(
     String,
 )> {
     guarded(|| {
-        let mut s = crate::value::scenario(scenario, overrides)?.map_err(value_error)?;
-        set_controller_and_duration(&mut s, controller, duration).map_err(value_error)?;
+        let (mut s, metrics_start) =
+            crate::value::scenario_and_metrics_start(scenario, overrides)?.map_err(value_error)?;
+        // `duration` as `--duration` applies it, which moves a preset's
+        // metrics_start past the end to 0; one the caller set is kept, and the
+        // validation refuses it past the end as it would without `duration`
+        match duration {
+            Some(d) if metrics_start => {
+                s.sim.duration = d;
+                set_controller_and_duration(&mut s, controller, None)
+            }
+            _ => set_controller_and_duration(&mut s, controller, duration),
+        }
+        .map_err(value_error)?;
         let mut sim = s.build().map_err(|e| value_error(anyhow::anyhow!("{e}")))?;
         let columns = sim.closed_loop.columns();
         let units = sim.closed_loop.units();

@@ -12,11 +12,6 @@ use rotorsim_model::scenario::{self, Scenario};
 /// tables down. A dict or list that contains itself would recurse for ever.
 const MAX_DEPTH: usize = 32;
 
-/// A Python value as TOML; `path` names it in errors.
-pub fn to_toml(v: &Bound<'_, PyAny>, path: &str) -> PyResult<toml::Value> {
-    to_toml_at(v, path, 0)
-}
-
 fn too_deep(path: &str) -> PyErr {
     // the first levels name where it starts; a cycle repeats the same keys
     let shown: Vec<&str> = path.split('.').take(4).collect();
@@ -26,6 +21,7 @@ fn too_deep(path: &str) -> PyErr {
     ))
 }
 
+/// A Python value as TOML at this nesting depth; `path` names it in errors.
 fn to_toml_at(v: &Bound<'_, PyAny>, path: &str, depth: usize) -> PyResult<toml::Value> {
     if depth > MAX_DEPTH {
         return Err(too_deep(path));
@@ -115,14 +111,28 @@ pub fn scenario(
     source: Option<&Bound<'_, PyAny>>,
     overrides: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<anyhow::Result<Scenario>> {
+    Ok(scenario_and_metrics_start(source, overrides)?.map(|(s, _)| s))
+}
+
+/// [`scenario`], and whether `overrides` set `sim.metrics_start` (a scenario
+/// file, text or dict is taken whole, as `--config` takes a file).
+pub fn scenario_and_metrics_start(
+    source: Option<&Bound<'_, PyAny>>,
+    overrides: Option<&Bound<'_, PyDict>>,
+) -> PyResult<anyhow::Result<(Scenario, bool)>> {
     let over = overrides.map(|d| table(d, "")).transpose()?;
+    let metrics_start = over
+        .as_ref()
+        .and_then(|o| o.get("sim"))
+        .and_then(toml::Value::as_table)
+        .is_some_and(|s| s.contains_key("metrics_start"));
     let mut t = match source {
         None => preset_table("seed000"),
         Some(v) if v.is_instance_of::<PyString>() => {
             let name: String = v.extract()?;
             if scenario::preset(&name).is_some() {
                 if over.is_none() {
-                    return Ok(Ok(scenario::preset(&name).expect("checked")));
+                    return Ok(Ok((scenario::preset(&name).expect("checked"), false)));
                 }
                 preset_table(&name)
             } else if !name.contains('\n') && Path::new(&name).is_file() {
@@ -161,7 +171,9 @@ pub fn scenario(
     if let Some(o) = over {
         merge(&mut t, o);
     }
-    Ok(Scenario::from_toml(&t.to_string()).map_err(|e| anyhow::anyhow!("{e}")))
+    Ok(Scenario::from_toml(&t.to_string())
+        .map(|s| (s, metrics_start))
+        .map_err(|e| anyhow::anyhow!("{e}")))
 }
 
 fn preset_table(name: &str) -> toml::Table {

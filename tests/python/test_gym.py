@@ -179,3 +179,30 @@ def test_a_controller_never_hands_over_a_non_finite_command():
                 c.update(0.01, np.zeros(12), setpoint)
         c.reset()
         np.testing.assert_array_equal(c.update(0.0, np.zeros(12), setpoint), hover)
+
+
+def test_arguments_of_the_wrong_kind_are_named():
+    with pytest.raises(ValueError, match="num_envs: must be >= 1, got -2"):
+        rotorsim.gym.HoverVecEnv(num_envs=-2)
+    with pytest.raises(ValueError, match="num_envs: must be a whole number, got 2.5"):
+        rotorsim.gym.HoverVecEnv(num_envs=2.5)
+    assert rotorsim.gym.HoverVecEnv(num_envs=2.0).num_envs == 2
+    with pytest.raises(TypeError, match="max_position_error: expected a number, got NoneType"):
+        rotorsim.gym.HoverEnv(max_position_error=None)
+    with pytest.raises(TypeError, match="init_noise: expected 4 numbers"):
+        rotorsim.gym.HoverEnv(init_noise=0.1)
+    with pytest.raises(ValueError, match="init_noise: expected 4 half-widths"):
+        rotorsim.gym.HoverEnv(init_noise=(0.1, 0.1))
+    env = rotorsim.gym.HoverEnv()
+    env.reset(seed=0)
+    # an action is exactly 4 numbers: nothing reshaped or broadcast
+    with pytest.raises(TypeError, match="action: expected numbers of shape"):
+        env.step(None)
+    with pytest.raises(ValueError, match=r"action: expected shape \(4,\), got shape \(2, 2\)"):
+        env.step(np.zeros((2, 2)))
+    vec = rotorsim.gym.HoverVecEnv(num_envs=2)
+    vec.reset(seed=0)
+    with pytest.raises(ValueError, match=r"actions: expected shape \(2, 4\), got shape \(8,\)"):
+        vec.step(np.zeros(8))
+    obs, *_ = vec.step(np.zeros((2, 4)))
+    assert obs.shape[0] == 2 and np.isfinite(obs).all()

@@ -247,3 +247,74 @@ def test_a_scenario_path_with_an_equals_sign_is_a_file(tmp_path):
     r = rotorsim.simulate(p)
     assert r.summary["status"] == "ok"
     assert r.summary["t_end"] == 6.0
+
+
+@pytest.mark.parametrize(
+    "call, exc, pattern",
+    [
+        (lambda: rotorsim.simulate("hover", controller=5), TypeError, r"controller: expected a registry name \(str\), got int"),
+        (lambda: rotorsim.simulate("hover", duration=True), TypeError, r"duration: expected a number, got bool"),
+        (lambda: rotorsim.simulate("hover", overrides=[("plant.mass", 1.0)]), TypeError, r"overrides: expected a dict"),
+        (lambda: rotorsim.scenario_toml(3), TypeError, r"name: expected a preset name"),
+        (lambda: rotorsim.compare(scenarios=[3]), TypeError, r"scenarios\[0\]: expected a preset name"),
+        (lambda: rotorsim.compare(scenarios=["hover"], controllers=["pd"], jobs=1.5), ValueError, r"jobs: must be a whole number"),
+        (lambda: rotorsim.compare(configs=42), TypeError, r"configs: expected a scenario file"),
+        (lambda: rotorsim.sweep("robustness", samples=2.5), ValueError, r"samples: must be a whole number"),
+        (lambda: rotorsim.sweep("robustness", resume="yes"), TypeError, r"resume: expected True or False"),
+        (lambda: rotorsim.sweep("robustness", threads=2, backend="ray"), ValueError, r"threads: only with backend='local'"),
+        (lambda: rotorsim.sweep("robustness", chunk_size=2), ValueError, r"chunk_size: only with backend='ray'"),
+        (lambda: rotorsim.identify(input="u"), ValueError, r"input: only with csv="),
+        (lambda: rotorsim.identify(ts=0.01), ValueError, r"ts: only with csv="),
+        (lambda: rotorsim.identify(csv="x.csv", seed=4), ValueError, r"seed: only without csv="),
+        (lambda: rotorsim.identify(csv="x.csv", preset="manual"), ValueError, r"preset: only without csv="),
+        (lambda: rotorsim.Controller(5), TypeError, r"name: expected a registry name"),
+    ],
+)
+def test_an_argument_of_the_wrong_kind_is_named(call, exc, pattern):
+    """Each argument is checked for what it is before anything runs, and the
+    message names it; nothing is silently converted (a float count truncated, a
+    bool taken for a number, a TRMS option dropped in the CSV mode)."""
+    with pytest.raises(exc, match=pattern):
+        call()
+
+
+def test_one_name_is_a_list_of_one(tmp_path):
+    # compare(scenarios="hover") compared every character of "hover" as a preset
+    one = rotorsim.compare(scenarios="hover", controllers="pd", out=tmp_path / "one")
+    assert one["exit_code"] == 0, one
+    assert {(r["scenario"], r["controller"]) for r in one["rows"]} == {("hover", "pd")}
+    # a comma-separated string, as --controllers takes it
+    two = rotorsim.compare(scenarios=["hover"], controllers="pd,lqr", out=tmp_path / "two")
+    assert sorted(r["controller"] for r in two["rows"]) == ["lqr", "pd"]
+
+
+def test_a_sweep_results_file_is_checked_before_the_campaign_runs(tmp_path):
+    with pytest.raises(ValueError, match="results: the folder of .* does not exist"):
+        rotorsim.sweep("robustness", samples=1, out=tmp_path / "s", results=tmp_path / "no" / "r.md")
+    with pytest.raises(ValueError, match="is a folder, not a file"):
+        rotorsim.sweep("robustness", samples=1, out=tmp_path / "s", results=tmp_path)
+    # nothing ran: no campaign folder was written
+    assert not (tmp_path / "s").exists()
+
+
+def test_duration_keeps_a_metrics_start_given_in_the_overrides():
+    # hover's own metrics_start (5 s) is past a 3 s run: measured from 0, as the CLI's --duration
+    r = rotorsim.simulate("hover", duration=3.0)
+    assert r.ok and r.summary["metrics"] is not None
+    # one the caller gives is kept ...
+    kept = rotorsim.simulate("hover", duration=3.0, overrides={"sim.metrics_start": 1.0})
+    assert kept.ok and kept.summary["metrics"] != r.summary["metrics"]
+    # ... and one past the run's end is refused, not moved
+    with pytest.raises(ValueError, match="metrics_start"):
+        rotorsim.simulate("hover", duration=3.0, overrides={"sim": {"metrics_start": 4.0}})
+
+
+def test_a_state_of_the_wrong_shape_names_its_shape():
+    c = rotorsim.Controller("pd", scenario="hover")
+    with pytest.raises(ValueError, match=r"state: expected shape \(12,\), got shape \(13,\)"):
+        c.update(0.0, np.zeros(13), np.zeros(12))
+    with pytest.raises(ValueError, match=r"setpoint: expected shape \(12,\), got shape \(3, 4\)"):
+        c.update(0.0, np.zeros(12), np.zeros((3, 4)))
+    with pytest.raises(TypeError, match="state: expected numbers"):
+        c.update(0.0, ["a"] * 12, np.zeros(12))
+    assert np.isfinite(c.update(0.0, np.zeros(12), np.zeros(12))).all()
