@@ -171,6 +171,9 @@ pub fn out_of_range(v: f64, (lo, hi): (f64, f64), unit: &str) -> Option<String> 
 /// A struct of f64 parameters declared by [`param_table!`].
 pub trait ParamTable {
     const VARS: &'static [VarSpec];
+    /// Pairs of variables that bound an interval, lower first: `validate`
+    /// refuses a lower bound above its upper one.
+    const ORDERED: &'static [(&'static str, &'static str)] = &[];
     fn get(&self, index: usize) -> Option<f64>;
     /// Set without validation; use [`ParamTable::set_checked`] for user input.
     fn set(&mut self, index: usize, value: f64) -> bool;
@@ -189,10 +192,30 @@ pub trait ParamTable {
         Ok(())
     }
 
-    /// Validate every field (finite and in range); the error names the field.
+    /// Validate every field (finite and in range) and every [`ORDERED`](Self::ORDERED)
+    /// pair; the error names the field.
     fn validate(&self, prefix: &str) -> Result<(), ParamError> {
         for (i, spec) in Self::VARS.iter().enumerate() {
             check(spec, prefix, self.get(i).unwrap_or(f64::NAN))?;
+        }
+        let value = |name: &str| Self::index_of(name).and_then(|i| self.get(i));
+        for &(lo, hi) in Self::ORDERED {
+            if let (Some(l), Some(h)) = (value(lo), value(hi)) {
+                if l > h {
+                    return Err(ParamError {
+                        field: if prefix.is_empty() {
+                            lo.to_string()
+                        } else {
+                            format!("{prefix}.{lo}")
+                        },
+                        message: format!(
+                            "{} is above {hi} = {}: [{lo}, {hi}] is an interval",
+                            Num(l),
+                            Num(h)
+                        ),
+                    });
+                }
+            }
         }
         Ok(())
     }
@@ -208,6 +231,8 @@ pub trait ParamTable {
 ///         // the variable (FMU, bridge) may carry the paper's symbol instead of the field name
 ///         i1 as "I1": "kg.m2" = 6.8e-2, [1e-6, 1e3], tunable, "Pitch inertia";
 ///     }
+///     // optional: variables that bound an interval, checked by `validate`
+///     ordered { kp_min <= kp_max; }
 /// }
 /// ```
 #[macro_export]
@@ -217,6 +242,7 @@ macro_rules! param_table {
         pub struct $name:ident {
             $( $field:ident $(as $vname:literal)? : $unit:literal = $default:expr, [$min:expr, $max:expr], $tun:ident, $desc:literal; )*
         }
+        $( ordered { $( $lo:ident <= $hi:ident; )* } )?
     ) => {
         $(#[$meta])*
         #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -244,6 +270,8 @@ macro_rules! param_table {
                     adapted: None,
                 }, )*
             ];
+            $( const ORDERED: &'static [(&'static str, &'static str)] =
+                &[ $( (stringify!($lo), stringify!($hi)), )* ]; )?
             fn get(&self, index: usize) -> Option<f64> {
                 [$( self.$field ),*].get(index).copied()
             }

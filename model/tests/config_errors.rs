@@ -255,3 +255,32 @@ fn a_start_below_the_ground_is_refused() {
     );
     assert!(Scenario::from_toml("[sim]\ninitial_position = [0.0, 0.0, 0.0]\n").is_ok());
 }
+
+/// A bound above the bound it pairs with is refused by name (the projection onto
+/// [lambda1_min, lambda1_max] with min 50 > max 2 held lambda1 at 2 and the run
+/// said nothing; ELM-SMC drew its widths from an empty interval).
+#[test]
+fn a_lower_bound_above_its_upper_bound_is_named() {
+    for (ctrl, lo, hi) in [
+        ("dual-nn-smc", "lambda1_min", "lambda1_max"),
+        ("dual-nn-smc", "lambda2_min_rot", "lambda2_max_rot"),
+        ("elm-smc", "width_min", "width_max"),
+        ("bp-nn-smc", "width_min", "width_max"),
+    ] {
+        let e = err(&format!(
+            "[controller]\nname = \"{ctrl}\"\n[controller.{ctrl}]\n{lo} = 50.0\n{hi} = 2.0\n"
+        ));
+        assert!(
+            e.contains(&format!("controller.{ctrl}.{lo}"))
+                && e.contains(&format!("50 is above {hi} = 2")),
+            "{e}"
+        );
+        let equal = format!(
+            "[controller]\nname = \"{ctrl}\"\n[controller.{ctrl}]\n{lo} = 2.0\n{hi} = 2.0\n"
+        );
+        assert!(
+            Scenario::from_toml(&equal).is_ok(),
+            "{ctrl}: a point interval"
+        );
+    }
+}

@@ -6,6 +6,7 @@ use mavlink::dialects::common::*;
 use super::Vehicle;
 use crate::codec::inc;
 use crate::params::{Kind, Source};
+use rotorsim_model::controller;
 use rotorsim_model::params::{Num, ParamError, ParamTable};
 
 impl Vehicle {
@@ -74,31 +75,8 @@ impl Vehicle {
         } else {
             let set = match p.source {
                 Source::Own => Ok(()),
-                Source::Gain(k) => self.cl.controller.set_gain(k, v),
-                Source::Plant(k) => {
-                    let h = self.cl.control_dt / self.cl.substeps as f64;
-                    match self.cl.plant.params_mut() {
-                        // a drag too fast for the RK4 step is refused like a
-                        // value out of range: past it a flight is numbers only
-                        Some(pp) => {
-                            let mut next = pp.clone();
-                            next.set_checked(k, v, "plant").and_then(|()| {
-                                // (a STATUSTEXT holds 50 bytes: the short form)
-                                next.check_rk4_step(h).map_err(|_| ParamError {
-                                    field: "plant".into(),
-                                    message: format!("too fast for RK4 at {} s", Num(h)),
-                                })?;
-                                *pp = next;
-                                Ok(())
-                            })
-                        }
-                        None => Err(ParamError {
-                            field: "plant".into(),
-                            message: "the plant is imported; its parameters are set by the map"
-                                .into(),
-                        }),
-                    }
-                }
+                Source::Gain(k) => self.set_gain(k, v),
+                Source::Plant(k) => self.set_plant(k, v),
             };
             set.err()
                 .map(|e| format!("{id}={v} refused: {}", e.message))
@@ -121,6 +99,54 @@ impl Vehicle {
         // echo (new or unchanged) value to every link
         let pv = self.param_value(i);
         self.send(None, pv);
+    }
+
+    /// A controller gain; a bound is not set past the bound it pairs with.
+    fn set_gain(&mut self, k: usize, v: f64) -> Result<(), ParamError> {
+        let c = &self.cl.controller;
+        let misordered = controller::registry::lookup(c.name()).and_then(|e| {
+            let (lo, hi) = e.misordered(|i| {
+                if i == k {
+                    v
+                } else {
+                    c.gain(i).unwrap_or(f64::NAN)
+                }
+            })?;
+            // (short: a STATUSTEXT holds 50 bytes)
+            Some(if e.gain_vars.get(k).map(|g| g.name) == Some(lo) {
+                format!("above {hi}")
+            } else {
+                format!("below {lo}")
+            })
+        });
+        match misordered {
+            None => self.cl.controller.set_gain(k, v),
+            Some(message) => Err(ParamError {
+                field: "controller".into(),
+                message,
+            }),
+        }
+    }
+
+    /// A plant parameter; a drag too fast for the RK4 step is refused like a
+    /// value out of range: past it a flight is numbers only.
+    fn set_plant(&mut self, k: usize, v: f64) -> Result<(), ParamError> {
+        let h = self.cl.control_dt / self.cl.substeps as f64;
+        let Some(pp) = self.cl.plant.params_mut() else {
+            return Err(ParamError {
+                field: "plant".into(),
+                message: "the plant is imported; its parameters are set by the map".into(),
+            });
+        };
+        let mut next = pp.clone();
+        next.set_checked(k, v, "plant")?;
+        // (a STATUSTEXT holds 50 bytes: the short form)
+        next.check_rk4_step(h).map_err(|_| ParamError {
+            field: "plant".into(),
+            message: format!("too fast for RK4 at {} s", Num(h)),
+        })?;
+        *pp = next;
+        Ok(())
     }
 
     /// A plant parameter is the user's to set, also to a vehicle its rotors cannot
@@ -221,6 +247,17 @@ mod tests {
             )]
         );
         assert_eq!(set(&mut v, "RP_KFRX", 1.0), Some(1.0));
+        // a projection bound is not set past the bound it pairs with
+        assert_eq!(set(&mut v, "RC_LAMBDA1_MIN", 50.0), Some(1.0));
+        assert_eq!(
+            texts(&v),
+            [(
+                MavSeverity::MAV_SEVERITY_ERROR,
+                "RC_LAMBDA1_MIN=50 refused: above lambda1_max".to_string()
+            )]
+        );
+        assert_eq!(set(&mut v, "RC_LAMBDA1_MAX", 60.0), Some(60.0));
+        assert_eq!(set(&mut v, "RC_LAMBDA1_MIN", 50.0), Some(50.0));
         // a list request answers every parameter once, with its index
         v.out.clear();
         v.handle(inbound(

@@ -34,6 +34,7 @@ seed001_gain_table! {
         width_min: "1" = 1.0, [1e-6, 100.0], fixed, "Initial RBF widths in [width_min, width_max] (same as ELM-SMC)";
         width_max: "1" = 3.0, [1e-6, 100.0], fixed, "Initial RBF widths (same as ELM-SMC)";
     }
+    ordered { width_min <= width_max; }
 }
 
 /// The shared seed-001 law of these gains (the same as ELM-SMC's for the same gains).

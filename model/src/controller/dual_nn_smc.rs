@@ -105,6 +105,11 @@ param_table! {
         lambda2_min_trans: "1/s" = 0.0, [0.0, 1e6], tunable, "Robust: floor of the scheduled slope lambda2 (eq. 26), x, y, z; with c/(eps + |e|) alone a large error closes at the constant speed c";
         lambda2_min_rot: "1/s" = 2.0, [0.0, 1e6], tunable, "Robust: floor of lambda2 (eq. 26), roll, pitch, yaw; with Table 2 alone a large attitude error closes at c = 0.2 rad/s, slower than the references move";
     }
+    ordered {
+        lambda1_min <= lambda1_max;
+        lambda2_min_trans <= lambda2_max_trans;
+        lambda2_min_rot <= lambda2_max_rot;
+    }
 }
 
 /// Hidden neurons per equivalent-control network (seed 000 §IV: 3).

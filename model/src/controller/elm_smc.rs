@@ -42,6 +42,7 @@ seed001_gain_table! {
         width_min: "1" = 1.0, [1e-6, 100.0], fixed, "RBF impact factors drawn in [width_min, width_max] (seed 001 §5.1)";
         width_max: "1" = 3.0, [1e-6, 100.0], fixed, "RBF impact factors drawn in [width_min, width_max] (seed 001 §5.1)";
     }
+    ordered { width_min <= width_max; }
 }
 
 /// Hidden RBF nodes per attitude axis (seed 001 §5.1; number lost, ours).

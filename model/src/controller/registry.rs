@@ -22,6 +22,8 @@ pub struct ControllerEntry {
     pub gain_vars: &'static [VarSpec],
     /// Default value of gain `i`.
     pub default_gain: fn(usize) -> Option<f64>,
+    /// Gains that bound an interval, lower first ([`ParamTable::ORDERED`]).
+    pub ordered: &'static [(&'static str, &'static str)],
 }
 
 impl ControllerEntry {
@@ -31,6 +33,41 @@ impl ControllerEntry {
             .iter()
             .enumerate()
             .filter_map(|(i, v)| (self.default_gain)(i).map(|g| (v, g)))
+    }
+
+    /// The [`ordered`](Self::ordered) pairs of the gains `value(i)` (table
+    /// order), for a front end that sets the gains one by one: the first pair
+    /// whose lower bound is above its upper one, as (lower, upper) names.
+    pub fn misordered(&self, value: impl Fn(usize) -> f64) -> Option<(&'static str, &'static str)> {
+        let at = |name: &str| {
+            self.gain_vars
+                .iter()
+                .position(|v| v.name == name)
+                .map(&value)
+        };
+        self.ordered
+            .iter()
+            .copied()
+            .find(|&(lo, hi)| match (at(lo), at(hi)) {
+                (Some(l), Some(h)) => l > h,
+                _ => false,
+            })
+    }
+
+    /// [`misordered`](Self::misordered) as an error naming both values.
+    pub fn check_ordered(&self, value: impl Fn(usize) -> f64) -> Result<(), String> {
+        let Some((lo, hi)) = self.misordered(&value) else {
+            return Ok(());
+        };
+        let at = |name: &str| {
+            let i = self.gain_vars.iter().position(|v| v.name == name);
+            crate::params::Num(i.map_or(f64::NAN, &value))
+        };
+        Err(format!(
+            "{lo} = {} is above {hi} = {}: [{lo}, {hi}] is an interval",
+            at(lo),
+            at(hi)
+        ))
     }
 }
 
@@ -148,6 +185,7 @@ macro_rules! controllers {
                 build: $module::build,
                 gain_vars: <$module::Gains as $crate::params::ParamTable>::VARS,
                 default_gain: registry::default_gain_of::<$module::Gains>,
+                ordered: <$module::Gains as $crate::params::ParamTable>::ORDERED,
             }, )+
         ];
     };

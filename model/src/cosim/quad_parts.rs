@@ -261,8 +261,9 @@ pub(super) fn build_controller(
         control_dt: values[l.control_dt],
         seed: values[l.seed] as u64,
     };
-    let mut c = controller::build(&cfg, &ctx).map_err(|e| e.to_string())?;
     let (first, n) = l.gains[idx];
+    entry.check_ordered(|i| values[first + i])?;
+    let mut c = controller::build(&cfg, &ctx).map_err(|e| e.to_string())?;
     for i in 0..n {
         if c.gain(i) != Some(values[first + i]) {
             c.set_gain(i, values[first + i])

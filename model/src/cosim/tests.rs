@@ -552,3 +552,21 @@ fn a_drag_too_fast_for_the_rk4_step_is_an_error() {
     p.set(dt, 1e-3).unwrap();
     assert!(p.step(1e-3).unwrap_err().contains("3927 1/s"));
 }
+
+/// A gain bound above the bound it pairs with is refused at initialisation,
+/// named (each gain is set on its own, so only the whole table can be checked).
+#[test]
+fn a_lower_bound_above_its_upper_bound_is_refused_at_initialisation() {
+    let mut q = QuadrotorModel::new();
+    let ix = |n: &str| q.info().index_of(n).unwrap();
+    let (lo, hi) = (ix("dual_nn_smc.lambda1_min"), ix("dual_nn_smc.lambda1_max"));
+    q.set(lo, 50.0).unwrap();
+    q.set(hi, 2.0).unwrap();
+    let e = q.initialize(0.0).unwrap_err();
+    assert!(
+        e.contains("lambda1_min = 50 is above lambda1_max = 2"),
+        "{e}"
+    );
+    q.set(hi, 60.0).unwrap();
+    q.initialize(0.0).unwrap();
+}

@@ -20,7 +20,7 @@ use crate::controller::{axis_errors, ControlInput};
 /// own, as [`param_table!`](crate::param_table) lines. The table also gets
 /// `outer_gains()`, the four in the order [`outer_and_targets`] takes them.
 macro_rules! seed001_gain_table {
-    ($(#[$meta:meta])* pub struct $name:ident { $($own:tt)* }) => {
+    ($(#[$meta:meta])* pub struct $name:ident { $($own:tt)* } $($ordered:tt)*) => {
         $crate::param_table! {
             $(#[$meta])*
             pub struct $name {
@@ -30,6 +30,7 @@ macro_rules! seed001_gain_table {
                 c2_z: "1/s" = 3.0, [0.0, 1e4], tunable, "Altitude backstepping gain c2 (seed 001 eq. 21)";
                 $($own)*
             }
+            $($ordered)*
         }
 
         impl $name {
