@@ -288,3 +288,55 @@ fn builtin_robustness_runs_every_controller() {
     assert!(r.starts_with("# doc\n") && r.contains("<!-- sweep:robustness:end -->"));
     assert!(r.contains("| dual-nn-smc |"));
 }
+
+/// A draw that leaves a field outside its range (a mass of normal(0, 1) kg is
+/// negative half the time) is an invalid sample: not flown, counted apart and
+/// named, not a failure of the controller (it lowered every success rate).
+#[test]
+fn invalid_draws_are_counted_apart_from_failures() {
+    let tmp = tempfile::tempdir().unwrap();
+    let c = write_campaign(
+        tmp.path(),
+        "neg.toml",
+        r#"
+name = "neg"
+base = "hover"
+controllers = ["pd"]
+samples = 16
+seed = 2
+[set]
+"sim.duration" = 6.0
+"sim.log_every" = 100
+[vary]
+"plant.mass" = { normal = [0.5, 0.5] }
+[pass]
+max_rmse = 0.5
+"#,
+    );
+    let out = tmp.path().join("out");
+    let o = sweep(&["--campaign", s(&c), "--out", s(&out)]);
+    ok(&o);
+    let summary = common::read_json(&out.join("summary.json"));
+    let pd = &summary["controllers"][0];
+    let (runs, invalid) = (
+        pd["runs"].as_u64().unwrap(),
+        pd["invalid"].as_u64().unwrap(),
+    );
+    assert!(invalid > 0 && runs > 0 && runs + invalid == 16, "{pd}");
+    let example = pd["invalid_example"].as_str().unwrap();
+    assert!(example.contains("plant.mass"), "{example}");
+    // no invalid sample is among the statuses the success rate is over
+    assert!(
+        pd["statuses"]
+            .as_object()
+            .unwrap()
+            .keys()
+            .all(|k| !k.starts_with("error")),
+        "{pd}"
+    );
+    let html = std::fs::read_to_string(out.join("report.html")).unwrap();
+    assert!(
+        html.contains(&format!("{invalid} of 16 samples are invalid")),
+        "report.html"
+    );
+}

@@ -49,6 +49,13 @@ pub struct ControllerSummary {
     pub infeasible: u64,
     /// How many of those still passed.
     pub infeasible_passes: u64,
+    /// Runs on invalid samples (the draw left a field outside its range, or a
+    /// scenario that does not build: status "error: …"): not flown, left out
+    /// of every figure above, as the infeasible ones.
+    pub invalid: u64,
+    /// The first invalid sample's error, for the report.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub invalid_example: Option<String>,
 }
 
 #[derive(Serialize)]
@@ -128,11 +135,13 @@ pub fn summarize(l: &Loaded, rows: &Rows) -> Summary {
         .iter()
         .map(|name| {
             let infeasible = |r: &Vec<String>| c.feasible.is_some_and(|i| r[i] == "false");
-            let (excluded, mine): (Vec<&Vec<String>>, Vec<&Vec<String>>) = rows
+            let (invalid, flown): (Vec<&Vec<String>>, Vec<&Vec<String>>) = rows
                 .records
                 .iter()
                 .filter(|r| r[c.controller] == *name)
-                .partition(|r| infeasible(r));
+                .partition(|r| r[c.status].starts_with("error: "));
+            let (excluded, mine): (Vec<&Vec<String>>, Vec<&Vec<String>>) =
+                flown.into_iter().partition(|r| infeasible(r));
             let runs = mine.len() as u64;
             let passes = mine.iter().filter(|r| r[c.pass] == "true").count() as u64;
             let mut statuses = BTreeMap::new();
@@ -185,6 +194,14 @@ pub fn summarize(l: &Loaded, rows: &Rows) -> Summary {
                 worst,
                 infeasible: excluded.len() as u64,
                 infeasible_passes: excluded.iter().filter(|r| r[c.pass] == "true").count() as u64,
+                invalid: invalid.len() as u64,
+                invalid_example: invalid.first().map(|r| {
+                    format!(
+                        "sample {}: {}",
+                        r[c.sample],
+                        &r[c.status]["error: ".len()..]
+                    )
+                }),
             }
         })
         .collect();
@@ -300,6 +317,21 @@ pub fn print(s: &Summary) {
     if s.controllers.iter().any(|c| c.infeasible > 0) {
         println!("success and RMSE over the feasible samples; infeasible = exact tracking needs more lean than tilt_max (docs/sweep.md)");
     }
+    if let Some(t) = invalid_text(s) {
+        println!("{t}");
+    }
+}
+
+/// What the invalid samples were, once for the campaign (every controller has
+/// the same samples), or None when every draw was valid.
+fn invalid_text(s: &Summary) -> Option<String> {
+    let c = s.controllers.iter().find(|c| c.invalid > 0)?;
+    Some(format!(
+        "{} of {} samples are invalid and were not flown (left out of every figure; e.g. {})",
+        c.invalid,
+        c.invalid + c.runs + c.infeasible,
+        c.invalid_example.as_deref().unwrap_or("?")
+    ))
 }
 
 fn esc(s: &str) -> String {
@@ -425,6 +457,9 @@ pub fn html(l: &Loaded, rows: &Rows, s: &Summary) -> String {
         );
     }
     b += "</table>\n<p>Runs, success and RMSE are over the feasible samples; RMSE quantiles over the completed runs (status ok) among them. An infeasible sample would need more roll or pitch than the tilt limit even with exact tracking (docs/sweep.md); it is counted apart.</p>\n";
+    if let Some(t) = invalid_text(s) {
+        let _ = writeln!(b, "<p><b>{}</b></p>", esc(&t));
+    }
     // ECDF of the RMSE, as a share of all runs: a controller that fails never reaches 1
     let mut ecdf: Vec<(String, Vec<f64>, Vec<f64>)> = Vec::new();
     for cs in &s.controllers {
@@ -575,6 +610,9 @@ are counted apart, with how many still passed (docs/sweep.md).\n",
             r.failures,
             r.infeasible
         );
+    }
+    if let Some(t) = invalid_text(s) {
+        let _ = writeln!(sec, "\n{t}.");
     }
     if let (Some(rule), Some(c)) = (&l.campaign.claim, s.controllers.first()) {
         let median = c.position_rmse.as_ref().map(|q| q.p50);
