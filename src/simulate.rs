@@ -351,16 +351,49 @@ pub fn observe_run<S: RowSink, P: Plant>(
         &mut (sink, &mut online, (&mut last_t, &mut health)),
         progress,
     );
+    let metrics = online.finish();
+    let diverged = match (&ending, &metrics) {
+        (Ending::Completed, Some(m)) => diverged_warning(s, m),
+        _ => None,
+    };
     Outcome {
         ending,
         wall_seconds: start.elapsed().as_secs_f64(),
         t_end: sim.closed_loop.time(),
         steps: sim.closed_loop.steps,
-        metrics: online.finish(),
-        warnings: cannot_hover.into_iter().chain(health.warnings()).collect(),
+        metrics,
+        warnings: cannot_hover
+            .into_iter()
+            .chain(health.warnings())
+            .chain(diverged)
+            .collect(),
         last_row_t: last_t.t,
         fault: sim.closed_loop.plant.fault(),
     }
+}
+
+/// A completed flight that `compare` and `sweep` count as diverged (an error
+/// past their bound, or metrics that are not finite): simulate's status says
+/// the flight ran to its end, and this warning says how it would be counted.
+fn diverged_warning(s: &Scenario, m: &Metrics) -> Option<HealthWarning> {
+    use rotorsim_model::compare::{
+        completed_status, focus, DIVERGENCE_ATTITUDE, DIVERGENCE_POSITION,
+    };
+    let status = completed_status(focus(s), m);
+    (status != "ok").then(|| HealthWarning {
+        kind: "diverged".into(),
+        signal: None,
+        message: if status == "non-finite" {
+            "the metrics are not finite: compare and sweep count this run as non-finite".into()
+        } else {
+            format!(
+                "the error passed the divergence bound ({DIVERGENCE_POSITION} m in position, \
+                 {DIVERGENCE_ATTITUDE} rad in attitude; the position error reached {:.3} m): \
+                 compare and sweep count this run as diverged",
+                m.position_max
+            )
+        },
+    })
 }
 
 impl Outcome {

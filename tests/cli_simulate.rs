@@ -673,3 +673,50 @@ fn a_closed_pipe_ends_a_listing_quietly() {
         );
     }
 }
+
+/// A flight that runs to its end but that compare and sweep count as diverged
+/// (here it starts 1 km from its hover point) says so: its status is "ok" as
+/// before, and a warning of kind "diverged" gives the error and the rule.
+#[test]
+fn a_completed_run_that_compare_counts_as_diverged_is_warned_about() {
+    let d = tempfile::tempdir().unwrap();
+    let j = {
+        let cfg = d.path().join("far.toml");
+        std::fs::write(
+            &cfg,
+            "preset = \"hover\"\n[sim]\nduration = 6.0\nmetrics_start = 0.0\ninitial_position = [1000.0, 0.0, 1.0]\n",
+        )
+        .unwrap();
+        let out = simulate(d.path(), &["--config", cfg.to_str().unwrap(), "--json"]);
+        common::assert_ok(&out);
+        serde_json::from_slice::<serde_json::Value>(&out.stdout).unwrap()
+    };
+    assert_eq!(j["status"], "ok");
+    let kinds: Vec<&str> = j["warnings"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|w| w["kind"].as_str().unwrap())
+        .collect();
+    assert!(kinds.contains(&"diverged"), "{kinds:?}");
+    assert!(
+        j["warnings"]
+            .to_string()
+            .contains("compare and sweep count this run as diverged"),
+        "{}",
+        j["warnings"]
+    );
+    // nor a rise from 1e-31 to 1e-20 N m of an adapted gain taken for a drift
+    assert!(!kinds.contains(&"adapted_growth"), "{kinds:?}");
+    // a hover that holds has no such warning
+    let out = simulate(
+        d.path(),
+        &["--scenario", "hover", "--duration", "6", "--json"],
+    );
+    let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert!(
+        !j["warnings"].to_string().contains("diverged"),
+        "{}",
+        j["warnings"]
+    );
+}

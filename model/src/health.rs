@@ -12,7 +12,9 @@
 //!   window; *growing without limit*: the largest |value| rises in every quarter of
 //!   the window, to at least [`GROWTH_RATIO`] times the first quarter's, and the rise
 //!   does not slow down (the last quarter's increase is at least half the second's),
-//!   which tells a drift (the paper laws' k̂) from an estimate that converges;
+//!   which tells a drift (the paper laws' k̂) from an estimate that converges,
+//!   once it is visible at all (at least [`GROWTH_FLOOR`] of its bound, or of one
+//!   unit without one: a rise from 1e-31 to 1e-20 is rounding);
 //!   *not finite*: the estimate is NaN or infinite in some row. The commands can
 //!   stay finite (a clamp or a saturation passes a number on), so the run goes
 //!   on and ends "ok" while its adaptation has diverged.
@@ -37,6 +39,9 @@ pub const TILT_FRACTION: f64 = 0.9;
 pub const AT_BOUND_SHARE: f64 = 0.05;
 pub const BOUND_TOLERANCE: f64 = 1e-3;
 pub const GROWTH_RATIO: f64 = 1.5;
+/// The least last-quarter |value| that can be a drift: this share of the
+/// estimate's projection bound, or of one unit when it has none.
+pub const GROWTH_FLOOR: f64 = 1e-6;
 
 /// One warning: its kind (`saturation`, `tilt`, `adapted_at_bound`,
 /// `adapted_growth`), the signal it is about, and the sentence shown.
@@ -228,7 +233,15 @@ impl HealthMonitor {
             }
             let m = w.quarter_max;
             let rising = w.seen.iter().all(|s| *s) && m[0] < m[1] && m[1] < m[2] && m[2] < m[3];
-            if rising && m[3] >= GROWTH_RATIO * m[0] && m[3] - m[2] >= 0.5 * (m[1] - m[0]) {
+            // numerically nothing (an estimate that starts at zero and grows
+            // by rounding, 1e-31 to 1e-20) is no drift, however fast it rises
+            let scale = w.bound.map_or(1.0, |(_, b)| b.abs());
+            let visible = m[3] >= GROWTH_FLOOR * scale;
+            if rising
+                && visible
+                && m[3] >= GROWTH_RATIO * m[0]
+                && m[3] - m[2] >= 0.5 * (m[1] - m[0])
+            {
                 out.push(HealthWarning {
                     kind: "adapted_growth".into(),
                     signal: Some(w.name.into()),
@@ -359,6 +372,21 @@ mod tests {
             "{w:#?}"
         );
         assert_eq!(w.len(), 4, "{w:#?}");
+    }
+
+    #[test]
+    fn a_drift_too_small_to_matter_is_not_a_warning() {
+        let w = monitor((0..1000).map(|k| {
+            let t = k as f64 * 0.01;
+            [t, 0.0, 0.0, 0.0, 1.0, 1e-20 * t.powi(8), 1.0, 0.0]
+        }));
+        assert!(w.is_empty(), "{w:#?}");
+        let w = monitor((0..1000).map(|k| {
+            let t = k as f64 * 0.01;
+            [t, 0.0, 0.0, 0.0, 1.0, 1e-3 * t * t, 1.0, 0.0]
+        }));
+        assert_eq!(w.len(), 1, "{w:#?}");
+        assert_eq!(w[0].kind, "adapted_growth");
     }
 
     #[test]
