@@ -59,6 +59,55 @@ fn unknown_names_are_errors() {
         .unwrap();
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("unknown controller"));
+    let run = |args: &[&str]| {
+        Command::new(env!("CARGO_BIN_EXE_rotorsim"))
+            .args(["compare", "--scenario", "hover", "--out"])
+            .arg(d.path())
+            .args(args)
+            .output()
+            .unwrap()
+    };
+    // a controller given twice
+    let o = run(&["--controllers", "pd,lqr,pd"]);
+    common::assert_exit(&o, 1);
+    assert!(
+        common::stderr(&o).contains("`pd` is given twice"),
+        "{}",
+        common::stderr(&o)
+    );
+    // --results replaces its file: one that compare did not write is refused
+    // before any run, and kept (a slip like `--results README.md` lost it)
+    let mine = d.path().join("notes.md");
+    std::fs::write(&mine, "# My notes\n\nkeep me\n").unwrap();
+    let o = run(&["--controllers", "pd", "--results", mine.to_str().unwrap()]);
+    common::assert_exit(&o, 1);
+    assert!(
+        common::stderr(&o).contains("is not a results file compare wrote"),
+        "{}",
+        common::stderr(&o)
+    );
+    assert_eq!(
+        std::fs::read_to_string(&mine).unwrap(),
+        "# My notes\n\nkeep me\n"
+    );
+    assert!(
+        !d.path().join("compare.csv").exists(),
+        "it ran before refusing"
+    );
+    // a new file, and then the file it wrote, are taken
+    let res = d.path().join("res.md");
+    common::assert_ok(&run(&[
+        "--controllers",
+        "pd",
+        "--results",
+        res.to_str().unwrap(),
+    ]));
+    common::assert_ok(&run(&[
+        "--controllers",
+        "pd",
+        "--results",
+        res.to_str().unwrap(),
+    ]));
 }
 
 #[test]
