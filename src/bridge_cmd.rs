@@ -116,7 +116,7 @@ fn plant_source(args: &BridgeArgs) -> anyhow::Result<PlantSource> {
             integration_dt: setup.integration_dt,
             ..SimSettings::default()
         };
-        s.disturbance = Disturbance::None;
+        s.disturbance = Disturbance::None {};
         s.events = Default::default();
         let p = crate::plant_fmu::FmuPlant::load(&fmu, &map, &s)
             .with_context(|| format!("--plant-fmu {}", fmu.display()))?;

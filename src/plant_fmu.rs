@@ -301,7 +301,12 @@ impl FmuPlant {
         let mut d = [None; 6];
         for (c, v) in d.iter_mut().zip(DISTURBANCE_VARS.iter()) {
             *c = input(v.name)?;
-            if c.is_none() && s.disturbance != rotorsim_model::disturbance::Disturbance::None {
+            if c.is_none()
+                && !matches!(
+                    s.disturbance,
+                    rotorsim_model::disturbance::Disturbance::None {}
+                )
+            {
                 bail!(
                     "map inputs.{}: missing, and scenario `{}` has a disturbance",
                     v.name,

@@ -9,11 +9,12 @@ fn one() -> f64 {
 }
 
 /// The `[disturbance]` table. `kind` selects the model.
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
 pub enum Disturbance {
-    #[default]
-    None,
+    /// No disturbance. (Braces, not a unit variant: serde takes any key beside
+    /// the tag of a unit variant, so `scale = 3` went unread.)
+    None {},
     /// Constant [d_x, d_y, d_z (m/s²), d_phi, d_theta, d_psi (rad/s²)].
     Constant { value: [f64; 6] },
     /// offset + amplitude sin(frequency t + phase), per channel (frequency in rad/s).
@@ -85,13 +86,19 @@ struct Gust {
     cos_sin: (f64, f64),
 }
 
+impl Default for Disturbance {
+    fn default() -> Self {
+        Disturbance::None {}
+    }
+}
+
 impl Disturbance {
     /// The deterministic, time-only part at time t (`dryden` parts give zero here;
     /// a run samples them through [`Disturbance::sample`]).
     #[inline]
     pub fn at(&self, t: f64) -> [f64; 6] {
         match self {
-            Disturbance::None => [0.0; 6],
+            Disturbance::None {} => [0.0; 6],
             Disturbance::Constant { value } => *value,
             Disturbance::Sinusoid {
                 offset,
@@ -199,7 +206,7 @@ impl Disturbance {
             None => Ok(()),
         };
         match self {
-            Disturbance::None => Ok(()),
+            Disturbance::None {} => Ok(()),
             Disturbance::Constant { value } => check("value", value),
             Disturbance::Sinusoid {
                 offset,

@@ -284,3 +284,26 @@ fn a_lower_bound_above_its_upper_bound_is_named() {
         );
     }
 }
+
+/// A table given as something else is named: `plant = [5.0]` was read by
+/// position as the mass, the preset's other fields kept without a word; a
+/// `kind = "none"` disturbance took any other key unread.
+#[test]
+fn a_table_given_as_an_array_and_keys_the_none_disturbance_lacks_are_named() {
+    let e = err("plant = [5.0]\n");
+    assert!(
+        e.contains("`plant`") && e.contains("expected a table"),
+        "{e}"
+    );
+    let e = err("[controller]\nname = \"pd\"\npd = [1.0, 2.0]\n");
+    assert!(
+        e.contains("controller.pd") && e.contains("expected a table"),
+        "{e}"
+    );
+    let e = err("[disturbance]\nkind = \"none\"\nscale = 3.0\n");
+    assert!(
+        e.contains("disturbance.scale") && e.contains("unknown field"),
+        "{e}"
+    );
+    assert!(Scenario::from_toml("[disturbance]\nkind = \"none\"\n").is_ok());
+}

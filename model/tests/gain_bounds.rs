@@ -14,10 +14,28 @@ fn every_gain_at_its_bounds_runs_without_panicking() {
     for entry in REGISTRY {
         for var in entry.gain_vars {
             for value in [var.min, var.max] {
+                // the bound it pairs with, if any, moved with it to keep the
+                // interval (a lower bound at its maximum lifts the upper one)
+                let partner = entry.ordered.iter().find_map(|&(lo, hi)| {
+                    let default = |n: &str| {
+                        let i = entry.gain_vars.iter().position(|v| v.name == n)?;
+                        (entry.default_gain)(i)
+                    };
+                    if lo == var.name && value > default(hi)? {
+                        Some(format!("{hi} = {value:?}\n"))
+                    } else if hi == var.name && value < default(lo)? {
+                        Some(format!("{lo} = {value:?}\n"))
+                    } else {
+                        None
+                    }
+                });
                 let text = format!(
                     "preset = \"hover\"\n[sim]\nduration = 1.0\nmetrics_start = 0.0\n\
-                     [controller]\nname = \"{0}\"\n[controller.{0}]\n{1} = {2:?}\n",
-                    entry.name, var.name, value
+                     [controller]\nname = \"{0}\"\n[controller.{0}]\n{1} = {2:?}\n{3}",
+                    entry.name,
+                    var.name,
+                    value,
+                    partner.unwrap_or_default()
                 );
                 let s = Scenario::from_toml(&text).unwrap_or_else(|e| {
                     panic!(

@@ -143,7 +143,7 @@ fn feasibility_flags_what_no_controller_can_fly() {
         position: [0.0, 0.0, 1.0],
         yaw: 0.0,
     };
-    s.disturbance = crate::disturbance::Disturbance::None;
+    s.disturbance = crate::disturbance::Disturbance::None {};
     assert!(required_tilt(&s) < 1e-9);
     // a constant 3 m/s² wind needs atan(3/9.81) = 0.296 rad of lean
     s.disturbance = crate::disturbance::Disturbance::Wind {

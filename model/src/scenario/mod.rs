@@ -215,6 +215,7 @@ impl Scenario {
             field: String::new(),
             message: format!("internal: preset does not serialise: {e}"),
         })?;
+        tables_stay_tables(&merged, &user, "")?;
         merge(&mut merged, toml::Value::Table(user));
         let scenario = Scenario::from_document(merged)?;
         scenario.validate()?;
@@ -350,6 +351,40 @@ impl Scenario {
     pub fn to_toml(&self) -> String {
         toml::to_string(self).unwrap_or_default()
     }
+}
+
+/// Where the document has a table (`[plant]`, `[controller.pd]`), the user's
+/// value is a table too: serde would read `plant = [5.0]` by position, as the
+/// mass, and keep the preset's other fields without a word.
+fn tables_stay_tables(
+    base: &toml::Value,
+    user: &toml::Table,
+    path: &str,
+) -> Result<(), ConfigError> {
+    for (key, value) in user {
+        let Some(b) = base.get(key.as_str()) else {
+            continue;
+        };
+        let field = if path.is_empty() {
+            key.clone()
+        } else {
+            format!("{path}.{key}")
+        };
+        match (b, value) {
+            (toml::Value::Table(_), toml::Value::Table(u)) => tables_stay_tables(b, u, &field)?,
+            (toml::Value::Table(_), other) => {
+                return Err(ConfigError {
+                    message: format!(
+                        "expected a table ([{field}] with its keys, or {key} = {{ … }}), got {} {other}",
+                        if other.is_array() { "the array" } else { "the value" }
+                    ),
+                    field,
+                })
+            }
+            _ => {}
+        }
+    }
+    Ok(())
 }
 
 #[cfg(test)]

@@ -18,7 +18,7 @@ pub fn hover() -> Scenario {
             rise_time: 3.0,
             yaw: 0.0,
         },
-        disturbance: Disturbance::None,
+        disturbance: Disturbance::None {},
         events: Events::default(),
         sim: SimSettings {
             duration: 20.0,
@@ -50,7 +50,7 @@ pub fn figure8() -> Scenario {
             start_altitude: 0.0,
             yaw: 0.0,
         },
-        disturbance: Disturbance::None,
+        disturbance: Disturbance::None {},
         events: Events::default(),
         ..seed000()
     }
