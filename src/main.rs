@@ -90,6 +90,24 @@ fn main() {
             libc::signal(libc::SIGPIPE, libc::SIG_DFL);
         }
     }
+    // Standard output that cannot take what is printed (`> /dev/full`, a full
+    // disk) ends the command with one line on stderr and exit 1, as any other
+    // error; `println!` would panic with a backtrace (exit 101). The files a
+    // command writes are written before it prints its table.
+    let default_hook = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        let msg = info
+            .payload()
+            .downcast_ref::<String>()
+            .map(String::as_str)
+            .or_else(|| info.payload().downcast_ref::<&str>().copied())
+            .unwrap_or("");
+        if msg.starts_with("failed printing to stdout") {
+            eprintln!("error: {msg}");
+            std::process::exit(EXIT_BAD_INPUT);
+        }
+        default_hook(info)
+    }));
     let result = match cli.command {
         Command::Simulate(args) => simulate::run(&args),
         Command::Compare(args) => compare::run(&args),

@@ -70,22 +70,32 @@ fn claim_sections_are_written_replaced_and_deterministic() {
     assert_eq!(between(&t, "seed000-uncertainty"), s0);
     assert!(between(&t, "seed003-identification").contains("the 3 excitation/noise seeds 3–5"));
 
-    // compare --results regenerates the file and keeps both sections
-    let o = Command::new(env!("CARGO_BIN_EXE_rotorsim"))
-        .args([
-            "compare",
-            "--scenario",
-            "hover",
-            "--controllers",
-            "pd",
-            "--out",
-        ])
-        .arg(d.path().join("cmp"))
-        .arg("--results")
-        .arg(&p)
-        .output()
-        .unwrap();
-    ok(&o);
+    // compare --results replaces the file: with hand-written text in it, it is
+    // refused and nothing changes ...
+    let compare = || {
+        Command::new(env!("CARGO_BIN_EXE_rotorsim"))
+            .args([
+                "compare",
+                "--scenario",
+                "hover",
+                "--controllers",
+                "pd",
+                "--out",
+            ])
+            .arg(d.path().join("cmp"))
+            .arg("--results")
+            .arg(&p)
+            .output()
+            .unwrap()
+    };
+    let o = compare();
+    assert_eq!(o.status.code(), Some(1));
+    assert!(common::stderr(&o).contains("is not a results file compare wrote"));
+    assert_eq!(std::fs::read_to_string(&p).unwrap(), t);
+    // ... and with the sections alone it regenerates the file and keeps them
+    let sections = t.strip_prefix("# kept\n\nhand-written text\n\n").unwrap();
+    std::fs::write(&p, sections).unwrap();
+    ok(&compare());
     let c = std::fs::read_to_string(&p).unwrap();
     assert!(c.starts_with("# Controller comparison (generated)"), "{c}");
     assert_eq!(between(&c, "seed002-quantizer"), q);

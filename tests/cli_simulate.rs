@@ -720,3 +720,21 @@ fn a_completed_run_that_compare_counts_as_diverged_is_warned_about() {
         j["warnings"]
     );
 }
+
+/// Standard output that takes nothing (`> /dev/full`): one error line and exit
+/// 1, as any other error (println! panicked with a backtrace, exit 101).
+#[test]
+fn a_full_standard_output_is_an_error_not_a_panic() {
+    let full = std::fs::OpenOptions::new()
+        .write(true)
+        .open("/dev/full")
+        .unwrap();
+    let out = rotorsim().arg("controllers").stdout(full).output().unwrap();
+    common::assert_exit(&out, 1);
+    let err = common::stderr(&out);
+    assert!(err.starts_with("error: failed printing to stdout"), "{err}");
+    assert!(
+        !err.contains("panicked") && !err.contains("backtrace"),
+        "{err}"
+    );
+}
