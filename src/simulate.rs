@@ -356,6 +356,7 @@ pub fn observe_run<S: RowSink, P: Plant>(
         (Ending::Completed, Some(m)) => diverged_warning(s, m),
         _ => None,
     };
+    let outside = metrics.as_ref().and_then(|m| window_warning(s, m));
     Outcome {
         ending,
         wall_seconds: start.elapsed().as_secs_f64(),
@@ -366,6 +367,7 @@ pub fn observe_run<S: RowSink, P: Plant>(
             .into_iter()
             .chain(health.warnings())
             .chain(diverged)
+            .chain(outside)
             .collect(),
         last_row_t: last_t.t,
         fault: sim.closed_loop.plant.fault(),
@@ -393,6 +395,21 @@ fn diverged_warning(s: &Scenario, m: &Metrics) -> Option<HealthWarning> {
                 m.position_max
             )
         },
+    })
+}
+
+/// Metrics taken from a row before `metrics_start`: no logged row falls in the
+/// window (a `log_every` coarser than the window is long), so they are the last
+/// row's.
+fn window_warning(s: &Scenario, m: &Metrics) -> Option<HealthWarning> {
+    (m.window_start < s.sim.metrics_start - 1e-9).then(|| HealthWarning {
+        kind: "metrics_window".into(),
+        signal: None,
+        message: format!(
+            "no logged row falls in the metrics window [{}, {}] s (log_every = {}): the \
+             metrics are those of the last row, at t = {} s",
+            s.sim.metrics_start, s.sim.duration, s.sim.log_every, m.window_start
+        ),
     })
 }
 

@@ -738,3 +738,33 @@ fn a_full_standard_output_is_an_error_not_a_panic() {
         "{err}"
     );
 }
+
+/// A metrics window that no logged row falls in (the last 0.5 ms of a run
+/// logged once a second) says where its metrics come from: the last row, which
+/// is before the window.
+#[test]
+fn metrics_from_outside_their_window_are_warned_about() {
+    let d = tempfile::tempdir().unwrap();
+    let cfg = d.path().join("coarse.toml");
+    std::fs::write(
+        &cfg,
+        "preset = \"hover\"\n[sim]\nduration = 3.0\nmetrics_start = 2.9995\nlog_every = 1000\n",
+    )
+    .unwrap();
+    let out = simulate(d.path(), &["--config", cfg.to_str().unwrap(), "--json"]);
+    common::assert_ok(&out);
+    let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let w = j["warnings"].to_string();
+    assert!(
+        w.contains("metrics_window")
+            && w.contains("the metrics are those of the last row, at t = 2 s"),
+        "{w}"
+    );
+    // a window with rows in it has no such warning
+    let out = simulate(
+        d.path(),
+        &["--scenario", "hover", "--duration", "6", "--json"],
+    );
+    let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert!(!j["warnings"].to_string().contains("metrics_window"));
+}
