@@ -668,10 +668,16 @@ impl Campaign {
             message: format!("internal: base scenario does not serialise: {e}"),
         })?;
         for (k, p, x) in &self.set {
+            if let Some(why) = overwritten(p) {
+                return err(format!("set.\"{k}\""), why);
+            }
             set_path(&mut value, p, &format!("set.\"{k}\""), x.clone())?;
         }
         for v in &self.vary {
             for p in &v.paths {
+                if let Some(why) = overwritten(p) {
+                    return err(format!("vary.\"{}\"", v.key), why);
+                }
                 if self.reference.is_some()
                     && matches!(p.first(), Some(Seg::Key(k)) if k == "reference")
                 {
@@ -709,6 +715,28 @@ impl Campaign {
 pub mod feasibility;
 mod sampler;
 mod stats;
+/// A path the sampler sets itself, so that a `[set]` or `[vary]` value there
+/// would be overwritten without a word: the seeds (drawn per sample from the
+/// campaign's `seed`) and the controller (the campaign's `controllers` list).
+fn overwritten(p: &[Seg]) -> Option<&'static str> {
+    let key = |i: usize| match p.get(i) {
+        Some(Seg::Key(k)) => Some(k.as_str()),
+        _ => None,
+    };
+    match (key(0), p.last()) {
+        (Some("sim"), Some(Seg::Key(k))) if k == "seed" && p.len() == 2 => Some(
+            "each sample draws its own sim.seed from the campaign's `seed`; a value here would be overwritten",
+        ),
+        (Some("disturbance"), Some(Seg::Key(k))) if k == "seed" => Some(
+            "each sample draws its own Dryden seed from the campaign's `seed`; a value here would be overwritten",
+        ),
+        (Some("controller"), Some(Seg::Key(k))) if k == "name" && p.len() == 2 => Some(
+            "the campaign's `controllers` list chooses the controller; a value here would be overwritten",
+        ),
+        _ => None,
+    }
+}
+
 #[cfg(test)]
 mod tests;
 

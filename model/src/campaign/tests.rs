@@ -69,6 +69,28 @@ fn errors_name_the_field() {
     check("controllers = [\"nope\"]", "controllers");
     check("[pass]\nmax_rmse = -1", "pass.max_rmse");
     check("[set]\n\"plant.mass\" = -1.0", "plant.mass");
+    // paths the sampler sets itself: a value there was overwritten without a word
+    for (text, field, why) in [
+        (
+            "[vary]\n\"sim.seed\" = { uniform = [0, 100] }",
+            "vary.\"sim.seed\"",
+            "own sim.seed",
+        ),
+        (
+            "[set]\n\"sim.seed\" = 7",
+            "set.\"sim.seed\"",
+            "own sim.seed",
+        ),
+        (
+            "[vary]\n\"controller.name\" = { choice = [\"lqr\", \"smc\"] }",
+            "vary.\"controller.name\"",
+            "`controllers` list",
+        ),
+    ] {
+        let e = Campaign::from_toml(text).and_then(|c| c.prepare(&base).map(|_| ()));
+        let e = e.expect_err(text);
+        assert!(e.field == field && e.message.contains(why), "{text}: {e}");
+    }
     // a drawn value of the wrong type: one line, as a scenario file's error is
     let text = "[vary]\n\"plant.mass\" = { choice = [\"heavy\"] }";
     let e = Campaign::from_toml(text)
