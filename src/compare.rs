@@ -126,15 +126,13 @@ pub fn run(args: &CompareArgs) -> Result<i32> {
     Ok(0)
 }
 
-/// The presets of --scenario, then the files of --config (default: hover and every
-/// seed preset). Names must differ: the tables and plots are keyed by them.
 /// The first line of every results file `compare --results` writes.
 const RESULTS_TITLE: &str = "# Controller comparison (generated)";
 
 /// `--results` replaces its file: one that exists is one compare wrote (its
 /// first line is [`RESULTS_TITLE`]), one of `sweep --results` sections only, or
-/// empty, checked before any run, so that a
-/// slip of the path (`--results README.md`) loses nothing.
+/// empty. It is checked before any run, so that a slip of the path
+/// (`--results README.md`) loses nothing.
 fn check_results_file(path: &std::path::Path) -> Result<()> {
     if path.is_dir() {
         bail!("--results {}: is a folder, not a file", path.display());
@@ -156,6 +154,8 @@ fn check_results_file(path: &std::path::Path) -> Result<()> {
     Ok(())
 }
 
+/// The presets of --scenario, then the files of --config (default: hover and every
+/// seed preset). Names must differ: the tables and plots are keyed by them.
 fn chosen_scenarios(args: &CompareArgs) -> Result<Vec<rotorsim_model::Scenario>> {
     let names: Vec<String> = if args.scenarios.is_empty() && args.configs.is_empty() {
         compare::default_scenarios()
