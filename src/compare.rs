@@ -134,9 +134,7 @@ const RESULTS_TITLE: &str = "# Controller comparison (generated)";
 /// empty. It is checked before any run, so that a slip of the path
 /// (`--results README.md`) loses nothing.
 fn check_results_file(path: &std::path::Path) -> Result<()> {
-    if path.is_dir() {
-        bail!("--results {}: is a folder, not a file", path.display());
-    }
+    crate::sweep::check_results_target(path)?;
     let Ok(text) = std::fs::read_to_string(path) else {
         return Ok(()); // a new file (or one that cannot be read: the write will say)
     };

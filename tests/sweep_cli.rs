@@ -340,3 +340,61 @@ max_rmse = 0.5
         "report.html"
     );
 }
+
+/// A results file that cannot be written is refused before the campaign runs
+/// (it ran the whole campaign, then failed on the last write).
+#[test]
+fn a_results_file_that_cannot_be_written_is_refused_before_the_runs() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("out");
+    // a folder where the file should be
+    let o = sweep(&[
+        "--campaign",
+        "robustness",
+        "--samples",
+        "2",
+        "--out",
+        s(&out),
+        "--results",
+        s(tmp.path()),
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(e.contains("is a folder, not a file"), "{e}");
+    // a folder below a file: it cannot be created
+    let file = tmp.path().join("plain");
+    std::fs::write(&file, "x").unwrap();
+    let below = file.join("r.md");
+    let o = sweep(&[
+        "--campaign",
+        "robustness",
+        "--samples",
+        "2",
+        "--out",
+        s(&out),
+        "--results",
+        s(&below),
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("creating its folder"));
+    assert!(
+        !out.join("samples.csv").exists(),
+        "the campaign ran before the refusal"
+    );
+    // a new file in a new folder is taken, the folder created
+    let fresh = tmp.path().join("new").join("r.md");
+    let o = sweep(&[
+        "--campaign",
+        "robustness",
+        "--samples",
+        "2",
+        "--out",
+        s(&out),
+        "--results",
+        s(&fresh),
+    ]);
+    ok(&o);
+    assert!(std::fs::read_to_string(&fresh)
+        .unwrap()
+        .contains("sweep:robustness:begin"));
+}

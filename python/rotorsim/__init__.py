@@ -413,9 +413,9 @@ def sweep(
         threads: local backend: worker threads (default every core).
         chunk_size: Ray backend: (sample, controller) pairs per task (default:
             about four tasks per CPU of the cluster).
-        results: also write the robustness section of this results file. Its
-            folder must exist, and the file be writable, before the campaign
-            runs.
+        results: also write the robustness section of this results file. It
+            is checked before the campaign runs: not a folder, its folder
+            created, an existing file writable.
 
     Returns:
         summary.json's content, with ``"out"`` the campaign folder. A campaign
@@ -464,21 +464,21 @@ def sweep(
 
 
 def _results_file(results: Any) -> Optional[str]:
-    """The results file of a sweep, checked before the campaign runs: a file
-    (or a new one) in an existing folder, readable and writable."""
+    """The results file of a sweep, checked before the campaign runs, as
+    ``rotorsim sweep --results`` checks it: not a folder, its folder created,
+    and an existing file readable and writable."""
     if results is None:
         return None
     path = _path(results, "results", "a results file")
     if os.path.isdir(path):
         raise ValueError(f"results: {path} is a folder, not a file")
     folder = os.path.dirname(os.path.abspath(path))
-    if not os.path.isdir(folder):
-        raise ValueError(f"results: the folder of {path} ({folder}) does not exist")
-    if os.path.exists(path):
-        if not os.access(path, os.R_OK | os.W_OK):
-            raise ValueError(f"results: {path} is not readable and writable")
-    elif not os.access(folder, os.W_OK | os.X_OK):
-        raise ValueError(f"results: cannot create {path}: its folder is not writable")
+    try:
+        os.makedirs(folder, exist_ok=True)
+    except OSError as e:
+        raise ValueError(f"results: {path}: creating its folder: {e}") from None
+    if os.path.exists(path) and not os.access(path, os.R_OK | os.W_OK):
+        raise ValueError(f"results: {path} is not readable and writable")
     return path
 
 

@@ -15,7 +15,7 @@ use clap::Args;
 use rotorsim_model::campaign::{Campaign, Sampler};
 use rotorsim_model::scenario::{self, Scenario};
 
-pub use report::{replace_results_section, results_section_of, Summary};
+pub use report::{check_results_target, replace_results_section, results_section_of, Summary};
 pub use runner::{append_rows, begin, campaign as run_campaign, run_pair, Pending};
 
 /// Built-in campaigns: (name, file text).
@@ -236,6 +236,9 @@ pub fn run(args: &SweepArgs) -> Result<i32> {
     if let Some(k) = args.replay {
         check_index(k, &l.campaign)?;
         return runner::replay(&l, k, &controllers, &out);
+    }
+    if let Some(path) = &args.results {
+        report::check_results_target(path)?;
     }
     let code = runner::campaign(&l, args, &out)?;
     if code != 0 {

@@ -633,6 +633,30 @@ Here the lower bound is {:.1} % and the median {} cm: **{}**.",
     replace_results_section(path, &s.campaign, &sec)
 }
 
+/// A results file to be written when the runs are done, checked before they
+/// start: not a folder, its folder there (created as compare creates it), and
+/// the file, if it exists, readable as text and writable. A campaign that ran
+/// for an hour then failed on the last write.
+pub fn check_results_target(path: &Path) -> Result<()> {
+    use anyhow::Context;
+    if path.is_dir() {
+        anyhow::bail!("--results {}: is a folder, not a file", path.display());
+    }
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir)
+            .with_context(|| format!("--results {}: creating its folder", path.display()))?;
+    }
+    if path.exists() {
+        std::fs::read_to_string(path)
+            .with_context(|| format!("--results {}: reading it", path.display()))?;
+        std::fs::OpenOptions::new()
+            .append(true)
+            .open(path)
+            .with_context(|| format!("--results {}: it cannot be written", path.display()))?;
+    }
+    Ok(())
+}
+
 /// Write (or replace) the generated section `name` of the results file: `body`
 /// between its markers, where the markers stood, else appended. The rest of
 /// the file is kept as it is.

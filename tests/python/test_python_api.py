@@ -289,8 +289,10 @@ def test_one_name_is_a_list_of_one(tmp_path):
 
 
 def test_a_sweep_results_file_is_checked_before_the_campaign_runs(tmp_path):
-    with pytest.raises(ValueError, match="results: the folder of .* does not exist"):
-        rotorsim.sweep("robustness", samples=1, out=tmp_path / "s", results=tmp_path / "no" / "r.md")
+    plain = tmp_path / "plain"
+    plain.write_text("x")
+    with pytest.raises(ValueError, match="results: .* creating its folder"):
+        rotorsim.sweep("robustness", samples=1, out=tmp_path / "s", results=plain / "r.md")
     with pytest.raises(ValueError, match="is a folder, not a file"):
         rotorsim.sweep("robustness", samples=1, out=tmp_path / "s", results=tmp_path)
     # nothing ran: no campaign folder was written
