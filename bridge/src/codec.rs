@@ -46,6 +46,9 @@ pub struct Counters {
     pub commands_unsupported: AtomicU64,
     pub tx_frames: AtomicU64,
     pub tx_errors: AtomicU64,
+    /// Control steps that had not returned when the watchdog looked (a plant
+    /// FMU whose doStep hangs): one per stall.
+    pub control_stalls: AtomicU64,
 }
 
 macro_rules! snapshot_fields {
@@ -82,7 +85,8 @@ snapshot_fields!(
     commands,
     commands_unsupported,
     tx_frames,
-    tx_errors
+    tx_errors,
+    control_stalls
 );
 
 #[inline]

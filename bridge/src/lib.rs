@@ -18,7 +18,7 @@ pub mod vehicle;
 
 use std::net::{IpAddr, SocketAddr};
 use std::path::PathBuf;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::mpsc;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -429,6 +429,47 @@ fn dispatch(vehicle: &mut Vehicle, links: &[tmpsc::UnboundedSender<Arc<OutMsg>>]
     }
 }
 
+/// The shortest time a control step may take before the watchdog reports it.
+const STALL_MIN: Duration = Duration::from_secs(2);
+
+/// Reports a control step that has not returned after `limit` (100 periods,
+/// at least [`STALL_MIN`]): once per stall, on the log and in
+/// `control_stalls`. It cannot end the step; it tells why the vehicle stopped.
+fn watchdog(
+    heartbeat: &AtomicU64,
+    done: &AtomicBool,
+    counters: &Counters,
+    limit: Duration,
+    log: Option<mpsc::Sender<String>>,
+) {
+    let mut last = heartbeat.load(Ordering::Relaxed);
+    let mut since = Instant::now();
+    let mut reported = false;
+    while !done.load(Ordering::Relaxed) {
+        std::thread::sleep(Duration::from_millis(50));
+        let k = heartbeat.load(Ordering::Relaxed);
+        if k != last {
+            (last, since, reported) = (k, Instant::now(), false);
+        } else if !reported && since.elapsed() >= limit {
+            reported = true;
+            codec::inc(&counters.control_stalls);
+            let line = format!(
+                "rotorsim-bridge: control step {} has not returned after {:.1} s; the vehicle \
+                 stands still (a plant FMU whose doStep does not return?), and Ctrl-C cannot \
+                 end the bridge until it does",
+                k + 1,
+                since.elapsed().as_secs_f64()
+            );
+            match &log {
+                Some(tx) => {
+                    let _ = tx.send(line);
+                }
+                None => eprintln!("{line}"),
+            }
+        }
+    }
+}
+
 #[allow(clippy::too_many_arguments)]
 fn control_loop(
     cfg: &BridgeConfig,
@@ -474,53 +515,64 @@ fn control_loop(
             ));
         }
     };
-    loop {
-        // wait for the deadline, handling MAVLink as it arrives
+    // A step that does not return (a plant FMU whose doStep hangs) stops the
+    // vehicle without a word: the watchdog says so, and counts it.
+    let heartbeat = AtomicU64::new(0);
+    let done = AtomicBool::new(false);
+    let stall_limit = (period * 100).max(STALL_MIN);
+    let log = vehicle.log_tx.clone();
+    std::thread::scope(|scope| {
+        scope.spawn(|| watchdog(&heartbeat, &done, counters, stall_limit, log));
         loop {
+            // wait for the deadline, handling MAVLink as it arrives
+            loop {
+                let now = Instant::now();
+                if now >= deadline {
+                    break;
+                }
+                match in_rx.recv_timeout(deadline - now) {
+                    Ok(m) => {
+                        vehicle.handle(m);
+                        dispatch(vehicle, links);
+                    }
+                    Err(mpsc::RecvTimeoutError::Timeout) => break,
+                    Err(mpsc::RecvTimeoutError::Disconnected) => {
+                        std::thread::sleep(deadline.saturating_duration_since(Instant::now()));
+                        break;
+                    }
+                }
+            }
+            let woke = Instant::now();
+            stats.tick_start(woke);
+            vehicle.tick();
+            heartbeat.store(k + 1, Ordering::Relaxed);
+            dispatch(vehicle, links);
+            stats.tick_end(Instant::now() - woke);
+            k += 1;
+            deadline = start + period.mul_f64(k as f64);
             let now = Instant::now();
-            if now >= deadline {
+            if now > deadline + period * 20 {
+                // far behind (machine suspended or overloaded): resynchronise, counted
+                stats.resyncs += 1;
+                let behind = ((now - start).as_secs_f64() / period.as_secs_f64()).ceil() as u64;
+                k = behind;
+                deadline = start + period.mul_f64(k as f64);
+            }
+            if now >= next_report {
+                next_report += Duration::from_secs(1);
+                write(vehicle, &stats);
+            }
+            if stop.load(Ordering::SeqCst) || vehicle.shutdown_requested() {
                 break;
             }
-            match in_rx.recv_timeout(deadline - now) {
-                Ok(m) => {
-                    vehicle.handle(m);
-                    dispatch(vehicle, links);
-                }
-                Err(mpsc::RecvTimeoutError::Timeout) => break,
-                Err(mpsc::RecvTimeoutError::Disconnected) => {
-                    std::thread::sleep(deadline.saturating_duration_since(Instant::now()));
+            if let Some(d) = cfg.duration {
+                if (now - start).as_secs_f64() >= d {
                     break;
                 }
             }
         }
-        let woke = Instant::now();
-        stats.tick_start(woke);
-        vehicle.tick();
-        dispatch(vehicle, links);
-        stats.tick_end(Instant::now() - woke);
-        k += 1;
-        deadline = start + period.mul_f64(k as f64);
-        let now = Instant::now();
-        if now > deadline + period * 20 {
-            // far behind (machine suspended or overloaded): resynchronise, counted
-            stats.resyncs += 1;
-            let behind = ((now - start).as_secs_f64() / period.as_secs_f64()).ceil() as u64;
-            k = behind;
-            deadline = start + period.mul_f64(k as f64);
-        }
-        if now >= next_report {
-            next_report += Duration::from_secs(1);
-            write(vehicle, &stats);
-        }
-        if stop.load(Ordering::SeqCst) || vehicle.shutdown_requested() {
-            break;
-        }
-        if let Some(d) = cfg.duration {
-            if (now - start).as_secs_f64() >= d {
-                break;
-            }
-        }
-    }
+        done.store(true, Ordering::Relaxed);
+    });
     write(vehicle, &stats);
     drop(wtx);
     let _ = writer.join();
