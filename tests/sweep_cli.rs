@@ -347,34 +347,27 @@ max_rmse = 0.5
 fn a_results_file_that_cannot_be_written_is_refused_before_the_runs() {
     let tmp = tempfile::tempdir().unwrap();
     let out = tmp.path().join("out");
+    let with_results = |results: &Path| {
+        sweep(&[
+            "--campaign",
+            "robustness",
+            "--samples",
+            "2",
+            "--out",
+            s(&out),
+            "--results",
+            s(results),
+        ])
+    };
     // a folder where the file should be
-    let o = sweep(&[
-        "--campaign",
-        "robustness",
-        "--samples",
-        "2",
-        "--out",
-        s(&out),
-        "--results",
-        s(tmp.path()),
-    ]);
+    let o = with_results(tmp.path());
     assert_eq!(o.status.code(), Some(1));
     let e = String::from_utf8_lossy(&o.stderr);
     assert!(e.contains("is a folder, not a file"), "{e}");
     // a folder below a file: it cannot be created
     let file = tmp.path().join("plain");
     std::fs::write(&file, "x").unwrap();
-    let below = file.join("r.md");
-    let o = sweep(&[
-        "--campaign",
-        "robustness",
-        "--samples",
-        "2",
-        "--out",
-        s(&out),
-        "--results",
-        s(&below),
-    ]);
+    let o = with_results(&file.join("r.md"));
     assert_eq!(o.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&o.stderr).contains("creating its folder"));
     assert!(
@@ -383,17 +376,7 @@ fn a_results_file_that_cannot_be_written_is_refused_before_the_runs() {
     );
     // a new file in a new folder is taken, the folder created
     let fresh = tmp.path().join("new").join("r.md");
-    let o = sweep(&[
-        "--campaign",
-        "robustness",
-        "--samples",
-        "2",
-        "--out",
-        s(&out),
-        "--results",
-        s(&fresh),
-    ]);
-    ok(&o);
+    ok(&with_results(&fresh));
     assert!(std::fs::read_to_string(&fresh)
         .unwrap()
         .contains("sweep:robustness:begin"));
