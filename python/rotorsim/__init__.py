@@ -464,21 +464,15 @@ def sweep(
 
 
 def _results_file(results: Any) -> Optional[str]:
-    """The results file of a sweep, checked before the campaign runs, as
-    ``rotorsim sweep --results`` checks it: not a folder, its folder created,
-    and an existing file readable and writable."""
+    """The results file of a sweep, checked before the campaign runs by the
+    same code as ``rotorsim sweep --results``."""
     if results is None:
         return None
     path = _path(results, "results", "a results file")
-    if os.path.isdir(path):
-        raise ValueError(f"results: {path} is a folder, not a file")
-    folder = os.path.dirname(os.path.abspath(path))
     try:
-        os.makedirs(folder, exist_ok=True)
-    except OSError as e:
-        raise ValueError(f"results: {path}: creating its folder: {e}") from None
-    if os.path.exists(path) and not os.access(path, os.R_OK | os.W_OK):
-        raise ValueError(f"results: {path} is not readable and writable")
+        _native.check_results_path(path)
+    except ValueError as e:  # the CLI's message, named as the argument here
+        raise ValueError(str(e).replace("--results ", "results: ", 1)) from None
     return path
 
 

@@ -46,6 +46,8 @@ def sweep_run_pairs(
     """samples.csv records of these pairs."""
 
 def sweep_append(out: str, records: List[List[str]]) -> None: ...
+def check_results_path(path: str) -> None:
+    """Raise ValueError if a --results path cannot be written (as the CLI checks it)."""
 def sweep_finish(
     campaign: str, out: str, samples: Optional[int] = None, results: Optional[str] = None
 ) -> str:

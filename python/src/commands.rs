@@ -137,6 +137,13 @@ fn sweep_append(out: &str, records: Vec<Vec<String>>) -> PyResult<()> {
 }
 
 /// Finish a campaign whose pairs are all in `out/samples.csv`: sort it, write
+/// `--results PATH` checked as `sweep`, `claims` and `compare` check it before
+/// their runs (not a folder, its folder created, an existing file writable).
+#[pyfunction]
+fn check_results_path(path: &str) -> PyResult<()> {
+    guarded(|| sweep::check_results_target(std::path::Path::new(path)).map_err(value_error))
+}
+
 /// summary.json and report.html; summary.json's text.
 #[pyfunction]
 #[pyo3(signature = (campaign, out, samples=None, results=None))]
@@ -190,6 +197,7 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(sweep_run_pairs, m)?)?;
     m.add_function(wrap_pyfunction!(sweep_append, m)?)?;
     m.add_function(wrap_pyfunction!(sweep_finish, m)?)?;
+    m.add_function(wrap_pyfunction!(check_results_path, m)?)?;
     m.add_function(wrap_pyfunction!(campaigns, m)?)?;
     Ok(())
 }
