@@ -234,6 +234,7 @@ pub const SPEED_RANGE: (f64, f64) = (0.01, 100.0);
 pub fn run(cfg: BridgeConfig, stop: Arc<AtomicBool>) -> anyhow::Result<Report> {
     anyhow::ensure!(!cfg.remotes.is_empty(), "at least one link is needed");
     let cl = build_closed_loop(&cfg)?;
+    let exits = SecondSignalExits::install(&stop)?;
     let counters = Arc::new(Counters::default());
     let vcfg = cfg.vehicle_config();
     let (log_tx, log_rx) = mpsc::channel::<String>();
@@ -380,7 +381,37 @@ pub fn run(cfg: BridgeConfig, stop: Arc<AtomicBool>) -> anyhow::Result<Report> {
     if let Some(p) = &cfg.signing_state {
         let _ = std::fs::write(p, max_ts.load(Ordering::SeqCst).to_string());
     }
+    drop(exits);
     Ok(report)
+}
+
+/// SIGINT or SIGTERM while the bridge is stopping (`stop` set by a first
+/// signal, the duration or the caller) exits the process at once with 128 + the
+/// signal: a control step that does not return (a plant FMU whose doStep hangs)
+/// keeps the loop from ever seeing `stop`, and Ctrl-C twice must still end it.
+/// The handlers are removed when `run` returns, on every path.
+struct SecondSignalExits(Vec<signal_hook::SigId>);
+
+impl SecondSignalExits {
+    fn install(stop: &Arc<AtomicBool>) -> anyhow::Result<SecondSignalExits> {
+        use signal_hook::consts::{SIGINT, SIGTERM};
+        let mut exits = SecondSignalExits(Vec::new());
+        for sig in [SIGINT, SIGTERM] {
+            let id =
+                signal_hook::flag::register_conditional_shutdown(sig, 128 + sig, Arc::clone(stop))
+                    .context("installing the signal handler")?;
+            exits.0.push(id);
+        }
+        Ok(exits)
+    }
+}
+
+impl Drop for SecondSignalExits {
+    fn drop(&mut self) {
+        for id in self.0.drain(..) {
+            signal_hook::low_level::unregister(id);
+        }
+    }
 }
 
 /// A large socket receive buffer, so that a burst is parsed (and counted) by us
@@ -455,8 +486,8 @@ fn watchdog(
             codec::inc(&counters.control_stalls);
             let line = format!(
                 "rotorsim-bridge: control step {} has not returned after {:.1} s; the vehicle \
-                 stands still (a plant FMU whose doStep does not return?), and Ctrl-C cannot \
-                 end the bridge until it does",
+                 stands still (a plant FMU whose doStep does not return?); Ctrl-C twice ends the \
+                 bridge at once",
                 k + 1,
                 since.elapsed().as_secs_f64()
             );
