@@ -132,6 +132,7 @@ impl CosimModel for ControllerModel {
         let s = self.sim.as_mut().ok_or_else(not_initialized)?;
         let dt = self.values[l.ctrl.control_dt];
         check_step(h, dt, "control period")?;
+        l.ctrl.check_ordered(&self.values)?;
         let state: [f64; 12] = std::array::from_fn(|i| self.values[l.states + i]);
         // The controller's own clock: an update at every instant t0 + k·dt in
         // [t, t + h), the measured state held over the step (docs/fmu.md, "Timing").

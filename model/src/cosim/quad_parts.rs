@@ -123,6 +123,18 @@ impl CtrlLayout {
         values[self.controller] as usize
     }
 
+    /// The selected controller's paired bounds (`lo <= hi` of its `ordered`
+    /// block) against the values: at initialisation, and before each step, since
+    /// a host sets one gain at a time and may pass through a misordered pair.
+    pub(super) fn check_ordered(&self, values: &[f64]) -> Result<(), String> {
+        let idx = self.selected(values);
+        let (Some(entry), Some(&(first, _))) = (controller::REGISTRY.get(idx), self.gains.get(idx))
+        else {
+            return Err(format!("no controller with index {idx}"));
+        };
+        entry.check_ordered(|i| values[first + i])
+    }
+
     /// Give `value`, just set at `index`, to the running controller `c` when it is
     /// one of its gains.
     pub(super) fn set_gain(
@@ -262,7 +274,7 @@ pub(super) fn build_controller(
         seed: values[l.seed] as u64,
     };
     let (first, n) = l.gains[idx];
-    entry.check_ordered(|i| values[first + i])?;
+    l.check_ordered(values)?;
     let mut c = controller::build(&cfg, &ctx).map_err(|e| e.to_string())?;
     for i in 0..n {
         if c.gain(i) != Some(values[first + i]) {

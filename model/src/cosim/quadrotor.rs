@@ -147,6 +147,7 @@ impl CosimModel for QuadrotorModel {
         let l = self.l.clone();
         let s = self.sim.as_mut().ok_or_else(not_initialized)?;
         check_step(h, s.cl.control_dt, "control period")?;
+        l.ctrl.check_ordered(&self.values)?;
         if self.dirty {
             let (base, scaled) = l.plant.params_of(&self.values)?;
             check_rk4_step(&scaled, s.cl.control_dt / s.cl.substeps as f64)?;

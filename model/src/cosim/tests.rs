@@ -570,3 +570,46 @@ fn a_lower_bound_above_its_upper_bound_is_refused_at_initialisation() {
     q.set(hi, 60.0).unwrap();
     q.initialize(0.0).unwrap();
 }
+
+/// In step mode the bounds are tunable one at a time: a step taken while the
+/// pair is misordered is refused and nothing moves; once the other bound
+/// follows, the run goes on. Both models that carry a controller.
+#[test]
+fn a_step_with_a_lower_bound_above_its_upper_bound_is_refused_and_moves_nothing() {
+    let mut q = QuadrotorModel::new();
+    let ix = |n: &str| q.info().index_of(n).unwrap();
+    let (lo, hi, z) = (
+        ix("dual_nn_smc.lambda1_min"),
+        ix("dual_nn_smc.lambda1_max"),
+        ix("z"),
+    );
+    q.initialize(0.0).unwrap();
+    assert_eq!(q.step(1e-3).unwrap(), StepResult::Ok);
+    let z1 = q.get(z);
+    q.set(lo, 50.0).unwrap();
+    let e = q.step(1e-3).unwrap_err();
+    assert!(
+        e.contains("lambda1_min = 50 is above lambda1_max = 10"),
+        "{e}"
+    );
+    assert_eq!((q.time(), q.get(z)), (1e-3, z1));
+    q.set(hi, 60.0).unwrap();
+    assert_eq!(q.step(1e-3).unwrap(), StepResult::Ok);
+    assert_eq!(q.time(), 2e-3);
+
+    let mut c = ControllerModel::new();
+    let ix = |n: &str| c.info().index_of(n).unwrap();
+    let (lo, hi, dt) = (
+        ix("dual_nn_smc.lambda1_min"),
+        ix("dual_nn_smc.lambda1_max"),
+        ix("control_dt"),
+    );
+    let h = c.get(dt);
+    c.initialize(0.0).unwrap();
+    assert_eq!(c.step(h).unwrap(), StepResult::Ok);
+    c.set(lo, 50.0).unwrap();
+    assert!(c.step(h).unwrap_err().contains("lambda1_min = 50"));
+    assert_eq!(c.time(), h);
+    c.set(hi, 60.0).unwrap();
+    assert_eq!(c.step(h).unwrap(), StepResult::Ok);
+}
