@@ -641,8 +641,9 @@ impl Campaign {
         Ok(self)
     }
 
-    /// Check the controllers, the paths against `base`, and draw sample 0 to
-    /// catch a value the scenario refuses. Returns the sampler.
+    /// Check the controllers, the paths against `base`, and draw the first
+    /// samples to catch a campaign none of whose samples the scenario accepts.
+    /// Returns the sampler.
     pub fn prepare(&self, base: &Scenario) -> Result<Sampler, ConfigError> {
         if self.controllers.is_empty() {
             return err("controllers", "is empty");
@@ -703,14 +704,41 @@ impl Campaign {
             campaign: self.clone(),
             base: value,
         };
-        // a bad value (e.g. a negative mass) shows on the first draw
-        s.sample(0).map_err(|e| ConfigError {
+        // A bad [set] value, a drawn value of the wrong type or a distribution
+        // wholly outside a field's range makes every sample invalid: refused here,
+        // from the first draws. A draw that is out of range by chance (a
+        // negative mass from a `normal`) is that sample's, counted as invalid.
+        let n = self.samples.min(PROBE_SAMPLES);
+        let mut errors = Vec::new();
+        for k in 0..n {
+            match s.sample(k) {
+                Ok(_) => return Ok(s),
+                Err(e) => errors.push((k, e)),
+            }
+        }
+        // the field most of them name (a [set] error names one field in all,
+        // whatever another draw may add), at its first sample
+        let count = |f: &str| errors.iter().filter(|(_, e)| e.field == f).count();
+        let (k, e) = errors
+            .iter()
+            .max_by_key(|(k, e)| (count(&e.field), std::cmp::Reverse(*k)))
+            .expect("a campaign has at least one sample");
+        let c = count(&e.field) as u64;
+        let why = match (n, c) {
+            (1, _) => "the only one".to_string(),
+            _ if c == n => format!("each of the first {n} samples is invalid for this field"),
+            _ => format!("each of the first {n} samples is invalid, {c} of them for this field"),
+        };
+        Err(ConfigError {
             field: e.field.clone(),
-            message: format!("{} (in sample 0)", e.message),
-        })?;
-        Ok(s)
+            message: format!("{} (in sample {k}; {why})", e.message),
+        })
     }
 }
+
+/// How many of the first samples [`Campaign::prepare`] draws before it calls the
+/// campaign invalid as a whole (all of them invalid).
+pub const PROBE_SAMPLES: u64 = 32;
 
 pub mod feasibility;
 mod sampler;

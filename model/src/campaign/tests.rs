@@ -99,8 +99,48 @@ fn errors_name_the_field() {
     assert_eq!(e.field, "plant.mass");
     assert_eq!(
         e.message,
-        "invalid type: string \"heavy\", expected f64 (in sample 0)"
+        "invalid type: string \"heavy\", expected f64 (in sample 0; each of the first 32 samples is invalid for this field)"
     );
+}
+
+/// A draw out of range by chance is that sample's (an invalid row), not the
+/// campaign's, even when it is sample 0's; a distribution wholly out of range,
+/// or a [set] value every sample refuses, is the campaign's, named.
+#[test]
+fn an_invalid_first_sample_is_the_samples_and_an_invalid_distribution_the_campaigns() {
+    let base = preset("hover").unwrap();
+    let prepare = |text: String| {
+        Campaign::from_toml(&text)
+            .unwrap()
+            .prepare(&base)
+            .map(|_| ())
+    };
+    let mass =
+        |dist: &str, n: u64| format!("samples = {n}\nseed = 2\n[vary]\n\"plant.mass\" = {dist}\n");
+    // seed 2: sample 0 draws a negative mass from normal(0.2, 0.5), a later one does not
+    let c = Campaign::from_toml(&mass("{ normal = [0.2, 0.5] }", 8)).unwrap();
+    let s = c
+        .prepare(&base)
+        .expect("a campaign with some valid samples");
+    let e = s
+        .sample(0)
+        .map(|_| ())
+        .expect_err("sample 0 of seed 2 is invalid");
+    assert_eq!(e.field, "plant.mass");
+    assert!((1..8).any(|k| s.sample(k).is_ok()));
+    // with that one sample only, nothing could fly
+    let e = prepare(mass("{ normal = [0.2, 0.5] }", 1)).unwrap_err();
+    assert!(e.message.ends_with("(in sample 0; the only one)"), "{e}");
+    let e = prepare(mass("{ uniform = [-2.0, -1.0] }", 100)).unwrap_err();
+    assert_eq!(e.field, "plant.mass");
+    let why = "(in sample 0; each of the first 32 samples is invalid for this field)";
+    assert!(e.message.ends_with(why), "{e}");
+    // the [set] error of every sample is named, not sample 0's negative mass
+    let e = prepare(mass("{ normal = [0.2, 0.5] }", 8) + "[set]\n\"sim.duration\" = 2.0\n")
+        .unwrap_err();
+    assert_eq!(e.field, "sim.metrics_start", "{e}");
+    let why = "(in sample 1; each of the first 8 samples is invalid, 7 of them for this field)";
+    assert!(e.message.ends_with(why), "{e}");
 }
 
 #[test]
