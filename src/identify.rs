@@ -3,6 +3,7 @@
 //! `identify.html` (self-contained report with inline SVG figures).
 
 use anyhow::{anyhow, bail, Context, Result};
+use rotorsim_model::ident::arx::delay_losses;
 use rotorsim_model::ident::signals::SnrReference;
 use rotorsim_model::ident::siso::{
     identify_siso, NarxReport, SisoConfig, SisoData, SisoRecords, SisoReport,
@@ -60,6 +61,15 @@ pub struct IdentifyArgs {
     /// The CSV output integrates (e.g. an angle driven by a rate): fit increments.
     #[arg(long, requires = "csv")]
     pub integrating: bool,
+    /// Smallest input delay nk [samples] the ARX order search tries: 0 lets the
+    /// output respond to the input of its own row (a log written after the input
+    /// acted), 1 is a sampled plant under a zero-order hold.
+    #[arg(long, default_value_t = 1, requires = "csv")]
+    pub nk_min: usize,
+    /// Largest input delay nk [samples] the ARX order search tries (a dead time
+    /// of that many samples).
+    #[arg(long, default_value_t = 3, requires = "csv")]
+    pub nk_max: usize,
     /// TRMS mode: also write the noise-free experiment records (t, u1, u2, psi, phi;
     /// experiments A = u1 excited, B = u2 excited) to DIR/trms_record_{A,B}_{estimation,validation}.csv.
     #[arg(long, conflicts_with = "csv")]
@@ -112,6 +122,80 @@ pub fn out_dir(args: &IdentifyArgs) -> PathBuf {
     PathBuf::from("out").join(parts.join("-"))
 }
 
+/// The identification settings of CSV mode: the defaults, with the delay range
+/// of `--nk-min` and `--nk-max`.
+fn csv_config(args: &IdentifyArgs) -> Result<SisoConfig> {
+    if args.nk_min > args.nk_max {
+        bail!("--nk-min {} is above --nk-max {}", args.nk_min, args.nk_max);
+    }
+    if args.nk_max > MAX_NK {
+        bail!("--nk-max {} is above {MAX_NK} samples", args.nk_max);
+    }
+    let mut cfg = SisoConfig::default();
+    cfg.order_search.nk_min = args.nk_min;
+    cfg.order_search.nk_max = args.nk_max;
+    Ok(cfg)
+}
+
+/// The delays a CSV's delay scan looks at beyond the search's range: 0 to this
+/// or `--nk-max`, the larger.
+const DELAY_SCAN: usize = 20;
+
+/// A residual variance at the favoured delay below this share of the best in the
+/// search's range makes the hint (noise alone moves it by a few per cent).
+const DELAY_HINT_RATIO: f64 = 0.5;
+
+/// The input delay the estimation record favours (an ARX(2, 2) at each delay from
+/// 0 to 20), when it lies outside `--nk-min`..`--nk-max` and explains the output
+/// clearly better than any delay inside: then the order search cannot find the
+/// model, and the hint names the flag.
+fn delay_hint(data: &SisoData, args: &IdentifyArgs) -> Result<Option<String>> {
+    let r = &data.records;
+    let scan = DELAY_SCAN.max(args.nk_max);
+    let losses = match delay_losses(&r.u_est, &r.y_est, data.ts, scan) {
+        Ok(l) => l,
+        // too short a record for the scan: the order search says its own
+        Err(_) => return Ok(None),
+    };
+    let in_range = |nk: usize| (args.nk_min..=args.nk_max).contains(&nk);
+    let best = |inside: bool| {
+        losses
+            .iter()
+            .filter(|(nk, _)| in_range(*nk) == inside)
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+            .copied()
+    };
+    let (Some((nk_out, loss_out)), Some((_, loss_in))) = (best(false), best(true)) else {
+        return Ok(None);
+    };
+    // a NaN loss gives no hint either
+    let clearly_better = loss_out.partial_cmp(&(DELAY_HINT_RATIO * loss_in));
+    if clearly_better != Some(std::cmp::Ordering::Less) {
+        return Ok(None);
+    }
+    let flag = if nk_out < args.nk_min {
+        "--nk-min"
+    } else {
+        "--nk-max"
+    };
+    let pct = 100.0 * loss_out / loss_in;
+    let share = if pct < 1.0 {
+        "under 1 %".to_string()
+    } else {
+        format!("{pct:.0} %")
+    };
+    Ok(Some(format!(
+        "the output follows the input best at a delay of {nk_out} samples, outside the order \
+         search's nk = {}..{}: an ARX(2, 2) there leaves {share} of the residual variance of \
+         the best delay inside; pass {flag} {nk_out}",
+        args.nk_min, args.nk_max,
+    )))
+}
+
+/// The longest input delay the CSV order search takes (the search fits every
+/// na, nb up to 10 at each delay).
+pub const MAX_NK: usize = 50;
+
 pub fn run(args: &IdentifyArgs) -> Result<()> {
     let t0 = std::time::Instant::now();
     if args.records && args.csv.is_some() {
@@ -129,11 +213,16 @@ pub fn run(args: &IdentifyArgs) -> Result<()> {
     let mut records = Vec::new();
     let (summary, reports) = if let Some(csv) = &args.csv {
         let data = read_csv_data(csv, args)?;
-        let r = identify_siso(&data, &SisoConfig::default())
-            .map_err(|e| anyhow!("identification failed: {e}"))?;
-        let reports = vec![r];
-        let s = summarize(&format!("csv:{}", csv.display()), None, None, &reports);
-        (s, reports)
+        let cfg = csv_config(args)?;
+        let r = identify_siso(&data, &cfg).map_err(|e| anyhow!("identification failed: {e}"))?;
+        let mut s = summarize(
+            &format!("csv:{}", csv.display()),
+            None,
+            None,
+            std::slice::from_ref(&r),
+        );
+        s.delay_hint = delay_hint(&data, args)?;
+        (s, vec![r])
     } else {
         let preset = match args.preset {
             PresetArg::Manual => TrmsPreset::Manual,
@@ -229,6 +318,9 @@ fn print_table(s: &IdentSummary) {
             }
         }
         println!("  {}", p.verdict);
+    }
+    if let Some(h) = &s.delay_hint {
+        println!("  warning: {h}");
     }
 }
 
@@ -784,6 +876,9 @@ fn html_report(s: &IdentSummary, reports: &[SisoReport]) -> String {
             }
         ))
     );
+    if let Some(h) = &s.delay_hint {
+        body.push_str(&format!("<p><b>&#9888; Input delay:</b> {}.</p>", esc(h)));
+    }
     body.push_str(
         "<table><tr><th>path</th><th>method</th><th>status</th><th>fit val (free run) %</th></tr>",
     );

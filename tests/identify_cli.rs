@@ -614,3 +614,137 @@ fn default_output_is_named_after_the_input_and_never_overwritten_silently() {
     // the TRMS mode's default is out/identify, with the same rule
     assert!(!tmp.path().join("out/identify").exists());
 }
+
+/// A first-order plant y(k) = 0.9 y(k−1) + 0.1 u(k − d) under a ±1 sequence
+/// (a fixed-seed linear congruential stream), with a small output ripple so
+/// that the record is not exactly noise-free; the CSV's rows are (t, u, y).
+fn delayed_first_order_csv(path: &Path, d: usize) {
+    let mut state: u64 = 12345;
+    let mut next = || {
+        state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        state >> 33
+    };
+    let u: Vec<f64> = (0..2000)
+        .map(|_| if next() & 1 == 0 { -1.0 } else { 1.0 })
+        .collect();
+    let mut text = String::from("t,u,y\n");
+    let mut y = 0.0;
+    for k in 0..u.len() {
+        y = 0.9 * y + 0.1 * if k >= d { u[k - d] } else { 0.0 };
+        let ripple = 0.01 * ((next() % 1000) as f64 / 500.0 - 1.0);
+        text.push_str(&format!("{},{},{}\n", k as f64 * 0.01, u[k], y + ripple));
+    }
+    std::fs::write(path, text).unwrap();
+}
+
+/// An output that answers the input of its own row (nk = 0), or only after a
+/// dead time longer than the default search's input lags reach (nk = 1..3 with
+/// nb up to 10: 12 samples), has no model in that search: the fit is poor, and
+/// the summary says which delay the data favour and which flag takes it in.
+/// With that flag the ARX fits.
+#[test]
+fn an_input_delay_outside_the_search_is_named_with_its_flag() {
+    let tmp = tempfile::tempdir().unwrap();
+    let fit = |summary: &Value| {
+        method(&summary["paths"][0], "arx")["fit_val_pct"]
+            .as_f64()
+            .unwrap()
+    };
+    for (d, flag, taken_in) in [
+        (0, "--nk-min 0", ["--nk-min", "0"]),
+        (15, "--nk-max 15", ["--nk-max", "15"]),
+    ] {
+        let csv = tmp.path().join(format!("delay{d}.csv"));
+        delayed_first_order_csv(&csv, d);
+        let csv_s = csv.to_str().unwrap();
+        let out = tmp.path().join(format!("id{d}"));
+        let run = |extra: &[&str]| {
+            let mut args = vec![
+                "identify",
+                "--csv",
+                csv_s,
+                "--input",
+                "u",
+                "--output",
+                "y",
+                "--json",
+                "--force",
+                "--out",
+                out.to_str().unwrap(),
+            ];
+            args.extend_from_slice(extra);
+            let o = rotorsim(&args);
+            assert!(o.status.success(), "{}", stderr(&o));
+            serde_json::from_slice::<Value>(&o.stdout).unwrap()
+        };
+        let plain = run(&[]);
+        let hint = plain["delay_hint"]
+            .as_str()
+            .unwrap_or_else(|| panic!("no delay hint: {plain}"));
+        assert!(
+            hint.contains(&format!("a delay of {d} samples")) && hint.ends_with(flag),
+            "{hint}"
+        );
+        let taken = run(&taken_in);
+        assert!(taken.get("delay_hint").is_none(), "{taken}");
+        let (before, after) = (fit(&plain), fit(&taken));
+        println!("delay {d}: ARX fit {before:.1} % by default, {after:.1} % with {flag}");
+        assert!(before < 50.0 && after > 90.0, "{before} {after}");
+    }
+    // a log of rotorsim's own (controls of row k act from row k + 1): no hint
+    let csv = simulate_log(tmp.path(), "circle");
+    let o = rotorsim(&[
+        "identify",
+        "--csv",
+        csv.to_str().unwrap(),
+        "--input",
+        "U4",
+        "--output",
+        "psi_dot",
+        "--json",
+        "--out",
+        tmp.path().join("own").to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let s: Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert!(s.get("delay_hint").is_none(), "{s}");
+    // the range itself is checked
+    let csv = tmp.path().join("delay0.csv");
+    let bad_out = tmp.path().join("bad");
+    let bad = |extra: &[&str], needle: &str| {
+        let mut args = vec![
+            "identify",
+            "--csv",
+            csv.to_str().unwrap(),
+            "--input",
+            "u",
+            "--output",
+            "y",
+            "--out",
+            bad_out.to_str().unwrap(),
+        ];
+        args.extend_from_slice(extra);
+        let o = rotorsim(&args);
+        assert!(
+            !o.status.success() && stderr(&o).contains(needle),
+            "{extra:?}: {}",
+            stderr(&o)
+        );
+    };
+    bad(&["--nk-min", "4"], "--nk-min 4 is above --nk-max 3");
+    bad(&["--nk-max", "51"], "--nk-max 51 is above 50 samples");
+    let o = rotorsim(&[
+        "identify",
+        "--nk-min",
+        "0",
+        "--out",
+        tmp.path().join("trms").to_str().unwrap(),
+    ]);
+    assert!(
+        !o.status.success() && stderr(&o).contains("--csv"),
+        "{}",
+        stderr(&o)
+    );
+}

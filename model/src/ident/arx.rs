@@ -233,6 +233,32 @@ pub fn arx_order_search(
     Ok((m, table))
 }
 
+/// The residual variance of an ARX(2, 2) with an offset at each input delay
+/// nk = 0..=nk_max, all on the same samples: the delay the data favour is the one
+/// with the smallest (a delay estimate in the manner of Ljung's `delayest`,
+/// System Identification §16.4, a fixed low order against every delay).
+pub fn delay_losses(
+    u: &[f64],
+    y: &[f64],
+    ts: f64,
+    nk_max: usize,
+) -> Result<Vec<(usize, f64)>, IdentError> {
+    let search = OrderSearch {
+        na_max: 2,
+        nb_max: 2,
+        nk_min: 0,
+        nk_max,
+        criterion: OrderCriterion::Aic,
+        offset: true,
+    };
+    let (_, table) = arx_order_search(u, y, ts, &search)?;
+    Ok(table
+        .iter()
+        .filter(|c| c.order.na == 2 && c.order.nb == 2)
+        .map(|c| (c.order.nk, c.loss))
+        .collect())
+}
+
 impl ArxModel {
     /// One-step-ahead prediction ŷ(k|k−1) from measured data; the first
     /// `order.start()` samples are copied from y.

@@ -348,6 +348,10 @@ pub struct IdentSummary {
     pub snr_reference: Option<SnrReference>,
     pub seed: Option<u64>,
     pub paths: Vec<PathSummary>,
+    /// CSV mode: the input delay the data favour, when it lies outside the
+    /// order search's nk range (the flag that takes it in).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub delay_hint: Option<String>,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -509,6 +513,7 @@ pub fn summarize(
         snr_reference: None,
         seed,
         paths,
+        delay_hint: None,
     }
 }
 
