@@ -334,9 +334,10 @@ def identify(
     ``rotorsim identify``; the content of identify.json.
 
     Other ``rotorsim identify`` options are keywords with ``_`` for ``-``
-    (``ts=0.01``, ``val_fraction=0.3``, ``integrating=True``, ``preset="manual"``,
-    ``snr_reference="0dBW"``). ``input``, ``output``, ``ts``, ``val_fraction``
-    and ``integrating`` are options of ``csv=``; ``seed`` (default 3),
+    (``ts=0.01``, ``val_fraction=0.3``, ``integrating=True``, ``nk_min=0``,
+    ``nk_max=15``, ``preset="manual"``, ``snr_reference="0dBW"``). ``input``,
+    ``output``, ``ts``, ``val_fraction``, ``integrating``, ``nk_min`` and
+    ``nk_max`` are options of ``csv=``; ``seed`` (default 3),
     ``snr_db`` (default 25), ``snr_reference``, ``preset`` and ``records`` of the
     TRMS mode (no ``csv``). An option of the other mode raises ValueError.
     """
@@ -369,7 +370,7 @@ def identify(
 
 
 #: Options of ``identify(csv=...)`` and of its TRMS mode.
-_CSV_ONLY = ("input", "output", "ts", "val_fraction", "integrating")
+_CSV_ONLY = ("input", "output", "ts", "val_fraction", "integrating", "nk_min", "nk_max")
 _TRMS_ONLY = ("seed", "snr_db", "snr_reference", "preset", "records")
 
 

@@ -122,6 +122,27 @@ def test_identify_returns_identify_json(tmp_path):
     assert py == json.loads((tmp_path / "cli" / "identify.json").read_text())
 
 
+def test_identify_names_an_input_delay_outside_its_search(tmp_path):
+    # y(k) = 0.9 y(k-1) + 0.1 u(k): the output answers the input of its own row
+    rng = np.random.default_rng(4)
+    u = rng.choice([-1.0, 1.0], 2000)
+    y = np.zeros_like(u)
+    for k in range(len(u)):
+        y[k] = 0.9 * (y[k - 1] if k else 0.0) + 0.1 * u[k]
+    y += rng.normal(0.0, 0.005, len(u))
+    csv = tmp_path / "log.csv"
+    np.savetxt(csv, np.column_stack([np.arange(len(u)) * 0.01, u, y]), delimiter=",",
+               header="t,u,y", comments="")
+    plain = rotorsim.identify(out=tmp_path / "a", csv=csv, input="u", output="y")
+    assert plain["delay_hint"].endswith("pass --nk-min 0"), plain.get("delay_hint")
+    taken = rotorsim.identify(out=tmp_path / "b", csv=csv, input="u", output="y", nk_min=0)
+    assert "delay_hint" not in taken
+    arx = [m for m in taken["paths"][0]["methods"] if m["method"] == "arx"][0]
+    assert arx["fit_val_pct"] > 90.0 and "nk=0" in arx["structure"], arx
+    with pytest.raises(ValueError, match="nk_min: only with csv="):
+        rotorsim.identify(out=tmp_path / "c", nk_min=0)
+
+
 def test_a_crash_is_a_status_not_an_exception():
     # rotors too weak to carry the vehicle, released at 3 m: it falls and hits the ground
     r = rotorsim.simulate(
