@@ -336,7 +336,7 @@ pub fn observe_run<S: RowSink, P: Plant>(
         &columns,
         ctrl.signal_vars(),
         gain,
-        s.controller.tilt_max,
+        (s.controller.tilt_max, s.plant.hover_omega()),
         (s.sim.metrics_start, s.sim.duration),
     );
     let mut last_t = LastTime {

@@ -300,8 +300,9 @@ fn the_terminal_table_gives_units() {
 
 /// Run health: a warning is printed, written to metrics.json and shown in the report,
 /// for a high saturation share, an attitude at the tilt limit, an adapted estimate
-/// held at its bound or gone NaN, and a plant the rotors cannot lift (from the
-/// start or after a parameter change); a healthy run has none.
+/// held at its bound or gone NaN, a plant the rotors cannot lift (from the
+/// start or after a parameter change) and rotor commands that ring; a healthy run
+/// has none.
 #[test]
 fn run_health_warnings_are_printed_and_recorded() {
     let cases = [
@@ -340,6 +341,14 @@ fn run_health_warnings_are_printed_and_recorded() {
         (
             "preset = \"hover\"\n[sim]\nduration = 8.0\n[[events.param_change]]\nt = 2.0\nmass = 5.0\n",
             "cannot_hover",
+            None,
+        ),
+        // a 72 ms motor lag under a 47 % heavier roll and pitch inertia: the run
+        // tracks within 3 cm and ends "ok", but the dual-NN SMC's attitude loop
+        // rings through the lag and the rotor commands swing by most of their range
+        (
+            "preset = \"seed000\"\n[plant]\nmotor_tau = 0.072\nixx = 0.0056\niyy = 0.0056\n[sim]\nduration = 20.0\n",
+            "rotor_ringing",
             None,
         ),
         ("preset = \"hover\"\n[sim]\nduration = 8.0\n", "", None),

@@ -19,6 +19,11 @@
 //!   stay finite (a clamp or a saturation passes a number on), so the run goes
 //!   on and ends "ok" while its adaptation has diverged.
 //!
+//! - **Rotor ringing**: a rotor-speed command travels more than [`RINGING_TRAVEL`]
+//!   hover speeds per second over the window (its total variation): the run can
+//!   track well and end "ok" while the attitude loop rings through the actuator's
+//!   lag and the commands swing across most of their range.
+//!
 //! Only the signals' declarations are read: no check knows a controller.
 //!
 //! One check comes before the flight, from the plant's parameters alone
@@ -42,9 +47,18 @@ pub const GROWTH_RATIO: f64 = 1.5;
 /// The least last-quarter |value| that can be a drift: this share of the
 /// estimate's projection bound, or of one unit when it has none.
 pub const GROWTH_FLOOR: f64 = 1e-6;
+/// A rotor-speed command that travels more than this many times the hover
+/// speed per second over the window (its total variation over the logged rows)
+/// rings. Over the 121 preset flights (11 presets × 11 controllers), the
+/// position flights stay at 0.11 or below and the attitude steps and tracking at
+/// 0.61 or below, but for three that ring at 2.6 to 8.
+pub const RINGING_TRAVEL: f64 = 1.0;
+/// The rotor-speed command columns the ringing check reads.
+pub const ROTOR_COMMANDS: [&str; 4] = ["omega1", "omega2", "omega3", "omega4"];
 
 /// One warning: its kind (`saturation`, `tilt`, `adapted_at_bound`,
-/// `adapted_growth`), the signal it is about, and the sentence shown.
+/// `adapted_growth`, `adapted_non_finite`, `rotor_ringing`, `cannot_hover`), the
+/// signal it is about, and the sentence shown.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct HealthWarning {
     pub kind: String,
@@ -121,17 +135,30 @@ pub struct HealthMonitor {
     tilt_peak: (f64, f64),
     near_tilt: u64,
     watches: Vec<Watch>,
+    rotors: Vec<Travel>,
+    hover_omega: f64,
+    /// The first and the last time of the window's rows.
+    span: (f64, f64),
+}
+
+/// The total variation of one rotor-speed command over the window's rows.
+struct Travel {
+    name: &'static str,
+    col: usize,
+    last: f64,
+    total: f64,
 }
 
 impl HealthMonitor {
     /// `columns` of the log; `signals` the controller's signal table (its columns
     /// are looked up by name); `gain` the value of a gain of the controller's table
-    /// by name; `tilt_max` the tilt limit; the checks cover t in `window`.
+    /// by name; `tilt_max` the tilt limit; `hover_omega` the rotor speed that
+    /// carries the plant's weight; the checks cover t in `window`.
     pub fn new(
         columns: &[String],
         signals: &'static [VarSpec],
         gain: impl Fn(&str) -> Option<f64>,
-        tilt_max: f64,
+        (tilt_max, hover_omega): (f64, f64),
         window: (f64, f64),
     ) -> Self {
         let col = |n: &str| columns.iter().position(|c| c == n);
@@ -168,6 +195,19 @@ impl HealthMonitor {
             tilt_peak: (0.0, f64::NAN),
             near_tilt: 0,
             watches,
+            rotors: ROTOR_COMMANDS
+                .iter()
+                .filter_map(|&name| {
+                    Some(Travel {
+                        name,
+                        col: col(name)?,
+                        last: f64::NAN,
+                        total: 0.0,
+                    })
+                })
+                .collect(),
+            hover_omega,
+            span: (f64::NAN, f64::NAN),
         }
     }
 
@@ -201,6 +241,23 @@ impl HealthMonitor {
                     self.tilt_max,
                     100.0 * share(self.near_tilt),
                     100.0 * TILT_FRACTION
+                ),
+            });
+        }
+        let seconds = self.span.1 - self.span.0;
+        let ringing = self
+            .rotors
+            .iter()
+            .map(|r| (r, r.total / seconds / self.hover_omega))
+            .filter(|(_, travel)| travel.is_finite())
+            .max_by(|a, b| a.1.total_cmp(&b.1));
+        if let Some((r, travel)) = ringing.filter(|(_, x)| *x > RINGING_TRAVEL) {
+            out.push(HealthWarning {
+                kind: "rotor_ringing".into(),
+                signal: Some(r.name.into()),
+                message: format!(
+                    "the rotor-speed commands ring: {} travels {travel:.2} times the hover speed per second over the metrics window (total variation of the logged rows; warning above {RINGING_TRAVEL}; the presets' other flights stay at 0.61 or below), as an attitude loop ringing through the actuator's lag does",
+                    r.name
                 ),
             });
         }
@@ -264,6 +321,17 @@ impl RowSink for HealthMonitor {
             return ControlFlow::Continue(());
         }
         self.rows += 1;
+        if self.span.0.is_nan() {
+            self.span.0 = t;
+        }
+        self.span.1 = t;
+        for r in &mut self.rotors {
+            let v = row[r.col];
+            if r.last.is_finite() && v.is_finite() {
+                r.total += (v - r.last).abs();
+            }
+            r.last = v;
+        }
         if self.saturated.is_some_and(|c| row[c] > 0.5) {
             self.saturated_rows += 1;
         }
@@ -332,7 +400,7 @@ mod tests {
         .map(|s| s.to_string())
         .collect();
         let gain = |g: &str| (g == "k_max").then_some(2.0);
-        let mut m = HealthMonitor::new(&cols, SIGNALS, gain, 0.6, (0.0, 10.0));
+        let mut m = HealthMonitor::new(&cols, SIGNALS, gain, (0.6, 400.0), (0.0, 10.0));
         for r in rows {
             let _ = m.push(&r);
         }
@@ -404,6 +472,38 @@ mod tests {
             "{}",
             w[0].message
         );
+    }
+
+    /// Rotor commands that swing by ±100 rad/s at 5 Hz around a 200 rad/s hover
+    /// travel 10 hover speeds a second and ring; a slow ±10 rad/s manoeuvre at
+    /// 0.5 Hz (0.1 a second) does not. The loudest rotor is named.
+    #[test]
+    fn rotor_commands_that_swing_ring_and_a_manoeuvre_does_not() {
+        let cols: Vec<String> = ["t", "omega1", "omega2", "omega3", "omega4"]
+            .iter()
+            .map(|s| s.to_string())
+            .collect();
+        let run = |amplitude: f64, hz: f64| {
+            let mut m = HealthMonitor::new(&cols, &[], |_| None, (0.6, 200.0), (0.0, 10.0));
+            for k in 0..10_000 {
+                let t = k as f64 * 1e-3;
+                let swing = amplitude * (std::f64::consts::TAU * hz * t).sin();
+                let _ = m.push(&[t, 200.0 + swing, 200.0 - swing, 200.0 + 0.5 * swing, 200.0]);
+            }
+            m.warnings()
+        };
+        let w = run(100.0, 5.0);
+        assert_eq!(w.len(), 1, "{w:#?}");
+        assert_eq!(
+            (w[0].kind.as_str(), w[0].signal.as_deref()),
+            ("rotor_ringing", Some("omega1"))
+        );
+        assert!(
+            w[0].message.contains("travels 10.00 times the hover speed"),
+            "{}",
+            w[0].message
+        );
+        assert!(run(10.0, 0.5).is_empty());
     }
 
     #[test]
