@@ -17,6 +17,23 @@ fn rotorsim(args: &[&str]) -> Output {
         .expect("rotorsim runs")
 }
 
+/// `rotorsim identify --csv CSV --input u --output y --out OUT`, then `extra`.
+fn identify_u_y(csv: &Path, out: &Path, extra: &[&str]) -> Output {
+    let mut args = vec![
+        "identify",
+        "--csv",
+        csv.to_str().unwrap(),
+        "--input",
+        "u",
+        "--output",
+        "y",
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    args.extend_from_slice(extra);
+    rotorsim(&args)
+}
+
 /// `rotorsim simulate --scenario NAME --duration 10 --out DIR` (or `--config FILE`
 /// when NAME ends in `.toml`), returns DIR/trace.csv.
 fn simulate_log(dir: &Path, scenario: &str) -> std::path::PathBuf {
@@ -401,20 +418,7 @@ fn csv_time_column_must_be_evenly_sampled() {
         let out = tmp
             .path()
             .join(format!("id-{}", csv.file_stem().unwrap().to_str().unwrap()));
-        let mut args = vec![
-            "identify",
-            "--csv",
-            csv.to_str().unwrap(),
-            "--input",
-            "u",
-            "--output",
-            "y",
-            "--force",
-            "--out",
-            out.to_str().unwrap(),
-        ];
-        args.extend_from_slice(extra);
-        rotorsim(&args)
+        identify_u_y(csv, &out, &[&["--force"], extra].concat())
     };
     // 200 rows at 100 Hz, then 200 at 20 Hz
     let times: Vec<f64> = (0..400)
@@ -658,24 +662,9 @@ fn an_input_delay_outside_the_search_is_named_with_its_flag() {
     ] {
         let csv = tmp.path().join(format!("delay{d}.csv"));
         delayed_first_order_csv(&csv, d);
-        let csv_s = csv.to_str().unwrap();
         let out = tmp.path().join(format!("id{d}"));
         let run = |extra: &[&str]| {
-            let mut args = vec![
-                "identify",
-                "--csv",
-                csv_s,
-                "--input",
-                "u",
-                "--output",
-                "y",
-                "--json",
-                "--force",
-                "--out",
-                out.to_str().unwrap(),
-            ];
-            args.extend_from_slice(extra);
-            let o = rotorsim(&args);
+            let o = identify_u_y(&csv, &out, &[&["--json", "--force"], extra].concat());
             assert!(o.status.success(), "{}", stderr(&o));
             serde_json::from_slice::<Value>(&o.stdout).unwrap()
         };
@@ -714,19 +703,7 @@ fn an_input_delay_outside_the_search_is_named_with_its_flag() {
     let csv = tmp.path().join("delay0.csv");
     let bad_out = tmp.path().join("bad");
     let bad = |extra: &[&str], needle: &str| {
-        let mut args = vec![
-            "identify",
-            "--csv",
-            csv.to_str().unwrap(),
-            "--input",
-            "u",
-            "--output",
-            "y",
-            "--out",
-            bad_out.to_str().unwrap(),
-        ];
-        args.extend_from_slice(extra);
-        let o = rotorsim(&args);
+        let o = identify_u_y(&csv, &bad_out, extra);
         assert!(
             !o.status.success() && stderr(&o).contains(needle),
             "{extra:?}: {}",
