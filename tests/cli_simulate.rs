@@ -596,7 +596,8 @@ fn lists_presets_and_controllers() {
 }
 
 /// `linearize` prints the hover A and B of the exact Jacobians: the
-/// hand-derived entries of docs/model.md to rounding (the LQR's model).
+/// hand-derived entries of docs/model.md to rounding (the LQR's model), and for
+/// a lagging actuator the model with its states as well.
 #[test]
 fn linearize_prints_the_hover_jacobians() {
     let out = rotorsim()
@@ -639,6 +640,41 @@ fn linearize_prints_the_hover_jacobians() {
     assert_eq!(j["trim"]["feasible"], false);
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("above omega_max = 400 rad/s"), "{err}");
+    assert!(
+        j.get("with_actuator").is_none(),
+        "the ideal actuator has no lag model"
+    );
+
+    // a 72 ms motor lag: the rigid-body pair as before, and the 16-state model
+    // with the four lagged rotor speeds (pole −1/τ), driven by the commanded wrench
+    let cfg = d.path().join("lag.toml");
+    std::fs::write(&cfg, "preset = \"hover\"\n[plant]\nmotor_tau = 0.072\n").unwrap();
+    let out = rotorsim()
+        .args(["linearize", "--json", "--config", cfg.to_str().unwrap()])
+        .output()
+        .unwrap();
+    common::assert_ok(&out);
+    let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(j["A"].as_array().unwrap().len(), 12);
+    let lagged = &j["with_actuator"];
+    assert_eq!(lagged["actuator"], "motor lag, tau = 0.072 s");
+    assert_eq!(lagged["states"][12], "omega1_act");
+    let a = |i: usize, k: usize| lagged["A"][i][k].as_f64().unwrap();
+    assert!(close(a(12, 12), -1.0 / 0.072) && a(12, 13) == 0.0);
+    assert_eq!(
+        lagged["B"][8][0].as_f64(),
+        Some(0.0),
+        "thrust acts through the rotors"
+    );
+    let text = rotorsim()
+        .args(["linearize", "--config", cfg.to_str().unwrap()])
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&text.stdout);
+    assert!(
+        text.contains("with the actuator (motor lag, tau = 0.072 s)"),
+        "{text}"
+    );
 }
 
 /// An output that cannot be written is named in the error (it said only "Is a

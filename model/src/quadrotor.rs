@@ -418,6 +418,43 @@ pub fn hover_jacobians(p: &QuadParams, psi: f64) -> (Vec<Vec<f64>>, Vec<Vec<f64>
     (a, b)
 }
 
+/// The names of the actuator states of [`hover_jacobians_with_actuator`]: the
+/// actual rotor speeds behind a motor lag, their squares behind the thrust lag.
+pub fn actuator_state_names(p: &QuadParams) -> Option<[&'static str; 4]> {
+    match p.actuator() {
+        Actuator::Ideal => None,
+        Actuator::MotorLag { .. } => Some(["omega1_act", "omega2_act", "omega3_act", "omega4_act"]),
+        Actuator::ThrustLag { .. } => Some(["omega1_sq", "omega2_sq", "omega3_sq", "omega4_sq"]),
+    }
+}
+
+/// Linearisation at hover with the actuator's lag, for a plant that has one:
+/// `(A, B)` of the [`NX`] states (the 12 rigid-body states, then the actuator
+/// states of [`actuator_state_names`]: ω̇ = (ω_cmd − ω)/τ, or d(ω²)/dt =
+/// ω_a (ω_cmd² − ω²), docs/model.md#actuators-and-ground), inputs the commanded wrench
+/// deviation [U1 − m g, U2, U3, U4] (rotor-speed commands from the exact inverse
+/// of eq. 2), from the exact Jacobian of [`derivatives`]. `None` for the ideal
+/// actuator, whose model is [`hover_jacobians`]. Row-major, A 16 x 16, B 16 x 4.
+pub fn hover_jacobians_with_actuator(
+    p: &QuadParams,
+    psi: f64,
+) -> Option<(Vec<Vec<f64>>, Vec<Vec<f64>>)> {
+    actuator_state_names(p)?;
+    let mut z = [0.0; NX + 4];
+    z[ix::PSI] = psi;
+    z[ix::ACT..NX].copy_from_slice(&actuator_state_for(p, [p.hover_omega(); 4]));
+    z[NX] = p.mass * p.g;
+    let jac = crate::dual::jacobian(&z, NX, |v| {
+        let x: [Dual; NX] = std::array::from_fn(|i| v[i]);
+        let (base, dt) = wrench_to_w2(p, &[v[NX], v[NX + 1], v[NX + 2], v[NX + 3]]);
+        let omega_cmd: [Dual; 4] = std::array::from_fn(|i| (base + dt[i]).sqrt());
+        derivatives(p, &x, &omega_cmd, &[Dual::c(0.0); 6]).to_vec()
+    });
+    let a = jac.iter().map(|r| r[..NX].to_vec()).collect();
+    let b = jac.iter().map(|r| r[NX..].to_vec()).collect();
+    Some((a, b))
+}
+
 /// Ground contact outcome of [`ground_contact`].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Contact {

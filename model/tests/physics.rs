@@ -233,3 +233,53 @@ fn motor_lag_follows_its_exact_solution_even_when_faster_than_the_step() {
         );
     }
 }
+
+/// The hover linearisation with the actuator's lag: its actuator block is the
+/// lag's pole (−1/τ, or −ω_a on ω²) on each rotor, its rigid-body block is the
+/// rigid-body model's A, and once the lag has settled the commanded wrench acts
+/// as the rigid-body model's B does: A_ra (−A_aa)⁻¹ B_a = B (to rounding). The
+/// ideal actuator has no such model.
+#[test]
+fn the_hover_model_with_the_actuator_settles_to_the_rigid_body_model() {
+    use rotorsim_model::quadrotor::{hover_jacobians, hover_jacobians_with_actuator, QuadParams};
+    assert!(hover_jacobians_with_actuator(&QuadParams::default(), 0.0).is_none());
+    let motor = QuadParams {
+        motor_tau: 0.072,
+        ..QuadParams::default()
+    };
+    let thrust = QuadParams {
+        thrust_lag_omega: 15.0,
+        ..QuadParams::default()
+    };
+    for (p, pole) in [(motor, -1.0 / 0.072), (thrust, -15.0)] {
+        let (a12, b12) = hover_jacobians(&p, 0.3);
+        let (a, b) = hover_jacobians_with_actuator(&p, 0.3).unwrap();
+        assert_eq!((a.len(), a[0].len(), b.len(), b[0].len()), (16, 16, 16, 4));
+        for i in 0..16 {
+            for j in 0..16 {
+                let want = match (i, j) {
+                    (i, j) if i < 12 && j < 12 => a12[i][j],
+                    (i, j) if i >= 12 && i == j => pole,
+                    (i, j) if i >= 12 => 0.0,
+                    _ => continue,
+                };
+                assert!(
+                    (a[i][j] - want).abs() <= 1e-9 * (1.0 + want.abs()),
+                    "A[{i}][{j}] = {} != {want}",
+                    a[i][j]
+                );
+            }
+        }
+        for i in 0..12 {
+            for k in 0..4 {
+                assert_eq!(b[i][k], 0.0, "the wrench acts through the actuator only");
+                let settled: f64 = (12..16).map(|j| a[i][j] * b[j][k] / -pole).sum();
+                let want = b12[i][k];
+                assert!(
+                    (settled - want).abs() <= 1e-9 * (1.0 + want.abs()),
+                    "B[{i}][{k}]: {settled} != {want}"
+                );
+            }
+        }
+    }
+}
