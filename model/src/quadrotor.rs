@@ -403,7 +403,7 @@ pub fn actuator_state_for(p: &QuadParams, omega: [f64; 4]) -> [f64; 4] {
 /// [U1 - m g, U2, U3, U4] (rotor speeds from the exact inverse of eq. 2), from
 /// the exact Jacobian of [`rigid_body_rhs`] (forward-mode AD). Row-major, A
 /// 12 x 12, B 12 x 4.
-pub fn hover_jacobians(p: &QuadParams, psi: f64) -> (Vec<Vec<f64>>, Vec<Vec<f64>>) {
+pub fn hover_jacobians(p: &QuadParams, psi: f64) -> Linearization {
     let mut z = [0.0; 16];
     z[ix::PSI] = psi;
     z[12] = p.mass * p.g;
@@ -417,6 +417,9 @@ pub fn hover_jacobians(p: &QuadParams, psi: f64) -> (Vec<Vec<f64>>, Vec<Vec<f64>
     let b = jac.iter().map(|r| r[12..].to_vec()).collect();
     (a, b)
 }
+
+/// A linearisation `(A, B)`, row-major.
+pub type Linearization = (Vec<Vec<f64>>, Vec<Vec<f64>>);
 
 /// The names of the actuator states of [`hover_jacobians_with_actuator`]: the
 /// actual rotor speeds behind a motor lag, their squares behind the thrust lag.
@@ -435,10 +438,7 @@ pub fn actuator_state_names(p: &QuadParams) -> Option<[&'static str; 4]> {
 /// deviation [U1 − m g, U2, U3, U4] (rotor-speed commands from the exact inverse
 /// of eq. 2), from the exact Jacobian of [`derivatives`]. `None` for the ideal
 /// actuator, whose model is [`hover_jacobians`]. Row-major, A 16 x 16, B 16 x 4.
-pub fn hover_jacobians_with_actuator(
-    p: &QuadParams,
-    psi: f64,
-) -> Option<(Vec<Vec<f64>>, Vec<Vec<f64>>)> {
+pub fn hover_jacobians_with_actuator(p: &QuadParams, psi: f64) -> Option<Linearization> {
     actuator_state_names(p)?;
     let mut z = [0.0; NX + 4];
     z[ix::PSI] = psi;
