@@ -255,26 +255,24 @@ fn the_hover_model_with_the_actuator_settles_to_the_rigid_body_model() {
         let (a12, b12) = hover_jacobians(&p, 0.3);
         let (a, b) = hover_jacobians_with_actuator(&p, 0.3).unwrap();
         assert_eq!((a.len(), a[0].len(), b.len(), b[0].len()), (16, 16, 16, 4));
-        for i in 0..16 {
-            for j in 0..16 {
+        for (i, row) in a.iter().enumerate() {
+            for (j, &x) in row.iter().enumerate() {
                 let want = match (i, j) {
                     (i, j) if i < 12 && j < 12 => a12[i][j],
                     (i, j) if i >= 12 && i == j => pole,
-                    (i, j) if i >= 12 => 0.0,
+                    (i, _) if i >= 12 => 0.0,
                     _ => continue,
                 };
                 assert!(
-                    (a[i][j] - want).abs() <= 1e-9 * (1.0 + want.abs()),
-                    "A[{i}][{j}] = {} != {want}",
-                    a[i][j]
+                    (x - want).abs() <= 1e-9 * (1.0 + want.abs()),
+                    "A[{i}][{j}] = {x} != {want}"
                 );
             }
         }
-        for i in 0..12 {
-            for k in 0..4 {
+        for (i, (row, want_row)) in a.iter().zip(&b12).enumerate() {
+            for (k, &want) in want_row.iter().enumerate() {
                 assert_eq!(b[i][k], 0.0, "the wrench acts through the actuator only");
-                let settled: f64 = (12..16).map(|j| a[i][j] * b[j][k] / -pole).sum();
-                let want = b12[i][k];
+                let settled: f64 = (12..16).map(|j| row[j] * b[j][k] / -pole).sum();
                 assert!(
                     (settled - want).abs() <= 1e-9 * (1.0 + want.abs()),
                     "B[{i}][{k}]: {settled} != {want}"
