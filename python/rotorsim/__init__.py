@@ -37,6 +37,7 @@ __version__ = _native.__version__
 __all__ = [
     "Result",
     "simulate",
+    "linearize",
     "scenarios",
     "scenario_toml",
     "controllers",
@@ -224,6 +225,35 @@ def simulate(
         summary=json.loads(summary),
         scenario_toml=toml,
     )
+
+
+def linearize(
+    scenario: ScenarioSource = None,
+    overrides: Optional[Mapping[str, Any]] = None,
+) -> Dict[str, Any]:
+    """The plant's hover linearisation, as ``rotorsim linearize --json``, with
+    ``A`` and ``B`` as numpy arrays.
+
+    The trim is the reference's position and yaw at t = 0 with U1 = m g; the
+    states are the 12 of the trace (``states``), the inputs the wrench deviation
+    [U1 - m g, U2, U3, U4] (``inputs``), from the exact Jacobians of the model
+    (the LQR baseline is designed on them). These have the ideal actuator: for a
+    plant with a motor or thrust lag, ``with_actuator`` holds the 16-state model
+    with the actuator's states after the rigid body's (``with_actuator["states"]``),
+    driven by the commanded wrench. ``trim["feasible"]`` is false, with a line in
+    ``warnings``, for a trim beyond the rotors' limit.
+
+    Args:
+        scenario: as for :func:`simulate`; default ``seed000``.
+        overrides: as for :func:`simulate` (``{"plant.motor_tau": 0.05}``).
+
+    Raises:
+        ValueError: an unknown preset or field, or a bad value (named).
+    """
+    j = json.loads(_native.linearize(_source(scenario), _mapping(overrides, "overrides")))
+    for m in [j] + ([j["with_actuator"]] if "with_actuator" in j else []):
+        m["A"], m["B"] = np.array(m["A"], dtype=float), np.array(m["B"], dtype=float)
+    return j
 
 
 def scenarios() -> List[Dict[str, str]]:

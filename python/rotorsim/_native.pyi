@@ -22,6 +22,11 @@ def simulate(
 ) -> Tuple[List[str], List[str], List[npt.NDArray[np.float64]], str, str]:
     """(columns, units, column arrays, summary JSON, scenario TOML)."""
 
+def linearize(
+    scenario: Optional[Any] = None,
+    overrides: Optional[Dict[str, Any]] = None,
+) -> str:
+    """The JSON of ``rotorsim linearize --json`` for this scenario."""
 def scenarios() -> List[Dict[str, str]]: ...
 def scenario_toml(name: str) -> str: ...
 def controllers() -> List[Dict[str, str]]: ...

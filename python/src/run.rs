@@ -113,6 +113,20 @@ fn simulate<'py>(
     })
 }
 
+/// linearize(scenario, overrides) -> the JSON of `rotorsim linearize --json`.
+#[pyfunction]
+#[pyo3(signature = (scenario=None, overrides=None))]
+fn linearize<'py>(
+    scenario: Option<&Bound<'py, PyAny>>,
+    overrides: Option<&Bound<'py, PyDict>>,
+) -> PyResult<String> {
+    guarded(|| {
+        let (s, _) =
+            crate::value::scenario_and_metrics_start(scenario, overrides)?.map_err(value_error)?;
+        Ok(rotorsim::linearize::linearize(&s).to_json().to_string())
+    })
+}
+
 /// The scenario presets: [{name, summary}].
 #[pyfunction]
 fn scenarios<'py>(py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
@@ -161,6 +175,7 @@ fn controllers<'py>(py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
 
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(linearize, m)?)?;
     m.add_function(wrap_pyfunction!(scenarios, m)?)?;
     m.add_function(wrap_pyfunction!(scenario_toml, m)?)?;
     m.add_function(wrap_pyfunction!(controllers, m)?)?;

@@ -143,6 +143,27 @@ def test_identify_names_an_input_delay_outside_its_search(tmp_path):
         rotorsim.identify(out=tmp_path / "c", nk_min=0)
 
 
+def test_linearize_is_the_cli_json_with_numpy_matrices():
+    py = rotorsim.linearize("hover")
+    r = cli("linearize", "--scenario", "hover", "--json")
+    assert r.returncode == 0, r.stderr
+    j = json.loads(r.stdout)
+    assert py["states"] == j["states"] and py["inputs"] == j["inputs"]
+    assert py["A"].shape == (12, 12) and py["B"].shape == (12, 4)
+    assert np.array_equal(py["A"], np.array(j["A"])) and np.array_equal(py["B"], np.array(j["B"]))
+    assert "with_actuator" not in py and py["warnings"] == []
+    # a 50 ms motor lag: the 16-state model has the lag's pole four times
+    lag = rotorsim.linearize("hover", overrides={"plant.motor_tau": 0.05})
+    m = lag["with_actuator"]
+    assert m["A"].shape == (16, 16) and m["states"][12:] == [f"omega{i}_act" for i in range(1, 5)]
+    poles = np.linalg.eigvals(m["A"])
+    assert np.sum(np.isclose(poles, -20.0)) == 4, poles
+    heavy = rotorsim.linearize("hover", overrides={"plant.mass": 100.0})
+    assert heavy["trim"]["feasible"] is False and "cannot hover" in heavy["warnings"][0]
+    with pytest.raises(ValueError, match="plant.motor_taux"):
+        rotorsim.linearize("hover", overrides={"plant.motor_taux": 0.05})
+
+
 def test_a_crash_is_a_status_not_an_exception():
     # rotors too weak to carry the vehicle, released at 3 m: it falls and hits the ground
     r = rotorsim.simulate(
