@@ -381,3 +381,115 @@ fn a_results_file_that_cannot_be_written_is_refused_before_the_runs() {
         .unwrap()
         .contains("sweep:robustness:begin"));
 }
+
+/// The fields of one samples.csv line (a quoted field may hold commas).
+fn csv_fields(line: &str) -> Vec<String> {
+    let (mut fields, mut field, mut quoted) = (Vec::new(), String::new(), false);
+    for c in line.chars() {
+        match c {
+            '"' => quoted = !quoted,
+            ',' if !quoted => fields.push(std::mem::take(&mut field)),
+            c => field.push(c),
+        }
+    }
+    fields.push(field);
+    fields
+}
+
+/// The figures the README gives for `examples/wide-envelope.toml` (the slow-motor
+/// limit of the default controller), from a full run of it: the success rates on
+/// the feasible samples, the dual-NN SMC's interval and RMSE p90, its crashes
+/// all at a motor lag of 70 ms or more, and 10 crashes among the 25 samples with
+/// a lag of 60 ms or more, all with an inertia 1.3 times the seed's or more,
+/// against none for px4-cascade.
+#[test]
+fn the_wide_envelope_figures_of_the_readme_hold() {
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("wide");
+    let campaign = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/wide-envelope.toml");
+    ok(&sweep_threads(&campaign, 2, &out));
+    let summary: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
+    let of = |name: &str| {
+        summary["controllers"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|c| c["controller"] == name)
+            .unwrap_or_else(|| panic!("{name} missing"))
+            .clone()
+    };
+    let pct = |c: &serde_json::Value, k: &str| (c[k].as_f64().unwrap() * 1000.0).round() / 10.0;
+    let dual = of("dual-nn-smc");
+    assert_eq!(
+        (dual["runs"].as_u64(), dual["passes"].as_u64()),
+        (Some(180), Some(172))
+    );
+    assert_eq!(pct(&dual, "success_rate"), 95.6);
+    let w = &dual["wilson95"];
+    let round1 = |x: f64| (x * 1000.0).round() / 10.0;
+    assert_eq!(
+        (
+            round1(w[0].as_f64().unwrap()),
+            round1(w[1].as_f64().unwrap())
+        ),
+        (91.5, 97.7)
+    );
+    let p90_cm = (dual["position_rmse"]["p90"].as_f64().unwrap() * 1000.0).round() / 10.0;
+    assert_eq!(p90_cm, 3.1);
+    assert_eq!(dual["statuses"]["crashed"].as_u64(), Some(8));
+    assert_eq!(pct(&of("px4-cascade"), "success_rate"), 90.0);
+    assert_eq!(pct(&of("pd"), "success_rate"), 77.2);
+    // per sample: the crashes and the motor lags
+    let text = std::fs::read_to_string(out.join("samples.csv")).unwrap();
+    let mut lines = text.lines();
+    let header = csv_fields(lines.next().unwrap());
+    let col = |n: &str| {
+        header
+            .iter()
+            .position(|h| h == n)
+            .unwrap_or_else(|| panic!("{n}"))
+    };
+    let (c, lag, status, feasible) = (
+        col("controller"),
+        col("plant.motor_tau"),
+        col("status"),
+        col("feasible"),
+    );
+    let rows: Vec<Vec<String>> = lines.map(csv_fields).collect();
+    let slow = |ctrl: &str| {
+        let of_ctrl = rows
+            .iter()
+            .filter(|r| r[c] == ctrl && r[lag].parse::<f64>().unwrap() >= 0.06);
+        let (n, crashed) = of_ctrl.fold((0, 0), |(n, k), r| {
+            (n + 1, k + r[status].starts_with("crashed") as usize)
+        });
+        (n, crashed)
+    };
+    assert_eq!(slow("dual-nn-smc"), (25, 10));
+    assert_eq!(slow("px4-cascade").1, 0);
+    // of those 25, the 16 with an inertia 1.3 times the seed's or more hold all 10 crashes
+    let inertia = col("plant.ixx, plant.iyy, plant.izz");
+    let heavy: Vec<&Vec<String>> = rows
+        .iter()
+        .filter(|r| r[c] == "dual-nn-smc" && r[lag].parse::<f64>().unwrap() >= 0.06)
+        .filter(|r| r[inertia].parse::<f64>().unwrap() >= 1.3)
+        .collect();
+    let crashed = heavy
+        .iter()
+        .filter(|r| r[status].starts_with("crashed"))
+        .count();
+    assert_eq!((heavy.len(), crashed), (16, 10));
+    let feasible_crash_lags: Vec<f64> = rows
+        .iter()
+        .filter(|r| {
+            r[c] == "dual-nn-smc" && r[feasible] == "true" && r[status].starts_with("crashed")
+        })
+        .map(|r| r[lag].parse().unwrap())
+        .collect();
+    assert_eq!(feasible_crash_lags.len(), 8);
+    assert!(
+        feasible_crash_lags.iter().all(|&l| l >= 0.07),
+        "{feasible_crash_lags:?}"
+    );
+}
