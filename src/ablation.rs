@@ -12,6 +12,7 @@ use rotorsim_model::controller::dual_nn_smc::DualNnSmcGains;
 use rotorsim_model::endurance::{
     dual_nn, fast_circle, fly, motor_lag, paper, quality, robust, waypoint_route, Flight,
 };
+use rotorsim_model::health::RINGING_TRAVEL;
 use rotorsim_model::scenario::{preset, preset_names, Scenario};
 
 /// Length of the long flights [s].
@@ -272,7 +273,7 @@ section at the end): the robust default passes {:.1} % (Wilson 95 %: {:.1}–{:.
 after the metrics start (position tasks; shown as the max error), even if it did not touch the ground. \
 Attitude tasks leave x and y free, so only their status is shown. RMSE over the whole flight \
 after the metrics start.\n\n";
-    d += "| preset | paper laws | robust default | robust: max k̂ x/y/z [N], roll/pitch/yaw [N m] |\n|---|---|---|---:|\n";
+    d += "| preset | paper laws | robust default | robust: max k̂ x/y/z [N], roll/pitch/yaw [N m] | robust: rotor travel [hover speeds/s] |\n|---|---|---|---:|---:|\n";
     for (i, p) in presets.iter().enumerate() {
         let (a, b) = (&res[2 * i], &res[2 * i + 1]);
         let attitude_task = preset(p).is_some_and(|s| focus(&s) == Focus::Attitude);
@@ -281,15 +282,27 @@ after the metrics start.\n\n";
             "ok" => format!("ok, {:.2} cm", f.rmse * 100.0),
             _ => cell(f),
         };
+        let travel = if b.rotor_travel > RINGING_TRAVEL {
+            format!("**{:.2}**", b.rotor_travel)
+        } else {
+            format!("{:.2}", b.rotor_travel)
+        };
         let _ = writeln!(
             d,
-            "| `{p}` | {} | {} | {:.1}, {:.3} |",
+            "| `{p}` | {} | {} | {:.1}, {:.3} | {travel} |",
             show(a),
             show(b),
             b.k_trans,
             b.k_rot
         );
     }
+    let _ = writeln!(
+        d,
+        "\nRotor travel: the total variation per second of the busiest rotor's speed command over the \
+         flight after the metrics start, in hover speeds; above {RINGING_TRAVEL} (bold) the rotor \
+         commands ring, as `simulate` warns (`rotor_ringing`): the seed-002 presets' thrust lag \
+         (15 rad/s) rings through the robust default's attitude loop while the position tracks."
+    );
     // ablation
     let jobs: Vec<(usize, usize)> = (0..VARIANTS.len())
         .flat_map(|v| (0..CASES).map(move |c| (v, c)))

@@ -35,6 +35,10 @@ pub struct Flight {
     /// max ‖Ŵ‖ and ‖V̂‖ over both networks.
     pub norm_w: f64,
     pub norm_v: f64,
+    /// The rotor-speed commands' travel over [metrics_start, end]: the largest
+    /// rotor's total variation per second, in hover speeds (the measure of the
+    /// run-health `rotor_ringing`, [`crate::health::RINGING_TRAVEL`]).
+    pub rotor_travel: f64,
 }
 
 fn index(vars: &[VarSpec], n: &str) -> Option<usize> {
@@ -75,8 +79,10 @@ pub fn fly(s: &Scenario) -> Flight {
         lambda1: (f64::INFINITY, f64::NEG_INFINITY),
         norm_w: 0.0,
         norm_v: 0.0,
+        rotor_travel: 0.0,
     };
     let (mut sq, mut n) = (0.0, 0u64);
+    let (mut travel, mut last_omega, mut since) = ([0.0f64; 4], None::<[f64; 4]>, None::<f64>);
     while !sim.done() {
         let status = sim.step();
         let last = &sim.closed_loop.last;
@@ -106,6 +112,14 @@ pub fn fly(s: &Scenario) -> Flight {
             sq += e2;
             n += 1;
             f.max_err = f.max_err.max(e2.sqrt());
+            let omega = last.mix.omega;
+            if let Some(prev) = last_omega {
+                for i in 0..4 {
+                    travel[i] += (omega[i] - prev[i]).abs();
+                }
+            }
+            last_omega = Some(omega);
+            since.get_or_insert(last.t);
         }
         match status {
             StepStatus::Ok if last.state.iter().all(|x| x.is_finite()) => {}
@@ -121,6 +135,11 @@ pub fn fly(s: &Scenario) -> Flight {
     }
     f.t_end = sim.closed_loop.time();
     f.rmse = (sq / n.max(1) as f64).sqrt();
+    if let (Some(t0), Some(_)) = (since, last_omega) {
+        let seconds = sim.closed_loop.last.t - t0;
+        let most = travel.iter().copied().fold(0.0, f64::max);
+        f.rotor_travel = most / seconds / s.plant.hover_omega();
+    }
     if f.status == "ok" && (!f.rmse.is_finite() || position_task && f.max_err > MAX_POSITION_ERROR)
     {
         f.status = "diverged";
