@@ -627,18 +627,22 @@ fn linearize_prints_the_hover_jacobians() {
         String::from_utf8_lossy(&out.stderr)
     );
 
-    // a plant whose rotors cannot lift it: the trim is printed, and said to be unreachable
+    // `linearize --json --config FILE` of a file with this text: (JSON, stderr)
     let d = tempfile::tempdir().unwrap();
-    let cfg = d.path().join("heavy.toml");
-    std::fs::write(&cfg, "preset = \"hover\"\n[plant]\nmass = 100.0\n").unwrap();
-    let out = rotorsim()
-        .args(["linearize", "--json", "--config", cfg.to_str().unwrap()])
-        .output()
-        .unwrap();
-    common::assert_ok(&out);
-    let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let linearize_file = |name: &str, text: &str| {
+        let cfg = d.path().join(name);
+        std::fs::write(&cfg, text).unwrap();
+        let out = rotorsim()
+            .args(["linearize", "--json", "--config", cfg.to_str().unwrap()])
+            .output()
+            .unwrap();
+        common::assert_ok(&out);
+        let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        (j, String::from_utf8_lossy(&out.stderr).into_owned())
+    };
+    // a plant whose rotors cannot lift it: the trim is printed, and said to be unreachable
+    let (j, err) = linearize_file("heavy.toml", "preset = \"hover\"\n[plant]\nmass = 100.0\n");
     assert_eq!(j["trim"]["feasible"], false);
-    let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("above omega_max = 400 rad/s"), "{err}");
     assert!(
         j.get("with_actuator").is_none(),
@@ -647,14 +651,10 @@ fn linearize_prints_the_hover_jacobians() {
 
     // a 72 ms motor lag: the rigid-body pair as before, and the 16-state model
     // with the four lagged rotor speeds (pole −1/τ), driven by the commanded wrench
-    let cfg = d.path().join("lag.toml");
-    std::fs::write(&cfg, "preset = \"hover\"\n[plant]\nmotor_tau = 0.072\n").unwrap();
-    let out = rotorsim()
-        .args(["linearize", "--json", "--config", cfg.to_str().unwrap()])
-        .output()
-        .unwrap();
-    common::assert_ok(&out);
-    let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let (j, _) = linearize_file(
+        "lag.toml",
+        "preset = \"hover\"\n[plant]\nmotor_tau = 0.072\n",
+    );
     assert_eq!(j["A"].as_array().unwrap().len(), 12);
     let lagged = &j["with_actuator"];
     assert_eq!(lagged["actuator"], "motor lag, tau = 0.072 s");
@@ -667,7 +667,11 @@ fn linearize_prints_the_hover_jacobians() {
         "thrust acts through the rotors"
     );
     let text = rotorsim()
-        .args(["linearize", "--config", cfg.to_str().unwrap()])
+        .args([
+            "linearize",
+            "--config",
+            d.path().join("lag.toml").to_str().unwrap(),
+        ])
         .output()
         .unwrap();
     let text = String::from_utf8_lossy(&text.stdout);
