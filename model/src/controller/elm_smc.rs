@@ -12,11 +12,9 @@
 
 use super::prelude::*;
 
-use nalgebra::DMatrix;
-
-use super::parts::lyapunov::{companion2, solve_lyapunov};
 use super::parts::seed001_family::{seed001_gain_table, network_member_step, InLayerLaw, Learning, Networks};
-use super::parts::rbf::RbfLayer;
+// the network parts of the family, where ELM-SMC's users have found them
+pub use super::parts::seed001_family::{draw_hidden, network_input, surface_weights, HIDDEN, INPUTS, SQRT_HIDDEN};
 
 pub const NAME: &str = "elm-smc";
 pub const SUMMARY: &str = "ELM-assisted SMC: PD position, backstepping altitude, RBF-ELM attitude with Lyapunov-adapted output weights";
@@ -45,20 +43,6 @@ seed001_gain_table! {
     ordered { width_min <= width_max; }
 }
 
-/// Hidden RBF nodes per attitude axis (seed 001 §5.1; number lost, ours).
-pub const HIDDEN: usize = 10;
-/// √HIDDEN: with every output weight projected onto ±beta_max, the norm of β is at
-/// most beta_max·√HIDDEN (the bound the run-health check watches).
-pub const SQRT_HIDDEN: f64 = 3.162_277_660_168_379_5;
-/// Network inputs per axis: [e/0.2 rad, ė/1 rad/s, ẏ/2 rad/s, ÿ_ref/10 rad/s²].
-pub const INPUTS: usize = 4;
-const INPUT_SCALE: [f64; INPUTS] = [0.2, 1.0, 2.0, 10.0];
-
-/// Network input of one axis (normalised so the RBF interval is meaningful).
-pub fn network_input(e: f64, e_dot: f64, rate: f64, acc_ref: f64) -> [f64; INPUTS] {
-    let raw = [e, e_dot, rate, acc_ref];
-    std::array::from_fn(|i| raw[i] / INPUT_SCALE[i])
-}
 
 /// The shared seed-001 law of these gains (docs/model.md#seed-001-controllers): kᵀe,
 /// the surface slope P12/P22 of s = eᵀPB and the sliding term.
@@ -84,13 +68,6 @@ pub fn surface_law(k1: f64, k2: f64, (p12, p22): (f64, f64), eta: f64, phi: f64)
     }
 }
 
-/// The P matrix entries (P12, P22) for the surface s = eᵀPB = P12 e + P22 ė.
-pub fn surface_weights(k1: f64, k2: f64, q_e: f64) -> (f64, f64) {
-    let a = companion2(k1, k2);
-    let q = DMatrix::from_row_slice(2, 2, &[q_e, 0.0, 0.0, 1.0]);
-    let p = solve_lyapunov(&a, &q).expect("companion matrix of positive k is Hurwitz");
-    (p[(0, 1)], p[(1, 1)])
-}
 
 const SIGNALS: &[VarSpec] = &signal_table![
     sliding_surface_phi: "rad/s", "Normalised surface e^T P B / P22, roll (seed 001 eq. 39)";
@@ -106,21 +83,6 @@ const SIGNALS: &[VarSpec] = &signal_table![
     lyapunov_P22: "1", "P22 of the Lyapunov solution (seed 001 eq. 35)";
 ];
 
-/// The hidden layers of axis i are drawn from seed·1000 + i (shared with BP-NN-SMC).
-pub fn draw_hidden(g_center: f64, w_lo: f64, w_hi: f64, seed: u64) -> Vec<RbfLayer> {
-    (0..3)
-        .map(|i| {
-            RbfLayer::random(
-                INPUTS,
-                HIDDEN,
-                g_center,
-                w_lo,
-                w_hi.max(w_lo),
-                seed.wrapping_mul(1000).wrapping_add(i),
-            )
-        })
-        .collect()
-}
 
 /// ELM-SMC: the seed-001 cascade with frozen random hidden layers.
 pub type ElmSmc = Cascade<ElmSmcGains>;

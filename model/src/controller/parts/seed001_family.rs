@@ -10,10 +10,52 @@
 
 use serde::{Deserialize, Serialize};
 
+use nalgebra::DMatrix;
+
 use super::cascade::CascadeParts;
+use super::lyapunov::{companion2, solve_lyapunov};
 use super::position_loop::{sat, seed001_outer};
 use super::rbf::RbfLayer;
 use crate::controller::{axis_errors, ControlInput};
+
+/// Hidden RBF nodes per attitude axis (seed 001 §5.1; number lost, ours).
+pub const HIDDEN: usize = 10;
+/// √HIDDEN: with every output weight projected onto ±beta_max, the norm of β is at
+/// most beta_max·√HIDDEN (the bound the run-health check watches).
+pub const SQRT_HIDDEN: f64 = 3.162_277_660_168_379_5;
+/// Network inputs per axis: [e/0.2 rad, ė/1 rad/s, ẏ/2 rad/s, ÿ_ref/10 rad/s²].
+pub const INPUTS: usize = 4;
+const INPUT_SCALE: [f64; INPUTS] = [0.2, 1.0, 2.0, 10.0];
+
+/// Network input of one axis (normalised so the RBF interval is meaningful).
+pub fn network_input(e: f64, e_dot: f64, rate: f64, acc_ref: f64) -> [f64; INPUTS] {
+    let raw = [e, e_dot, rate, acc_ref];
+    std::array::from_fn(|i| raw[i] / INPUT_SCALE[i])
+}
+
+/// The P matrix entries (P12, P22) for the surface s = eᵀPB = P12 e + P22 ė.
+pub fn surface_weights(k1: f64, k2: f64, q_e: f64) -> (f64, f64) {
+    let a = companion2(k1, k2);
+    let q = DMatrix::from_row_slice(2, 2, &[q_e, 0.0, 0.0, 1.0]);
+    let p = solve_lyapunov(&a, &q).expect("companion matrix of positive k is Hurwitz");
+    (p[(0, 1)], p[(1, 1)])
+}
+
+/// The hidden layers of axis i are drawn from seed·1000 + i (shared with BP-NN-SMC).
+pub fn draw_hidden(g_center: f64, w_lo: f64, w_hi: f64, seed: u64) -> Vec<RbfLayer> {
+    (0..3)
+        .map(|i| {
+            RbfLayer::random(
+                INPUTS,
+                HIDDEN,
+                g_center,
+                w_lo,
+                w_hi.max(w_lo),
+                seed.wrapping_mul(1000).wrapping_add(i),
+            )
+        })
+        .collect()
+}
 
 /// The gain table of a seed-001 member: the outer loop's gains (seed 001 eq. 17
 /// and 21), the same for every member and declared here once, then the member's
@@ -182,10 +224,10 @@ pub fn network_attitude(
     signals: &mut [f64],
 ) -> [f64; 3] {
     let mut tau = [0.0; 3];
-    let mut h = [0.0; crate::controller::elm_smc::HIDDEN];
+    let mut h = [0.0; HIDDEN];
     for i in 0..3 {
         let (e, e_dot) = axis_errors(targets[i], x, i);
-        let xin = crate::controller::elm_smc::network_input(e, e_dot, x[9 + i], targets[i].2);
+        let xin = network_input(e, e_dot, x[9 + i], targets[i].2);
         // s = eᵀPB normalised by P22 = ė + (P12/P22) e (seed 001 eq. 39)
         let s = e_dot + law.slope * e;
         let f_hat = network_step(&mut hidden[i], &mut beta[i], &mut h, &xin, s, dt, learn);
@@ -247,14 +289,14 @@ impl Networks {
         }
     }
 
-    /// (P12, P22) of [`surface_weights`](crate::controller::elm_smc::surface_weights)
+    /// (P12, P22) of [`surface_weights`]
     /// for these gains, solved again only when one of them changes.
     pub fn surface_weights(&mut self, k1: f64, k2: f64, q_e: f64) -> (f64, f64) {
         let gains = [k1, k2, q_e];
         match self.surface {
             Some((solved_for, w)) if solved_for.map(f64::to_bits) == gains.map(f64::to_bits) => w,
             _ => {
-                let w = crate::controller::elm_smc::surface_weights(k1, k2, q_e);
+                let w = surface_weights(k1, k2, q_e);
                 self.surface = Some((gains, w));
                 w
             }
@@ -264,9 +306,8 @@ impl Networks {
     /// Draw the hidden layers again (centres in ±`center_range`, widths in
     /// [`width_min`, `width_max`]) and zero the output weights.
     pub fn reset(&mut self, center_range: f64, width_min: f64, width_max: f64) {
-        self.hidden =
-            crate::controller::elm_smc::draw_hidden(center_range, width_min, width_max, self.seed);
-        self.beta = vec![vec![0.0; crate::controller::elm_smc::HIDDEN]; 3];
+        self.hidden = draw_hidden(center_range, width_min, width_max, self.seed);
+        self.beta = vec![vec![0.0; HIDDEN]; 3];
     }
 }
 
