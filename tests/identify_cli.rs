@@ -682,23 +682,31 @@ fn an_input_delay_outside_the_search_is_named_with_its_flag() {
         println!("delay {d}: ARX fit {before:.1} % by default, {after:.1} % with {flag}");
         assert!(before < 50.0 && after > 90.0, "{before} {after}");
     }
-    // a log of rotorsim's own (controls of row k act from row k + 1): no hint
+    // a log of rotorsim's own (controls of row k act from row k + 1): no hint, for
+    // a rate and for an integrating angle (scanned on its increments; on the angle
+    // itself the closed loop's drift favoured the scan's last delay)
     let csv = simulate_log(tmp.path(), "circle");
-    let o = rotorsim(&[
-        "identify",
-        "--csv",
-        csv.to_str().unwrap(),
-        "--input",
-        "U4",
-        "--output",
-        "psi_dot",
-        "--json",
-        "--out",
-        tmp.path().join("own").to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let s: Value = serde_json::from_slice(&o.stdout).unwrap();
-    assert!(s.get("delay_hint").is_none(), "{s}");
+    for (output, extra) in [("psi_dot", None), ("psi", Some("--integrating"))] {
+        let mut args = vec![
+            "identify",
+            "--csv",
+            csv.to_str().unwrap(),
+            "--input",
+            "U4",
+            "--output",
+            output,
+            "--json",
+            "--force",
+            "--out",
+        ];
+        let own = tmp.path().join(format!("own-{output}"));
+        args.push(own.to_str().unwrap());
+        args.extend(extra);
+        let o = rotorsim(&args);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let s: Value = serde_json::from_slice(&o.stdout).unwrap();
+        assert!(s.get("delay_hint").is_none(), "{output}: {s}");
+    }
     // the range itself is checked
     let csv = tmp.path().join("delay0.csv");
     let bad_out = tmp.path().join("bad");

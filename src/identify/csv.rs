@@ -35,13 +35,22 @@ const DELAY_SCAN: usize = 20;
 const DELAY_HINT_RATIO: f64 = 0.5;
 
 /// The input delay the estimation record favours (an ARX(2, 2) at each delay from
-/// 0 to 20), when it lies outside `--nk-min`..`--nk-max` and explains the output
+/// 0 to 20; on the increments of an integrating output), when it lies outside
+/// `--nk-min`..`--nk-max`, below the scan's last delay, and explains the output
 /// clearly better than any delay inside: then the order search cannot find the
 /// model, and the hint names the flag.
 pub(super) fn delay_hint(data: &SisoData, args: &IdentifyArgs) -> Result<Option<String>> {
     let r = &data.records;
     let scan = DELAY_SCAN.max(args.nk_max);
-    let losses = match delay_losses(&r.u_est, &r.y_est, data.ts, scan) {
+    // an integrating output is fitted on its increments, and scanned on them too
+    let y: Vec<f64> = if data.integrating {
+        std::iter::once(0.0)
+            .chain(r.y_est.windows(2).map(|w| w[1] - w[0]))
+            .collect()
+    } else {
+        r.y_est.clone()
+    };
+    let losses = match delay_losses(&r.u_est, &y, data.ts, scan) {
         Ok(l) => l,
         // too short a record for the scan: the order search says its own
         Err(_) => return Ok(None),
@@ -57,6 +66,11 @@ pub(super) fn delay_hint(data: &SisoData, args: &IdentifyArgs) -> Result<Option<
     let (Some((nk_out, loss_out)), Some((_, loss_in))) = (best(false), best(true)) else {
         return Ok(None);
     };
+    // the scan's last delay best: no delay stands out within it (a slow drift, or
+    // closed-loop data), and there is nothing to name
+    if nk_out == scan {
+        return Ok(None);
+    }
     // a NaN loss gives no hint either
     let clearly_better = loss_out.partial_cmp(&(DELAY_HINT_RATIO * loss_in));
     if clearly_better != Some(std::cmp::Ordering::Less) {
