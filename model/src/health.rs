@@ -256,7 +256,7 @@ impl HealthMonitor {
                 kind: "rotor_ringing".into(),
                 signal: Some(r.name.into()),
                 message: format!(
-                    "the rotor-speed commands ring: {} travels {travel:.2} times the hover speed per second over the metrics window (total variation of the logged rows; warning above {RINGING_TRAVEL}; the presets' other flights stay at 0.61 or below), as an attitude loop ringing through the actuator's lag does",
+                    "the rotor-speed commands ring: {} travels {travel:.2} times the hover speed per second over the metrics window (total variation of the logged rows; warning above {RINGING_TRAVEL}), as an attitude loop ringing through the actuator's lag does",
                     r.name
                 ),
             });
