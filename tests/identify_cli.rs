@@ -17,21 +17,26 @@ fn rotorsim(args: &[&str]) -> Output {
         .expect("rotorsim runs")
 }
 
-/// `rotorsim identify --csv CSV --input u --output y --out OUT`, then `extra`.
-fn identify_u_y(csv: &Path, out: &Path, extra: &[&str]) -> Output {
+/// `rotorsim identify --csv CSV --input INPUT --output OUTPUT --out OUT`, then `extra`.
+fn identify_csv(csv: &Path, (input, output): (&str, &str), out: &Path, extra: &[&str]) -> Output {
     let mut args = vec![
         "identify",
         "--csv",
         csv.to_str().unwrap(),
         "--input",
-        "u",
+        input,
         "--output",
-        "y",
+        output,
         "--out",
         out.to_str().unwrap(),
     ];
     args.extend_from_slice(extra);
     rotorsim(&args)
+}
+
+/// [`identify_csv`] of the columns u and y.
+fn identify_u_y(csv: &Path, out: &Path, extra: &[&str]) -> Output {
+    identify_csv(csv, ("u", "y"), out, extra)
 }
 
 /// `rotorsim simulate --scenario NAME --duration 10 --out DIR` (or `--config FILE`
@@ -687,22 +692,9 @@ fn an_input_delay_outside_the_search_is_named_with_its_flag() {
     // itself the closed loop's drift favoured the scan's last delay)
     let csv = simulate_log(tmp.path(), "circle");
     for (output, extra) in [("psi_dot", None), ("psi", Some("--integrating"))] {
-        let mut args = vec![
-            "identify",
-            "--csv",
-            csv.to_str().unwrap(),
-            "--input",
-            "U4",
-            "--output",
-            output,
-            "--json",
-            "--force",
-            "--out",
-        ];
         let own = tmp.path().join(format!("own-{output}"));
-        args.push(own.to_str().unwrap());
-        args.extend(extra);
-        let o = rotorsim(&args);
+        let flags: Vec<&str> = ["--json", "--force"].into_iter().chain(extra).collect();
+        let o = identify_csv(&csv, ("U4", output), &own, &flags);
         assert!(o.status.success(), "{}", stderr(&o));
         let s: Value = serde_json::from_slice(&o.stdout).unwrap();
         assert!(s.get("delay_hint").is_none(), "{output}: {s}");
