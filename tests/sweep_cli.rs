@@ -401,7 +401,7 @@ fn csv_fields(line: &str) -> Vec<String> {
 /// the feasible samples, the dual-NN SMC's interval and RMSE p90, its crashes
 /// all at a motor lag of 70 ms or more, and 10 crashes among the 25 samples with
 /// a lag of 60 ms or more, all with an inertia 1.3 times the seed's or more,
-/// against none for px4-cascade.
+/// against none for px4-cascade; and 34 of its passing flights that ring.
 #[test]
 fn the_wide_envelope_figures_of_the_readme_hold() {
     let d = tempfile::tempdir().unwrap();
@@ -438,6 +438,12 @@ fn the_wide_envelope_figures_of_the_readme_hold() {
     let p90_cm = (dual["position_rmse"]["p90"].as_f64().unwrap() * 1000.0).round() / 10.0;
     assert_eq!(p90_cm, 3.1);
     assert_eq!(dual["statuses"]["crashed"].as_u64(), Some(8));
+    // 34 of its passing flights ring, none of the others'
+    assert_eq!(dual["ringing"].as_u64(), Some(34));
+    let most = (dual["rotor_travel_max"].as_f64().unwrap() * 100.0).round() / 100.0;
+    assert_eq!(most, 13.25);
+    assert_eq!(of("px4-cascade")["ringing"].as_u64(), Some(0));
+    assert_eq!(of("pd")["ringing"].as_u64(), Some(0));
     assert_eq!(pct(&of("px4-cascade"), "success_rate"), 90.0);
     assert_eq!(pct(&of("pd"), "success_rate"), 77.2);
     // per sample: the crashes and the motor lags

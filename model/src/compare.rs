@@ -4,6 +4,7 @@
 
 use std::ops::ControlFlow;
 
+use crate::health::RotorTravel;
 use crate::metrics::{Metrics, Trace};
 use crate::online_metrics::OnlineMetrics;
 use crate::scenario::{preset, Claim, Scenario};
@@ -58,6 +59,10 @@ pub struct Row {
     pub primary: f64,
     /// Decimated trace (t, focus axes and references) for plots.
     pub plot: Option<Trace>,
+    /// The busiest rotor-speed command's travel over the metrics window, in hover
+    /// speeds per second ([`crate::health::RotorTravel`]; above
+    /// [`crate::health::RINGING_TRAVEL`] the rotors ring).
+    pub rotor_travel: Option<f64>,
 }
 
 impl Row {
@@ -121,6 +126,7 @@ pub fn run_one(base: &Scenario, controller: &str, plot_every: usize) -> Row {
         metrics: None,
         primary: f64::NAN,
         plot: None,
+        rotor_travel: None,
     };
     let mut sim = match s.build() {
         Ok(sim) => sim,
@@ -138,9 +144,13 @@ pub fn run_one(base: &Scenario, controller: &str, plot_every: usize) -> Row {
     let logged = sim.total_steps / s.sim.log_every.max(1) as u64 + 1;
     let every = (plot_every as u64).max(logged.div_ceil(MAX_PLOT_ROWS));
     let mut plot = PlotRows::new(&columns, every);
-    let end = sim.run_with(s.sim.log_every, &mut (&mut online, &mut plot), |_| {
-        ControlFlow::Continue(())
-    });
+    let mut travel = RotorTravel::new(&columns, s.plant.hover_omega(), s.sim.metrics_start);
+    let end = sim.run_with(
+        s.sim.log_every,
+        &mut (&mut online, (&mut plot, &mut travel)),
+        |_| ControlFlow::Continue(()),
+    );
+    row.rotor_travel = travel.busiest().map(|(_, x)| x);
     row.t_end = end.t_end;
     let m = online.finish();
     row.status = match end.status {

@@ -135,18 +135,73 @@ pub struct HealthMonitor {
     tilt_peak: (f64, f64),
     near_tilt: u64,
     watches: Vec<Watch>,
-    rotors: Vec<Travel>,
+    travel: RotorTravel,
+}
+
+/// The rotor-speed commands' travel over the rows from `t0` on: each one's total
+/// variation per second, in hover speeds ([`RotorTravel::busiest`]). A row sink,
+/// shared by the ringing check and the campaigns' `rotor_travel` column.
+pub struct RotorTravel {
+    t: Option<usize>,
+    t0: f64,
+    rotors: Vec<(&'static str, usize)>,
+    last: [f64; 4],
+    total: [f64; 4],
     hover_omega: f64,
-    /// The first and the last time of the window's rows.
+    /// The first and the last time of the rows seen.
     span: (f64, f64),
 }
 
-/// The total variation of one rotor-speed command over the window's rows.
-struct Travel {
-    name: &'static str,
-    col: usize,
-    last: f64,
-    total: f64,
+impl RotorTravel {
+    /// The [`ROTOR_COMMANDS`] of `columns`, from `t0` on, against `hover_omega`.
+    pub fn new(columns: &[String], hover_omega: f64, t0: f64) -> Self {
+        let col = |n: &str| columns.iter().position(|c| c == n);
+        RotorTravel {
+            t: col("t"),
+            t0,
+            rotors: ROTOR_COMMANDS
+                .iter()
+                .filter_map(|&n| Some((n, col(n)?)))
+                .collect(),
+            last: [f64::NAN; 4],
+            total: [0.0; 4],
+            hover_omega,
+            span: (f64::NAN, f64::NAN),
+        }
+    }
+
+    /// The busiest rotor and its travel [hover speeds per second]; `None` before
+    /// two rows, or without the columns.
+    pub fn busiest(&self) -> Option<(&'static str, f64)> {
+        let seconds = self.span.1 - self.span.0;
+        self.rotors
+            .iter()
+            .enumerate()
+            .map(|(i, (name, _))| (*name, self.total[i] / seconds / self.hover_omega))
+            .filter(|(_, travel)| travel.is_finite())
+            .max_by(|a, b| a.1.total_cmp(&b.1))
+    }
+}
+
+impl RowSink for RotorTravel {
+    fn push(&mut self, row: &[f64]) -> ControlFlow<()> {
+        let t = self.t.map_or(f64::NAN, |c| row[c]);
+        if t.is_nan() || t < self.t0 - 1e-12 {
+            return ControlFlow::Continue(());
+        }
+        if self.span.0.is_nan() {
+            self.span.0 = t;
+        }
+        self.span.1 = t;
+        for (i, &(_, col)) in self.rotors.iter().enumerate() {
+            let v = row[col];
+            if self.last[i].is_finite() && v.is_finite() {
+                self.total[i] += (v - self.last[i]).abs();
+            }
+            self.last[i] = v;
+        }
+        ControlFlow::Continue(())
+    }
 }
 
 impl HealthMonitor {
@@ -195,19 +250,7 @@ impl HealthMonitor {
             tilt_peak: (0.0, f64::NAN),
             near_tilt: 0,
             watches,
-            rotors: ROTOR_COMMANDS
-                .iter()
-                .filter_map(|&name| {
-                    Some(Travel {
-                        name,
-                        col: col(name)?,
-                        last: f64::NAN,
-                        total: 0.0,
-                    })
-                })
-                .collect(),
-            hover_omega,
-            span: (f64::NAN, f64::NAN),
+            travel: RotorTravel::new(columns, hover_omega, window.0),
         }
     }
 
@@ -244,20 +287,12 @@ impl HealthMonitor {
                 ),
             });
         }
-        let seconds = self.span.1 - self.span.0;
-        let ringing = self
-            .rotors
-            .iter()
-            .map(|r| (r, r.total / seconds / self.hover_omega))
-            .filter(|(_, travel)| travel.is_finite())
-            .max_by(|a, b| a.1.total_cmp(&b.1));
-        if let Some((r, travel)) = ringing.filter(|(_, x)| *x > RINGING_TRAVEL) {
+        if let Some((name, travel)) = self.travel.busiest().filter(|(_, x)| *x > RINGING_TRAVEL) {
             out.push(HealthWarning {
                 kind: "rotor_ringing".into(),
-                signal: Some(r.name.into()),
+                signal: Some(name.into()),
                 message: format!(
-                    "the rotor-speed commands ring: {} travels {travel:.2} times the hover speed per second over the metrics window (total variation of the logged rows; warning above {RINGING_TRAVEL}), as an attitude loop ringing through the actuator's lag does",
-                    r.name
+                    "the rotor-speed commands ring: {name} travels {travel:.2} times the hover speed per second over the metrics window (total variation of the logged rows; warning above {RINGING_TRAVEL}), as an attitude loop ringing through the actuator's lag does"
                 ),
             });
         }
@@ -321,17 +356,7 @@ impl RowSink for HealthMonitor {
             return ControlFlow::Continue(());
         }
         self.rows += 1;
-        if self.span.0.is_nan() {
-            self.span.0 = t;
-        }
-        self.span.1 = t;
-        for r in &mut self.rotors {
-            let v = row[r.col];
-            if r.last.is_finite() && v.is_finite() {
-                r.total += (v - r.last).abs();
-            }
-            r.last = v;
-        }
+        let _ = self.travel.push(row);
         if self.saturated.is_some_and(|c| row[c] > 0.5) {
             self.saturated_rows += 1;
         }

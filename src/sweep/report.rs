@@ -1,5 +1,6 @@
 //! summary.json, report.html and the robustness section of docs/results.md.
 
+use rotorsim_model::health::RINGING_TRAVEL;
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::Path;
@@ -56,6 +57,12 @@ pub struct ControllerSummary {
     /// The first invalid sample's error, for the report.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub invalid_example: Option<String>,
+    /// Passing runs whose rotor-speed commands ring: their `rotor_travel` is above
+    /// `health::RINGING_TRAVEL` (hover speeds per second), as `simulate` warns.
+    pub ringing: u64,
+    /// The largest `rotor_travel` of the passing runs.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub rotor_travel_max: Option<f64>,
 }
 
 #[derive(Serialize)]
@@ -110,6 +117,7 @@ struct Cols {
     rmse: usize,
     max: usize,
     feasible: Option<usize>,
+    travel: Option<usize>,
 }
 
 fn cols(rows: &Rows) -> Cols {
@@ -122,6 +130,7 @@ fn cols(rows: &Rows) -> Cols {
         rmse: c("position_rmse"),
         max: c("position_max"),
         feasible: rows.col("feasible"),
+        travel: rows.col("rotor_travel"),
     }
 }
 
@@ -177,6 +186,11 @@ pub fn summarize(l: &Loaded, rows: &Rows) -> Summary {
                 })
                 .collect();
             let (lo, hi) = wilson(passes, runs);
+            let travel: Vec<f64> = mine
+                .iter()
+                .filter(|r| r[c.pass] == "true")
+                .filter_map(|r| c.travel.and_then(|i| num(&r[i])))
+                .collect();
             ControllerSummary {
                 controller: name.clone(),
                 runs,
@@ -194,6 +208,8 @@ pub fn summarize(l: &Loaded, rows: &Rows) -> Summary {
                 worst,
                 infeasible: excluded.len() as u64,
                 infeasible_passes: excluded.iter().filter(|r| r[c.pass] == "true").count() as u64,
+                ringing: travel.iter().filter(|&&x| x > RINGING_TRAVEL).count() as u64,
+                rotor_travel_max: travel.iter().copied().reduce(f64::max),
                 invalid: invalid.len() as u64,
                 invalid_example: invalid.first().map(|r| {
                     format!(
@@ -320,6 +336,26 @@ pub fn print(s: &Summary) {
     if let Some(t) = invalid_text(s) {
         println!("{t}");
     }
+    for t in ringing_texts(s) {
+        println!("{t}");
+    }
+}
+
+/// A line per controller some of whose passing flights ring.
+fn ringing_texts(s: &Summary) -> Vec<String> {
+    s.controllers
+        .iter()
+        .filter(|c| c.ringing > 0)
+        .map(|c| {
+            format!(
+                "{}: {} of its {} passing flights ring (rotor travel above {RINGING_TRAVEL} hover speed per second, at most {:.2}; `simulate` warns `rotor_ringing`)",
+                c.controller,
+                c.ringing,
+                c.passes,
+                c.rotor_travel_max.unwrap_or(f64::NAN)
+            )
+        })
+        .collect()
 }
 
 /// What the invalid samples were, once for the campaign (every controller has
@@ -458,6 +494,9 @@ pub fn html(l: &Loaded, rows: &Rows, s: &Summary) -> String {
     }
     b += "</table>\n<p>Runs, success and RMSE are over the feasible samples; RMSE quantiles over the completed runs (status ok) among them. An infeasible sample would need more roll or pitch than the tilt limit even with exact tracking (docs/sweep.md); it is counted apart.</p>\n";
     if let Some(t) = invalid_text(s) {
+        let _ = writeln!(b, "<p><b>{}</b></p>", esc(&t));
+    }
+    for t in ringing_texts(s) {
         let _ = writeln!(b, "<p><b>{}</b></p>", esc(&t));
     }
     // ECDF of the RMSE, as a share of all runs: a controller that fails never reaches 1
@@ -612,6 +651,9 @@ are counted apart, with how many still passed (docs/sweep.md).\n",
         );
     }
     if let Some(t) = invalid_text(s) {
+        let _ = writeln!(sec, "\n{t}.");
+    }
+    for t in ringing_texts(s) {
         let _ = writeln!(sec, "\n{t}.");
     }
     if let (Some(rule), Some(c)) = (&l.campaign.claim, s.controllers.first()) {

@@ -28,6 +28,7 @@ pub fn metric_columns() -> Vec<String> {
         "position_rmse",
         "position_max",
         "saturation_fraction",
+        "rotor_travel",
     ]
     .iter()
     .map(|s| s.to_string())
@@ -80,6 +81,7 @@ fn record(
     r.push(f(m.map(|m| m.position_rmse)));
     r.push(f(m.map(|m| m.position_max)));
     r.push(f(m.map(|m| m.saturation_fraction)));
+    r.push(f(row.rotor_travel.filter(|_| m.is_some())));
     for a in AXES {
         let ax = m.and_then(|m| m.axes.iter().find(|x| x.axis == a));
         r.push(f(ax.map(|x| x.rmse)));
