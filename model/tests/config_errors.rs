@@ -47,6 +47,20 @@ fn negative_mass_or_inertia_is_named() {
 }
 
 #[test]
+fn duration_below_one_control_step_is_named() {
+    // 1e-4 s rounds to no step of the 1 ms control step; before the check the
+    // run ended "ok" with no metrics
+    let e = err("[sim]\nduration = 1e-4\nmetrics_start = 0.0\n");
+    assert!(
+        e.contains("sim.duration") && e.contains("control step") && e.contains("0.001"),
+        "{e}"
+    );
+    // half a step rounds to one step and runs
+    let s = Scenario::from_toml("[sim]\nduration = 5e-4\nmetrics_start = 0.0\n").unwrap();
+    assert_eq!(s.sim.total_steps(), 1);
+}
+
+#[test]
 fn unknown_controller_is_named() {
     let e = err("[controller]\nname = \"mpc\"\n");
     assert!(

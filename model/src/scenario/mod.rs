@@ -253,6 +253,16 @@ impl Scenario {
         positive("duration", s.duration, 1e6)?;
         crate::params::check(&CONTROL_DT, "sim", s.control_dt)?;
         crate::params::check(&INTEGRATION_DT, "sim", s.integration_dt)?;
+        if s.total_steps() == 0 {
+            return Err(ConfigError {
+                field: "sim.duration".into(),
+                message: format!(
+                    "{} s is less than half a control step (control_dt = {} s): the run would have no step",
+                    Num(s.duration),
+                    Num(s.control_dt)
+                ),
+            });
+        }
         if !(s.metrics_start.is_finite() && s.metrics_start >= 0.0 && s.metrics_start < s.duration)
         {
             return Err(ConfigError {
