@@ -199,7 +199,8 @@ def simulate(
             in ``overrides`` is kept (and one at or past the duration raises
             ValueError).
         overrides: values merged into the scenario, nested
-            (``{"plant": {"mass": 2.0}}``) or dotted (``{"plant.mass": 2.0}``).
+            (``{"plant": {"mass": 2.0}}``) or dotted (``{"plant.mass": 2.0}``);
+            numpy arrays and scalars are taken as lists and numbers.
 
     Returns:
         A :class:`Result`. The trace columns are bit for bit those of the CLI's

@@ -50,7 +50,12 @@ fn to_toml_at(v: &Bound<'_, PyAny>, path: &str, depth: usize) -> PyResult<toml::
         }
         return Ok(toml::Value::Array(out));
     }
-    // numpy scalars and other numbers: anything float() accepts
+    // numpy arrays and scalars: `tolist()` gives Python lists, ints, floats and
+    // bools (an np.int64 seed stays an integer, an array of positions a list)
+    if let Ok(l) = v.call_method0("tolist") {
+        return to_toml_at(&l, path, depth + 1);
+    }
+    // other numbers: anything float() accepts
     if let Ok(f) = v.call_method0("__float__").and_then(|f| f.extract::<f64>()) {
         return Ok(toml::Value::Float(f));
     }

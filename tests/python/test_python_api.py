@@ -81,6 +81,37 @@ def test_a_dict_with_overrides_equals_the_cli_config(tmp_path):
     assert same_bits(p.trace["y"], trace["y"])
 
 
+def test_numpy_values_in_overrides_are_the_plain_ones():
+    # a numpy user passes arrays and numpy scalars; an np.int64 stays an integer
+    # (sim.seed and sim.log_every take integers), an array becomes a list
+    plain = rotorsim.simulate(
+        "hover",
+        duration=1.0,
+        overrides={"reference.to": [0.5, -0.5, 1.5], "sim.seed": 3, "sim.log_every": 2},
+    )
+    arrays = rotorsim.simulate(
+        "hover",
+        duration=np.float64(1.0),
+        overrides={
+            "reference.to": np.array([0.5, -0.5, 1.5]),
+            "sim": {"seed": np.int64(3), "log_every": np.uint8(2)},
+        },
+    )
+    assert arrays.scenario_toml == plain.scenario_toml
+    assert same_bits(arrays.trace["y"], plain.trace["y"])
+    # a whole waypoint route as a 2-D array
+    route = np.array([[0.0, 0.0, 1.0, 0.0], [1.0, 0.0, 1.0, 0.0]])
+    r = rotorsim.simulate(
+        "hover",
+        duration=1.0,
+        overrides={"reference": {"kind": "waypoints", "points": route, "segment_time": 2.0, "prefilter_omega": 2.0}},
+    )
+    assert r.status == "ok"
+    # an array of strings is still refused by the field, by name
+    with pytest.raises(ValueError, match=r"reference\.to\[0\]"):
+        rotorsim.simulate("hover", duration=1.0, overrides={"reference.to": np.array(["a", "b", "c"])})
+
+
 def test_controller_and_duration_like_the_cli(tmp_path):
     trace, metrics = cli_trace(tmp_path, "--scenario", "hover", "--controller", "lqr", "--duration", "3")
     r = rotorsim.simulate("hover", controller="lqr", duration=3)
