@@ -11,6 +11,7 @@ use std::time::Instant;
 use anyhow::{bail, Context, Result};
 use rayon::prelude::*;
 use rotorsim_model::compare::{self, Focus, Row};
+use rotorsim_model::health::RINGING_TRAVEL;
 
 use crate::chart::{line_chart, page, Series};
 
@@ -261,8 +262,9 @@ fn markdown_tables(rows: &[Row], scenarios: &[rotorsim_model::Scenario]) -> Stri
         }
         let _ = writeln!(
             md,
-            "\n| controller | effort ∫U1² [N²s] | ∫U2² | ∫U3² | ∫U4² [N²m²s] | chattering U1 [N/s] | U2 | U3 | U4 [N m/s] | saturation [s] |\n|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
+            "\n| controller | effort ∫U1² [N²s] | ∫U2² | ∫U3² | ∫U4² [N²m²s] | chattering U1 [N/s] | U2 | U3 | U4 [N m/s] | saturation [s] | rotor travel [hover speeds/s] |\n|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
         );
+        let mut ringing = Vec::new();
         for r in &sr {
             let _ = write!(md, "| {} |", r.controller);
             match &r.metrics {
@@ -273,14 +275,38 @@ fn markdown_tables(rows: &[Row], scenarios: &[rotorsim_model::Scenario]) -> Stri
                     for c in &m.controls {
                         let _ = write!(md, " {} |", sci(c.chattering));
                     }
-                    let _ = writeln!(md, " {:.3} |", m.saturation_time);
+                    let _ = writeln!(
+                        md,
+                        " {:.3} | {} |",
+                        m.saturation_time,
+                        travel(r.rotor_travel)
+                    );
+                    if r.rotor_travel.is_some_and(|x| x > RINGING_TRAVEL) {
+                        ringing.push(r.controller.as_str());
+                    }
                 }
-                None => md += " – | – | – | – | – | – | – | – | – |\n",
+                None => md += " – | – | – | – | – | – | – | – | – | – |\n",
             }
+        }
+        if !ringing.is_empty() {
+            let _ = writeln!(
+                md,
+                "\nRotor travel above {RINGING_TRAVEL} hover speed per second (bold): the rotor-speed commands of {} ring over the metrics window, whatever the status and the tracking say (`simulate` warns `rotor_ringing`).",
+                ringing.join(", ")
+            );
         }
         md += "\n";
     }
     md
+}
+
+/// The busiest rotor's travel ([`Row::rotor_travel`]), bold where it rings.
+fn travel(v: Option<f64>) -> String {
+    match v {
+        Some(x) if x > RINGING_TRAVEL => format!("**{x:.2}**"),
+        Some(x) => format!("{x:.2}"),
+        None => "–".into(),
+    }
 }
 
 fn fmt(v: f64) -> String {
@@ -319,7 +345,7 @@ fn csv_table(rows: &[Row]) -> String {
     for u in ["U1", "U2", "U3", "U4"] {
         let _ = write!(h, ",{u}_effort,{u}_chattering");
     }
-    h += "\n";
+    h += ",rotor_travel\n";
     let o = |v: Option<f64>| v.map(|x| format!("{x:e}")).unwrap_or_default();
     for r in rows {
         let _ = write!(
@@ -362,8 +388,9 @@ fn csv_table(rows: &[Row]) -> String {
                 for c in &m.controls {
                     let _ = write!(h, ",{:e},{:e}", c.effort, c.chattering);
                 }
+                let _ = write!(h, ",{}", o(r.rotor_travel));
             }
-            None => h += &",".repeat(3 + 36 + 8),
+            None => h += &",".repeat(3 + 36 + 8 + 1),
         }
         h += "\n";
     }

@@ -50,6 +50,72 @@ fn compare_is_complete_and_deterministic() {
 }
 
 #[test]
+fn the_control_table_shows_which_controllers_ring() {
+    // seed002-position: the Qball thrust lag rings through the dual-NN SMC's
+    // attitude loop (rotor travel 2.58 hover speeds/s) while its position tracks
+    // to 4 mm and its status is "ok"; the LQR's rotors stay calm (0.05)
+    let d = tempfile::tempdir().unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_rotorsim"))
+        .args([
+            "compare",
+            "--scenario",
+            "seed002-position",
+            "--controllers",
+            "dual-nn-smc,lqr",
+            "--out",
+        ])
+        .arg(d.path())
+        .output()
+        .unwrap();
+    common::assert_ok(&o);
+    let md = std::fs::read_to_string(d.path().join("compare.md")).unwrap();
+    let row = |c: &str| {
+        md.lines()
+            .rfind(|l| l.starts_with(&format!("| {c} |")))
+            .unwrap_or_else(|| panic!("no control row of {c}:\n{md}"))
+            .to_string()
+    };
+    assert!(
+        row("dual-nn-smc").ends_with("| **2.58** |"),
+        "{}",
+        row("dual-nn-smc")
+    );
+    assert!(row("lqr").ends_with("| 0.05 |"), "{}", row("lqr"));
+    let note = md
+        .lines()
+        .find(|l| l.starts_with("Rotor travel above 1 hover speed"))
+        .unwrap_or_else(|| panic!("no ringing note:\n{md}"));
+    assert!(
+        note.contains("dual-nn-smc") && !note.contains("lqr"),
+        "{note}"
+    );
+    // the same figure in compare.csv, by name
+    let csv = std::fs::read_to_string(d.path().join("compare.csv")).unwrap();
+    let mut lines = csv.lines();
+    let head: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let at = head
+        .iter()
+        .position(|h| *h == "rotor_travel")
+        .expect("rotor_travel column");
+    let travel: Vec<(String, f64)> = lines
+        .map(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            (f[1].to_string(), f[at].parse().unwrap())
+        })
+        .collect();
+    assert!(
+        travel
+            .iter()
+            .any(|(c, x)| c == "dual-nn-smc" && (2.5..2.7).contains(x)),
+        "{travel:?}"
+    );
+    assert!(
+        travel.iter().any(|(c, x)| c == "lqr" && *x < 0.1),
+        "{travel:?}"
+    );
+}
+
+#[test]
 fn unknown_names_are_errors() {
     let d = tempfile::tempdir().unwrap();
     let o = Command::new(env!("CARGO_BIN_EXE_rotorsim"))
