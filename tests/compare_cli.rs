@@ -4,23 +4,27 @@ mod common;
 
 use std::process::Command;
 
-fn compare(dir: &std::path::Path) -> std::process::Output {
+/// `rotorsim compare ARGS --out DIR`.
+fn compare_in(dir: &std::path::Path, args: &[&str]) -> std::process::Output {
     Command::new(env!("CARGO_BIN_EXE_rotorsim"))
-        .args([
-            "compare",
-            "--scenario",
-            "hover",
-            "--scenario",
-            "seed002-attitude",
-            "--controllers",
-            "pd,lqr,fuzzy-dsc",
-            "--out",
-        ])
+        .arg("compare")
+        .args(args)
+        .arg("--out")
         .arg(dir)
-        .arg("--results")
-        .arg(dir.join("results.md"))
         .output()
         .expect("runs")
+}
+
+fn compare(dir: &std::path::Path) -> std::process::Output {
+    let results = dir.join("results.md");
+    let scenarios = ["--scenario", "hover", "--scenario", "seed002-attitude"];
+    let rest = [
+        "--controllers",
+        "pd,lqr,fuzzy-dsc",
+        "--results",
+        results.to_str().unwrap(),
+    ];
+    compare_in(dir, &[scenarios, rest].concat())
 }
 
 #[test]
@@ -55,18 +59,13 @@ fn the_control_table_shows_which_controllers_ring() {
     // attitude loop (rotor travel 2.58 hover speeds/s) while its position tracks
     // to 4 mm and its status is "ok"; the LQR's rotors stay calm (0.05)
     let d = tempfile::tempdir().unwrap();
-    let o = Command::new(env!("CARGO_BIN_EXE_rotorsim"))
-        .args([
-            "compare",
-            "--scenario",
-            "seed002-position",
-            "--controllers",
-            "dual-nn-smc,lqr",
-            "--out",
-        ])
-        .arg(d.path())
-        .output()
-        .unwrap();
+    let args = [
+        "--scenario",
+        "seed002-position",
+        "--controllers",
+        "dual-nn-smc,lqr",
+    ];
+    let o = compare_in(d.path(), &args);
     common::assert_ok(&o);
     let md = std::fs::read_to_string(d.path().join("compare.md")).unwrap();
     let row = |c: &str| {
