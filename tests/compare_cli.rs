@@ -198,49 +198,11 @@ fn committed_results_md_is_what_compare_produces_today() {
         .output()
         .expect("runs");
     common::assert_ok(&o);
-    let committed = std::fs::read(concat!(env!("CARGO_MANIFEST_DIR"), "/docs/results.md")).unwrap();
-    let fresh = std::fs::read(&fresh).unwrap();
-    if committed != fresh {
-        let (c, f) = (
-            String::from_utf8_lossy(&committed),
-            String::from_utf8_lossy(&fresh),
-        );
-        let first = c
-            .lines()
-            .zip(f.lines())
-            .position(|(a, b)| a != b)
-            .unwrap_or(c.lines().count().min(f.lines().count()));
-        let platform = |t: &str| {
-            t.lines()
-                .find_map(|l| l.strip_prefix("Platform: "))
-                .and_then(|l| l.split(". ").next())
-                .unwrap_or("")
-                .to_string()
-        };
-        let (pc, pf) = (platform(&c), platform(&f));
-        let (lead, hint) = if pc != pf {
-            (
-                "docs/results.md was generated on another platform",
-                format!(
-                    "\nit was made on {pc}, this is {pf}: crash times and the errors of diverging \
-                     runs depend on the math library's last bits (README, \"Reproducing the \
-                     results\"); check it on that platform"
-                ),
-            )
-        } else {
-            (
-                "docs/results.md is stale",
-                "\nregenerate with `cargo run --release -- compare --results docs/results.md`"
-                    .into(),
-            )
-        };
-        panic!(
-            "{lead}; first differing line {}:\n committed: {:?}\n fresh:     {:?}{hint}",
-            first + 1,
-            c.lines().nth(first),
-            f.lines().nth(first)
-        );
-    }
+    let fresh = std::fs::read_to_string(&fresh).unwrap();
+    common::assert_is_committed_results(
+        &fresh,
+        "`cargo run --release -- compare --results docs/results.md`",
+    );
 }
 
 #[test]

@@ -32,3 +32,52 @@ pub fn read_json(path: &Path) -> serde_json::Value {
     let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
     serde_json::from_str(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
 }
+
+/// Assert that `fresh`, a results file the test regenerated, is docs/results.md
+/// byte for byte. On a mismatch the message names the first differing line, and
+/// either the platform the committed file was made on (crash times and the errors
+/// of diverging runs depend on the math library's last bits) or `regenerate`, the
+/// command that writes it again.
+#[track_caller]
+pub fn assert_is_committed_results(fresh: &str, regenerate: &str) {
+    let committed =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/docs/results.md")).unwrap();
+    if committed == fresh {
+        return;
+    }
+    let (c, f) = (committed.as_str(), fresh);
+    let first = c
+        .lines()
+        .zip(f.lines())
+        .position(|(a, b)| a != b)
+        .unwrap_or(c.lines().count().min(f.lines().count()));
+    let platform = |t: &str| {
+        t.lines()
+            .find_map(|l| l.strip_prefix("Platform: "))
+            .and_then(|l| l.split(". ").next())
+            .unwrap_or("")
+            .to_string()
+    };
+    let (pc, pf) = (platform(c), platform(f));
+    let (lead, hint) = if pc != pf {
+        (
+            "docs/results.md was generated on another platform",
+            format!(
+                "\nit was made on {pc}, this is {pf}: crash times and the errors of diverging \
+                 runs depend on the math library's last bits (README, \"Reproducing the \
+                 results\"); check it on that platform"
+            ),
+        )
+    } else {
+        (
+            "docs/results.md is stale",
+            format!("\nregenerate with {regenerate}"),
+        )
+    };
+    panic!(
+        "{lead}; first differing line {}:\n committed: {:?}\n fresh:     {:?}{hint}",
+        first + 1,
+        c.lines().nth(first),
+        f.lines().nth(first)
+    );
+}
