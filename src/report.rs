@@ -1,6 +1,7 @@
 //! The `simulate` report: one self-contained HTML page of inline SVG charts
 //! (drawn by [`crate::chart`]).
 
+use rotorsim_model::compare::{self, Focus};
 use rotorsim_model::metrics::Metrics;
 use rotorsim_model::scenario::Scenario;
 use rotorsim_model::VarSpec;
@@ -148,11 +149,18 @@ pub fn control_units(signal: &str) -> (String, String, String) {
     (u.clone(), squared, format!("{u}/s"))
 }
 
-pub fn metrics_table(m: &Metrics) -> String {
+pub fn metrics_table(m: &Metrics, focus: Focus) -> String {
     let opt = |o: Option<f64>| o.map(|v| format!("{v:.2}")).unwrap_or_else(|| "–".into());
+    let head = compare::headline(m, focus);
     let mut h = format!(
-        "<p>Window [{:.1}, {:.1}] s: position RMSE <b>{:.4} m</b> (max {:.4} m); mixer saturated {:.2} % of the window.</p>\n<table><tr><th>axis</th><th>RMSE</th><th>MVTE</th><th>max |e|</th><th>settling [s]</th><th>overshoot [%]</th></tr>\n",
-        m.window_start, m.window_end, m.position_rmse, m.position_max, 100.0 * m.saturation_fraction
+        "<p>Window [{:.1}, {:.1}] s: {} <b>{:.4} {}</b>{}; mixer saturated {:.2} % of the window.</p>\n<table><tr><th>axis</th><th>RMSE</th><th>MVTE</th><th>max |e|</th><th>settling [s]</th><th>overshoot [%]</th></tr>\n",
+        m.window_start,
+        m.window_end,
+        head.what,
+        head.value,
+        head.unit,
+        escape(&head.rest),
+        100.0 * m.saturation_fraction
     );
     for a in &m.axes {
         h += &format!(
@@ -207,7 +215,7 @@ pub fn simulation_report(
         body += "</ul>\n";
     }
     if let Some(m) = m {
-        body += &metrics_table(m);
+        body += &metrics_table(m, compare::focus(s));
     }
     body += "<p>Solid lines are the vehicle, dashed black lines the references (the legend draws them the same way). Each chart has one unit.</p>\n";
     let mut charts: Vec<(String, Option<String>)> = Vec::new();

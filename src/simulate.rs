@@ -14,6 +14,7 @@ use std::time::Instant;
 
 use anyhow::{Context, Result};
 use clap::Args;
+use rotorsim_model::compare::{self, Focus};
 use rotorsim_model::health::{self, HealthMonitor, HealthWarning};
 use rotorsim_model::metrics::Metrics;
 use rotorsim_model::online_metrics::OnlineMetrics;
@@ -149,6 +150,9 @@ pub struct Summary<'a> {
     pub wall_seconds: f64,
     pub sim_seconds_per_wall_second: f64,
     pub metrics: Option<&'a Metrics>,
+    /// What the run is judged on (the headline of the table and the report).
+    #[serde(skip)]
+    pub focus: Focus,
     /// Run-health warnings over the metrics window (model/src/health.rs): high
     /// saturation share, attitude near the tilt limit, adapted estimates at their
     /// bound or growing without limit. Empty for a healthy run.
@@ -458,6 +462,7 @@ impl Outcome {
             wall_seconds: self.wall_seconds,
             sim_seconds_per_wall_second: self.t_end / self.wall_seconds.max(1e-9),
             metrics: self.metrics.as_ref(),
+            focus: compare::focus(s),
             warnings: self.warnings.clone(),
         }
     }
@@ -681,12 +686,15 @@ fn print_table(s: &Summary) {
         println!("warning: {}", w.message);
     }
     let Some(m) = s.metrics else { return };
+    let h = compare::headline(m, s.focus);
     println!(
-        "window [{:.1}, {:.1}] s: position RMSE {:.4} m, max {:.4} m, saturation {:.2} % of the time",
+        "window [{:.1}, {:.1}] s: {} {:.4} {}{}, saturation {:.2} % of the time",
         m.window_start,
         m.window_end,
-        m.position_rmse,
-        m.position_max,
+        h.what,
+        h.value,
+        h.unit,
+        h.rest,
         (100.0 * m.saturation_fraction).abs()
     );
     println!(

@@ -298,6 +298,41 @@ fn the_terminal_table_gives_units() {
     assert!(html.contains("U2 [N m]") && html.contains("(N m)² s"));
 }
 
+/// An attitude task (seed 001 §5.1) is judged on its attitude: x and y are not
+/// controlled, so the vehicle drifts (38 m in x over the preset's 20 s) and the
+/// position RMSE says nothing about the controller. The table and the report
+/// lead with the attitude RMSE and the altitude held, and say why the position
+/// error is large; a position task keeps its position headline.
+#[test]
+fn an_attitude_task_leads_with_its_attitude_error() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = simulate(dir.path(), &["--scenario", "seed001-attitude-tracking"]);
+    common::assert_ok(&out);
+    let text = String::from_utf8_lossy(&out.stdout);
+    let head = text
+        .lines()
+        .find(|l| l.starts_with("window ["))
+        .unwrap_or_else(|| panic!("no window line:\n{text}"));
+    assert!(
+        head.starts_with("window [2.0, 20.0] s: attitude RMSE (phi, theta, psi) 0.0020 rad, altitude RMSE 0.1804 m; x and y are not controlled"),
+        "{head}"
+    );
+    let html = std::fs::read_to_string(dir.path().join("report.html")).unwrap();
+    assert!(
+        html.contains("attitude RMSE (phi, theta, psi) <b>0.0020 rad</b>"),
+        "{html}"
+    );
+    // metrics.json is unchanged: every axis, and the position RMSE under its name
+    let m = common::read_json(&dir.path().join("metrics.json"));
+    assert!(m["metrics"]["position_rmse"].as_f64().unwrap() > 10.0);
+    let out = simulate(dir.path(), &["--scenario", "hover", "--duration", "6"]);
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains("s: position RMSE 0.0090 m, max 0.0169 m, saturation"),
+        "{text}"
+    );
+}
+
 /// Run health: a warning is printed, written to metrics.json and shown in the report,
 /// for a high saturation share, an attitude at the tilt limit, an adapted estimate
 /// held at its bound or gone NaN, a plant the rotors cannot lift (from the

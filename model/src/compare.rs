@@ -85,6 +85,45 @@ pub fn primary_metric(m: &Metrics, f: Focus) -> f64 {
         .sqrt()
 }
 
+/// The figure a run is judged on, as `simulate` states it first: the position
+/// RMSE for a position task; for an attitude task (x and y not controlled, seed
+/// 001 §5.1) the attitude RMSE of [`primary_metric`], with the altitude it holds
+/// and the position error that a drifting x, y makes meaningless.
+pub struct Headline {
+    pub what: &'static str,
+    pub value: f64,
+    pub unit: &'static str,
+    /// What follows the figure (starts with ", ").
+    pub rest: String,
+}
+
+pub fn headline(m: &Metrics, f: Focus) -> Headline {
+    match f {
+        Focus::Position => Headline {
+            what: "position RMSE",
+            value: m.position_rmse,
+            unit: "m",
+            rest: format!(", max {:.4} m", m.position_max),
+        },
+        Focus::Attitude => {
+            let z = m
+                .axes
+                .iter()
+                .find(|a| a.axis == "z")
+                .map_or(f64::NAN, |a| a.rmse);
+            Headline {
+                what: "attitude RMSE (phi, theta, psi)",
+                value: primary_metric(m, f),
+                unit: "rad",
+                rest: format!(
+                    ", altitude RMSE {z:.4} m; x and y are not controlled in an attitude task (position RMSE {:.4} m)",
+                    m.position_rmse
+                ),
+            }
+        }
+    }
+}
+
 /// Run one scenario with one controller. `plot_every` decimates the kept trace.
 /// The status of a run that completed: "non-finite", "diverged" (see
 /// [`DIVERGENCE_POSITION`]) or "ok".
