@@ -116,7 +116,8 @@ fn campaign_rates(tweaks: &[Tweak]) -> (u64, Vec<(f64, f64, f64)>) {
                 .filter(|s| {
                     let s = with((*s).clone(), *t);
                     let row = run_one(&s, "dual-nn-smc", usize::MAX);
-                    c.pass.passes(&row.status, row.metrics.as_ref())
+                    let focus = rotorsim_model::compare::focus(&s);
+                    c.pass.passes(&row.status, row.metrics.as_ref(), focus)
                 })
                 .count() as u64;
             let (lo, hi) = wilson(passes, n);

@@ -289,6 +289,75 @@ fn builtin_robustness_runs_every_controller() {
     assert!(r.contains("| dual-nn-smc |"));
 }
 
+/// A campaign on an attitude task is judged on the attitude: x and y are not
+/// controlled, the vehicle drifts about 40 m in the preset's 20 s, and with the
+/// position rule every flight of the built-in `seed001-uncertainty` failed
+/// (0 of 200 for each of its six controllers).
+#[test]
+fn an_attitude_campaign_is_judged_on_the_attitude() {
+    let d = tempfile::tempdir().unwrap();
+    let camp = write_campaign(
+        d.path(),
+        "att.toml",
+        r#"name = "att"
+base = "seed001-attitude-tracking"
+controllers = ["elm-smc", "px4-cascade"]
+samples = 4
+seed = 1
+[set]
+"sim.log_every" = 10
+[vary]
+"events.param_change[0].mass" = { uniform = [0.8, 1.2], relative = true }
+[pass]
+max_rmse = 0.01
+max_error = 1.0
+"#,
+    );
+    let out = d.path().join("out");
+    let text = ok(&sweep(&["--campaign", s(&camp), "--out", s(&out)]));
+    assert!(
+        text.contains("An attitude task (x and y are not controlled)"),
+        "{text}"
+    );
+    assert!(text.contains("p50 mrad"), "{text}");
+    let summary: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["judged"], "attitude");
+    let c = &summary["controllers"];
+    // elm-smc holds its attitude to about 2 mrad RMSE: every flight passes;
+    // px4-cascade's 0.14 rad is above the 0.01 rad limit: none does
+    assert_eq!(c[0]["controller"], "elm-smc");
+    assert_eq!(c[0]["passes"], 4, "{summary}");
+    assert!(
+        c[0]["attitude_rmse"]["max"].as_f64().unwrap() < 0.005,
+        "{summary}"
+    );
+    assert!(c[0].get("position_rmse").is_none(), "{summary}");
+    assert_eq!(c[1]["passes"], 0, "{summary}");
+    // the rows keep the position figures under their own names
+    let rows = std::fs::read_to_string(out.join("samples.csv")).unwrap();
+    let head: Vec<&str> = rows.lines().next().unwrap().split(',').collect();
+    let at = head.iter().position(|h| *h == "position_rmse").unwrap();
+    let first: Vec<&str> = rows.lines().nth(1).unwrap().split(',').collect();
+    assert!(first[at].parse::<f64>().unwrap() > 10.0, "{}", first[at]);
+    // a position campaign says so
+    let pos = ok(&sweep(&[
+        "--campaign",
+        "robustness",
+        "--samples",
+        "2",
+        "--out",
+        s(&d.path().join("p")),
+    ]));
+    assert!(
+        pos.contains("p50 cm") && !pos.contains("attitude task"),
+        "{pos}"
+    );
+    let p: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(d.path().join("p/summary.json")).unwrap()).unwrap();
+    assert_eq!(p["judged"], "position");
+}
+
 /// A draw that leaves a field outside its range (a mass of normal(0, 1) kg is
 /// negative half the time) is an invalid sample: not flown, counted apart and
 /// named, not a failure of the controller (it lowered every success rate).

@@ -124,7 +124,6 @@ pub fn headline(m: &Metrics, f: Focus) -> Headline {
     }
 }
 
-/// Run one scenario with one controller. `plot_every` decimates the kept trace.
 /// The status of a run that completed: "non-finite", "diverged" (see
 /// [`DIVERGENCE_POSITION`]) or "ok".
 pub fn completed_status(f: Focus, m: &Metrics) -> &'static str {

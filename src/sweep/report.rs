@@ -8,6 +8,7 @@ use std::path::Path;
 use anyhow::Result;
 use plotters::prelude::*;
 use rotorsim_model::campaign::{quantile, wilson};
+use rotorsim_model::compare::Focus;
 use serde::Serialize;
 
 use super::runner::Rows;
@@ -26,8 +27,19 @@ pub struct Quantiles {
 pub struct Worst {
     pub sample: u64,
     pub status: String,
+    /// The judged RMSE (`Summary::judged`): `position_rmse` [m] of a position
+    /// task, `attitude_rmse` [rad] of an attitude task.
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub position_rmse: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub attitude_rmse: Option<f64>,
     pub replay: String,
+}
+
+impl Worst {
+    fn rmse(&self) -> Option<f64> {
+        self.position_rmse.or(self.attitude_rmse)
+    }
 }
 
 #[derive(Serialize)]
@@ -40,10 +52,18 @@ pub struct ControllerSummary {
     pub wilson95: [f64; 2],
     /// Runs per status ("ok", "crashed", "diverged", "non-finite", "error: …").
     pub statuses: BTreeMap<String, u64>,
-    /// Position RMSE [m] over the runs that completed (status "ok").
+    /// The judged RMSE and largest error over the runs that completed (status
+    /// "ok"): `position_*` [m] for a position task, `attitude_*` [rad] over φ, θ, ψ
+    /// for an attitude task (`Summary::judged`).
     pub completed: u64,
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub position_rmse: Option<Quantiles>,
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub position_max: Option<Quantiles>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub attitude_rmse: Option<Quantiles>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub attitude_max: Option<Quantiles>,
     pub worst: Vec<Worst>,
     /// Runs on infeasible samples (exact tracking needs more lean than the tilt
     /// limit, see `campaign::feasibility`): left out of every figure above.
@@ -77,6 +97,9 @@ pub struct Summary {
     pub campaign: String,
     pub description: String,
     pub base: String,
+    /// What the flights are judged on: "position", or "attitude" for an attitude
+    /// task (x and y not controlled): the pass rule's limits and the RMSE figures.
+    pub judged: &'static str,
     pub samples: u64,
     pub seed: u64,
     pub pass: PassSummary,
@@ -114,28 +137,97 @@ struct Cols {
     controller: usize,
     status: usize,
     pass: usize,
-    rmse: usize,
-    max: usize,
+    focus: Focus,
+    /// position_rmse and position_max, or the attitude's per-axis rmse and max.
+    rmse: Vec<usize>,
+    max: Vec<usize>,
     feasible: Option<usize>,
     travel: Option<usize>,
 }
 
-fn cols(rows: &Rows) -> Cols {
+impl Cols {
+    /// The judged RMSE of a row (`campaign::judged_error`, from its columns).
+    fn rmse(&self, r: &[String]) -> Option<f64> {
+        match self.focus {
+            Focus::Position => num(&r[self.rmse[0]]),
+            Focus::Attitude => {
+                let sq: Option<Vec<f64>> = self.rmse.iter().map(|&i| num(&r[i])).collect();
+                sq.map(|v| v.iter().map(|x| x * x).sum::<f64>().sqrt())
+            }
+        }
+    }
+
+    /// The judged error's largest value in a row.
+    fn max(&self, r: &[String]) -> Option<f64> {
+        let v: Option<Vec<f64>> = self.max.iter().map(|&i| num(&r[i])).collect();
+        v.map(|v| v.into_iter().fold(0.0, f64::max))
+    }
+}
+
+fn cols(rows: &Rows, focus: Focus) -> Cols {
     let c = |n: &str| rows.col(n).unwrap_or(0);
+    let (rmse, max) = match focus {
+        Focus::Position => (vec![c("position_rmse")], vec![c("position_max")]),
+        Focus::Attitude => (
+            ["rmse_phi", "rmse_theta", "rmse_psi"].map(c).to_vec(),
+            ["max_phi", "max_theta", "max_psi"].map(c).to_vec(),
+        ),
+    };
     Cols {
         sample: c("sample"),
         controller: c("controller"),
         status: c("status"),
         pass: c("pass"),
-        rmse: c("position_rmse"),
-        max: c("position_max"),
+        focus,
+        rmse,
+        max,
         feasible: rows.col("feasible"),
         travel: rows.col("rotor_travel"),
     }
 }
 
+/// How the judged error is printed: its name, unit and scale from SI.
+struct Judged {
+    what: &'static str,
+    unit: &'static str,
+    scale: f64,
+    si: &'static str,
+}
+
+fn judged(s: &Summary) -> Judged {
+    if s.judged == "attitude" {
+        Judged {
+            what: "attitude",
+            unit: "mrad",
+            scale: 1000.0,
+            si: "rad",
+        }
+    } else {
+        Judged {
+            what: "position",
+            unit: "cm",
+            scale: 100.0,
+            si: "m",
+        }
+    }
+}
+
+impl Judged {
+    fn fmt(&self, v: Option<f64>) -> String {
+        v.map(|v| format!("{:.1}", self.scale * v))
+            .unwrap_or_else(|| "–".into())
+    }
+}
+
+impl ControllerSummary {
+    fn rmse(&self) -> Option<&Quantiles> {
+        self.position_rmse.as_ref().or(self.attitude_rmse.as_ref())
+    }
+}
+
 pub fn summarize(l: &Loaded, rows: &Rows) -> Summary {
-    let c = cols(rows);
+    let focus = l.sampler.focus();
+    let c = cols(rows, focus);
     let p = &l.campaign.pass;
     let fin = |v: f64| v.is_finite().then_some(v);
     let controllers = l
@@ -158,17 +250,13 @@ pub fn summarize(l: &Loaded, rows: &Rows) -> Summary {
                 *statuses.entry(r[c.status].clone()).or_insert(0) += 1;
             }
             let ok: Vec<&&Vec<String>> = mine.iter().filter(|r| r[c.status] == "ok").collect();
-            let rmse: Vec<f64> = ok.iter().filter_map(|r| num(&r[c.rmse])).collect();
-            let pmax: Vec<f64> = ok.iter().filter_map(|r| num(&r[c.max])).collect();
+            let rmse: Vec<f64> = ok.iter().filter_map(|r| c.rmse(r)).collect();
+            let pmax: Vec<f64> = ok.iter().filter_map(|r| c.max(r)).collect();
             // worst: failed runs first (earliest failure), then the largest RMSE
             let mut order: Vec<&&Vec<String>> = mine.iter().collect();
             order.sort_by(|a, b| {
-                let key = |r: &Vec<String>| {
-                    (
-                        r[c.pass] == "true",
-                        -num(&r[c.rmse]).unwrap_or(f64::INFINITY),
-                    )
-                };
+                let key =
+                    |r: &Vec<String>| (r[c.pass] == "true", -c.rmse(r).unwrap_or(f64::INFINITY));
                 let (ka, kb) = (key(a), key(b));
                 ka.0.cmp(&kb.0).then(ka.1.total_cmp(&kb.1))
             });
@@ -177,10 +265,13 @@ pub fn summarize(l: &Loaded, rows: &Rows) -> Summary {
                 .take(10)
                 .map(|r| {
                     let k: u64 = r[c.sample].parse().unwrap_or(0);
+                    let rmse = c.rmse(r);
+                    let at = focus == Focus::Attitude;
                     Worst {
                         sample: k,
                         status: r[c.status].clone(),
-                        position_rmse: num(&r[c.rmse]),
+                        position_rmse: rmse.filter(|_| !at),
+                        attitude_rmse: rmse.filter(|_| at),
                         replay: replay_command(l, k, name),
                     }
                 })
@@ -203,8 +294,10 @@ pub fn summarize(l: &Loaded, rows: &Rows) -> Summary {
                 wilson95: [lo, hi],
                 statuses,
                 completed: ok.len() as u64,
-                position_rmse: quantiles(rmse),
-                position_max: quantiles(pmax),
+                position_rmse: quantiles(rmse.clone()).filter(|_| focus == Focus::Position),
+                position_max: quantiles(pmax.clone()).filter(|_| focus == Focus::Position),
+                attitude_rmse: quantiles(rmse).filter(|_| focus == Focus::Attitude),
+                attitude_max: quantiles(pmax).filter(|_| focus == Focus::Attitude),
                 worst,
                 infeasible: excluded.len() as u64,
                 infeasible_passes: excluded.iter().filter(|r| r[c.pass] == "true").count() as u64,
@@ -225,6 +318,10 @@ pub fn summarize(l: &Loaded, rows: &Rows) -> Summary {
         campaign: l.campaign.name.clone(),
         description: l.campaign.description.clone(),
         base: l.campaign.base.clone(),
+        judged: match focus {
+            Focus::Position => "position",
+            Focus::Attitude => "attitude",
+        },
         samples: l.campaign.samples,
         seed: l.campaign.seed,
         pass: PassSummary {
@@ -238,8 +335,19 @@ pub fn summarize(l: &Loaded, rows: &Rows) -> Summary {
 }
 
 /// The pass criteria of a campaign, as a sentence (no bound is ∞).
-fn pass_rule(p: &PassSummary) -> String {
+fn pass_rule(s: &Summary) -> String {
+    let p = &s.pass;
     let bound = |v: Option<f64>| v.map(|v| v.to_string()).unwrap_or_else(|| "∞".into());
+    if s.judged == "attitude" {
+        return format!(
+            "An attitude task (x and y are not controlled): a flight passes when it completes \
+(no crash, no divergence) with attitude RMSE over φ, θ, ψ ≤ {} rad, maximum attitude error ≤ {} rad \
+and the mixer saturated at most {:.0} % of the metrics window.",
+            bound(p.max_rmse),
+            bound(p.max_error),
+            100.0 * p.max_saturation
+        );
+    }
     format!(
         "A flight passes when it completes (no crash, no divergence) with position RMSE ≤ {} m, \
 maximum error ≤ {} m and the mixer saturated at most {:.0} % of the metrics window.",
@@ -247,11 +355,6 @@ maximum error ≤ {} m and the mixer saturated at most {:.0} % of the metrics wi
         bound(p.max_error),
         100.0 * p.max_saturation
     )
-}
-
-fn cm(v: Option<f64>) -> String {
-    v.map(|v| format!("{:.1}", 100.0 * v))
-        .unwrap_or_else(|| "–".into())
 }
 
 fn failures(c: &ControllerSummary) -> String {
@@ -289,16 +392,16 @@ struct RowCells {
 }
 
 impl RowCells {
-    fn of(c: &ControllerSummary) -> Self {
-        let q = c.position_rmse.as_ref();
+    fn of(c: &ControllerSummary, j: &Judged) -> Self {
+        let q = c.rmse();
         RowCells {
             success: format!("{:.1}", 100.0 * c.success_rate),
             wilson: c.wilson95.map(|w| format!("{:.1}", 100.0 * w)),
             rmse: [
-                cm(q.map(|q| q.p50)),
-                cm(q.map(|q| q.p90)),
-                cm(q.map(|q| q.p99)),
-                cm(q.map(|q| q.max)),
+                j.fmt(q.map(|q| q.p50)),
+                j.fmt(q.map(|q| q.p90)),
+                j.fmt(q.map(|q| q.p99)),
+                j.fmt(q.map(|q| q.max)),
             ],
             infeasible: infeasible_text(c),
             failures: failures(c),
@@ -311,19 +414,23 @@ pub fn print(s: &Summary) {
         "campaign {}: {} samples, seed {}",
         s.campaign, s.samples, s.seed
     );
+    let j = judged(s);
+    if s.judged == "attitude" {
+        println!("{}", pass_rule(s));
+    }
     println!(
         "{:<18} {:>7} {:>17} {:>9} {:>9} {:>9} {:>9}  {:<16} failures",
         "controller",
         "success",
         "Wilson 95 %",
-        "p50 cm",
-        "p90 cm",
-        "p99 cm",
-        "max cm",
+        format!("p50 {}", j.unit),
+        format!("p90 {}", j.unit),
+        format!("p99 {}", j.unit),
+        format!("max {}", j.unit),
         "infeasible"
     );
     for c in &s.controllers {
-        let r = RowCells::of(c);
+        let r = RowCells::of(c, &j);
         let [p50, p90, p99, max] = &r.rmse;
         println!(
             "{:<18} {:>6}% {:>7}–{:<5} % {p50:>9} {p90:>9} {p99:>9} {max:>9}  {:<16} {}",
@@ -380,6 +487,7 @@ fn esc(s: &str) -> String {
 fn scatter(
     title: &str,
     x_label: &str,
+    y_label: &str,
     ok: &[(f64, f64)],
     failed: &[f64],
     cats: &[String],
@@ -436,7 +544,7 @@ fn scatter(
         let _ = chart
             .configure_mesh()
             .x_desc(x_label)
-            .y_desc("log10 RMSE [m]")
+            .y_desc(y_label)
             .x_label_formatter(&cat_fmt)
             .x_labels(if cats.is_empty() {
                 5
@@ -461,7 +569,7 @@ fn scatter(
 }
 
 pub fn html(l: &Loaded, rows: &Rows, s: &Summary) -> String {
-    let c = cols(rows);
+    let c = cols(rows, l.sampler.focus());
     let mut b = String::new();
     let _ = writeln!(
         b,
@@ -471,11 +579,16 @@ pub fn html(l: &Loaded, rows: &Rows, s: &Summary) -> String {
         s.samples,
         s.seed,
         esc(&l.campaign.controllers.join(", ")),
-        esc(&pass_rule(&s.pass)),
+        esc(&pass_rule(s)),
     );
-    b += "<h2>Success and error per controller</h2>\n<table><tr><th>controller</th><th>runs</th><th>success</th><th>Wilson 95 %</th><th>failures</th><th>RMSE p50 [cm]</th><th>p90</th><th>p99</th><th>max</th><th>infeasible samples</th></tr>\n";
+    let j = judged(s);
+    let _ = writeln!(
+        b,
+        "<h2>Success and error per controller</h2>\n<table><tr><th>controller</th><th>runs</th><th>success</th><th>Wilson 95 %</th><th>failures</th><th>RMSE p50 [{}]</th><th>p90</th><th>p99</th><th>max</th><th>infeasible samples</th></tr>",
+        j.unit
+    );
     for cs in &s.controllers {
-        let q = cs.position_rmse.as_ref();
+        let q = cs.rmse();
         let _ = writeln!(
             b,
             "<tr><td style=\"text-align:left\">{}</td><td>{}</td><td>{:.1} %</td><td>{:.1}–{:.1} %</td><td style=\"text-align:left\">{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
@@ -485,10 +598,10 @@ pub fn html(l: &Loaded, rows: &Rows, s: &Summary) -> String {
             100.0 * cs.wilson95[0],
             100.0 * cs.wilson95[1],
             esc(&failures(cs)),
-            cm(q.map(|q| q.p50)),
-            cm(q.map(|q| q.p90)),
-            cm(q.map(|q| q.p99)),
-            cm(q.map(|q| q.max)),
+            j.fmt(q.map(|q| q.p50)),
+            j.fmt(q.map(|q| q.p90)),
+            j.fmt(q.map(|q| q.p99)),
+            j.fmt(q.map(|q| q.max)),
             infeasible_text(cs),
         );
     }
@@ -506,7 +619,7 @@ pub fn html(l: &Loaded, rows: &Rows, s: &Summary) -> String {
             .records
             .iter()
             .filter(|r| r[c.controller] == cs.controller && r[c.status] == "ok")
-            .filter_map(|r| num(&r[c.rmse]))
+            .filter_map(|r| c.rmse(r))
             .filter(|v| *v > 0.0)
             .map(f64::log10)
             .collect();
@@ -519,17 +632,26 @@ pub fn html(l: &Loaded, rows: &Rows, s: &Summary) -> String {
         .iter()
         .map(|(name, x, y)| Series::solid(name.clone(), x, y))
         .collect();
-    b += "<h2>ECDF of the position RMSE</h2>\n";
+    let _ = writeln!(b, "<h2>ECDF of the {} RMSE</h2>", j.what);
     b += &line_chart(
         "share of all runs with RMSE below x (completed runs only)",
-        "log10 position RMSE [m]",
+        &format!("log10 {} RMSE [{}]", j.what, j.si),
         "share of runs",
         &series,
     );
     let varied = l.sampler.columns();
     for cs in &s.controllers {
         let _ = writeln!(b, "<h2>{}</h2>", esc(&cs.controller));
-        b += "<p>Position RMSE against each varied quantity; red crosses are runs that did not complete.</p>\n<div style=\"display:flex;flex-wrap:wrap\">\n";
+        let what = if j.what == "position" {
+            "Position"
+        } else {
+            "Attitude"
+        };
+        let y_label = format!("log10 RMSE [{}]", j.si);
+        let _ = writeln!(
+            b,
+            "<p>{what} RMSE against each varied quantity; red crosses are runs that did not complete.</p>\n<div style=\"display:flex;flex-wrap:wrap\">"
+        );
         let mine: Vec<&Vec<String>> = rows
             .records
             .iter()
@@ -555,21 +677,25 @@ pub fn html(l: &Loaded, rows: &Rows, s: &Summary) -> String {
             let mut failed = Vec::new();
             for r in &mine {
                 let Some(x) = x_of(r) else { continue };
-                match (r[c.status] == "ok", num(&r[c.rmse])) {
+                match (r[c.status] == "ok", c.rmse(r)) {
                     (true, Some(e)) if e > 0.0 => ok.push((x, e.log10())),
                     _ => failed.push(x),
                 }
             }
-            b += &scatter(name, name, &ok, &failed, &cats);
+            b += &scatter(name, name, &y_label, &ok, &failed, &cats);
         }
-        b += "</div>\n<h3>Worst samples</h3>\n<table><tr><th>sample</th><th>status</th><th>RMSE [cm]</th><th style=\"text-align:left\">replay</th></tr>\n";
+        let _ = writeln!(
+            b,
+            "</div>\n<h3>Worst samples</h3>\n<table><tr><th>sample</th><th>status</th><th>RMSE [{}]</th><th style=\"text-align:left\">replay</th></tr>",
+            j.unit
+        );
         for w in &cs.worst {
             let _ = writeln!(
                 b,
                 "<tr><td>{}</td><td>{}</td><td>{}</td><td style=\"text-align:left\"><code>{}</code></td></tr>",
                 w.sample,
                 esc(&w.status),
-                cm(w.position_rmse),
+                j.fmt(w.rmse()),
                 esc(&w.replay)
             );
         }
@@ -632,14 +758,15 @@ are counted apart, with how many still passed (docs/sweep.md).\n",
         s.base,
         s.seed,
         s.samples,
-        pass_rule(&s.pass),
+        pass_rule(s),
     );
+    let j = judged(s);
     sec += "| controller | success | Wilson 95 % | RMSE p50 | RMSE p90 | failures | infeasible samples |\n|---|---:|---:|---:|---:|---|---|\n";
     for c in &s.controllers {
-        let r = RowCells::of(c);
+        let r = RowCells::of(c, &j);
         let _ = writeln!(
             sec,
-            "| {} | {} % | {}–{} % | {} cm | {} cm | {} | {} |",
+            "| {} | {} % | {}–{} % | {} {u} | {} {u} | {} | {} |",
             c.controller,
             r.success,
             r.wilson[0],
@@ -647,7 +774,8 @@ are counted apart, with how many still passed (docs/sweep.md).\n",
             r.rmse[0],
             r.rmse[1],
             r.failures,
-            r.infeasible
+            r.infeasible,
+            u = j.unit
         );
     }
     if let Some(t) = invalid_text(s) {
@@ -657,19 +785,20 @@ are counted apart, with how many still passed (docs/sweep.md).\n",
         let _ = writeln!(sec, "\n{t}.");
     }
     if let (Some(rule), Some(c)) = (&l.campaign.claim, s.controllers.first()) {
-        let median = c.position_rmse.as_ref().map(|q| q.p50);
+        let median = c.rmse().map(|q| q.p50);
         let _ = writeln!(
             sec,
             "\n{}. Rule: supported when the Wilson 95 % lower bound of `{}`'s success rate is at least {:.0} %, \
-else partly supported when its median RMSE is at most {} cm, else not supported. \
-Here the lower bound is {:.1} % and the median {} cm: **{}**.",
+else partly supported when its median RMSE is at most {} {u}, else not supported. \
+Here the lower bound is {:.1} % and the median {} {u}: **{}**.",
             rule.text,
             c.controller,
             100.0 * rule.supported_min_success,
-            100.0 * rule.partly_max_median_rmse,
+            j.scale * rule.partly_max_median_rmse,
             100.0 * c.wilson95[0],
-            cm(median),
-            rule.verdict(c.wilson95[0], median)
+            j.fmt(median),
+            rule.verdict(c.wilson95[0], median),
+            u = j.unit
         );
     }
     replace_results_section(path, &s.campaign, &sec)

@@ -102,7 +102,11 @@ pub fn run_pair(l: &Loaded, k: u64, controller: &str) -> (Vec<String>, u64, bool
     match l.sampler.sample(k) {
         Ok(s) => {
             let row = run_one(&s.scenario, controller, usize::MAX);
-            let pass = l.campaign.pass.passes(&row.status, row.metrics.as_ref());
+            let focus = rotorsim_model::compare::focus(&s.scenario);
+            let pass = l
+                .campaign
+                .pass
+                .passes(&row.status, row.metrics.as_ref(), focus);
             let (r, steps) = record(
                 k,
                 controller,

@@ -6,6 +6,7 @@
 //! sample and the field's path, so adding a field does not change the others'
 //! draws, and the thread that draws it does not matter.
 
+use crate::compare::Focus;
 use crate::metrics::Metrics;
 use crate::scenario::{ConfigError, Scenario};
 
@@ -84,12 +85,14 @@ pub const FAMILIES: &[&str] = &["circle", "figure8", "helix", "waypoints"];
 pub const MAX_ROUTE_POINTS: u64 = 10_000;
 
 /// `[pass]`: what counts as a successful flight (besides no crash, no divergence
-/// and finite values).
+/// and finite values). The error limits apply to what a flight is judged on
+/// ([`crate::compare::Focus`]): the 3-D position [m], or for an attitude task,
+/// whose x and y are not controlled (seed 001 §5.1), the attitude φ, θ, ψ [rad].
 #[derive(Clone, Debug, PartialEq)]
 pub struct PassRule {
-    /// Position RMSE limit [m].
+    /// RMSE limit of the judged error [m, or rad for an attitude task].
     pub max_rmse: f64,
-    /// Maximum position error limit [m].
+    /// Limit of the judged error's largest value [m, or rad for an attitude task].
     pub max_error: f64,
     /// Largest share of the window with the mixer saturated [0, 1].
     pub max_saturation: f64,
@@ -106,15 +109,35 @@ impl Default for PassRule {
 }
 
 impl PassRule {
-    /// `status` is the run status of `compare::run_one` ("ok", "crashed", …).
-    pub fn passes(&self, status: &str, m: Option<&Metrics>) -> bool {
+    /// `status` is the run status of `compare::run_one` ("ok", "crashed", …),
+    /// `focus` what the flight is judged on.
+    pub fn passes(&self, status: &str, m: Option<&Metrics>, focus: Focus) -> bool {
         match m {
             Some(m) if status == "ok" => {
-                m.position_rmse <= self.max_rmse
-                    && m.position_max <= self.max_error
+                let (rmse, max) = judged_error(m, focus);
+                rmse <= self.max_rmse
+                    && max <= self.max_error
                     && m.saturation_fraction <= self.max_saturation
             }
             _ => false,
+        }
+    }
+}
+
+/// The judged error's (RMSE, largest value): the 3-D position's [m], or the
+/// attitude's over φ, θ, ψ [rad] ([`crate::compare::primary_metric`] and the
+/// largest |e| of the three).
+pub fn judged_error(m: &Metrics, focus: Focus) -> (f64, f64) {
+    match focus {
+        Focus::Position => (m.position_rmse, m.position_max),
+        Focus::Attitude => {
+            let max = m
+                .axes
+                .iter()
+                .filter(|a| ["phi", "theta", "psi"].contains(&a.axis.as_str()))
+                .map(|a| a.max_abs)
+                .fold(0.0, f64::max);
+            (crate::compare::primary_metric(m, focus), max)
         }
     }
 }
@@ -127,7 +150,8 @@ pub struct ClaimRule {
     pub text: String,
     /// Supported when the Wilson 95 % lower bound of the success rate is at least this.
     pub supported_min_success: f64,
-    /// Otherwise partly supported when the median position RMSE [m] is at most this.
+    /// Otherwise partly supported when the median judged RMSE (position [m], or
+    /// attitude [rad] for an attitude task) is at most this.
     pub partly_max_median_rmse: f64,
 }
 
@@ -162,7 +186,7 @@ pub struct Campaign {
     pub claim: Option<ClaimRule>,
 }
 
-/// `[claim]`: text, supported_min_success (a share in [0, 1]), partly_max_median_rmse [m].
+/// `[claim]`: text, supported_min_success (a share in [0, 1]), partly_max_median_rmse [m, or rad for an attitude task].
 fn parse_claim(v: &toml::Value) -> Result<ClaimRule, ConfigError> {
     let Some(tab) = v.as_table() else {
         return err("claim", "expects a table");

@@ -58,6 +58,17 @@ fn draw(d: &Dist, rng: &mut ChaCha8Rng) -> toml::Value {
 }
 
 impl Sampler {
+    /// What the campaign's flights are judged on: an attitude task when the base
+    /// flies one and `[reference]` draws no routes (its families are all
+    /// position tasks).
+    pub fn focus(&self) -> crate::compare::Focus {
+        let kind = self.base.get("reference").and_then(|r| r.get("kind"));
+        match (&self.campaign.reference, kind.and_then(|k| k.as_str())) {
+            (None, Some("attitude")) => crate::compare::Focus::Attitude,
+            _ => crate::compare::Focus::Position,
+        }
+    }
+
     /// The varied-value columns of the CSV, in order.
     pub fn columns(&self) -> Vec<String> {
         let mut c: Vec<String> = self.campaign.vary.iter().map(|v| v.key.clone()).collect();
