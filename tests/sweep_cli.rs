@@ -332,7 +332,7 @@ max_error = 1.0
         c[0]["attitude_rmse"]["max"].as_f64().unwrap() < 0.005,
         "{summary}"
     );
-    assert!(c[0].get("position_rmse").is_none(), "{summary}");
+    assert!(c[0]["position_rmse"].is_null(), "{summary}");
     assert_eq!(c[1]["passes"], 0, "{summary}");
     // the rows keep the position figures under their own names
     let rows = std::fs::read_to_string(out.join("samples.csv")).unwrap();

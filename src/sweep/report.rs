@@ -28,8 +28,7 @@ pub struct Worst {
     pub sample: u64,
     pub status: String,
     /// The judged RMSE (`Summary::judged`): `position_rmse` [m] of a position
-    /// task, `attitude_rmse` [rad] of an attitude task.
-    #[serde(skip_serializing_if = "Option::is_none")]
+    /// task, `attitude_rmse` [rad] of an attitude task (its `position_rmse` null).
     pub position_rmse: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub attitude_rmse: Option<f64>,
@@ -56,9 +55,8 @@ pub struct ControllerSummary {
     /// "ok"): `position_*` [m] for a position task, `attitude_*` [rad] over φ, θ, ψ
     /// for an attitude task (`Summary::judged`).
     pub completed: u64,
-    #[serde(skip_serializing_if = "Option::is_none")]
+    /// null for an attitude task, whose figures are `attitude_*`.
     pub position_rmse: Option<Quantiles>,
-    #[serde(skip_serializing_if = "Option::is_none")]
     pub position_max: Option<Quantiles>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub attitude_rmse: Option<Quantiles>,
