@@ -5,6 +5,7 @@
 //! appends `samples.csv` row by row, resumes, replays and exports one sample,
 //! and writes `summary.json` and `report.html`.
 
+mod html;
 mod report;
 mod runner;
 
@@ -260,7 +261,7 @@ pub fn finish(l: &Loaded, out: &Path, results: Option<&Path>, print: bool) -> Re
         out.join("summary.json"),
         serde_json::to_string_pretty(&summary)?,
     )?;
-    crate::write_file(out.join("report.html"), report::html(l, &rows, &summary))?;
+    crate::write_file(out.join("report.html"), html::html(l, &rows, &summary))?;
     if print {
         report::print(&summary);
     }
