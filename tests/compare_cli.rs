@@ -184,20 +184,11 @@ fn committed_results_md_is_what_compare_produces_today() {
     // The robustness section comes from `rotorsim sweep` and is kept by
     // `compare` when it rewrites the file, so the fresh file starts as a copy.
     let d = tempfile::tempdir().unwrap();
-    let fresh = d.path().join("results.md");
-    std::fs::copy(
-        concat!(env!("CARGO_MANIFEST_DIR"), "/docs/results.md"),
-        &fresh,
-    )
-    .unwrap();
-    let o = Command::new(env!("CARGO_BIN_EXE_rotorsim"))
-        .args(["compare", "--out"])
-        .arg(d.path())
-        .arg("--results")
-        .arg(&fresh)
-        .output()
-        .expect("runs");
-    common::assert_ok(&o);
+    let fresh = common::copy_of_committed_results(d.path());
+    common::assert_ok(&compare_in(
+        d.path(),
+        &["--results", fresh.to_str().unwrap()],
+    ));
     let fresh = std::fs::read_to_string(&fresh).unwrap();
     common::assert_is_committed_results(
         &fresh,

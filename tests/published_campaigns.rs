@@ -31,12 +31,7 @@ fn run(args: &[&str], results: &Path, out: &Path) {
 #[test]
 fn campaign_sections_of_results_md_are_what_sweep_and_claims_write_today() {
     let d = tempfile::tempdir().unwrap();
-    let results = d.path().join("results.md");
-    std::fs::copy(
-        concat!(env!("CARGO_MANIFEST_DIR"), "/docs/results.md"),
-        &results,
-    )
-    .unwrap();
+    let results = common::copy_of_committed_results(d.path());
     for (k, args) in SECTIONS.iter().enumerate() {
         run(args, &results, &d.path().join(format!("out{k}")));
     }

@@ -33,6 +33,18 @@ pub fn read_json(path: &Path) -> serde_json::Value {
     serde_json::from_str(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
 }
 
+/// A copy of docs/results.md in `dir`, named results.md, for a test that
+/// regenerates part of it: the sections it does not write are kept as they are.
+pub fn copy_of_committed_results(dir: &Path) -> std::path::PathBuf {
+    let copy = dir.join("results.md");
+    std::fs::copy(
+        concat!(env!("CARGO_MANIFEST_DIR"), "/docs/results.md"),
+        &copy,
+    )
+    .unwrap();
+    copy
+}
+
 /// Assert that `fresh`, a results file the test regenerated, is docs/results.md
 /// byte for byte. On a mismatch the message names the first differing line, and
 /// either the platform the committed file was made on (crash times and the errors
