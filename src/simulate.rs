@@ -35,7 +35,9 @@ pub struct SimulateArgs {
     /// Controller from the registry (see `rotorsim controllers`).
     #[arg(long)]
     pub controller: Option<String>,
-    /// Simulated duration [s].
+    /// Simulated duration [s]. One at or before the scenario's `metrics_start`
+    /// (the take-off transient it leaves out) measures the whole run: the
+    /// metrics then start at 0. `[sim] duration` in a file is not adjusted.
     #[arg(long)]
     pub duration: Option<f64>,
     /// Output directory (default `out/<scenario>`).
@@ -382,22 +384,19 @@ pub fn observe_run<S: RowSink, P: Plant>(
 /// past their bound, or metrics that are not finite): simulate's status says
 /// the flight ran to its end, and this warning says how it would be counted.
 fn diverged_warning(s: &Scenario, m: &Metrics) -> Option<HealthWarning> {
-    use rotorsim_model::compare::{
-        completed_status, focus, DIVERGENCE_ATTITUDE, DIVERGENCE_POSITION,
-    };
-    let status = completed_status(focus(s), m);
+    use rotorsim_model::compare::{completed_status, divergence, focus};
+    let f = focus(s);
+    let status = completed_status(f, m);
     (status != "ok").then(|| HealthWarning {
         kind: "diverged".into(),
         signal: None,
-        message: if status == "non-finite" {
-            "the metrics are not finite: compare and sweep count this run as non-finite".into()
-        } else {
-            format!(
-                "the error passed the divergence bound ({DIVERGENCE_POSITION} m in position, \
-                 {DIVERGENCE_ATTITUDE} rad in attitude; the position error reached {:.3} m): \
-                 compare and sweep count this run as diverged",
-                m.position_max
-            )
+        message: match divergence(f, m) {
+            Some(what) if m.finite => {
+                format!("{what}: compare and sweep count this run as diverged")
+            }
+            _ => {
+                "the metrics are not finite: compare and sweep count this run as non-finite".into()
+            }
         },
     })
 }

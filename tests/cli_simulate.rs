@@ -805,6 +805,61 @@ fn a_completed_run_that_compare_counts_as_diverged_is_warned_about() {
     );
 }
 
+/// A yaw reference outside (−π, π] is flown the short way round (4 rad as
+/// −2.28 rad) by every controller, and the metrics take the yaw error the same
+/// way: the hover holds, with no yaw error and no "diverged" (the error was
+/// 2π, and the warning named the position error, 1e-7 m). A yaw that does
+/// cross its bound is named in the warning.
+#[test]
+fn a_yaw_reference_past_pi_is_tracked_the_short_way_round() {
+    let d = tempfile::tempdir().unwrap();
+    let run = |name: &str, toml: &str| {
+        let cfg = d.path().join(format!("{name}.toml"));
+        std::fs::write(&cfg, toml).unwrap();
+        let out = simulate(
+            &d.path().join(name),
+            &["--config", cfg.to_str().unwrap(), "--json"],
+        );
+        common::assert_ok(&out);
+        serde_json::from_slice::<serde_json::Value>(&out.stdout).unwrap()
+    };
+    for controller in ["dual-nn-smc", "pd", "lqr"] {
+        let j = run(
+            controller,
+            &format!(
+                "preset = \"hover\"\n[sim]\nduration = 10.0\n[controller]\nname = \"{controller}\"\n\
+                 [reference]\nkind = \"hover\"\nposition = [0.0, 0.0, 1.0]\nyaw = 4.0\n"
+            ),
+        );
+        let psi = j["metrics"]["axes"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|a| a["axis"] == "psi")
+            .unwrap()
+            .clone();
+        assert!(
+            psi["max_abs"].as_f64().unwrap() < 0.05,
+            "{controller}: {psi}"
+        );
+        assert!(
+            !j["warnings"].to_string().contains("diverged"),
+            "{controller}: {}",
+            j["warnings"]
+        );
+    }
+    // with the metrics from t = 0, the first 3 rad of a turn pass the 1 rad
+    // bound, and the warning says it was the yaw
+    let j = run(
+        "turn",
+        "preset = \"hover\"\n[sim]\nduration = 4.0\nmetrics_start = 0.0\n[controller]\nname = \"pd\"\n\
+         [reference]\nkind = \"hover\"\nposition = [0.0, 0.0, 1.0]\nyaw = 3.0\n",
+    );
+    let warnings = j["warnings"].to_string();
+    assert!(warnings.contains("the psi error reached"), "{warnings}");
+    assert!(!warnings.contains("position error"), "{warnings}");
+}
+
 /// Standard output that takes nothing (`> /dev/full`): one error line and exit
 /// 1, as any other error (println! panicked with a backtrace, exit 101).
 #[test]

@@ -125,28 +125,42 @@ pub fn headline(m: &Metrics, f: Focus) -> Headline {
 }
 
 /// The status of a run that completed: "non-finite", "diverged" (see
-/// [`DIVERGENCE_POSITION`]) or "ok".
+/// [`DIVERGENCE_POSITION`] and [`divergence`]) or "ok".
 pub fn completed_status(f: Focus, m: &Metrics) -> &'static str {
-    let max_err = |names: &[&str]| {
-        m.axes
-            .iter()
-            .filter(|a| names.contains(&a.axis.as_str()))
-            .map(|a| a.max_abs)
-            .fold(0.0, f64::max)
-    };
-    let diverged = match f {
-        Focus::Position => {
-            m.position_max > DIVERGENCE_POSITION || max_err(&["psi"]) > DIVERGENCE_ATTITUDE
-        }
-        Focus::Attitude => max_err(&["phi", "theta", "psi"]) > DIVERGENCE_ATTITUDE,
-    };
     if !m.finite {
         "non-finite"
-    } else if diverged {
+    } else if divergence(f, m).is_some() {
         "diverged"
     } else {
         "ok"
     }
+}
+
+/// The error that passed its divergence bound, in words ("the position error
+/// reached 7.2 m, over the bound of 5 m"), or `None`: on a position task the 3-D
+/// position error or the yaw error, on an attitude task the roll, pitch or yaw
+/// error. The first that passes is named.
+pub fn divergence(f: Focus, m: &Metrics) -> Option<String> {
+    if f == Focus::Position && m.position_max > DIVERGENCE_POSITION {
+        return Some(format!(
+            "the position error reached {:.3} m, over the bound of {DIVERGENCE_POSITION} m",
+            m.position_max
+        ));
+    }
+    let angles: &[&str] = match f {
+        Focus::Position => &["psi"],
+        Focus::Attitude => &["phi", "theta", "psi"],
+    };
+    m.axes
+        .iter()
+        .filter(|a| angles.contains(&a.axis.as_str()))
+        .find(|a| a.max_abs > DIVERGENCE_ATTITUDE)
+        .map(|a| {
+            format!(
+                "the {} error reached {:.3} rad, over the bound of {DIVERGENCE_ATTITUDE} rad",
+                a.axis, a.max_abs
+            )
+        })
 }
 
 /// Fly `base` with `controller`: its row of the matrix, with every

@@ -48,8 +48,8 @@ pub const GROWTH_RATIO: f64 = 1.5;
 /// estimate's projection bound, or of one unit when it has none.
 pub const GROWTH_FLOOR: f64 = 1e-6;
 /// A rotor-speed command that travels more than this many times the hover
-/// speed per second over the window (its total variation over the logged rows)
-/// rings. Over the 121 preset flights (11 presets × 11 controllers), the
+/// speed per second over the window (its total variation over every control
+/// step, [`RowSink::control_step`]) rings. Over the 121 preset flights (11 presets × 11 controllers), the
 /// position flights stay at 0.11 or below and the attitude steps and tracking at
 /// 0.61 or below, but for three that ring at 2.6 to 8.
 pub const RINGING_TRAVEL: f64 = 1.0;
@@ -138,18 +138,23 @@ pub struct HealthMonitor {
     travel: RotorTravel,
 }
 
-/// The rotor-speed commands' travel over the rows from `t0` on: each one's total
-/// variation per second, in hover speeds ([`RotorTravel::busiest`]). A row sink,
-/// shared by the ringing check and the campaigns' `rotor_travel` column.
+/// The rotor-speed commands' travel from `t0` on: each one's total variation per
+/// second, in hover speeds ([`RotorTravel::busiest`]), over every control step
+/// when the run gives them ([`RowSink::control_step`]), else over the rows. A
+/// row sink, shared by the ringing check and the campaigns' `rotor_travel` column.
 pub struct RotorTravel {
     t: Option<usize>,
     t0: f64,
-    rotors: Vec<(&'static str, usize)>,
+    /// (name, index in [`ROTOR_COMMANDS`], column) of each rotor command logged.
+    rotors: Vec<(&'static str, usize, usize)>,
     last: [f64; 4],
     total: [f64; 4],
     hover_omega: f64,
-    /// The first and the last time of the rows seen.
+    /// The first and the last time of the rows (or steps) seen.
     span: (f64, f64),
+    /// [`RowSink::control_step`] has been called: the travel is summed over every
+    /// control step, and the rows are not read.
+    stepped: bool,
 }
 
 impl RotorTravel {
@@ -161,12 +166,14 @@ impl RotorTravel {
             t0,
             rotors: ROTOR_COMMANDS
                 .iter()
-                .filter_map(|&n| Some((n, col(n)?)))
+                .enumerate()
+                .filter_map(|(k, &n)| Some((n, k, col(n)?)))
                 .collect(),
             last: [f64::NAN; 4],
             total: [0.0; 4],
             hover_omega,
             span: (f64::NAN, f64::NAN),
+            stepped: false,
         }
     }
 
@@ -177,30 +184,50 @@ impl RotorTravel {
         self.rotors
             .iter()
             .enumerate()
-            .map(|(i, (name, _))| (*name, self.total[i] / seconds / self.hover_omega))
+            .map(|(i, (name, ..))| (*name, self.total[i] / seconds / self.hover_omega))
             .filter(|(_, travel)| travel.is_finite())
             .max_by(|a, b| a.1.total_cmp(&b.1))
     }
 }
 
-impl RowSink for RotorTravel {
-    fn push(&mut self, row: &[f64]) -> ControlFlow<()> {
-        let t = self.t.map_or(f64::NAN, |c| row[c]);
+impl RotorTravel {
+    /// Add the commands at time `t`; `omega(k)` is the command of
+    /// `ROTOR_COMMANDS[k]`.
+    fn add(&mut self, t: f64, omega: impl Fn(usize) -> f64) {
         if t.is_nan() || t < self.t0 - 1e-12 {
-            return ControlFlow::Continue(());
+            return;
         }
         if self.span.0.is_nan() {
             self.span.0 = t;
         }
         self.span.1 = t;
-        for (i, &(_, col)) in self.rotors.iter().enumerate() {
-            let v = row[col];
+        for (i, &(_, k, _)) in self.rotors.iter().enumerate() {
+            let v = omega(k);
             if self.last[i].is_finite() && v.is_finite() {
                 self.total[i] += (v - self.last[i]).abs();
             }
             self.last[i] = v;
         }
+    }
+}
+
+impl RowSink for RotorTravel {
+    fn push(&mut self, row: &[f64]) -> ControlFlow<()> {
+        if !self.stepped {
+            let t = self.t.map_or(f64::NAN, |c| row[c]);
+            let mut cols = [0; 4];
+            for &(_, k, col) in &self.rotors {
+                cols[k] = col;
+            }
+            self.add(t, |k| row[cols[k]]);
+        }
         ControlFlow::Continue(())
+    }
+
+    /// The travel over every step, the same for any `log_every`.
+    fn control_step(&mut self, t: f64, _wrench: &[f64; 4], omega: &[f64; 4]) {
+        self.stepped = true;
+        self.add(t, |k| omega[k]);
     }
 }
 
@@ -292,7 +319,7 @@ impl HealthMonitor {
                 kind: "rotor_ringing".into(),
                 signal: Some(name.into()),
                 message: format!(
-                    "the rotor-speed commands ring: {name} travels {travel:.2} times the hover speed per second over the metrics window (total variation of the logged rows; warning above {RINGING_TRAVEL}), as an attitude loop ringing through the actuator's lag does"
+                    "the rotor-speed commands ring: {name} travels {travel:.2} times the hover speed per second over the metrics window (total variation over every control step; warning above {RINGING_TRAVEL}), as an attitude loop ringing through the actuator's lag does"
                 ),
             });
         }
@@ -349,6 +376,10 @@ impl HealthMonitor {
 }
 
 impl RowSink for HealthMonitor {
+    fn control_step(&mut self, t: f64, wrench: &[f64; 4], omega: &[f64; 4]) {
+        self.travel.control_step(t, wrench, omega);
+    }
+
     fn push(&mut self, row: &[f64]) -> ControlFlow<()> {
         let t = self.t.map_or(f64::NAN, |c| row[c]);
         let (t0, t1) = self.window;

@@ -102,6 +102,23 @@ pub const AXES: [(&str, &str, &str); 6] = [
 
 pub(crate) const CONTROLS: [&str; 4] = ["U1", "U2", "U3", "U4"];
 
+/// The index of yaw in [`AXES`]: the one angle that wraps.
+const YAW: usize = 5;
+
+/// The tracking error e = y_ref − y of axis `k` of [`AXES`]. The yaw error goes
+/// the short way round, wrapped to (−π, π] as every controller takes it: a yaw
+/// reference of 4 rad is flown as −2.28 rad, at no error. Roll and pitch stay
+/// within the tilt limit and are not wrapped.
+#[inline]
+pub fn axis_error(k: usize, reference: f64, y: f64) -> f64 {
+    let e = reference - y;
+    if k == YAW {
+        crate::controller::wrap_angle(e)
+    } else {
+        e
+    }
+}
+
 /// Settling band: 2 % of the reference's range on that axis, at least 2 % of one
 /// unit (1 m or 1 rad) so that a constant reference still has a band.
 pub fn settling_band(reference: &[f64]) -> f64 {
@@ -141,7 +158,7 @@ pub fn compute(trace: &Trace, window_start: f64) -> Option<Metrics> {
         let (Some(y), Some(r)) = (trace.column(name), trace.column(rname)) else {
             continue;
         };
-        let e: Vec<f64> = (0..n).map(|i| r[i] - y[i]).collect();
+        let e: Vec<f64> = (0..n).map(|i| axis_error(k, r[i], y[i])).collect();
         if k < 3 {
             for i in 0..n {
                 pos_sq[i] += e[i] * e[i];

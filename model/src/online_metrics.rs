@@ -19,7 +19,7 @@
 use std::collections::VecDeque;
 use std::ops::ControlFlow;
 
-use crate::metrics::{AxisMetrics, ControlMetrics, Metrics, AXES, CONTROLS};
+use crate::metrics::{axis_error, AxisMetrics, ControlMetrics, Metrics, AXES, CONTROLS};
 use crate::sink::RowSink;
 
 /// The starting value of `Iterator::sum` for f64: the batch code sums with it, so
@@ -101,6 +101,8 @@ struct AxisAcc {
     unit: &'static str,
     y: usize,
     r: usize,
+    /// Index in [`AXES`].
+    k: usize,
     /// One of x, y, z: part of the position error.
     position: bool,
     sq: f64,
@@ -128,6 +130,8 @@ impl AxisAcc {
 struct ControlAcc {
     name: &'static str,
     col: usize,
+    /// Index in [`CONTROLS`], and in the wrench of [`RowSink::control_step`].
+    k: usize,
     effort: f64,
     tv: f64,
     prev: Option<f64>,
@@ -158,6 +162,16 @@ pub struct OnlineMetrics {
     pos_max: f64,
     saturation: f64,
     finite: bool,
+    /// [`RowSink::control_step`] has been called: the effort and the chattering
+    /// are summed over every control step of the window, not over the rows.
+    stepped: bool,
+    /// The newest step in the window (its time and wrench), added when the next
+    /// one gives its dt, and the spacing before it.
+    step_pending: Option<(f64, [f64; 4])>,
+    step_dt: f64,
+    /// The newest step, in the window or not: the window of a run that ended
+    /// before it is its last step, as it is its last row.
+    step_last: Option<(f64, [f64; 4])>,
 }
 
 impl OnlineMetrics {
@@ -172,6 +186,7 @@ impl OnlineMetrics {
                     unit,
                     y: idx(name)?,
                     r: idx(rname)?,
+                    k,
                     position: k < 3,
                     sq: 0.0,
                     abs: 0.0,
@@ -189,10 +204,12 @@ impl OnlineMetrics {
             .collect();
         let controls = CONTROLS
             .iter()
-            .filter_map(|&name| {
+            .enumerate()
+            .filter_map(|(k, &name)| {
                 Some(ControlAcc {
                     name,
                     col: idx(name)?,
+                    k,
                     effort: sum_zero(),
                     tv: sum_zero(),
                     prev: None,
@@ -217,6 +234,10 @@ impl OnlineMetrics {
             pos_max: 0.0,
             saturation: sum_zero(),
             finite: true,
+            stepped: false,
+            step_pending: None,
+            step_dt: f64::NAN,
+            step_last: None,
         }
     }
 
@@ -236,7 +257,7 @@ impl OnlineMetrics {
         }
         // settling (all rows)
         for a in &mut self.axes {
-            let e = (row[a.r] - row[a.y]).abs();
+            let e = axis_error(a.k, row[a.r], row[a.y]).abs();
             while a.settle.last().is_some_and(|&(v, _)| v <= e) {
                 a.settle.pop();
             }
@@ -248,7 +269,7 @@ impl OnlineMetrics {
         self.span += dt;
         let mut pos_sq = 0.0;
         for a in &mut self.axes {
-            let e = row[a.r] - row[a.y];
+            let e = axis_error(a.k, row[a.r], row[a.y]);
             if a.position {
                 pos_sq += e * e;
             }
@@ -259,6 +280,9 @@ impl OnlineMetrics {
         self.pos += pos_sq * dt;
         self.pos_max = self.pos_max.max(pos_sq.sqrt());
         for c in &mut self.controls {
+            if self.stepped {
+                break;
+            }
             let u = row[c.col];
             c.effort += u * u * dt;
             if i > first {
@@ -275,8 +299,19 @@ impl OnlineMetrics {
         }
     }
 
+    /// The effort of the pending step, held for `dt`.
+    fn add_pending_step(&mut self, dt: f64) {
+        if let Some((_, w)) = self.step_pending {
+            for c in &mut self.controls {
+                c.effort += w[c.k] * w[c.k] * dt;
+            }
+        }
+    }
+
     /// The metrics of the rows received, as `metrics::compute` gives them for the
-    /// same rows; `None` without a time column or with fewer than two rows.
+    /// same rows (with the effort and the chattering of every control step when
+    /// the run gave them, [`RowSink::control_step`]); `None` without a time
+    /// column or with fewer than two rows.
     pub fn finish(mut self) -> Option<Metrics> {
         self.t?;
         let n = self.n;
@@ -286,6 +321,17 @@ impl OnlineMetrics {
         let t_last = self.pending[self.t?];
         let dt_last = t_last - self.prev_t;
         self.process(n - 1, dt_last, None, true);
+        // the last step holds for the spacing before it, as the last row does;
+        // a run that ended before the window has its last step for a window
+        if self.step_pending.is_none() {
+            self.step_pending = self.step_last;
+        }
+        let dt = if self.step_dt.is_nan() {
+            dt_last
+        } else {
+            self.step_dt
+        };
+        self.add_pending_step(dt);
         let first = self.first?;
         let span = self.span;
         let axes = self
@@ -347,6 +393,29 @@ impl OnlineMetrics {
 }
 
 impl RowSink for OnlineMetrics {
+    /// The effort and the chattering over every step from `window_start` on,
+    /// each step held until the next: with every step logged they are the rows'
+    /// sums, term for term.
+    fn control_step(&mut self, t: f64, wrench: &[f64; 4], _omega: &[f64; 4]) {
+        self.stepped = true;
+        self.step_last = Some((t, *wrench));
+        if t < self.window_start - 1e-12 {
+            return;
+        }
+        if let Some((t_prev, _)) = self.step_pending {
+            self.step_dt = t - t_prev;
+            self.add_pending_step(self.step_dt);
+        }
+        for c in &mut self.controls {
+            let u = wrench[c.k];
+            if let Some(p) = c.prev {
+                c.tv += (u - p).abs();
+            }
+            c.prev = Some(u);
+        }
+        self.step_pending = Some((t, *wrench));
+    }
+
     fn push(&mut self, row: &[f64]) -> ControlFlow<()> {
         debug_assert_eq!(row.len(), self.ncols);
         let i = self.n;

@@ -141,7 +141,8 @@ impl<P: Plant> ScenarioSim<P> {
     }
 
     /// The run loop: every `log_every`-th step (and the step that ends the run
-    /// with a non-Ok status) is handed to `sink` as it is produced. `progress`
+    /// with a non-Ok status) is handed to `sink` as it is produced, and every
+    /// step to [`RowSink::control_step`]. `progress`
     /// is called every 1000 steps with the step count; a `Break` from it or
     /// from the sink stops the run after the current step (`RunEnd::stopped`).
     pub fn run_with<S: RowSink + ?Sized>(
@@ -157,6 +158,8 @@ impl<P: Plant> ScenarioSim<P> {
         while !self.done() {
             let k = self.closed_loop.steps;
             status = self.step();
+            let last = &self.closed_loop.last;
+            sink.control_step(last.t, &last.mix.wrench, &last.mix.omega);
             if k.is_multiple_of(every) || !status.is_ok() {
                 self.closed_loop.record(&mut row);
                 stopped |= sink.push(&row).is_break();
