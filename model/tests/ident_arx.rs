@@ -175,3 +175,27 @@ fn a_free_run_that_leaves_the_data_has_diverged() {
     let near: Vec<f64> = y.iter().map(|v| 3.0 * v).collect();
     assert!(!diverged(&y, &near), "a poor fit is not a diverged run");
 }
+
+/// On noise-free data every order at or above the true one fits to rounding,
+/// and ln V of the rounding errors picked the largest (na = 6, nb = 4, with a
+/// cancelling pole at z = 1 that then failed the stability check). The loss
+/// floor makes those orders tie, and the penalty picks the true one: with a
+/// white input and with a slow piecewise-constant one.
+#[test]
+fn noiseless_order_search_picks_the_true_order() {
+    let n = 2100;
+    let slow: Vec<f64> = prbs(n / 20, 10, 1, 1.0, 0.0, 9)
+        .iter()
+        .flat_map(|&v| std::iter::repeat_n(v, 20))
+        .collect();
+    for (name, u) in [
+        ("white", white_noise(n, 1.0, 0.0, 7)),
+        ("held 20 samples", slow),
+    ] {
+        let y = simulate(&u, &vec![0.0; u.len()]);
+        let (best, table) = arx_order_search(&u, &y, 0.1, &OrderSearch::default()).unwrap();
+        let mut sorted = table.clone();
+        sorted.sort_by(|a, b| a.criterion.total_cmp(&b.criterion));
+        assert_eq!(best.order, TRUE_ORDER, "{name}: {:#?}", &sorted[..6]);
+    }
+}

@@ -194,9 +194,19 @@ impl Default for OrderSearch {
     }
 }
 
+/// The share of the output's variance below which a one-step loss is the data's
+/// own rounding (a residual under 1e-9 of the output's spread): the order search
+/// takes such a loss as this floor. On noise-free data (a simulator's trace) every
+/// order at or above the true one fits to rounding, and ln V of the rounding
+/// errors, not the penalty, picked the largest order: na = 6, nb = 4 with a
+/// cancelling pole at z = 1 on an exact ARX(2, 2). With the floor the exact
+/// orders tie on the loss and the penalty picks the smallest.
+pub const LOSS_FLOOR: f64 = 1e-18;
+
 /// Order selection over na ∈ 1..=na_max, nb ∈ 1..=nb_max, nk ∈ nk_min..=nk_max by the
 /// information criterion. All candidates use the same residual samples (from the
-/// largest start index of the search) so that their losses are comparable.
+/// largest start index of the search) so that their losses are comparable, and a
+/// loss below [`LOSS_FLOOR`] of the output's variance counts as that floor.
 pub fn arx_order_search(
     u: &[f64],
     y: &[f64],
@@ -204,6 +214,11 @@ pub fn arx_order_search(
     search: &OrderSearch,
 ) -> Result<(ArxModel, Vec<OrderCandidate>), IdentError> {
     let common_start = search.na_max.max(search.nk_max + search.nb_max - 1);
+    let rest = y.get(common_start..).unwrap_or(&[]);
+    let mean = rest.iter().sum::<f64>() / rest.len().max(1) as f64;
+    let spread =
+        rest.iter().map(|v| (v - mean) * (v - mean)).sum::<f64>() / rest.len().max(1) as f64;
+    let floor = (LOSS_FLOOR * spread).max(1e-300);
     let mut best: Option<(f64, ArxModel)> = None;
     let mut table = Vec::new();
     for nk in search.nk_min..=search.nk_max {
@@ -212,7 +227,7 @@ pub fn arx_order_search(
                 let order = ArxOrder { na, nb, nk };
                 let m = arx_fit_from(u, y, order, ts, common_start, search.offset)?;
                 let c = search.criterion.value(
-                    m.loss.max(1e-300),
+                    m.loss.max(floor),
                     n_cols(order, search.offset),
                     m.n_used,
                 );
