@@ -24,6 +24,7 @@ import csv
 import json
 import numbers
 import os
+import re
 import tempfile
 from dataclasses import dataclass, field
 from typing import Any, Dict, List, Mapping, Optional, Sequence, Union
@@ -344,11 +345,14 @@ def compare(
     for c in _list(configs, "configs", "a scenario file", paths=True):
         argv += ["--config", c]
     names = _list(controllers, "controllers", "a registry name")
+    for name, given in (("scenarios", scenarios), ("controllers", controllers)):
+        if isinstance(given, (list, tuple)) and not given:
+            raise ValueError(f"{name}: an empty list; None takes the default")
     if names:
         argv += ["--controllers", ",".join(names)]
     if jobs is not None:
         argv += ["--jobs", str(_whole(jobs, "jobs"))]
-    code = _native.compare(argv)
+    code = _cli(_native.compare, argv)
     return {"out": out, "exit_code": code, "rows": _read_csv(os.path.join(out, "compare.csv"))}
 
 
@@ -359,10 +363,15 @@ def identify(
     output: Optional[str] = None,
     seed: Optional[int] = None,
     snr_db: Optional[float] = None,
+    force: bool = False,
     **options: Any,
 ) -> Dict[str, Any]:
     """TRMS identification (ARX and NN-NARX) or a CSV column pair, as
     ``rotorsim identify``; the content of identify.json.
+
+    The report goes to ``out`` (default: a new temporary folder). A folder that
+    holds an earlier run's report raises ``ValueError`` unless ``force=True``, as
+    ``rotorsim identify`` refuses it without ``--force``.
 
     Other ``rotorsim identify`` options are keywords with ``_`` for ``-``
     (``ts=0.01``, ``val_fraction=0.3``, ``integrating=True``, ``nk_min=0``,
@@ -372,6 +381,11 @@ def identify(
     ``snr_db`` (default 25), ``snr_reference``, ``preset`` and ``records`` of the
     TRMS mode (no ``csv``). An option of the other mode raises ValueError.
     """
+    if seed is not None:
+        seed = _whole(seed, "seed")
+    if snr_db is not None:
+        snr_db = _real(snr_db, "snr_db")
+    force = _flag(force, "force")
     given = dict(options, input=input, output=output, seed=seed, snr_db=snr_db)
     # None (and False for a switch) is an option not given
     given = {k: v for k, v in given.items() if v is not None and v is not False}
@@ -384,7 +398,7 @@ def identify(
         if wrong:
             raise ValueError(f"{wrong[0]}: only without csv= (an option of the TRMS mode)")
     out = _out_dir(out, "identify")
-    argv = ["--out", out, "--force"]
+    argv = ["--out", out, "--quiet"] + (["--force"] if force else [])
     if seed is not None:
         argv += ["--seed", str(seed)]
     if snr_db is not None:
@@ -396,13 +410,34 @@ def identify(
     if output is not None:
         argv += ["--output", _name(output, "output", "a column name")]
     argv += _options(options)
-    summary = json.loads(_native.identify(argv))
+    summary = json.loads(_cli(_native.identify, argv))
     return summary
 
 
 #: Options of ``identify(csv=...)`` and of its TRMS mode.
 _CSV_ONLY = ("input", "output", "ts", "val_fraction", "integrating", "nk_min", "nk_max")
 _TRMS_ONLY = ("seed", "snr_db", "snr_reference", "preset", "records")
+
+
+#: The switches among the keywords that become command-line flags: their flag
+#: in a message is the keyword set to True.
+_SWITCHES = ("force", "integrating", "records", "resume")
+
+
+def _keyword(m: "re.Match[str]") -> str:
+    name = m.group(1).replace("-", "_")
+    return f"{name}=True" if m.group(2) is None and name in _SWITCHES else name
+
+
+def _cli(native: Any, argv: List[str]) -> Any:
+    """Call a command of the native module with ``argv``; a ValueError names the
+    keywords, not the command-line flags they became (``--snr-db <SNR_DB>`` is
+    ``snr_db``, ``--force`` is ``force=True``)."""
+    try:
+        return native(argv)
+    except ValueError as e:
+        text = re.sub(r"--([a-z][a-z0-9-]*)( <[A-Z_]+>| [A-Z]+\b)?", _keyword, str(e))
+        raise ValueError(text) from None
 
 
 def _options(options: Mapping[str, Any]) -> List[str]:
@@ -474,7 +509,7 @@ def sweep(
             argv += ["--threads", str(_whole(threads, "threads"))]
         if results is not None:
             argv += ["--results", results]
-        code, summary = _native.sweep_local(argv)
+        code, summary = _cli(_native.sweep_local, argv)
         if code == 130:
             raise KeyboardInterrupt(f"sweep interrupted; finished rows are in {out}/samples.csv")
         if code != 0:

@@ -10,7 +10,7 @@
 ``rotorsim/Hover-v0``: hold (0, 0, 1) m, yaw 0, for 10 s, starting within
 ``init_noise`` of it, no disturbance (the ``hover`` preset's vehicle).
 ``rotorsim/Track-v0``: the ``circle`` preset: take off, then a 1 m / 0.5 rad/s
-circle at 1 m with the seed-000 wind and noise disturbances, 20 s.
+circle at 1 m with the seed-000 wind and noise disturbances, 40 s (the preset's duration).
 
 Spaces and rules (one step = one control period, ``control_dt``, 1 ms):
 

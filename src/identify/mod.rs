@@ -38,6 +38,9 @@ pub struct IdentifyArgs {
     /// Print the JSON summary on stdout instead of the table.
     #[arg(long)]
     pub json: bool,
+    /// Print nothing on success (the files are written as usual).
+    #[arg(long, conflicts_with = "json")]
+    pub quiet: bool,
     /// Seed of the excitation and noise (TRMS mode).
     #[arg(long, default_value_t = 3, conflicts_with = "csv")]
     pub seed: u64,
@@ -205,7 +208,7 @@ pub fn run(args: &IdentifyArgs) -> Result<()> {
     }
     if args.json {
         println!("{json}");
-    } else {
+    } else if !args.quiet {
         print_table(&summary);
         println!(
             "wrote {} and {} in {:.2} s",

@@ -153,6 +153,20 @@ def test_identify_returns_identify_json(tmp_path):
     assert py == json.loads((tmp_path / "cli" / "identify.json").read_text())
 
 
+def test_identify_keeps_an_earlier_report_unless_forced(tmp_path, capfd):
+    trace_dir = tmp_path / "run"
+    r = cli("simulate", "--scenario", "hover", "--duration", "4", "--out", str(trace_dir))
+    assert r.returncode == 0, r.stderr
+    kw = dict(out=tmp_path / "id", csv=trace_dir / "trace.csv", input="U1", output="z_dot")
+    capfd.readouterr()
+    first = rotorsim.identify(**kw)
+    # a library call prints nothing
+    assert capfd.readouterr().out == ""
+    with pytest.raises(ValueError, match="already holds identify.json .* pass force=True"):
+        rotorsim.identify(**kw)
+    assert rotorsim.identify(force=True, **kw) == first
+
+
 def test_identify_names_an_input_delay_outside_its_search(tmp_path):
     # y(k) = 0.9 y(k-1) + 0.1 u(k): the output answers the input of its own row
     rng = np.random.default_rng(4)
@@ -241,17 +255,27 @@ def test_bad_arguments_of_the_commands():
         rotorsim.sweep("robustness", backend="spark")
     with pytest.raises(ValueError, match="controller"):
         rotorsim.compare(scenarios=["hover"], controllers=["nope"])
-    with pytest.raises(ValueError, match="--seed") as e:
+    with pytest.raises(TypeError, match="seed: expected a whole number"):
         rotorsim.identify(seed="x")
-    # one line, without the terminal's "error: " and "try '--help'"
-    assert "\n" not in str(e.value) and "--help" not in str(e.value), str(e.value)
+    # the message names the keyword, not the flag it became; one line, without
+    # the terminal's "error: " and "try '--help'"
+    with pytest.raises(ValueError, match="unexpected argument 'bogus'") as e:
+        rotorsim.identify(bogus=1)
+    assert "\n" not in str(e.value) and "--" not in str(e.value), str(e.value)
     assert not str(e.value).startswith("error:"), str(e.value)
+    with pytest.raises(ValueError, match="invalid value '-1' for 'seed'"):
+        rotorsim.identify(seed=-1)
     # worker threads: 0 and counts in the billions are refused before any thread starts
-    for jobs in (0, 10**11):
-        with pytest.raises(ValueError, match="--jobs: .* give 1 to 1024"):
+    for jobs in (0, -1, 10**11):
+        with pytest.raises(ValueError, match="jobs") as e:
             rotorsim.compare(scenarios=["hover"], controllers=["pd"], jobs=jobs)
-    with pytest.raises(ValueError, match="--threads: .* give 1 to 1024"):
+        assert "--" not in str(e.value), str(e.value)
+    with pytest.raises(ValueError, match="threads: .* give 1 to 1024"):
         rotorsim.sweep("robustness", samples=1, threads=10**11)
+    # an empty list is not the default
+    for kw in ({"controllers": []}, {"scenarios": []}):
+        with pytest.raises(ValueError, match="an empty list"):
+            rotorsim.compare(**kw)
 
 
 def test_a_rust_panic_becomes_an_exception():
