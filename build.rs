@@ -19,10 +19,10 @@ fn num(v: f64) -> String {
     format!("{v:?}")
 }
 
-/// SI base-unit exponents (kg, m, s, rad) of the units the tables use
-/// (`N.m.s/rad`, `kg.m2`, `1/s`, ...).
+/// SI base-unit exponents (kg, m, s, A, rad) of the units the tables use
+/// (`N.m.s/rad`, `kg.m2`, `1/s`, `V`, ...).
 fn base_unit(unit: &str) -> String {
-    let mut e = [0i32; 4]; // kg m s rad
+    let mut e = [0i32; 5]; // kg m s A rad
     let (num_part, den) = match unit.split_once('/') {
         Some((n, d)) => (n, d),
         None => (unit, ""),
@@ -40,18 +40,26 @@ fn base_unit(unit: &str) -> String {
                 "kg" => e[0] += p,
                 "m" => e[1] += p,
                 "s" => e[2] += p,
-                "rad" => e[3] += p,
+                "A" => e[3] += p,
+                "rad" => e[4] += p,
                 "N" => {
                     e[0] += p;
                     e[1] += p;
                     e[2] -= 2 * p;
+                }
+                // V = W/A = kg m2 s-3 A-1
+                "V" => {
+                    e[0] += p;
+                    e[1] += 2 * p;
+                    e[2] -= 3 * p;
+                    e[3] -= p;
                 }
                 other => panic!("unit `{unit}`: unknown symbol `{other}`"),
             }
         }
     }
     let mut s = String::from("<BaseUnit");
-    for (name, x) in ["kg", "m", "s", "rad"].iter().zip(e) {
+    for (name, x) in ["kg", "m", "s", "A", "rad"].iter().zip(e) {
         if x != 0 {
             let _ = write!(s, " {name}=\"{x}\"");
         }

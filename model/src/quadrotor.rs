@@ -16,7 +16,7 @@ param_table! {
         ixx: "kg.m2" = 3.82e-3, [1e-7, 1e3], tunable, "Roll inertia Ix (seed 000 Table 1)";
         iyy: "kg.m2" = 3.82e-3, [1e-7, 1e3], tunable, "Pitch inertia Iy (seed 000 Table 1)";
         izz: "kg.m2" = 7.65e-3, [1e-7, 1e3], tunable, "Yaw inertia Iz (seed 000 Table 1)";
-        g: "m/s2" = 9.81, [0.0, 100.0], tunable, "Gravitational acceleration";
+        g: "m/s2" = 9.81, [0.1, 100.0], tunable, "Gravitational acceleration (at least 0.1: the controllers are designed about the hover, where tilting redirects the hover thrust m g; at g = 0 it is zero and the hover linearisation cannot be steered)";
         kftx: "N.s/m" = 5.56e-4, [0.0, 100.0], tunable, "Translational drag coefficient along x (seed 000 Table 1)";
         kfty: "N.s/m" = 5.56e-4, [0.0, 100.0], tunable, "Translational drag coefficient along y (seed 000 Table 1)";
         kftz: "N.s/m" = 6.35e-4, [0.0, 100.0], tunable, "Translational drag coefficient along z (seed 000 Table 1)";

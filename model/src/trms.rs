@@ -88,7 +88,7 @@ crate::param_table! {
         tp as "Tp": "s" = 2.0, [1e-6, 1e3], tunable, "Cross-reaction momentum M_R = kc (T0 s + 1)/(Tp s + 1) tau1: lag time constant";
         t0 as "T0": "s" = 3.5, [0.0, 1e3], tunable, "Cross-reaction momentum: lead time constant T0";
         kc: "N.m" = -0.2, [-1e3, 1e3], tunable, "Cross-reaction momentum gain kc (published table: 2)";
-        u_max: "1" = 2.5, [0.0, 1e3], tunable, "Control voltage limit [V]: u1, u2 are clamped to [-u_max, u_max] (seed 003: 2.5 V)";
+        u_max: "V" = 2.5, [0.0, 1e3], tunable, "Control voltage limit [V]: u1, u2 are clamped to [-u_max, u_max] (seed 003: 2.5 V)";
         friction_v_eps: "rad/s" = 0.01, [0.0, 1e3], tunable, "Velocity scale of the smoothed sign tanh(v/v_eps) in the Coulomb friction (0 = discontinuous sign)";
     }
 }
@@ -142,6 +142,49 @@ impl TrmsParams {
     #[inline]
     pub fn clamp_u<S: Scalar>(&self, u: S) -> S {
         u.clamp(-self.u_max, self.u_max)
+    }
+
+    /// The fastest linear rate of the model [1/s], with what gives it: the motor
+    /// lags T10/T11 and T20/T21, the cross-reaction filter 1/Tp, the viscous
+    /// frictions B1ψ/I1 and B1φ/I2, and the beam's pendulum frequency √(Mg/I1)
+    /// (docs/model.md#trms). The smoothed Coulomb friction is left out: its
+    /// slope B2/(I v_eps) acts only within v_eps of rest and stays bounded.
+    pub fn fastest_rate(&self) -> (f64, &'static str) {
+        [
+            (self.t10 / self.t11, "T10 / T11 (main motor)"),
+            (self.t20 / self.t21, "T20 / T21 (tail motor)"),
+            (1.0 / self.tp, "1 / Tp (cross-reaction lag)"),
+            (self.b1_psi / self.i1, "B1_psi / I1 (pitch friction)"),
+            (self.b1_phi / self.i2, "B1_phi / I2 (yaw friction)"),
+            ((self.mg / self.i1).sqrt(), "sqrt(Mg / I1) (pitch pendulum)"),
+        ]
+        .into_iter()
+        .fold((0.0, "T10 / T11 (main motor)"), |a, b| {
+            if b.0 > a.0 {
+                b
+            } else {
+                a
+            }
+        })
+    }
+
+    /// Whether RK4 steps of `h` [s] are stable on the model's fastest rate
+    /// ([`TrmsParams::fastest_rate`]), which RK4 amplifies once `h` times it
+    /// passes [`crate::quadrotor::RK4_STABILITY`]: the state then grows without
+    /// bound while each step still succeeds (T11 = 0.003 s at the default 0.01 s
+    /// step reached 1e302 rad before a value overflowed). The error names the
+    /// parameters and the longest stable step.
+    pub fn check_rk4_step(&self, h: f64) -> Result<(), String> {
+        use crate::quadrotor::RK4_STABILITY;
+        let (rate, what) = self.fastest_rate();
+        if h * rate <= RK4_STABILITY {
+            return Ok(());
+        }
+        Err(format!(
+            "{what} = {rate:.4e} 1/s is too fast for RK4 steps of {h} s (unstable past \
+             {RK4_STABILITY} / rate = {:.4e} s): lower integration_dt",
+            RK4_STABILITY / rate
+        ))
     }
 
     /// Steady main-rotor momentum for a constant u1: τ1ss = k1 u1 / T10 (docs/model.md#trms).

@@ -321,3 +321,22 @@ fn a_table_given_as_an_array_and_keys_the_none_disturbance_lacks_are_named() {
     );
     assert!(Scenario::from_toml("[disturbance]\nkind = \"none\"\n").is_ok());
 }
+
+/// g = 0 was in range: the LQR's hover design then panicked (its linearisation
+/// has no tilt-to-acceleration coupling) and four controllers gave NaN. The
+/// range starts at 0.1 m/s², and every controller flies there.
+#[test]
+fn a_weightless_plant_is_refused_and_low_gravity_flies() {
+    let e = err("[plant]\ng = 0.0\n");
+    assert!(e.contains("plant.g"), "{e}");
+    for name in rotorsim_model::controller::registry::names() {
+        let s = Scenario::from_toml(&format!(
+            "preset = \"hover\"\n[plant]\ng = 0.1\n[sim]\nduration = 2.0\nmetrics_start = 0.0\n[controller]\nname = \"{name}\"\n"
+        ))
+        .unwrap();
+        let r = s.build().unwrap().run(100, |_| {});
+        assert!(r.status.is_ok(), "{name}: {:?}", r.status);
+        let z = r.trace.column("z").unwrap();
+        assert!(z.iter().all(|v| v.is_finite()), "{name}");
+    }
+}

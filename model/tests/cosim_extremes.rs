@@ -1,6 +1,7 @@
 //! Every co-simulation model (the FMUs' models) takes any value its variable
 //! table allows, and any communication step, without a panic: each parameter and
-//! input alone at either end of its range (a gain with its controller selected), then random combinations of them at
+//! input alone at either end of its range (a gain with its controller selected,
+//! any other value with every controller), then random combinations of them at
 //! random steps from 1e-7 s to 2 s (values within ±1e4), with a save and a restore at the end. A value
 //! outside what a model can fly is refused by `set` or `initialize`, or the run
 //! ends in a reported crash; it never unwinds into the FMI glue, and a step that
@@ -69,6 +70,21 @@ fn case_name(entry: &ModelEntry, vars: &[CosimVar], values: &[(usize, f64)], h: 
     format!("{} (h = {h}): {}", entry.name, set.join(", "))
 }
 
+/// The controllers a value is flown with: its own for a gain, every one for
+/// the other values of a model that selects one (an LQR designed at g = 0
+/// panicked, while the default controller took g = 0).
+fn controllers_for(vars: &[CosimVar], name: &str) -> Vec<Option<(usize, f64)>> {
+    if let Some(c) = controller_of(vars, name) {
+        return vec![Some(c)];
+    }
+    match vars.iter().position(|v| v.name == "controller") {
+        Some(slot) if name != "controller" => (0..registry::names().count())
+            .map(|k| Some((slot, k as f64)))
+            .collect(),
+        _ => vec![None],
+    }
+}
+
 #[test]
 fn every_parameter_and_input_at_either_end_of_its_range() {
     let mut panicked = Vec::new();
@@ -76,12 +92,11 @@ fn every_parameter_and_input_at_either_end_of_its_range() {
         let vars = (entry.info)().vars;
         for (i, v) in vars.iter().enumerate().filter(|(_, v)| settable(v)) {
             for x in [v.min, v.max].into_iter().filter(|x| x.is_finite()) {
-                let values: Vec<(usize, f64)> = controller_of(&vars, &v.name)
-                    .into_iter()
-                    .chain([(i, x)])
-                    .collect();
-                if std::panic::catch_unwind(|| fly(entry, &values, 0.01, 20)).is_err() {
-                    panicked.push(case_name(entry, &vars, &values, 0.01));
+                for c in controllers_for(&vars, &v.name) {
+                    let values: Vec<(usize, f64)> = c.into_iter().chain([(i, x)]).collect();
+                    if std::panic::catch_unwind(|| fly(entry, &values, 0.01, 20)).is_err() {
+                        panicked.push(case_name(entry, &vars, &values, 0.01));
+                    }
                 }
             }
         }

@@ -33,7 +33,7 @@ def test_interface(version):
     assert [v.name for v in md.modelVariables if v.causality == "output"] == OUTPUTS
     # parameters from TrmsParams (docs/model.md#trms manual values), with units and descriptions
     for name, start, unit in [("I1", 6.8e-2, "kg.m2"), ("Mg", 0.32, "N.m"), ("kc", -0.2, "N.m"),
-                              ("B1_phi", 0.1, "N.m.s/rad"), ("Tp", 2.0, "s"), ("u_max", 2.5, "1")]:
+                              ("B1_phi", 0.1, "N.m.s/rad"), ("Tp", 2.0, "s"), ("u_max", 2.5, "V")]:
         v = by[name]
         assert v.causality == "parameter"
         assert float(v.start) == start, name
@@ -41,6 +41,11 @@ def test_interface(version):
         assert v.description
     for name in ["pitch", "yaw"]:
         assert (by[name].unit or by[name].declaredType.unit) == "rad"
+    # the voltages are volts (kg m2 s-3 A-1), for a host that checks or converts units
+    for name in ["u1", "u2", "op_u1", "op_u2", "u_max"]:
+        assert (by[name].unit or by[name].declaredType.unit) == "V", name
+    volt = {u.name: u for u in md.unitDefinitions}["V"].baseUnit
+    assert (volt.kg, volt.m, volt.s, volt.A) == (1, 2, -3, -1)
 
 
 @pytest.fixture(scope="module")

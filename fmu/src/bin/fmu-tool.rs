@@ -169,9 +169,10 @@ fn index(model: &str, version: &str, out: &str) -> Result<(), String> {
     // The step rule follows the model's step parameters.
     let step = if let Some(dt) = start("control_dt") {
         format!(
-            "Communication step: a multiple of the parameter <code>control_dt</code> (default {dt} s). \
-             Inputs are held over each step (zero-order hold). After a step ending at t the state outputs \
-             are the state at t; control outputs are those of the last control period (computed at its start)."
+            "Communication step: any positive h. The controller updates at the instants start + k·<code>control_dt</code> \
+             (default {dt} s), whatever the communication points, and its outputs are held between updates; the plant \
+             integrates to the communication point. Inputs are held over each step (zero-order hold). After a step \
+             ending at t the state outputs are the state at t; control outputs are those of the last update."
         )
     } else if let Some(dt) = start("integration_dt") {
         format!(
@@ -185,20 +186,25 @@ fn index(model: &str, version: &str, out: &str) -> Result<(), String> {
     };
     let text = format!(
         "<!DOCTYPE html>
-<html><head><meta charset=\"utf-8\"><title>{model} (FMI {fv} co-simulation)</title></head>
+<html><head><meta charset=\"utf-8\"><title>{model} (FMI {fv} {kinds})</title></head>
 <body>
 <h1>{model}</h1>
-<p>rotorsim FMI {fv} co-simulation FMU. {desc}.</p>
+<p>rotorsim FMI {fv} {kinds} FMU. {desc}.</p>
 <p>Inputs: {inputs}.</p>
 <p>Outputs: {outputs}.</p>
 <p>Parameters: {params} (names, units, ranges and descriptions in <code>modelDescription.xml</code>).</p>
 <p>{step}
-A ground impact or a non-finite state ends the run (FMI 2.0: fmi2Discard, fmi2Terminated, fmi2LastSuccessfulTime;
+A non-finite state, or a crash the model detects (in the quadrotor models a ground impact), ends the run (FMI 2.0: fmi2Discard, fmi2Terminated, fmi2LastSuccessfulTime;
 FMI 3.0: terminateSimulation). FMU state get/set/serialize is supported.</p>
 <p><code>reference.csv</code>: outputs of the default experiment ({stop} s) with the start values (every 10 default steps: {every} s).
 More: docs/fmu.md in the rotorsim repository.</p>
 </body></html>
 ",
+        kinds = if info.me.is_some() {
+            "co-simulation and Model Exchange"
+        } else {
+            "co-simulation"
+        },
         desc = html(info.description),
         inputs = names(&info, Causality::Input),
         outputs = names(&info, Causality::Output),

@@ -278,8 +278,15 @@ impl Instance {
         conv: impl Fn(f64) -> T,
         time_vr0: bool,
     ) -> Status {
-        // readable in every mode (after an error too)
-        if let Err(s) = self.allowed(func, &Mode::ALL) {
+        // readable in every mode (after an error too), but for FMI 2.0 not
+        // before initialisation: its state machine has no get in Instantiated
+        // (FMI 2.0 §2.2.1, §4.2.4), while FMI 3.0's reads start values there
+        let modes = match self.logger {
+            Logger::Fmi2 { .. } => &Mode::ALL[1..],
+            Logger::Fmi3 { .. } => &Mode::ALL[..],
+        };
+        debug_assert_eq!(Mode::ALL[0], Mode::Instantiated);
+        if let Err(s) = self.allowed(func, modes) {
             return s;
         }
         if out.len() != vrs.len() {
@@ -568,5 +575,37 @@ mod tests {
         assert_eq!(inst.do_step("doStep", 0.0, 1e-3), Status::Error);
         assert_eq!(inst.reset("fmi3Reset"), Status::Ok);
         assert_eq!(inst.mode, Mode::Instantiated);
+    }
+
+    /// FMI 2.0 has no get before initialisation (its state machine, §4.2.4);
+    /// FMI 3.0 reads start values in Instantiated.
+    #[test]
+    fn fmi2_refuses_a_get_before_initialisation() {
+        use rotorsim_model::cosim::CosimVar;
+        let token = CString::new((MODELS[1].info)().token()).unwrap();
+        for (logger, expected) in [
+            (
+                Logger::Fmi2 {
+                    cb: None,
+                    env: std::ptr::null_mut(),
+                },
+                Status::Error,
+            ),
+            (
+                Logger::Fmi3 {
+                    cb: None,
+                    env: std::ptr::null_mut(),
+                },
+                Status::Ok,
+            ),
+        ] {
+            let inst = Instance::new(c"inst".as_ptr(), token.as_ptr(), logger, false, false)
+                .expect("instance");
+            let vars = &inst.model.info().vars;
+            let vr = CosimVar::vr(vars.iter().position(|v| v.kind == Kind::Real).unwrap());
+            let mut out = [0.0];
+            let got = inst.get("getReal", &[vr], Kind::Real, &mut out, |v| v, false);
+            assert_eq!(got, expected);
+        }
     }
 }

@@ -5,7 +5,7 @@
 
 use std::ffi::c_void;
 
-use rotorsim_model::cosim::CosimModel;
+use rotorsim_model::cosim::{Causality, CosimModel, Fnv128};
 
 use super::entry::{slice, slice_mut};
 use super::{Instance, Mode, Status};
@@ -43,7 +43,9 @@ impl Instance {
         self.warned = self.model.warnings();
     }
 
-    /// Serialized snapshot: a small glue header, then the model's bytes.
+    /// Serialized snapshot: a small glue header, then the model's bytes, then
+    /// a 128-bit FNV-1a checksum of both (little-endian), so that a blob
+    /// changed on its way back is refused instead of restored.
     pub fn serialize(s: &Snapshot) -> Vec<u8> {
         let header = (
             s.mode as u8,
@@ -53,16 +55,32 @@ impl Instance {
             s.last_successful_time,
             s.model.info().token(),
         );
-        bincode::serialize(&(header, s.model.save())).expect("snapshot serialises")
+        let mut bytes = bincode::serialize(&(header, s.model.save())).expect("snapshot serialises");
+        let sum = checksum(&bytes);
+        bytes.extend_from_slice(&sum.to_le_bytes());
+        bytes
     }
 
+    /// The snapshot of a serialized state. Refused: a blob whose checksum does
+    /// not match, one of another model, and one whose parameters or inputs are
+    /// not values `set` would take (not finite, out of range: the blob's
+    /// values are checked as the host's are).
     pub fn deserialize(&self, bytes: &[u8]) -> Result<Box<Snapshot>, String> {
         type Header = (u8, f64, Option<f64>, bool, f64, String);
+        let bad = |what: &str| format!("bad serialized FMU state: {what}");
+        let split = bytes
+            .len()
+            .checked_sub(16)
+            .ok_or_else(|| bad("too short"))?;
+        let (body, sum) = bytes.split_at(split);
+        let sum = u128::from_le_bytes(sum.try_into().expect("16 bytes"));
+        if sum != checksum(body) {
+            return Err(bad("its checksum does not match (the bytes were changed)"));
+        }
         let (
             (mode, start_time, stop_time, terminated_by_model, last_successful_time, token),
             model_bytes,
-        ): (Header, Vec<u8>) =
-            bincode::deserialize(bytes).map_err(|e| format!("bad serialized FMU state: {e}"))?;
+        ): (Header, Vec<u8>) = bincode::deserialize(body).map_err(|e| bad(&e.to_string()))?;
         if token != self.model.info().token() {
             return Err("the serialized FMU state belongs to another model".into());
         }
@@ -72,6 +90,12 @@ impl Instance {
             .ok_or("bad serialized FMU state: mode")?;
         let mut model = self.model.boxed_clone();
         model.load(&model_bytes)?;
+        let info = model.info();
+        for (i, v) in info.vars.iter().enumerate() {
+            if matches!(v.causality, Causality::Parameter | Causality::Input) {
+                v.check(model.get(i)).map_err(|e| bad(&e))?;
+            }
+        }
         Ok(Box::new(Snapshot {
             model,
             mode,
@@ -81,6 +105,12 @@ impl Instance {
             last_successful_time,
         }))
     }
+}
+
+fn checksum(bytes: &[u8]) -> u128 {
+    let mut h = Fnv128::new();
+    h.eat(bytes);
+    h.finish()
 }
 
 /// The snapshot behind an FMU state pointer (NULL: none).
@@ -289,3 +319,66 @@ macro_rules! fmu_state_fns {
     };
 }
 pub(crate) use fmu_state_fns;
+
+#[cfg(test)]
+mod tests {
+    use std::ffi::CString;
+
+    use rotorsim_model::cosim::MODELS;
+
+    use super::super::Logger;
+    use super::*;
+
+    fn instance(model: usize, fmi2: bool) -> Box<Instance> {
+        let token = CString::new((MODELS[model].info)().token()).unwrap();
+        let logger = if fmi2 {
+            Logger::Fmi2 {
+                cb: None,
+                env: std::ptr::null_mut(),
+            }
+        } else {
+            Logger::Fmi3 {
+                cb: None,
+                env: std::ptr::null_mut(),
+            }
+        };
+        Instance::new(c"inst".as_ptr(), token.as_ptr(), logger, false, false).expect("instance")
+    }
+
+    /// A serialized state whose bytes changed is refused (one flipped byte in
+    /// the middle was restored as it came), and so is one that decodes but holds
+    /// a parameter `set` would refuse (a NaN mass was restored, and the plant
+    /// then sat still with status OK).
+    #[test]
+    fn a_changed_serialized_state_is_refused() {
+        for (model, entry) in MODELS.iter().enumerate() {
+            let inst = instance(model, false);
+            let bytes = Instance::serialize(&inst.snapshot());
+            assert!(inst.deserialize(&bytes).is_ok(), "{}", entry.name);
+            let mut flipped = bytes.clone();
+            flipped[bytes.len() / 2] ^= 0x10;
+            let Err(e) = inst.deserialize(&flipped) else {
+                panic!("accepted")
+            };
+            assert!(e.contains("checksum"), "{}: {e}", entry.name);
+            assert!(inst.deserialize(&bytes[..bytes.len() - 1]).is_err());
+        }
+        // QuadrotorPlant with its mass replaced by NaN, checksum recomputed
+        let inst = instance(1, true);
+        let info = inst.model.info();
+        let mass = info.vars[info.index_of("mass").unwrap()].start;
+        let mut bytes = Instance::serialize(&inst.snapshot());
+        bytes.truncate(bytes.len() - 16);
+        let at = bytes
+            .windows(8)
+            .position(|w| w == mass.to_le_bytes())
+            .expect("the mass is in the state");
+        bytes[at..at + 8].copy_from_slice(&f64::NAN.to_le_bytes());
+        let sum = checksum(&bytes);
+        bytes.extend_from_slice(&sum.to_le_bytes());
+        let Err(e) = inst.deserialize(&bytes) else {
+            panic!("accepted")
+        };
+        assert!(e.contains("mass") && e.contains("finite"), "{e}");
+    }
+}

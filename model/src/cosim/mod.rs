@@ -208,20 +208,45 @@ pub trait Continuous {
     fn jacobian(&self) -> Vec<Vec<f64>>;
 }
 
+/// 128-bit FNV-1a over a sequence of fields, each closed by a 0xff byte (so
+/// that "ab", "c" and "a", "bc" differ).
+pub struct Fnv128(u128);
+
+impl Default for Fnv128 {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl Fnv128 {
+    const PRIME: u128 = 0x0000000001000000000000000000013B;
+
+    pub fn new() -> Self {
+        Fnv128(0x6c62272e07bb014262b821756295c58d)
+    }
+
+    /// Add one field.
+    pub fn eat(&mut self, bytes: &[u8]) {
+        for b in bytes {
+            self.0 ^= *b as u128;
+            self.0 = self.0.wrapping_mul(Self::PRIME);
+        }
+        self.0 ^= 0xff;
+        self.0 = self.0.wrapping_mul(Self::PRIME);
+    }
+
+    pub fn finish(&self) -> u128 {
+        self.0
+    }
+}
+
 impl ModelInfo {
     /// A token derived from every field of the table (128-bit FNV-1a), formatted
     /// as a GUID. Description generator and binary both compute it from the same
     /// table, so they cannot disagree.
     pub fn token(&self) -> String {
-        let mut h: u128 = 0x6c62272e07bb014262b821756295c58d;
-        let mut eat = |bytes: &[u8]| {
-            for b in bytes {
-                h ^= *b as u128;
-                h = h.wrapping_mul(0x0000000001000000000000000000013B);
-            }
-            h ^= 0xff;
-            h = h.wrapping_mul(0x0000000001000000000000000000013B);
-        };
+        let mut fnv = Fnv128::new();
+        let mut eat = |bytes: &[u8]| fnv.eat(bytes);
         eat(self.name.as_bytes());
         eat(self.description.as_bytes());
         eat(&self.default_step.to_bits().to_le_bytes());
@@ -238,7 +263,7 @@ impl ModelInfo {
                 eat(&x.to_bits().to_le_bytes());
             }
         }
-        let s = format!("{h:032x}");
+        let s = format!("{:032x}", fnv.finish());
         format!(
             "{{{}-{}-{}-{}-{}}}",
             &s[0..8],

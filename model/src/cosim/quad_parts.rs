@@ -201,7 +201,7 @@ pub(super) fn ctrl_params(b: &mut Builder) -> CtrlLayout {
         sim.control_dt,
         (CONTROL_DT.min, CONTROL_DT.max),
         &format!(
-            "{}; the communication step must be a multiple of it",
+            "{}; the controller updates at start + k control_dt, whatever the communication step",
             CONTROL_DT.description
         ),
     );

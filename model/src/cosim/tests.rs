@@ -613,3 +613,37 @@ fn a_step_with_a_lower_bound_above_its_upper_bound_is_refused_and_moves_nothing(
     c.set(hi, 60.0).unwrap();
     assert_eq!(c.step(h).unwrap(), StepResult::Ok);
 }
+
+/// A TRMS parameter within its range but too fast for the RK4 step is refused
+/// by the step, naming the rate, and nothing moves; a shorter integration_dt
+/// flies it. (T11 = 0.003 s at the default 0.01 s step reached 1e302 rad with
+/// every step "ok" until a value overflowed at 3 s.)
+#[test]
+fn a_trms_too_fast_for_its_rk4_step_is_refused() {
+    let entry = model("Trms").unwrap();
+    let info = (entry.info)();
+    let idx = |n: &str| info.index_of(n).unwrap();
+    let mut m = (entry.create)();
+    let t11 = idx("T11");
+    m.set(t11, 0.003).unwrap();
+    m.initialize(0.0).unwrap();
+    let pitch = idx("pitch");
+    let before = m.get(pitch);
+    let Err(e) = m.step(0.1) else {
+        panic!("accepted")
+    };
+    assert!(
+        e.contains("T10 / T11") && e.contains("integration_dt"),
+        "{e}"
+    );
+    assert_eq!(m.get(pitch), before);
+    assert_eq!(m.time(), 0.0);
+    let mut m = (entry.create)();
+    m.set(t11, 0.003).unwrap();
+    m.set(idx("integration_dt"), 0.001).unwrap();
+    m.initialize(0.0).unwrap();
+    for _ in 0..30 {
+        assert!(matches!(m.step(0.1), Ok(StepResult::Ok)));
+    }
+    assert!(m.get(pitch).abs() < 2.0, "pitch {}", m.get(pitch));
+}

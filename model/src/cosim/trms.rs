@@ -109,18 +109,18 @@ impl ModelLayout for Layout {
             ("op_u1", 0.5, "Main-rotor voltage [V] of the operating point (with start_at_operating_point; identification experiments: 0.5 V)"),
             ("op_u2", 0.0, "Tail-rotor voltage [V] of the operating point (with start_at_operating_point)"),
         ] {
-            b.param(n, "1", Kind::Real, start, (-1e3, 1e3), d);
+            b.param(n, "V", Kind::Real, start, (-1e3, 1e3), d);
         }
         let u1 = b.input(
             "u1",
-            "1",
+            "V",
             0.5,
             (-1e3, 1e3),
             "Main-rotor control voltage [V], held over the step, clamped to [-u_max, u_max]",
         );
         let u2 = b.input(
             "u2",
-            "1",
+            "V",
             0.0,
             (-1e3, 1e3),
             "Tail-rotor control voltage [V], held over the step, clamped to [-u_max, u_max]",
@@ -290,6 +290,12 @@ impl CosimModel for TrmsModel {
         let (u1, u2) = (self.values[l.u1], self.values[l.u2]);
         let n = Self::substeps(h, self.values[l.integration_dt]);
         let plant = self.sim.as_mut().ok_or_else(not_initialized)?;
+        // checked here, not at initialisation: Model Exchange integrates with
+        // the host's solver, and a step's RK4 sub-step depends on h
+        params
+            .as_ref()
+            .unwrap_or(&plant.params)
+            .check_rk4_step(h / n as f64)?;
         if let Some(p) = params {
             plant.params = p;
             self.dirty = false;
