@@ -195,18 +195,11 @@ impl Vehicle {
     }
 
     /// NAV_TAKEOFF to `alt` (param7; NaN: MIS_TAKEOFF_ALT). COMMAND_INT carries
-    /// its frame; COMMAND_LONG's param7 is AMSL (PX4).
+    /// its frame; COMMAND_LONG's param7 is AMSL (PX4). As PX4's navigator
+    /// (Takeoff::set_takeoff_position), an altitude below home + MIS_TAKEOFF_ALT
+    /// is raised to it, and the ground station told so.
     fn takeoff_command(&mut self, alt: f32, frame: Option<MavFrame>) -> MavResult {
         use MavResult::*;
-        let alt = if alt.is_finite() {
-            match frame {
-                Some(MavFrame::MAV_FRAME_GLOBAL_RELATIVE_ALT)
-                | Some(MavFrame::MAV_FRAME_GLOBAL_RELATIVE_ALT_INT) => alt as f64,
-                _ => alt as f64 - self.cfg.home.alt_m,
-            }
-        } else {
-            self.params.get("MIS_TAKEOFF_ALT")
-        };
         if !self.armed {
             self.text(
                 MavSeverity::MAV_SEVERITY_WARNING,
@@ -214,10 +207,33 @@ impl Vehicle {
             );
             return MAV_RESULT_DENIED;
         }
-        if !(0.5..=1000.0).contains(&alt) {
+        let min = self.params.get("MIS_TAKEOFF_ALT");
+        let above_home = if alt.is_finite() {
+            let local = match frame {
+                Some(MavFrame::MAV_FRAME_GLOBAL_RELATIVE_ALT)
+                | Some(MavFrame::MAV_FRAME_GLOBAL_RELATIVE_ALT_INT) => alt as f64,
+                _ => alt as f64 - self.cfg.home.alt_m - self.nav.home[2],
+            };
+            // PX4 says nothing about a difference under 10 cm
+            if local < min - 0.1 {
+                self.text(
+                    MavSeverity::MAV_SEVERITY_CRITICAL,
+                    &format!("Using minimum takeoff altitude: {min:.2} m"),
+                );
+            }
+            local.max(min)
+        } else {
+            self.text(
+                MavSeverity::MAV_SEVERITY_INFO,
+                &format!("Using minimum takeoff altitude: {min:.2} m"),
+            );
+            min
+        };
+        if above_home > 1000.0 {
             self.reject_value("takeoff altitude");
             return MAV_RESULT_DENIED;
         }
+        let alt = self.nav.home[2] + above_home;
         let pos = self.ref_or_pos();
         let target = [pos[0], pos[1], alt];
         if !self.in_fence(target) {
@@ -271,7 +287,8 @@ impl Vehicle {
                 }
                 let pos = self.ref_or_pos();
                 self.start_flying();
-                self.takeoff_target = [pos[0], pos[1], self.params.get("MIS_TAKEOFF_ALT")];
+                let alt = self.nav.home[2] + self.params.get("MIS_TAKEOFF_ALT");
+                self.takeoff_target = [pos[0], pos[1], alt];
                 self.set_mode(Mode::Takeoff);
             }
         }
@@ -478,5 +495,39 @@ mod tests {
             assert_eq!(Mode::from_px4((c >> 16) & 0xff, (c >> 24) & 0xff), Some(m));
         }
         assert_eq!(Mode::Hold.custom_mode(), (4 << 16) | (3 << 24));
+    }
+
+    #[test]
+    fn a_takeoff_below_the_minimum_climbs_to_mis_takeoff_alt() {
+        let mut v = vehicle();
+        cmd(&mut v, MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, ARM, 255);
+        // MAVProxy's `takeoff 5`: param7 5 m AMSL, far below home
+        assert_eq!(
+            cmd(
+                &mut v,
+                MavCmd::MAV_CMD_NAV_TAKEOFF,
+                params(&[0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 5.0]),
+                255
+            ),
+            Some(MavResult::MAV_RESULT_ACCEPTED)
+        );
+        assert!(texts(&v).contains(&"Using minimum takeoff altitude: 2.50 m".to_string()));
+        run(&mut v, 10.0);
+        assert_eq!(v.mode, Mode::Hold);
+        assert!(
+            (v.ned_position()[2] + 2.5).abs() < 0.05,
+            "{:?}",
+            v.ned_position()
+        );
+        // the lowest MIS_TAKEOFF_ALT the table takes is one a take-off reaches
+        let i = v.params.index_of("MIS_TAKEOFF_ALT").unwrap();
+        let lowest = v.params.params[i].min;
+        let mut v = vehicle();
+        v.params.set_own("MIS_TAKEOFF_ALT", lowest);
+        arm_and_take_off(&mut v);
+        run(&mut v, 10.0);
+        println!("lowest MIS_TAKEOFF_ALT {lowest}: at {:?}", v.ned_position());
+        assert!(v.flying && v.mode == Mode::Hold);
+        assert!((v.ned_position()[2] + lowest).abs() < 0.05);
     }
 }

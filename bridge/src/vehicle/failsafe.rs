@@ -20,6 +20,8 @@ pub(super) struct Battery {
     pub(super) soc: f64,
     pub(super) current_a: f64,
     pub(super) consumed_mah: f64,
+    /// PX4's battery warning; it only rises (PX4's `Battery::determineWarning`).
+    pub(super) warning: BatteryWarning,
 }
 
 impl Default for Battery {
@@ -28,8 +30,40 @@ impl Default for Battery {
             soc: 1.0,
             current_a: 0.0,
             consumed_mah: 0.0,
+            warning: BatteryWarning::None,
         }
     }
+}
+
+/// PX4's battery warning levels (`battery_status_s::BATTERY_WARNING_*`): the
+/// state of charge below `BAT_LOW_THR`, `BAT_CRIT_THR`, `BAT_EMERGEN_THR`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+pub(super) enum BatteryWarning {
+    None,
+    Low,
+    Critical,
+    Emergency,
+}
+
+impl BatteryWarning {
+    /// BATTERY_STATUS.charge_state for the level.
+    pub(super) fn charge_state(self) -> MavBatteryChargeState {
+        use MavBatteryChargeState::*;
+        match self {
+            BatteryWarning::None => MAV_BATTERY_CHARGE_STATE_OK,
+            BatteryWarning::Low => MAV_BATTERY_CHARGE_STATE_LOW,
+            BatteryWarning::Critical => MAV_BATTERY_CHARGE_STATE_CRITICAL,
+            BatteryWarning::Emergency => MAV_BATTERY_CHARGE_STATE_EMERGENCY,
+        }
+    }
+}
+
+/// What the battery failsafe does at a level.
+#[derive(Clone, Copy)]
+enum BatteryAction {
+    Warn,
+    Return,
+    Land,
 }
 
 impl Vehicle {
@@ -75,8 +109,8 @@ impl Vehicle {
     }
 
     /// The vehicle itself outside the fence (a fence uploaded around it, or
-    /// drift): GF_ACTION as in PX4 (0 none, 1 warning, 2 hold, 3 return, 5 land),
-    /// once per breach.
+    /// drift): GF_ACTION as in PX4 (0 none, 1 warning, 2 hold, 3 return,
+    /// 4 terminate, 5 land), once per breach.
     fn geofence_breach(&mut self) {
         if !self.flying {
             self.fence_breached = false;
@@ -100,12 +134,16 @@ impl Vehicle {
                     self.start_land();
                     "landing"
                 }
+                4 => "terminating",
                 _ => "warning only",
             };
             self.text(
                 MavSeverity::MAV_SEVERITY_CRITICAL,
                 &format!("Geofence breached: {what}"),
             );
+            if act == 4 {
+                self.terminate_flight();
+            }
         } else if !outside {
             self.fence_breached = false;
         }
@@ -203,8 +241,80 @@ impl Vehicle {
         let cap = self.params.get("BAT1_CAPACITY");
         let b = &mut self.battery;
         b.current_a = 0.3 + 8.0 * w2 / (4.0 * wh * wh);
-        b.consumed_mah += b.current_a * dt / 3.6;
+        // an empty battery gives no more charge
+        b.consumed_mah = (b.consumed_mah + b.current_a * dt / 3.6).min(cap);
         b.soc = (1.0 - b.consumed_mah / cap).clamp(0.0, 1.0);
+        let soc = b.soc;
+        let level = if soc < self.params.get("BAT_EMERGEN_THR") {
+            BatteryWarning::Emergency
+        } else if soc < self.params.get("BAT_CRIT_THR") {
+            BatteryWarning::Critical
+        } else if soc < self.params.get("BAT_LOW_THR") {
+            BatteryWarning::Low
+        } else {
+            BatteryWarning::None
+        };
+        if level > self.battery.warning {
+            self.battery.warning = level;
+            self.battery_failsafe(level);
+        }
+    }
+
+    /// PX4's battery failsafe, once per level as it is reached: a warning at
+    /// low; at critical and emergency `COM_LOW_BAT_ACT` (PX4's
+    /// `fromBatteryWarningActParam`: 0 warn, 1 return, 2 land, 3 return at
+    /// critical and land at emergency), with the commander's texts.
+    fn battery_failsafe(&mut self, level: BatteryWarning) {
+        use MavSeverity::*;
+        let act = self.params.get("COM_LOW_BAT_ACT") as i32;
+        let action = match (level, act) {
+            (BatteryWarning::None | BatteryWarning::Low, _) => BatteryAction::Warn,
+            (_, 1) | (BatteryWarning::Critical, 3) => BatteryAction::Return,
+            (_, 2 | 3) => BatteryAction::Land,
+            _ => BatteryAction::Warn,
+        };
+        let action = if self.flying {
+            action
+        } else {
+            BatteryAction::Warn
+        };
+        let (severity, text) = match (level, action) {
+            (BatteryWarning::None, _) => return,
+            (BatteryWarning::Low, _) => {
+                (MAV_SEVERITY_CRITICAL, "Low battery level! Return advised")
+            }
+            (BatteryWarning::Critical, BatteryAction::Warn) => (
+                MAV_SEVERITY_CRITICAL,
+                "Critical battery level!, landing advised",
+            ),
+            (BatteryWarning::Critical, BatteryAction::Return) => (
+                MAV_SEVERITY_CRITICAL,
+                "Critical battery level!, executing RTL",
+            ),
+            (BatteryWarning::Critical, BatteryAction::Land) => {
+                (MAV_SEVERITY_EMERGENCY, "Critical battery level!, landing")
+            }
+            (BatteryWarning::Emergency, BatteryAction::Warn) => (
+                MAV_SEVERITY_EMERGENCY,
+                "Dangerous battery level!, please land!",
+            ),
+            (BatteryWarning::Emergency, BatteryAction::Return) => (
+                MAV_SEVERITY_CRITICAL,
+                "Dangerous battery level!, executing RTL",
+            ),
+            (BatteryWarning::Emergency, BatteryAction::Land) => {
+                (MAV_SEVERITY_EMERGENCY, "Dangerous battery level!, landing")
+            }
+        };
+        self.text(severity, text);
+        // already returning or landing: PX4 keeps that mode
+        match action {
+            BatteryAction::Return if !matches!(self.mode, Mode::Rtl | Mode::Land) => {
+                let _ = self.start_rtl();
+            }
+            BatteryAction::Land if self.mode != Mode::Land => self.start_land(),
+            _ => {}
+        }
     }
 
     pub(super) fn voltage(&self) -> f64 {
@@ -269,5 +379,91 @@ mod tests {
         assert!((idle - 0.3 * 5.0 / 3.6).abs() < 1e-6, "{idle}");
         assert!(flying > 20.0 * idle, "{flying} vs {idle}");
         assert!(v.battery.soc < 1.0 && v.voltage() < v.params.get("BAT1_N_CELLS") * 4.2);
+    }
+
+    #[test]
+    fn battery_levels_warn_once_each_and_run_com_low_bat_act() {
+        use mavlink::MessageData;
+        for act in [0.0, 3.0] {
+            let mut v = vehicle();
+            v.params.set_own("COM_LOW_BAT_ACT", act);
+            v.params.set_own("BAT1_CAPACITY", 100.0);
+            hover(&mut v);
+            // 16 % left: low, critical and emergency are a few seconds away
+            v.battery.consumed_mah = 84.0;
+            let mut said = Vec::new();
+            let mut modes = Vec::new();
+            for _ in 0..(8.0 / v.cl.control_dt) as usize {
+                v.tick();
+                said.extend(texts(&v).into_iter().filter(|t| t.contains("battery")));
+                if modes.last() != Some(&v.mode) {
+                    modes.push(v.mode);
+                }
+                v.out.clear();
+            }
+            println!("COM_LOW_BAT_ACT {act}: {said:?}, modes {modes:?}");
+            let expected: &[&str] = if act == 0.0 {
+                &[
+                    "Low battery level! Return advised",
+                    "Critical battery level!, landing advised",
+                    "Dangerous battery level!, please land!",
+                ]
+            } else {
+                &[
+                    "Low battery level! Return advised",
+                    "Critical battery level!, executing RTL",
+                    "Dangerous battery level!, landing",
+                ]
+            };
+            assert_eq!(said, expected);
+            let want: &[Mode] = if act == 0.0 {
+                &[Mode::Hold]
+            } else {
+                &[Mode::Hold, Mode::Rtl, Mode::Land]
+            };
+            assert_eq!(modes, want);
+            let status = v.build_message(BATTERY_STATUS_DATA::ID).unwrap();
+            let MavMessage::BATTERY_STATUS(b) = status else {
+                panic!("{status:?}")
+            };
+            assert_eq!(
+                b.charge_state,
+                MavBatteryChargeState::MAV_BATTERY_CHARGE_STATE_EMERGENCY
+            );
+            // an empty battery gives no more than its capacity
+            run(&mut v, 5.0);
+            assert_eq!(v.battery.consumed_mah, 100.0);
+            assert_eq!(v.battery.soc, 0.0);
+        }
+    }
+
+    #[test]
+    fn gf_action_4_terminates_the_flight() {
+        let mut v = vehicle();
+        v.params.set_own("GF_ACTION", 4.0);
+        v.params.set_own("GF_MAX_VER_DIST", 2.0);
+        // take off under the fence's 2 m ceiling, then climb through it
+        v.params.set_own("MIS_TAKEOFF_ALT", 1.9);
+        arm_and_take_off(&mut v);
+        run(&mut v, 6.0);
+        assert!(v.flying);
+        v.hold_pos[2] = 2.3;
+        let mut said = Vec::new();
+        for _ in 0..(3.0 / v.cl.control_dt) as usize {
+            v.tick();
+            said.extend(texts(&v));
+            v.out.clear();
+        }
+        println!("{said:?}");
+        assert!(said.contains(&"Geofence breached: terminating".to_string()));
+        assert!(said.contains(&"Flight termination: motors off".to_string()));
+        assert!(!v.armed && !v.flying && v.sys.terminated);
+        // it falls, and stays disarmed
+        run(&mut v, 3.0);
+        assert!(v.ned_position()[2].abs() < 0.05, "{:?}", v.ned_position());
+        assert_eq!(
+            cmd(&mut v, MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, ARM, 255),
+            Some(MavResult::MAV_RESULT_DENIED)
+        );
     }
 }

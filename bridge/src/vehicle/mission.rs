@@ -85,20 +85,7 @@ impl Vehicle {
                 self.mission_send_item(link, from, r.seq, r.mission_type)
             }
             MavMessage::MISSION_CLEAR_ALL(c) => {
-                match c.mission_type {
-                    MavMissionType::MAV_MISSION_TYPE_ALL => {
-                        self.mission.items.iter_mut().for_each(|m| m.clear())
-                    }
-                    t => {
-                        if let Some(l) = self.mission_list_mut(t) {
-                            l.clear()
-                        }
-                    }
-                }
-                if self.mission.items[1].is_empty() {
-                    self.geofence = Default::default();
-                }
-                self.mission_seq = 0;
+                self.clear_lists(c.mission_type);
                 self.mission_ack(
                     link,
                     from,
@@ -160,20 +147,11 @@ impl Vehicle {
         if self.mission_list_mut(t).is_none() {
             return self.mission_ack(link, from, t, MAV_MISSION_UNSUPPORTED);
         }
-        if t == MavMissionType::MAV_MISSION_TYPE_MISSION
-            && self.mode == Mode::Mission
-            && self.flying
-        {
-            return self.mission_ack(link, from, t, MAV_MISSION_DENIED);
-        }
+        // an upload is taken in any state, in flight too (PX4's mission manager);
+        // a count of 0 is an empty list, i.e. a clear (PX4: "COUNT 0: CLEAR MISSION")
         if c.count == 0 {
-            if let Some(l) = self.mission_list_mut(t) {
-                l.clear();
-            }
-            if t == MavMissionType::MAV_MISSION_TYPE_FENCE {
-                self.geofence = Default::default();
-            }
             self.mission.upload = None;
+            self.clear_lists(t);
             return self.mission_ack(link, from, t, MAV_MISSION_ACCEPTED);
         }
         if c.count > MAX_ITEMS {
@@ -235,8 +213,6 @@ impl Vehicle {
                     }
                 }
             }
-            self.mission_seq = 0;
-            self.mission.done = false;
         }
         if up.mission_type == MavMissionType::MAV_MISSION_TYPE_FENCE {
             match self.parse_fence(&up.items) {
@@ -274,6 +250,67 @@ impl Vehicle {
             MavSeverity::MAV_SEVERITY_INFO,
             &format!("{what} uploaded: {} items", up.count),
         );
+        if up.mission_type == MavMissionType::MAV_MISSION_TYPE_MISSION {
+            self.mission_replaced();
+        }
+    }
+
+    /// A new mission list is stored (the old one is kept until then: an upload
+    /// that fails or is cancelled changes nothing). Its current item is the one
+    /// the upload flagged `current` (PX4's mission manager), else the first: the
+    /// progress through the old list (hold, DO_JUMP counts, landing) is dropped.
+    /// Flying a mission, the vehicle takes up the new one at once, as PX4's
+    /// navigator does when its mission changes (MissionBase::onMissionUpdate).
+    fn mission_replaced(&mut self) {
+        let items = &self.mission.items[0];
+        self.mission_seq = items.iter().position(|i| i.current != 0).unwrap_or(0);
+        let upload = self.mission.upload.take();
+        self.mission.restart();
+        self.mission.upload = upload;
+        if self.mode == Mode::Mission && self.flying && !self.mission.items[0].is_empty() {
+            self.text(
+                MavSeverity::MAV_SEVERITY_INFO,
+                &format!("Mission changed: flying it from item {}", self.mission_seq),
+            );
+        }
+        let mc = self.mission_current();
+        self.send(None, mc);
+    }
+
+    /// MISSION_CLEAR_ALL (or a count of 0) for one list or all. A mission
+    /// removed while it is flown leaves the vehicle loitering where it is, as
+    /// PX4's navigator does without a valid mission in the air
+    /// (MissionBase::update_mission, "No valid mission available, loitering").
+    fn clear_lists(&mut self, t: MavMissionType) {
+        match t {
+            MavMissionType::MAV_MISSION_TYPE_ALL => {
+                self.mission.items.iter_mut().for_each(|m| m.clear())
+            }
+            t => {
+                if let Some(l) = self.mission_list_mut(t) {
+                    l.clear()
+                }
+            }
+        }
+        if self.mission.items[1].is_empty() {
+            self.geofence = Default::default();
+        }
+        if !matches!(
+            t,
+            MavMissionType::MAV_MISSION_TYPE_ALL | MavMissionType::MAV_MISSION_TYPE_MISSION
+        ) {
+            return;
+        }
+        self.mission_replaced();
+        if self.mode == Mode::Mission && self.flying {
+            self.text(
+                MavSeverity::MAV_SEVERITY_CRITICAL,
+                "No valid mission available, loitering",
+            );
+            self.hold_pos = self.pos();
+            self.nav.yaw = None;
+            self.set_mode(Mode::Hold);
+        }
     }
 
     /// Called every period: re-request a lost item, give up after the retries.
@@ -509,5 +546,142 @@ mod tests {
         }
         assert!(cancelled && v.mission.upload.is_none());
         assert!(v.mission.items[0].is_empty());
+    }
+
+    /// MISSION_COUNT and the items, from 255; the acknowledgements.
+    fn upload(v: &mut Vehicle, items: &[MavMessage]) -> Vec<MavMissionResult> {
+        v.out.clear();
+        v.handle(inbound(
+            MavMessage::MISSION_COUNT(MISSION_COUNT_DATA {
+                count: items.len() as u16,
+                target_system: 1,
+                target_component: 1,
+                mission_type: MavMissionType::MAV_MISSION_TYPE_MISSION,
+                opaque_id: 0,
+            }),
+            255,
+        ));
+        for it in items {
+            v.handle(inbound(it.clone(), 255));
+        }
+        acks(v)
+    }
+
+    /// Three waypoints 2 m up: here, 40 m north, 40 m north and east; flown
+    /// until the vehicle is on its way to the second, 6 s after the first.
+    fn flying_a_mission() -> Vehicle {
+        let mut v = vehicle();
+        let wp = |seq, n: i32, e: i32| {
+            item(
+                seq,
+                MavCmd::MAV_CMD_NAV_WAYPOINT,
+                n * 10000,
+                e * 10000,
+                -2.0,
+            )
+        };
+        let ok = upload(&mut v, &[wp(0, 0, 0), wp(1, 40, 0), wp(2, 40, 40)]);
+        assert_eq!(ok, [MavMissionResult::MAV_MISSION_ACCEPTED]);
+        cmd(&mut v, MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, ARM, 255);
+        cmd(&mut v, MavCmd::MAV_CMD_MISSION_START, [0.0; 7], 255);
+        while v.mission_seq == 0 {
+            v.tick();
+            v.out.clear();
+        }
+        run(&mut v, 6.0);
+        assert!(v.flying && v.mode == Mode::Mission && v.mission_seq == 1);
+        v
+    }
+
+    #[test]
+    fn a_mission_cleared_in_flight_leaves_the_vehicle_loitering_where_it_is() {
+        for by_count_0 in [false, true] {
+            let mut v = flying_a_mission();
+            let at = v.ned_position();
+            v.out.clear();
+            if by_count_0 {
+                assert_eq!(
+                    upload(&mut v, &[]),
+                    [MavMissionResult::MAV_MISSION_ACCEPTED]
+                );
+            } else {
+                v.handle(inbound(
+                    MavMessage::MISSION_CLEAR_ALL(MISSION_CLEAR_ALL_DATA {
+                        target_system: 1,
+                        target_component: 1,
+                        mission_type: MavMissionType::MAV_MISSION_TYPE_MISSION,
+                    }),
+                    255,
+                ));
+                assert_eq!(acks(&v), [MavMissionResult::MAV_MISSION_ACCEPTED]);
+            }
+            assert!(texts(&v).contains(&"No valid mission available, loitering".to_string()));
+            assert_eq!(v.mode, Mode::Hold);
+            assert!(v.mission.items[0].is_empty());
+            run(&mut v, 8.0);
+            let p = v.ned_position();
+            let moved = (p[0] - at[0]).hypot(p[1] - at[1]);
+            println!("count 0: {by_count_0}; cleared at {at:?}, now {p:?}, {moved:.2} m");
+            // it brakes from 3 m/s to a stop where it was, not back to the first waypoint
+            assert!(moved < 3.0 && p[0] > 10.0, "moved {moved} m to {p:?}");
+            assert!(v.flying && v.mode == Mode::Hold);
+        }
+    }
+
+    #[test]
+    fn a_mission_uploaded_in_flight_is_flown_from_its_first_item() {
+        let mut v = flying_a_mission();
+        // an upload that is cancelled keeps the mission being flown
+        v.handle(inbound(
+            MavMessage::MISSION_COUNT(MISSION_COUNT_DATA {
+                count: 2,
+                target_system: 1,
+                target_component: 1,
+                mission_type: MavMissionType::MAV_MISSION_TYPE_MISSION,
+                opaque_id: 0,
+            }),
+            255,
+        ));
+        run(&mut v, 3.0);
+        assert!(v.mission.upload.is_none() && v.mission.items[0].len() == 3);
+        assert_eq!(v.mission_seq, 1);
+        // a new one is accepted and taken up at once, from its first item
+        let wp = |seq, n: i32, e: i32| {
+            item(
+                seq,
+                MavCmd::MAV_CMD_NAV_WAYPOINT,
+                n * 10000,
+                e * 10000,
+                -3.0,
+            )
+        };
+        let new = [wp(0, 0, 5), wp(1, 0, 10)];
+        assert_eq!(
+            upload(&mut v, &new),
+            [MavMissionResult::MAV_MISSION_ACCEPTED]
+        );
+        let said = texts(&v);
+        assert!(
+            said.contains(&"Mission changed: flying it from item 0".to_string()),
+            "{said:?}"
+        );
+        assert_eq!((v.mission_seq, v.mode), (0, Mode::Mission));
+        let mut reached = Vec::new();
+        for _ in 0..(40.0 / v.cl.control_dt) as usize {
+            v.tick();
+            for m in sent(&v) {
+                if let MavMessage::MISSION_ITEM_REACHED(r) = m {
+                    reached.push(r.seq);
+                }
+            }
+            v.out.clear();
+        }
+        let p = v.ned_position();
+        println!("reached {reached:?}, at {p:?}");
+        assert_eq!(reached, [0, 1]);
+        assert!(
+            v.mission.done && p[0].abs() < 0.3 && (p[1] - 10.0).abs() < 0.3,
+            "{p:?}"
+        );
     }
 }

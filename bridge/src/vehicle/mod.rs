@@ -142,6 +142,8 @@ pub struct Vehicle {
     battery: failsafe::Battery,
     log_budget: u32,
     last_warn: f64,
+    /// The `id` of the last chunked STATUSTEXT (0 is a text in one message).
+    text_id: u16,
     /// Log lines go here when set (see [`Vehicle::emit`]).
     pub log_tx: Option<std::sync::mpsc::Sender<String>>,
 }
@@ -202,6 +204,7 @@ impl Vehicle {
             battery: failsafe::Battery::default(),
             log_budget: 200,
             last_warn: -10.0,
+            text_id: 0,
             log_tx: None,
         };
         let dll = match v.cfg.gcs_loss {
@@ -267,24 +270,41 @@ impl Vehicle {
         });
     }
 
+    /// A STATUSTEXT to every link. A text longer than the 50-byte field goes
+    /// as MAVLink 2 chunks (the STATUSTEXT spec, as PX4 sends them): one
+    /// non-zero `id` for all, `chunk_seq` from 0, 50 bytes each (the bytes are
+    /// joined again, so a character may straddle two chunks) but the last,
+    /// which is shorter (an empty one after a text that fills its last chunk):
+    /// the NUL that ends the text ends the sequence.
     pub fn text(&mut self, severity: MavSeverity, s: &str) {
         self.emit(format!("rotorsim-bridge t={:.3}: {s}", self.t()));
-        let mut text = [0u8; 50];
-        // at most 50 bytes, cut at a character boundary
-        let n = (0..=s.len().min(50))
-            .rev()
-            .find(|&k| s.is_char_boundary(k))
-            .unwrap_or(0);
-        text[..n].copy_from_slice(&s.as_bytes()[..n]);
-        self.send(
-            None,
-            MavMessage::STATUSTEXT(STATUSTEXT_DATA {
-                severity,
-                text: text.into(),
-                id: 0,
-                chunk_seq: 0,
-            }),
-        );
+        let bytes = s.as_bytes();
+        let mut chunks: Vec<&[u8]> = bytes.chunks(50).collect();
+        let id = if bytes.len() > 50 {
+            if bytes.len().is_multiple_of(50) {
+                chunks.push(&[]);
+            }
+            self.text_id = self.text_id.checked_add(1).unwrap_or(1);
+            self.text_id
+        } else {
+            0
+        };
+        if chunks.is_empty() {
+            chunks.push(&[]);
+        }
+        for (k, c) in chunks.iter().enumerate() {
+            let mut text = [0u8; 50];
+            text[..c.len()].copy_from_slice(c);
+            self.send(
+                None,
+                MavMessage::STATUSTEXT(STATUSTEXT_DATA {
+                    severity,
+                    text: text.into(),
+                    id,
+                    chunk_seq: k as u8,
+                }),
+            );
+        }
     }
 
     fn reject_value(&mut self, what: &str) {
@@ -543,6 +563,44 @@ fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::test_util::*;
+
+    #[test]
+    fn a_long_statustext_goes_in_chunks() {
+        use mavlink::dialects::common::*;
+        let mut v = vehicle();
+        let texts_sent = |v: &super::Vehicle| -> Vec<(u16, u8, Vec<u8>)> {
+            sent(v)
+                .filter_map(|m| match m {
+                    MavMessage::STATUSTEXT(t) => {
+                        let n = t.text.iter().position(|&b| b == 0).unwrap_or(50);
+                        Some((t.id, t.chunk_seq, t.text[..n].to_vec()))
+                    }
+                    _ => None,
+                })
+                .collect()
+        };
+        // (the start-up text, 70 bytes, took id 1)
+        let long = format!("{}é{}", "a".repeat(49), "b".repeat(60));
+        for (s, ids) in [
+            ("short".to_string(), vec![0]),
+            ("x".repeat(50), vec![0]),
+            (long.clone(), vec![2, 2, 2]),
+            ("y".repeat(100), vec![3, 3, 3]),
+        ] {
+            v.out.clear();
+            v.text(MavSeverity::MAV_SEVERITY_INFO, &s);
+            let got = texts_sent(&v);
+            println!("{got:?}");
+            assert_eq!(got.iter().map(|c| c.0).collect::<Vec<_>>(), ids);
+            assert!(got.iter().enumerate().all(|(k, c)| c.1 as usize == k));
+            // every chunk but the last is full, the last is not (unless alone)
+            let n = got.len();
+            assert!(got[..n - 1].iter().all(|c| c.2.len() == 50));
+            assert!(n == 1 || got[n - 1].2.len() < 50);
+            let joined: Vec<u8> = got.iter().flat_map(|c| c.2.clone()).collect();
+            assert_eq!(String::from_utf8(joined).unwrap(), s);
+        }
+    }
 
     #[test]
     fn time_is_a_whole_number_of_periods() {

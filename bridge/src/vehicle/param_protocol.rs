@@ -9,6 +9,24 @@ use crate::params::{Kind, Source};
 use rotorsim_model::controller;
 use rotorsim_model::params::{Num, ParamError, ParamTable};
 
+/// A PARAM_SET value as the client wrote it, compactly: a REAL32 by its
+/// shortest `f32` form, in exponent notation when very large or small
+/// (`1e30`, not 31 digits), an INT32 as an integer.
+fn wire_text(kind: Kind, v: f64) -> String {
+    match kind {
+        Kind::Int32 => format!("{v}"),
+        Kind::Real32 => {
+            let f = v as f32;
+            let a = f.abs();
+            if a == 0.0 || !a.is_finite() || (1e-4..1e16).contains(&a) {
+                format!("{f}")
+            } else {
+                format!("{f:e}")
+            }
+        }
+    }
+}
+
 impl Vehicle {
     /// The PARAM_* requests (the dispatch sends only these).
     pub(super) fn on_param(&mut self, link: usize, msg: MavMessage) {
@@ -66,12 +84,17 @@ impl Vehicle {
         };
         let v = self.params.decode_wire(i, s.param_value);
         let p = self.params.params[i].clone();
+        let shown = wire_text(p.kind, v);
         let refused: Option<String> = if !v.is_finite() {
-            Some(format!("{id}={v} refused: not a number"))
+            Some(format!("{id}={shown} refused: not a number"))
         } else if v < p.min || v > p.max {
-            Some(format!("{id}={v} refused: range [{}, {}]", p.min, p.max))
+            Some(format!(
+                "{id}={shown} refused: range [{}, {}]",
+                Num(p.min),
+                Num(p.max)
+            ))
         } else if !p.tunable {
-            Some(format!("{id}={v} refused: fixed parameter"))
+            Some(format!("{id}={shown} refused: fixed parameter"))
         } else {
             let set = match p.source {
                 Source::Own => Ok(()),
@@ -79,7 +102,7 @@ impl Vehicle {
                 Source::Plant(k) => self.set_plant(k, v),
             };
             set.err()
-                .map(|e| format!("{id}={v} refused: {}", e.message))
+                .map(|e| format!("{id}={shown} refused: {}", e.message))
         };
         match refused {
             None => {
@@ -254,6 +277,15 @@ mod tests {
             [(
                 MavSeverity::MAV_SEVERITY_ERROR,
                 "RC_LAMBDA1_MIN=50 refused: above lambda1_max".to_string()
+            )]
+        );
+        // a value far out of range is shown as it was written, in full
+        assert_eq!(set(&mut v, "RC_LAMBDA1_MIN", 1e30), Some(1.0));
+        assert_eq!(
+            texts(&v),
+            [(
+                MavSeverity::MAV_SEVERITY_ERROR,
+                "RC_LAMBDA1_MIN=1e30 refused: range [0, 1000]".to_string()
             )]
         );
         assert_eq!(set(&mut v, "RC_LAMBDA1_MAX", 60.0), Some(60.0));

@@ -61,12 +61,7 @@ impl Vehicle {
             // PX4: terminate an armed vehicle; param1 ≤ 0.5 or disarmed is denied
             MAV_CMD_DO_FLIGHTTERMINATION => {
                 if p[0] > 0.5 && self.armed {
-                    self.sys.terminated = true;
-                    self.text(
-                        MavSeverity::MAV_SEVERITY_CRITICAL,
-                        "Flight termination: motors off",
-                    );
-                    self.disarm("flight termination");
+                    self.terminate_flight();
                     MAV_RESULT_ACCEPTED
                 } else {
                     MAV_RESULT_DENIED
@@ -117,6 +112,17 @@ impl Vehicle {
             MAV_CMD_PREFLIGHT_CALIBRATION => self.calibration(p),
             _ => return None,
         }))
+    }
+
+    /// PX4's flight termination: motors off (a vehicle in the air falls), and
+    /// arming refused until a reboot.
+    pub(super) fn terminate_flight(&mut self) {
+        self.sys.terminated = true;
+        self.text(
+            MavSeverity::MAV_SEVERITY_CRITICAL,
+            "Flight termination: motors off",
+        );
+        self.disarm("flight termination");
     }
 
     /// DO_MOTOR_TEST: param1 motor (1-based, the mixer's numbering), param2

@@ -198,7 +198,7 @@ impl Vehicle {
             mavtype: MavBatteryType::MAV_BATTERY_TYPE_LIPO,
             battery_remaining: (b.soc * 100.0).round() as i8,
             time_remaining: 0,
-            charge_state: MavBatteryChargeState::MAV_BATTERY_CHARGE_STATE_OK,
+            charge_state: b.warning.charge_state(),
             voltages_ext: [0; 4],
             mode: MavBatteryMode::MAV_BATTERY_MODE_UNKNOWN,
             fault_bitmask: MavBatteryFault::empty(),

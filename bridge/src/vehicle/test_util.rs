@@ -185,3 +185,13 @@ pub fn reposition(v: &mut Vehicle, north: f64, east: f64) -> Option<MavResult> {
         MavFrame::MAV_FRAME_GLOBAL_INT,
     )
 }
+
+/// The STATUSTEXT texts in the output queue (each chunk as it is).
+pub fn texts(v: &Vehicle) -> Vec<String> {
+    sent(v)
+        .filter_map(|m| match m {
+            MavMessage::STATUSTEXT(t) => Some(t.text.to_str().unwrap_or("").to_string()),
+            _ => None,
+        })
+        .collect()
+}
