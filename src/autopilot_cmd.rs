@@ -3,6 +3,8 @@
 
 use std::net::{IpAddr, SocketAddr};
 use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::Arc;
 use std::time::Duration;
 
 use anyhow::{anyhow, Context};
@@ -121,15 +123,34 @@ pub struct Px4SimArgs {
 pub fn run_px4(a: &Px4SimArgs) -> anyhow::Result<i32> {
     let c = &a.common;
     let mut sim = px4::Px4Sim::new(c.plant()?, AirframeMap::default(), c.sensors()?, c.seed);
+    let (stop, which) = stop_on_signals()?;
     let cfg = px4::ServeConfig {
         bind: c.bind(px4::port(c.instance)),
         lost_after: lost_after(c.lost_after)?,
         duration: sim_duration(c.duration)?,
         tlog: a.tlog.clone(),
+        stop,
     };
     let summary = px4::serve(&mut sim, &cfg, &mut std::io::stderr())?;
     println!("{}", serde_json::to_string(&summary)?);
-    Ok(0)
+    Ok(exit_code(&which))
+}
+
+/// SIGINT and SIGTERM end a run with its summary printed (a second one exits at
+/// once): the flag `serve` watches, and the signal's number.
+fn stop_on_signals() -> anyhow::Result<(Arc<AtomicBool>, Arc<AtomicUsize>)> {
+    let stop = Arc::new(AtomicBool::new(false));
+    let which = Arc::new(AtomicUsize::new(0));
+    crate::simulate::install_signal_flags(&stop, &which)?;
+    Ok((stop, which))
+}
+
+/// 0, or 128 + the signal that stopped the run (130 for SIGINT, 143 for SIGTERM).
+fn exit_code(which: &AtomicUsize) -> i32 {
+    match which.load(Ordering::Relaxed) {
+        0 => 0,
+        sig => 128 + sig as i32,
+    }
 }
 
 #[derive(Args, Debug)]
@@ -141,12 +162,14 @@ pub struct ArduSimArgs {
 pub fn run_ardupilot(a: &ArduSimArgs) -> anyhow::Result<i32> {
     let c = &a.common;
     let mut sim = ardupilot::ArduSim::new(c.plant()?, AirframeMap::default(), c.sensors()?, c.seed);
+    let (stop, which) = stop_on_signals()?;
     let cfg = ardupilot::ServeConfig {
         bind: c.bind(ardupilot::port(c.instance)),
         lost_after: lost_after(c.lost_after)?,
         duration: sim_duration(c.duration)?,
+        stop,
     };
     let summary = ardupilot::serve(&mut sim, &cfg, &mut std::io::stderr())?;
     println!("{}", serde_json::to_string(&summary)?);
-    Ok(0)
+    Ok(exit_code(&which))
 }

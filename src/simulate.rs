@@ -241,7 +241,7 @@ pub fn run_guarded<S: RowSink, P: Plant>(
 
 /// SIGINT and SIGTERM set `stop` (and `which` to the signal number); a second
 /// signal while `stop` is set exits at once with 128 + the signal.
-fn install_signal_flags(stop: &Arc<AtomicBool>, which: &Arc<AtomicUsize>) -> Result<()> {
+pub fn install_signal_flags(stop: &Arc<AtomicBool>, which: &Arc<AtomicUsize>) -> Result<()> {
     use signal_hook::consts::{SIGINT, SIGTERM};
     use signal_hook::flag;
     for sig in [SIGINT, SIGTERM] {

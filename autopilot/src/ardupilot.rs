@@ -18,6 +18,8 @@
 //! - Motors 1..4 (PWM channels 1..4) are the X airframe's ([`crate::airframe`]).
 
 use std::net::{SocketAddr, UdpSocket};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use rotorsim_bridge::frames;
@@ -221,8 +223,11 @@ impl ArduSim {
 pub struct ServeConfig {
     pub bind: SocketAddr,
     pub lost_after: Duration,
-    /// Stop after this much simulated time [s] (None: run until killed).
+    /// Stop after this much simulated time [s] (None: run until stopped).
     pub duration: Option<f64>,
+    /// Set from outside (the CLI's SIGINT and SIGTERM handlers): `serve` ends
+    /// within [`crate::STOP_POLL`] and returns its summary.
+    pub stop: Arc<AtomicBool>,
 }
 
 #[derive(Debug, Serialize)]
@@ -241,18 +246,26 @@ pub fn serve(
 ) -> anyhow::Result<Summary> {
     let sock = UdpSocket::bind(cfg.bind)?;
     writeln!(log, "ardupilot-sim: listening on {}", sock.local_addr()?)?;
-    sock.set_read_timeout(Some(cfg.lost_after))?;
+    sock.set_read_timeout(Some(cfg.lost_after.min(crate::STOP_POLL)))?;
     let mut buf = [0u8; 2048];
     let mut start: Option<Instant> = None;
-    loop {
+    let mut heard = Instant::now();
+    while !cfg.stop.load(Ordering::Relaxed) {
         let (n, from) = match sock.recv_from(&mut buf) {
             Ok(x) => x,
             Err(e)
                 if matches!(
                     e.kind(),
-                    std::io::ErrorKind::WouldBlock | std::io::ErrorKind::TimedOut
+                    std::io::ErrorKind::WouldBlock
+                        | std::io::ErrorKind::TimedOut
+                        // a signal: the loop's condition looks at the stop flag
+                        | std::io::ErrorKind::Interrupted
                 ) =>
             {
+                if heard.elapsed() < cfg.lost_after {
+                    continue;
+                }
+                heard = Instant::now();
                 if start.is_some() {
                     sim.stats.lost_peer_reports += 1;
                     writeln!(
@@ -267,6 +280,7 @@ pub fn serve(
             Err(e) => return Err(e.into()),
         };
         start.get_or_insert_with(Instant::now);
+        heard = Instant::now();
         match sim.handle(&buf[..n]) {
             Ok(line) => {
                 sock.send_to(line.as_bytes(), from)?;

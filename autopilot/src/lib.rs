@@ -19,3 +19,8 @@ pub mod sensors;
 pub const PX4_DT: f64 = 0.004;
 /// RK4 sub-steps per 4 ms step (1 ms, the bridge's integration step).
 pub const SUBSTEPS: usize = 4;
+
+/// How long a blocking wait of `serve` (accept, a read) lasts at most before it
+/// looks at the stop flag again, so that SIGINT or SIGTERM ends a run within
+/// this time and its summary is still printed.
+pub const STOP_POLL: std::time::Duration = std::time::Duration::from_millis(50);

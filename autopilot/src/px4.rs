@@ -20,6 +20,8 @@
 
 use std::io::{ErrorKind, Read, Write};
 use std::net::{SocketAddr, TcpListener, TcpStream};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use mavlink::dialects::common::*;
@@ -304,6 +306,23 @@ pub struct ServeConfig {
     pub duration: Option<f64>,
     /// Write what the simulator sends as a .tlog (stamped with simulated time).
     pub tlog: Option<std::path::PathBuf>,
+    /// Set from outside (the CLI's SIGINT and SIGTERM handlers): `serve` ends
+    /// within [`crate::STOP_POLL`] and returns its summary.
+    pub stop: Arc<AtomicBool>,
+}
+
+impl Summary {
+    /// The summary of a run stopped before PX4 connected.
+    fn unconnected(sim: &Px4Sim) -> Self {
+        Summary {
+            sim_time_s: sim.ticks as f64 * PX4_DT,
+            lockstep_sim_s: 0.0,
+            lockstep_wall_s: 0.0,
+            speedup: 0.0,
+            stats: sim.stats.clone(),
+            frames: Counters::default().snapshot(),
+        }
+    }
 }
 
 /// What a run did (printed as JSON at the end).
@@ -485,7 +504,21 @@ fn drain(
 pub fn serve(sim: &mut Px4Sim, cfg: &ServeConfig, log: &mut dyn Write) -> anyhow::Result<Summary> {
     let listener = TcpListener::bind(cfg.bind)?;
     writeln!(log, "px4-sim: listening on {}", listener.local_addr()?)?;
-    let (stream, peer) = listener.accept()?;
+    // accept, looking at the stop flag every STOP_POLL
+    listener.set_nonblocking(true)?;
+    let (stream, peer) = loop {
+        match listener.accept() {
+            Ok(x) => break x,
+            Err(e) if matches!(e.kind(), ErrorKind::WouldBlock | ErrorKind::Interrupted) => {
+                if cfg.stop.load(Ordering::Relaxed) {
+                    return Ok(Summary::unconnected(sim));
+                }
+                std::thread::sleep(crate::STOP_POLL);
+            }
+            Err(e) => return Err(e.into()),
+        }
+    };
+    stream.set_nonblocking(false)?;
     stream.set_nodelay(true)?;
     writeln!(log, "px4-sim: connected: {peer}")?;
     let tlog = match &cfg.tlog {
@@ -508,7 +541,7 @@ pub fn serve(sim: &mut Px4Sim, cfg: &ServeConfig, log: &mut dyn Write) -> anyhow
     let mut free_ticks = 0u64;
     let mut send = true;
     'run: loop {
-        if max_ticks.is_some_and(|m| sim.ticks >= m) {
+        if max_ticks.is_some_and(|m| sim.ticks >= m) || cfg.stop.load(Ordering::Relaxed) {
             break;
         }
         if send {
@@ -532,17 +565,32 @@ pub fn serve(sim: &mut Px4Sim, cfg: &ServeConfig, log: &mut dyn Write) -> anyhow
         send = true;
         if lockstep {
             // exactly one step per reply; wait for it
+            let mut heard = Instant::now();
             let got = loop {
                 match drain(sim, &mut link, &mut lockstep, log)? {
                     Drained::Reply => break Wait::Reply,
                     Drained::Stale => continue, // more may be queued
                     Drained::Nothing => {}
                 }
-                link.stream.set_read_timeout(Some(cfg.lost_after))?;
+                if cfg.stop.load(Ordering::Relaxed) {
+                    break Wait::Closed;
+                }
+                link.stream
+                    .set_read_timeout(Some(cfg.lost_after.min(crate::STOP_POLL)))?;
                 match link.fill() {
-                    Ok(true) => {}
+                    Ok(true) => heard = Instant::now(),
                     Ok(false) => break Wait::Closed,
-                    Err(e) if matches!(e.kind(), ErrorKind::WouldBlock | ErrorKind::TimedOut) => {
+                    Err(e)
+                        if matches!(
+                            e.kind(),
+                            // a signal (Interrupted): the loop looks at the stop flag
+                            ErrorKind::WouldBlock | ErrorKind::TimedOut | ErrorKind::Interrupted
+                        ) =>
+                    {
+                        if heard.elapsed() < cfg.lost_after {
+                            continue;
+                        }
+                        heard = Instant::now();
                         sim.stats.lost_peer_reports += 1;
                         writeln!(
                             log,
@@ -584,7 +632,13 @@ pub fn serve(sim: &mut Px4Sim, cfg: &ServeConfig, log: &mut dyn Write) -> anyhow
                 match link.fill() {
                     Ok(true) => {}
                     Ok(false) => break 'run,
-                    Err(e) if matches!(e.kind(), ErrorKind::WouldBlock | ErrorKind::TimedOut) => {
+                    Err(e)
+                        if matches!(
+                            e.kind(),
+                            // a signal (Interrupted): the loop looks at the stop flag
+                            ErrorKind::WouldBlock | ErrorKind::TimedOut | ErrorKind::Interrupted
+                        ) =>
+                    {
                         break
                     }
                     Err(e) if e.kind() == ErrorKind::ConnectionReset => break 'run,
