@@ -23,13 +23,6 @@ pub(super) fn csv_config(args: &IdentifyArgs) -> Result<SisoConfig> {
     let mut cfg = SisoConfig::default();
     cfg.order_search.nk_min = args.nk_min;
     cfg.order_search.nk_max = args.nk_max;
-    // The CSV's input and output have their means removed apart, which leaves a
-    // constant equation error A(1) ȳ − B(1) ū wherever the record does not end
-    // in the steady state its means imply. An ARX without a constant term fits it
-    // only by a common factor (1 − q⁻¹): a pole at z = 1 that fails the stability
-    // check (an exact ARX(2, 2) came out as na = 6, nb = 4, "unstable"). The
-    // constant term c of A(q) y = B(q) u + c + e takes it.
-    cfg.order_search.offset = true;
     Ok(cfg)
 }
 
