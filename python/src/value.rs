@@ -30,9 +30,15 @@ fn to_toml_at(v: &Bound<'_, PyAny>, path: &str, depth: usize) -> PyResult<toml::
         return Ok(toml::Value::Boolean(v.extract()?));
     }
     if v.is_instance_of::<PyInt>() {
-        return v.extract::<i64>().map(toml::Value::Integer).map_err(|_| {
-            PyTypeError::new_err(format!("`{path}`: integer out of the 64-bit range"))
-        });
+        // past i64 (a TOML integer) an int is the float nearest to it, so that
+        // the field's own check names it (`plant.mass` out of range, `sim.seed`
+        // not an integer of its range) instead of a type error
+        return match v.extract::<i64>() {
+            Ok(i) => Ok(toml::Value::Integer(i)),
+            Err(_) => v.extract::<f64>().map(toml::Value::Float).map_err(|_| {
+                PyValueError::new_err(format!("`{path}`: {v} is beyond the float range"))
+            }),
+        };
     }
     if v.is_instance_of::<PyFloat>() {
         return Ok(toml::Value::Float(v.extract()?));

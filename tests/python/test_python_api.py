@@ -107,6 +107,15 @@ def test_numpy_values_in_overrides_are_the_plain_ones():
         overrides={"reference": {"kind": "waypoints", "points": route, "segment_time": 2.0, "prefilter_omega": 2.0}},
     )
     assert r.status == "ok"
+
+
+def test_an_integer_past_64_bits_is_refused_by_its_field():
+    # a TOML integer is 64-bit; past it the field's own check names the value
+    # (it was a TypeError "integer out of the 64-bit range")
+    with pytest.raises(ValueError, match="plant.mass"):
+        rotorsim.simulate("hover", duration=0.5, overrides={"plant.mass": 10**30})
+    with pytest.raises(ValueError, match="sim.seed"):
+        rotorsim.simulate("hover", duration=0.5, overrides={"sim.seed": np.uint64(2**64 - 1)})
     # an array of strings is still refused by the field, by name
     with pytest.raises(ValueError, match=r"reference\.to\[0\]"):
         rotorsim.simulate("hover", duration=1.0, overrides={"reference.to": np.array(["a", "b", "c"])})
