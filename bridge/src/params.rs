@@ -314,10 +314,13 @@ impl ParamStore {
         }
     }
 
-    /// Decode a PARAM_SET value for parameter `i`.
+    /// Decode a PARAM_SET value for parameter `i`. A REAL32 is the shortest
+    /// decimal that rounds to it, the number the user typed: 0.12 arrives as the
+    /// float32 0.11999999731779099, which was below a minimum of 0.12 and
+    /// refused ("BAT_LOW_THR=0.12 refused: range [0.12, 0.4]").
     pub fn decode_wire(&self, i: usize, v: f32) -> f64 {
         match self.params[i].kind {
-            Kind::Real32 => v as f64,
+            Kind::Real32 => format!("{v}").parse().unwrap_or(v as f64),
             Kind::Int32 => v.to_bits() as i32 as f64,
         }
     }

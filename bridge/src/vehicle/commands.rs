@@ -233,7 +233,7 @@ impl Vehicle {
             self.reject_value("takeoff altitude");
             return MAV_RESULT_DENIED;
         }
-        let alt = self.nav.home[2] + above_home;
+        let alt = self.takeoff_altitude(self.nav.home[2] + above_home);
         let pos = self.ref_or_pos();
         let target = [pos[0], pos[1], alt];
         if !self.in_fence(target) {
@@ -286,13 +286,31 @@ impl Vehicle {
                     return MAV_RESULT_DENIED;
                 }
                 let pos = self.ref_or_pos();
+                let alt =
+                    self.takeoff_altitude(self.nav.home[2] + self.params.get("MIS_TAKEOFF_ALT"));
                 self.start_flying();
-                let alt = self.nav.home[2] + self.params.get("MIS_TAKEOFF_ALT");
                 self.takeoff_target = [pos[0], pos[1], alt];
                 self.set_mode(Mode::Takeoff);
             }
         }
         MAV_RESULT_ACCEPTED
+    }
+
+    /// A take-off to `alt` (z up, local) from where the vehicle is: in the
+    /// air above it, the vehicle stays at its altitude, as PX4's navigator does
+    /// (Takeoff::set_takeoff_position, "Already higher than takeoff altitude");
+    /// it took the take-off down to `alt`.
+    fn takeoff_altitude(&mut self, alt: f64) -> f64 {
+        let here = self.pos()[2];
+        if self.flying && here > alt {
+            self.text(
+                MavSeverity::MAV_SEVERITY_INFO,
+                "Already higher than takeoff altitude",
+            );
+            here
+        } else {
+            alt
+        }
     }
 
     fn arm(&mut self) -> MavResult {
@@ -307,6 +325,14 @@ impl Vehicle {
             self.text(
                 MavSeverity::MAV_SEVERITY_CRITICAL,
                 "Arming denied: vehicle crashed",
+            );
+            return MavResult::MAV_RESULT_DENIED;
+        }
+        // PX4's battery arming check fails at the critical level and below
+        if !self.armed && self.battery.warning >= super::failsafe::BatteryWarning::Critical {
+            self.text(
+                MavSeverity::MAV_SEVERITY_CRITICAL,
+                "Arming denied: battery level critical",
             );
             return MavResult::MAV_RESULT_DENIED;
         }
@@ -529,5 +555,25 @@ mod tests {
         println!("lowest MIS_TAKEOFF_ALT {lowest}: at {:?}", v.ned_position());
         assert!(v.flying && v.mode == Mode::Hold);
         assert!((v.ned_position()[2] + lowest).abs() < 0.05);
+    }
+
+    /// NAV_TAKEOFF in the air, above the take-off altitude: the vehicle stays
+    /// where it is, as PX4's navigator says ("Already higher than takeoff
+    /// altitude"); it went down to MIS_TAKEOFF_ALT.
+    #[test]
+    fn a_takeoff_in_the_air_above_its_altitude_does_not_descend() {
+        let mut v = vehicle();
+        hover(&mut v);
+        let z0 = v.pos()[2] + 5.0;
+        v.hold_pos[2] = z0;
+        run(&mut v, 8.0);
+        assert!((v.pos()[2] - z0).abs() < 0.1, "climbed to {}", v.pos()[2]);
+        assert_eq!(
+            cmd(&mut v, MavCmd::MAV_CMD_NAV_TAKEOFF, TAKEOFF_NAN, 255),
+            Some(MavResult::MAV_RESULT_ACCEPTED)
+        );
+        assert!(texts(&v).contains(&"Already higher than takeoff altitude".to_string()));
+        run(&mut v, 8.0);
+        assert!((v.pos()[2] - z0).abs() < 0.2, "went to {}", v.pos()[2]);
     }
 }

@@ -257,6 +257,10 @@ impl Vehicle {
         if level > self.battery.warning {
             self.battery.warning = level;
             self.battery_failsafe(level);
+        } else if !self.armed {
+            // PX4 (Battery::determineWarning): only while armed does the
+            // warning not go down; disarmed it follows the charge
+            self.battery.warning = level;
         }
     }
 
@@ -307,7 +311,8 @@ impl Vehicle {
             }
         };
         self.text(severity, text);
-        // already returning or landing: PX4 keeps that mode
+        // already landing: it goes on; a return becomes a landing where the
+        // level's action is to land (PX4: land overrides return)
         match action {
             BatteryAction::Return if !matches!(self.mode, Mode::Rtl | Mode::Land) => {
                 let _ = self.start_rtl();
@@ -435,6 +440,31 @@ mod tests {
             assert_eq!(v.battery.consumed_mah, 100.0);
             assert_eq!(v.battery.soc, 0.0);
         }
+    }
+
+    /// PX4's battery arming check: no arming at the critical level and below
+    /// (a vehicle landed at 0 % was armed again). Disarmed, the warning follows
+    /// the charge: a larger BAT1_CAPACITY (a fresh battery) clears it.
+    #[test]
+    fn an_empty_battery_refuses_arming_until_it_is_charged() {
+        let mut v = vehicle();
+        v.params.set_own("BAT1_CAPACITY", 100.0);
+        v.battery.consumed_mah = 96.0;
+        run(&mut v, 0.1);
+        assert_eq!(v.battery.warning, BatteryWarning::Emergency);
+        assert_eq!(
+            cmd(&mut v, MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, ARM, 255),
+            Some(MavResult::MAV_RESULT_DENIED)
+        );
+        assert!(texts(&v).contains(&"Arming denied: battery level critical".to_string()));
+        assert!(!v.armed);
+        v.params.set_own("BAT1_CAPACITY", 5000.0);
+        run(&mut v, 0.1);
+        assert_eq!(v.battery.warning, BatteryWarning::None);
+        assert_eq!(
+            cmd(&mut v, MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, ARM, 255),
+            Some(MavResult::MAV_RESULT_ACCEPTED)
+        );
     }
 
     #[test]

@@ -448,6 +448,17 @@ mod tests {
     use super::super::test_util::*;
     use super::*;
 
+    /// MISSION_COUNT of `count` mission items, to the vehicle.
+    fn mission_count(count: u16) -> MavMessage {
+        MavMessage::MISSION_COUNT(MISSION_COUNT_DATA {
+            count,
+            target_system: 1,
+            target_component: 1,
+            mission_type: MavMissionType::MAV_MISSION_TYPE_MISSION,
+            opaque_id: 0,
+        })
+    }
+
     fn item(seq: u16, command: MavCmd, x_dm: i32, y_dm: i32, z: f32) -> MavMessage {
         MavMessage::MISSION_ITEM_INT(MISSION_ITEM_INT_DATA {
             seq,
@@ -476,16 +487,7 @@ mod tests {
     fn upload_then_fly_the_mission_to_its_landing() {
         let mut v = vehicle();
         v.out.clear();
-        v.handle(inbound(
-            MavMessage::MISSION_COUNT(MISSION_COUNT_DATA {
-                count: 2,
-                target_system: 1,
-                target_component: 1,
-                mission_type: MavMissionType::MAV_MISSION_TYPE_MISSION,
-                opaque_id: 0,
-            }),
-            255,
-        ));
+        v.handle(inbound(mission_count(2), 255));
         // a wrong sequence number is answered with a request for the right one
         v.handle(inbound(
             item(1, MavCmd::MAV_CMD_NAV_WAYPOINT, 0, 0, -2.0),
@@ -528,16 +530,7 @@ mod tests {
     #[test]
     fn an_upload_without_answers_is_cancelled() {
         let mut v = vehicle();
-        v.handle(inbound(
-            MavMessage::MISSION_COUNT(MISSION_COUNT_DATA {
-                count: 3,
-                target_system: 1,
-                target_component: 1,
-                mission_type: MavMissionType::MAV_MISSION_TYPE_MISSION,
-                opaque_id: 0,
-            }),
-            255,
-        ));
+        v.handle(inbound(mission_count(3), 255));
         let mut cancelled = false;
         for _ in 0..(3.0 / v.cl.control_dt) as usize {
             v.tick();
@@ -551,16 +544,7 @@ mod tests {
     /// MISSION_COUNT and the items, from 255; the acknowledgements.
     fn upload(v: &mut Vehicle, items: &[MavMessage]) -> Vec<MavMissionResult> {
         v.out.clear();
-        v.handle(inbound(
-            MavMessage::MISSION_COUNT(MISSION_COUNT_DATA {
-                count: items.len() as u16,
-                target_system: 1,
-                target_component: 1,
-                mission_type: MavMissionType::MAV_MISSION_TYPE_MISSION,
-                opaque_id: 0,
-            }),
-            255,
-        ));
+        v.handle(inbound(mission_count(items.len() as u16), 255));
         for it in items {
             v.handle(inbound(it.clone(), 255));
         }
@@ -569,17 +553,14 @@ mod tests {
 
     /// Three waypoints 2 m up: here, 40 m north, 40 m north and east; flown
     /// until the vehicle is on its way to the second, 6 s after the first.
+    /// Waypoint `seq` at `n` m north and `e` m east, `z` (NED, up negative).
+    fn waypoint(seq: u16, n: i32, e: i32, z: f32) -> MavMessage {
+        item(seq, MavCmd::MAV_CMD_NAV_WAYPOINT, n * 10000, e * 10000, z)
+    }
+
     fn flying_a_mission() -> Vehicle {
         let mut v = vehicle();
-        let wp = |seq, n: i32, e: i32| {
-            item(
-                seq,
-                MavCmd::MAV_CMD_NAV_WAYPOINT,
-                n * 10000,
-                e * 10000,
-                -2.0,
-            )
-        };
+        let wp = |seq, n, e| waypoint(seq, n, e, -2.0);
         let ok = upload(&mut v, &[wp(0, 0, 0), wp(1, 40, 0), wp(2, 40, 40)]);
         assert_eq!(ok, [MavMissionResult::MAV_MISSION_ACCEPTED]);
         cmd(&mut v, MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, ARM, 255);
@@ -632,29 +613,12 @@ mod tests {
     fn a_mission_uploaded_in_flight_is_flown_from_its_first_item() {
         let mut v = flying_a_mission();
         // an upload that is cancelled keeps the mission being flown
-        v.handle(inbound(
-            MavMessage::MISSION_COUNT(MISSION_COUNT_DATA {
-                count: 2,
-                target_system: 1,
-                target_component: 1,
-                mission_type: MavMissionType::MAV_MISSION_TYPE_MISSION,
-                opaque_id: 0,
-            }),
-            255,
-        ));
+        v.handle(inbound(mission_count(2), 255));
         run(&mut v, 3.0);
         assert!(v.mission.upload.is_none() && v.mission.items[0].len() == 3);
         assert_eq!(v.mission_seq, 1);
         // a new one is accepted and taken up at once, from its first item
-        let wp = |seq, n: i32, e: i32| {
-            item(
-                seq,
-                MavCmd::MAV_CMD_NAV_WAYPOINT,
-                n * 10000,
-                e * 10000,
-                -3.0,
-            )
-        };
+        let wp = |seq, n, e| waypoint(seq, n, e, -3.0);
         let new = [wp(0, 0, 5), wp(1, 0, 10)];
         assert_eq!(
             upload(&mut v, &new),

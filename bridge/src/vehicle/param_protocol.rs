@@ -219,6 +219,37 @@ mod tests {
         })
     }
 
+    /// A ground station's slider at either end sends the bound as a float32:
+    /// every parameter takes its own minimum and maximum (14 were refused as
+    /// out of their range, the float32 0.12 being below 0.12).
+    #[test]
+    fn every_parameter_takes_its_own_bounds() {
+        let v = vehicle();
+        let bounds: Vec<(String, f64, f64)> = v
+            .params
+            .params
+            .iter()
+            .filter(|p| p.kind == Kind::Real32 && p.tunable)
+            .map(|p| (p.id.clone(), p.min, p.max))
+            .collect();
+        for (id, lo, hi) in bounds {
+            for x in [lo, hi].into_iter().filter(|x| x.abs() < 1e30) {
+                let mut v = vehicle();
+                set(&mut v, &id, x as f32);
+                let refused: Vec<String> = sent(&v)
+                    .filter_map(|m| match m {
+                        MavMessage::STATUSTEXT(t) => {
+                            Some(t.text.to_str().unwrap_or("").to_string())
+                        }
+                        _ => None,
+                    })
+                    .filter(|t| t.contains("refused: range"))
+                    .collect();
+                assert!(refused.is_empty(), "{id} = {x}: {refused:?}");
+            }
+        }
+    }
+
     #[test]
     fn param_set_applies_in_range_and_echoes_the_old_value_otherwise() {
         let mut v = vehicle();
