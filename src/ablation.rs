@@ -187,7 +187,8 @@ of k̂ onto [0, k_max], projection of λ̂1 onto [λ1_min, λ1_max] (Ioannou & S
 Control*, §4.6, §8.4.1), norm-ball projection of the network weights (Lavretsky & Wise, *Robust and \
 Adaptive Control*, §11.4), a cap on λ2 on the attitude axes, the nominal feed-forward m̂(ẍ_d, ÿ_d, \
 g + z̈_d) in (Ux, Uy, Uz), a thrust-vector tilt limit that keeps Uz (lean ≤ `tilt_vector_max`), eq. 4 with the measured yaw, \
-no adaptation while the nominal mixer saturates or (translation) the tilt limit acts, a floor on the \
+no translation adaptation while the nominal mixer clamps the thrust or the tilt limit acts and no \
+rotation adaptation while it scales the torques, a floor on the \
 attitude slope λ2 (eq. 26 alone closes a large attitude error at c = 0.2 rad/s) and a roll/pitch command \
 filter no faster than twice the nominal actuator bandwidth. Altitude-priority thrust U1 = Uz/(cφ cθ) at the \
 measured attitude is an option (`vertical_thrust`), off by default: it did not help on the robustness campaign. \

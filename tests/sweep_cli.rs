@@ -468,9 +468,9 @@ fn csv_fields(line: &str) -> Vec<String> {
 /// The figures the README gives for `examples/wide-envelope.toml` (the slow-motor
 /// limit of the default controller), from a full run of it: the success rates on
 /// the feasible samples, the dual-NN SMC's interval and RMSE p90, its crashes
-/// all at a motor lag of 70 ms or more, and 10 crashes among the 25 samples with
-/// a lag of 60 ms or more, all with an inertia 1.3 times the seed's or more,
-/// against none for px4-cascade; and 34 of its passing flights that ring.
+/// all at a motor lag of 41 ms or more, and 19 crashes among the 25 samples with
+/// a lag of 60 ms or more, all 16 with an inertia 1.3 times the seed's or more
+/// among them, against none for px4-cascade; and 24 of its passing flights that ring.
 #[test]
 fn the_wide_envelope_figures_of_the_readme_hold() {
     let d = tempfile::tempdir().unwrap();
@@ -492,9 +492,9 @@ fn the_wide_envelope_figures_of_the_readme_hold() {
     let dual = of("dual-nn-smc");
     assert_eq!(
         (dual["runs"].as_u64(), dual["passes"].as_u64()),
-        (Some(180), Some(172))
+        (Some(180), Some(161))
     );
-    assert_eq!(pct(&dual, "success_rate"), 95.6);
+    assert_eq!(pct(&dual, "success_rate"), 89.4);
     let w = &dual["wilson95"];
     let round1 = |x: f64| (x * 1000.0).round() / 10.0;
     assert_eq!(
@@ -502,19 +502,19 @@ fn the_wide_envelope_figures_of_the_readme_hold() {
             round1(w[0].as_f64().unwrap()),
             round1(w[1].as_f64().unwrap())
         ),
-        (91.5, 97.7)
+        (84.1, 93.1)
     );
     let p90_cm = (dual["position_rmse"]["p90"].as_f64().unwrap() * 1000.0).round() / 10.0;
-    assert_eq!(p90_cm, 3.1);
-    assert_eq!(dual["statuses"]["crashed"].as_u64(), Some(8));
-    // 34 of its passing flights ring, none of the others'
-    assert_eq!(dual["ringing"].as_u64(), Some(34));
+    assert_eq!(p90_cm, 5.9);
+    assert_eq!(dual["statuses"]["crashed"].as_u64(), Some(19));
+    // 24 of its passing flights ring, none of the others'
+    assert_eq!(dual["ringing"].as_u64(), Some(24));
     let most = (dual["rotor_travel_max"].as_f64().unwrap() * 100.0).round() / 100.0;
-    assert_eq!(most, 13.25);
+    assert_eq!(most, 12.17);
     assert_eq!(of("px4-cascade")["ringing"].as_u64(), Some(0));
     assert_eq!(of("pd")["ringing"].as_u64(), Some(0));
-    assert_eq!(pct(&of("px4-cascade"), "success_rate"), 90.0);
-    assert_eq!(pct(&of("pd"), "success_rate"), 77.2);
+    assert_eq!(pct(&of("px4-cascade"), "success_rate"), 66.1);
+    assert_eq!(pct(&of("pd"), "success_rate"), 35.0);
     // per sample: the crashes and the motor lags
     let text = std::fs::read_to_string(out.join("samples.csv")).unwrap();
     let mut lines = text.lines();
@@ -541,9 +541,9 @@ fn the_wide_envelope_figures_of_the_readme_hold() {
         });
         (n, crashed)
     };
-    assert_eq!(slow("dual-nn-smc"), (25, 10));
+    assert_eq!(slow("dual-nn-smc"), (25, 19));
     assert_eq!(slow("px4-cascade").1, 0);
-    // of those 25, the 16 with an inertia 1.3 times the seed's or more hold all 10 crashes
+    // of those 25, the 16 with an inertia 1.3 times the seed's or more all crash
     let inertia = col("plant.ixx, plant.iyy, plant.izz");
     let heavy: Vec<&Vec<String>> = rows
         .iter()
@@ -554,7 +554,7 @@ fn the_wide_envelope_figures_of_the_readme_hold() {
         .iter()
         .filter(|r| r[status].starts_with("crashed"))
         .count();
-    assert_eq!((heavy.len(), crashed), (16, 10));
+    assert_eq!((heavy.len(), crashed), (16, 16));
     let feasible_crash_lags: Vec<f64> = rows
         .iter()
         .filter(|r| {
@@ -562,9 +562,9 @@ fn the_wide_envelope_figures_of_the_readme_hold() {
         })
         .map(|r| r[lag].parse().unwrap())
         .collect();
-    assert_eq!(feasible_crash_lags.len(), 8);
+    assert_eq!(feasible_crash_lags.len(), 19);
     assert!(
-        feasible_crash_lags.iter().all(|&l| l >= 0.07),
+        feasible_crash_lags.iter().all(|&l| l >= 0.04),
         "{feasible_crash_lags:?}"
     );
 }

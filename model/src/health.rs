@@ -51,7 +51,7 @@ pub const GROWTH_FLOOR: f64 = 1e-6;
 /// speed per second over the window (its total variation over every control
 /// step, [`RowSink::control_step`]) rings. Over the 121 preset flights (11 presets × 11 controllers), the
 /// position flights stay at 0.11 or below and the attitude steps and tracking at
-/// 0.61 or below, but for three that ring at 2.6 to 8.
+/// 0.61 or below, but for three that ring at 2.1 to 8.
 pub const RINGING_TRAVEL: f64 = 1.0;
 /// The rotor-speed command columns the ringing check reads.
 pub const ROTOR_COMMANDS: [&str; 4] = ["omega1", "omega2", "omega3", "omega4"];

@@ -340,3 +340,24 @@ fn a_weightless_plant_is_refused_and_low_gravity_flies() {
         assert!(z.iter().all(|v| v.is_finite()), "{name}");
     }
 }
+
+/// `[nominal]` is the vehicle as the controller knows it: what it does not give
+/// is the plant's; its values are checked and named like the plant's.
+#[test]
+fn a_nominal_model_takes_the_plant_where_it_is_silent() {
+    let s =
+        Scenario::from_toml("[plant]\nmass = 0.7\nixx = 0.005\n[nominal]\nmass = 0.6\n").unwrap();
+    let n = s.nominal.clone().expect("a nominal model");
+    assert_eq!((n.mass, n.ixx), (0.6, 0.005));
+    assert_eq!(s.plant.mass, 0.7);
+    // written out, it reads back the same
+    let again = Scenario::from_toml(&s.to_toml()).unwrap();
+    assert_eq!(again.nominal, s.nominal);
+    let e = err("[nominal]\nmass = -1.0\n");
+    assert!(e.contains("nominal.mass"), "{e}");
+    let e = err("[nominal]\nmasss = 1.0\n");
+    assert!(e.contains("masss"), "{e}");
+    // without it the controller knows the plant
+    let s = Scenario::from_toml("[plant]\nmass = 0.7\n").unwrap();
+    assert!(s.nominal.is_none() && s.nominal().mass == 0.7);
+}

@@ -483,7 +483,7 @@ impl ControllerCore {
             s.validate()
                 .map_err(|e| value_error(anyhow::anyhow!("{e}")))?;
             let ctx = ControllerContext {
-                nominal: s.plant.clone(),
+                nominal: s.nominal().clone(),
                 control_dt: s.sim.control_dt,
                 seed: s.sim.seed,
             };

@@ -698,6 +698,7 @@ impl Campaign {
             }
             set_path(&mut value, p, &format!("set.\"{k}\""), x.clone())?;
         }
+        sampler::keep_the_nominal_model(&mut value, &self.vary);
         for v in &self.vary {
             for p in &v.paths {
                 if let Some(why) = overwritten(p) {

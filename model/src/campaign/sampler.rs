@@ -135,6 +135,25 @@ impl Sampler {
     }
 }
 
+/// A draw of `plant.*` is the vehicle that flies, not what the controllers know:
+/// they keep the base's model (its `[nominal]`, else its plant with the `[set]`
+/// values), written into the base document as `[nominal]`. To tell them a draw,
+/// vary `nominal.*` with it (`"plant.mass, nominal.mass"`).
+pub(super) fn keep_the_nominal_model(base: &mut toml::Value, vary: &[Vary]) {
+    let draws_vehicle = vary.iter().any(|v| {
+        v.paths
+            .iter()
+            .any(|p| matches!(p.first(), Some(Seg::Key(k)) if k == "plant" || k == "nominal"))
+    });
+    if let (true, Some(t)) = (draws_vehicle, base.as_table_mut()) {
+        if !t.contains_key("nominal") {
+            if let Some(plant) = t.get("plant").cloned() {
+                t.insert("nominal".into(), plant);
+            }
+        }
+    }
+}
+
 fn reseed(d: &mut crate::disturbance::Disturbance, rng: &mut ChaCha8Rng) {
     use crate::disturbance::Disturbance as D;
     match d {

@@ -270,3 +270,25 @@ fn route_points_are_bounded() {
         "{e}"
     );
 }
+
+/// A campaign's draw of `plant.*` is the vehicle that flies; the controllers
+/// keep the base's model (the robustness campaign's mass and inertia draws were
+/// the controllers' own model too: a redesign per sample, not an uncertainty).
+/// Varying `nominal.*` with it tells them.
+#[test]
+fn plant_draws_are_not_told_to_the_controllers() {
+    let s = sampler();
+    let base = preset("circle").unwrap();
+    let a = s.sample(7).unwrap();
+    assert_ne!(a.scenario.plant.mass, base.plant.mass);
+    assert_eq!(a.scenario.nominal(), &base.plant);
+    // the built scenario's controller and mixer use the nominal model
+    let sim = a.scenario.build().unwrap();
+    assert_eq!(sim.closed_loop.mixer_params, base.plant);
+    // told: the same draw on both
+    let told = TEXT.replace("\"plant.mass\" = ", "\"plant.mass, nominal.mass\" = ");
+    let c = Campaign::from_toml(&told).unwrap();
+    let t = c.prepare(&base).unwrap().sample(7).unwrap();
+    assert_eq!(t.scenario.nominal().mass, t.scenario.plant.mass);
+    assert_eq!(t.scenario.nominal().ixx, base.plant.ixx);
+}

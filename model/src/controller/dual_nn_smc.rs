@@ -15,7 +15,8 @@
 //!   σ-modification and projection of k̂, projection of λ̂1, norm-ball projection of
 //!   Ŵ and V̂, a cap on λ2, the nominal feed-forward m (ẍ_d, ÿ_d, g + z̈_d), a
 //!   thrust-vector tilt limit that keeps Uz, eq. 4 with the measured yaw, no
-//!   adaptation while the nominal mixer saturates or (translation) the tilt limit acts,
+//!   translation adaptation while the nominal mixer clamps the thrust or the tilt limit
+//!   acts and no rotation adaptation while it scales the torques,
 //!   a floor on the attitude slope λ2 (eq. 26), and a roll/pitch command filter no
 //!   faster than `motor_filter` times the nominal actuator bandwidth. Altitude-priority
 //!   thrust (`vertical_thrust`) is an option, off by default.
@@ -96,7 +97,7 @@ param_table! {
         w_max_rot: "N.m" = 1.0, [0.0, 1e6], tunable, "Robust: projection of the rotation network's output weights onto ||W|| <= w_max_rot (Lavretsky & Wise 11.4)";
         v_max: "1" = 20.0, [0.0, 1e6], tunable, "Robust: projection of both networks' hidden weights onto ||V|| <= v_max (Lavretsky & Wise 11.4)";
         feedforward: "1" = 1.0, [0.0, 10.0], tunable, "Robust: scale of the nominal feed-forward m (x_d'', y_d'', g + z_d'') added to (Ux, Uy, Uz) (nominal mass; the network learns the rest); 0 = off";
-        anti_windup: "1" = 1.0, [0.0, 1.0], tunable, "Robust: 1 = no adaptation while the (nominal) mixer saturates, both networks, or the tilt limit acts, translation; 0 = always adapt";
+        anti_windup: "1" = 1.0, [0.0, 1.0], tunable, "Robust: 1 = no translation adaptation while the (nominal) mixer clamps the thrust or the tilt limit acts, no rotation adaptation while it scales the torques; 0 = always adapt";
         tilt_vector: "1" = 1.0, [0.0, 1.0], tunable, "Robust: 1 = thrust-vector tilt limit (keep Uz, limit |(Ux, Uy)| to Uz tan tilt_vector_max) before eq. 4; 0 = eq. 4 alone, whose clamped phi_d, theta_d keep |U| and lose the vertical force";
         tilt_vector_max: "rad" = 0.8, [0.01, 1.5], tunable, "Robust: largest lean of the thrust vector under the thrust-vector tilt limit; eq. 4 still clamps phi_d and theta_d each to tilt_max";
         measured_yaw: "1" = 1.0, [0.0, 1.0], tunable, "Robust: 1 = eq. 4 with the measured yaw instead of psi_d (a lagging yaw no longer turns the tilt the wrong way); 0 = psi_d";
@@ -584,11 +585,18 @@ impl CascadeLaw for DualNnSmcGains {
             &mut c.signals[3 * PER_AXIS..6 * PER_AXIS],
         );
         let u_rot = fr.u;
-        // anti-windup (robust laws): no adaptation while the nominal mixer cannot
-        // give the request, nor in translation while the tilt limit acts
+        // anti-windup (robust laws): no adaptation of a subsystem while the
+        // nominal mixer cannot give its part of the request, nor in translation
+        // while the tilt limit acts
         let (adapt_t, adapt_r) = if robust.is_some() && g.anti_windup >= 0.5 {
+            // per channel: the thrust clamped stops the translation's learning,
+            // torques scaled the rotation's. One flag for both deadlocked a
+            // vehicle heavier than its model on the ground: a yaw turn asked
+            // there scaled the torques, the thrust could not learn the weight
+            // and stayed at the nominal m g, and it never took off.
             let mix = inverse_mixer(&c.nominal, &[thrust, u_rot[0], u_rot[1], u_rot[2]]);
-            (!mix.saturated && !tilt_limited, !mix.saturated)
+            let thrust_clamped = (mix.wrench[0] - thrust).abs() > 1e-9 * thrust.abs().max(1.0);
+            (!thrust_clamped && !tilt_limited, mix.torque_scale >= 1.0)
         } else {
             (true, true)
         };

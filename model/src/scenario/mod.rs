@@ -116,6 +116,13 @@ pub struct Scenario {
     pub name: String,
     pub description: String,
     pub plant: QuadParams,
+    /// `[nominal]`: the vehicle as the controller and its mixer know it, where
+    /// it differs from the `[plant]` that flies; a key it does not give is the
+    /// plant's. Without it the controller knows the plant exactly. A campaign
+    /// that varies `plant.*` sets it to the base's plant, so that its draws are
+    /// uncertainty the controllers are not told of.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub nominal: Option<QuadParams>,
     pub controller: ControllerConfig,
     pub reference: Reference,
     pub disturbance: Disturbance,
@@ -184,6 +191,11 @@ pub fn merge(base: &mut toml::Value, over: toml::Value) {
 }
 
 impl Scenario {
+    /// The vehicle as the controller knows it: `[nominal]`, else the plant.
+    pub fn nominal(&self) -> &QuadParams {
+        self.nominal.as_ref().unwrap_or(&self.plant)
+    }
+
     /// Parse a TOML scenario. The optional top-level key `preset` names the base
     /// (default `seed000`); every other key overrides it. Errors name the field.
     pub fn from_toml(text: &str) -> Result<Scenario, ConfigError> {
@@ -225,7 +237,18 @@ impl Scenario {
     /// Read a whole scenario document (every table present, as a preset
     /// serialises), without [`Scenario::validate`]. A value of the wrong type or
     /// an unknown key is an error that names its full path.
-    pub fn from_document(doc: toml::Value) -> Result<Scenario, ConfigError> {
+    pub fn from_document(mut doc: toml::Value) -> Result<Scenario, ConfigError> {
+        // `[nominal]` gives what differs from `[plant]`: the rest is the plant's
+        if let Some(t) = doc.as_table_mut() {
+            if let Some(nominal) = t.remove("nominal") {
+                let mut full = t
+                    .get("plant")
+                    .cloned()
+                    .unwrap_or_else(|| toml::Value::Table(Default::default()));
+                merge(&mut full, nominal);
+                t.insert("nominal".into(), full);
+            }
+        }
         serde_path_to_error::deserialize(doc.clone())
             .map_err(|e| config_error::explain(&e.path().to_string(), &e.inner().to_string(), &doc))
     }
@@ -233,6 +256,9 @@ impl Scenario {
     /// Check every number; the first problem is returned, naming its field.
     pub fn validate(&self) -> Result<(), ConfigError> {
         self.plant.validate("plant")?;
+        if let Some(n) = &self.nominal {
+            n.validate("nominal")?;
+        }
         self.controller.validate()?;
         self.reference.validate()?;
         self.disturbance.validate()?;

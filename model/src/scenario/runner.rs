@@ -25,7 +25,7 @@ impl Scenario {
     pub fn build_with<P: Plant>(&self, plant: P) -> Result<ScenarioSim<P>, ConfigError> {
         self.validate()?;
         let ctx = ControllerContext {
-            nominal: self.plant.clone(),
+            nominal: self.nominal().clone(),
             control_dt: self.sim.control_dt,
             seed: self.sim.seed,
         };
@@ -34,8 +34,15 @@ impl Scenario {
         let mut events = self.events.param_change.clone();
         events.sort_by(|a, b| a.t.total_cmp(&b.t));
         Ok(ScenarioSim {
-            closed_loop: ClosedLoop::new(plant, self.plant.clone(), ctrl, self.sim.control_dt, n)
-                .with_quantizer(self.sim.quantizer.as_ref()),
+            // the mixer is the controller's: it allocates with the nominal model
+            closed_loop: ClosedLoop::new(
+                plant,
+                self.nominal().clone(),
+                ctrl,
+                self.sim.control_dt,
+                n,
+            )
+            .with_quantizer(self.sim.quantizer.as_ref()),
             base_params: self.plant.clone(),
             reference: self.reference.from_initial_pose(self.sim.initial_pose()),
             disturbance: self.disturbance.clone(),

@@ -26,6 +26,7 @@ pub fn seed000() -> Scenario {
         name: "seed000".into(),
         description: summary("seed000"),
         plant: QuadParams::default(),
+        nominal: None,
         controller: ControllerConfig::default(),
         reference: seed000_reference(),
         disturbance: Disturbance::Seed000 { scale: 1.0 },
