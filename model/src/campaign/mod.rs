@@ -699,6 +699,7 @@ impl Campaign {
             set_path(&mut value, p, &format!("set.\"{k}\""), x.clone())?;
         }
         sampler::keep_the_nominal_model(&mut value, &self.vary);
+        let mut drawn = std::collections::BTreeMap::new();
         for v in &self.vary {
             for p in &v.paths {
                 if let Some(why) = overwritten(p) {
@@ -717,12 +718,7 @@ impl Campaign {
                     field: field.clone(),
                     message: "no such field in the base scenario (see `rotorsim scenarios --show <base>`)".into(),
                 })?;
-                if v.relative && as_f64(slot).is_none() {
-                    return err(
-                        field,
-                        format!("relative = true needs a numeric field, found {slot}"),
-                    );
-                }
+                sampler::check_draw(&field, v, slot, p, &mut drawn)?;
             }
         }
         let s = Sampler {

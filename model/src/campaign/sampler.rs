@@ -135,6 +135,40 @@ impl Sampler {
     }
 }
 
+/// The checks of one path of a `[vary]` key against its base value `slot`: a
+/// relative draw needs a number, and one other than 0 (every draw times 0 is
+/// 0, and nothing would be varied); and no path is drawn by two keys (or twice
+/// by one), which would compound the factors or keep the last draw while the
+/// CSV column of each key showed its own. `drawn` maps the paths seen to their key.
+pub(super) fn check_draw(
+    field: &str,
+    v: &Vary,
+    slot: &toml::Value,
+    p: &[Seg],
+    drawn: &mut std::collections::BTreeMap<String, String>,
+) -> Result<(), ConfigError> {
+    let fail = |message: String| {
+        Err(ConfigError {
+            field: field.to_string(),
+            message,
+        })
+    };
+    match (v.relative, as_f64(slot)) {
+        (true, None) => return fail(format!("relative = true needs a numeric field, found {slot}")),
+        (true, Some(0.0)) => {
+            return fail(
+                "relative = true on a field whose base value is 0: every draw gives 0 (draw the value itself)"
+                    .into(),
+            )
+        }
+        _ => {}
+    }
+    if let Some(other) = drawn.insert(format!("{p:?}"), v.key.clone()) {
+        return fail(format!("a path of it is varied by `{other}` too"));
+    }
+    Ok(())
+}
+
 /// A draw of `plant.*` is the vehicle that flies, not what the controllers know:
 /// they keep the base's model (its `[nominal]`, else its plant with the `[set]`
 /// values), written into the base document as `[nominal]`. To tell them a draw,

@@ -292,3 +292,33 @@ fn plant_draws_are_not_told_to_the_controllers() {
     assert_eq!(t.scenario.nominal().mass, t.scenario.plant.mass);
     assert_eq!(t.scenario.nominal().ixx, base.plant.ixx);
 }
+
+/// Two mistakes that ran without a word: a relative draw on a field whose base
+/// value is 0 (every sample flew 0), and a path drawn twice (the factors
+/// compounded, while each key's CSV column showed its own draw).
+#[test]
+fn a_draw_that_varies_nothing_or_twice_is_refused() {
+    let base = preset("circle").unwrap();
+    let prep = |vary: &str| {
+        let text = TEXT.replace(
+            "\"plant.mass\" = { uniform = [0.8, 1.2], relative = true }",
+            vary,
+        );
+        Campaign::from_toml(&text).unwrap().prepare(&base)
+    };
+    let e = prep("\"plant.motor_tau\" = { uniform = [0.8, 1.2], relative = true }").unwrap_err();
+    assert_eq!(e.field, "vary.\"plant.motor_tau\"");
+    assert!(e.message.contains("base value is 0"), "{}", e.message);
+    // (the keys are taken in their sorted order: the later one is named)
+    let e =
+        prep("\"plant.mass, plant.ixx\" = { uniform = [0.8, 1.2], relative = true }").unwrap_err();
+    assert_eq!(e.field, "vary.\"plant.mass, plant.ixx\"");
+    assert!(
+        e.message.contains("varied by `plant.ixx, plant.iyy` too"),
+        "{e:?}"
+    );
+    let e =
+        prep("\"plant.mass, plant.mass\" = { uniform = [0.8, 1.2], relative = true }").unwrap_err();
+    assert!(e.message.contains("varied by"), "{e:?}");
+    assert!(prep("\"plant.motor_tau\" = { uniform = [0.0, 0.05] }").is_ok());
+}
