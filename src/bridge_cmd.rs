@@ -236,11 +236,15 @@ pub fn run(args: &BridgeArgs) -> anyhow::Result<i32> {
     if first as usize + args.count as usize > 255 {
         bail!("--instance + --count must be at most 255 (system ids up to 255)");
     }
-    let stop = Arc::new(AtomicBool::new(false));
+    // a flag per vehicle: each run's signal action tests and sets its own
+    // (see rotorsim_bridge::run); a vehicle failing sets them all
+    let stops: Vec<_> = (0..args.count)
+        .map(|_| Arc::new(AtomicBool::new(false)))
+        .collect();
     let mut threads = Vec::new();
     let base = config(args)?;
     base.validate()?;
-    for n in first..first + args.count {
+    for (n, stop) in (first..first + args.count).zip(&stops) {
         let mut cfg = base.clone();
         px4_instance(&mut cfg, n);
         if args.count > 1 {
@@ -248,7 +252,7 @@ pub fn run(args: &BridgeArgs) -> anyhow::Result<i32> {
                 .stats
                 .map(|p| PathBuf::from(format!("{}.{n}", p.display())));
         }
-        let stop = stop.clone();
+        let stop = Arc::clone(stop);
         threads.push(
             std::thread::Builder::new()
                 .name(format!("vehicle-{n}"))
@@ -261,7 +265,9 @@ pub fn run(args: &BridgeArgs) -> anyhow::Result<i32> {
             Ok(Ok(c)) => code = code.max(c),
             Ok(Err(e)) => {
                 // one vehicle failing stops the fleet
-                stop.store(true, std::sync::atomic::Ordering::SeqCst);
+                for stop in &stops {
+                    stop.store(true, std::sync::atomic::Ordering::SeqCst);
+                }
                 return Err(e);
             }
             Err(_) => bail!("a vehicle thread panicked"),

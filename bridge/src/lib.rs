@@ -234,7 +234,7 @@ pub const SPEED_RANGE: (f64, f64) = (0.01, 100.0);
 pub fn run(cfg: BridgeConfig, stop: Arc<AtomicBool>) -> anyhow::Result<Report> {
     anyhow::ensure!(!cfg.remotes.is_empty(), "at least one link is needed");
     let cl = build_closed_loop(&cfg)?;
-    let exits = SecondSignalExits::install(&stop)?;
+    let signals = SignalsStop::install(&stop)?;
     let counters = Arc::new(Counters::default());
     let vcfg = cfg.vehicle_config();
     let (log_tx, log_rx) = mpsc::channel::<String>();
@@ -328,14 +328,6 @@ pub fn run(cfg: BridgeConfig, stop: Arc<AtomicBool>) -> anyhow::Result<Report> {
                         )));
                     }
                     drop(in_tx);
-                    let stop2 = stop.clone();
-                    tokio::spawn(async move {
-                        use tokio::signal::unix::{signal, SignalKind};
-                        let mut term = signal(SignalKind::terminate()).expect("SIGTERM handler");
-                        let mut int = signal(SignalKind::interrupt()).expect("SIGINT handler");
-                        tokio::select! { _ = term.recv() => {}, _ = int.recv() => {} }
-                        stop2.store(true, Ordering::SeqCst);
-                    });
                     while !stop.load(Ordering::SeqCst) {
                         tokio::time::sleep(Duration::from_millis(20)).await;
                     }
@@ -381,32 +373,47 @@ pub fn run(cfg: BridgeConfig, stop: Arc<AtomicBool>) -> anyhow::Result<Report> {
     if let Some(p) = &cfg.signing_state {
         let _ = std::fs::write(p, max_ts.load(Ordering::SeqCst).to_string());
     }
-    drop(exits);
+    drop(signals);
     Ok(report)
 }
 
-/// SIGINT or SIGTERM while the bridge is stopping (`stop` set by a first
-/// signal, the duration or the caller) exits the process at once with 128 + the
-/// signal: a control step that does not return (a plant FMU whose doStep hangs)
-/// keeps the loop from ever seeing `stop`, and Ctrl-C twice must still end it.
-/// The handlers are removed when `run` returns, on every path.
-struct SecondSignalExits(Vec<signal_hook::SigId>);
+/// SIGINT and SIGTERM stop the bridge; one while it is already stopping (`stop`
+/// set by an earlier signal, the duration or the caller) exits the process at
+/// once with 128 + the signal: a control step that does not return (a plant FMU
+/// whose doStep hangs) keeps the loop from ever seeing `stop`, and Ctrl-C twice
+/// must still end it.
+///
+/// The test and the set are one action, run in the signal handler itself, and
+/// `stop` belongs to this run alone (a fleet gives each vehicle its own). A flag
+/// set elsewhere in reaction to the same signal (an async signal task, another
+/// vehicle's action) could be seen by a later action of the same delivery and
+/// turn the first signal into an exit: a three-vehicle fleet exited with 143 on
+/// one SIGTERM that way, under load. The actions are removed when `run`
+/// returns, on every path.
+struct SignalsStop(Vec<signal_hook::SigId>);
 
-impl SecondSignalExits {
-    fn install(stop: &Arc<AtomicBool>) -> anyhow::Result<SecondSignalExits> {
+impl SignalsStop {
+    fn install(stop: &Arc<AtomicBool>) -> anyhow::Result<SignalsStop> {
         use signal_hook::consts::{SIGINT, SIGTERM};
-        let mut exits = SecondSignalExits(Vec::new());
+        let mut actions = SignalsStop(Vec::new());
         for sig in [SIGINT, SIGTERM] {
-            let id =
-                signal_hook::flag::register_conditional_shutdown(sig, 128 + sig, Arc::clone(stop))
-                    .context("installing the signal handler")?;
-            exits.0.push(id);
+            let stop = Arc::clone(stop);
+            let action = move || {
+                if stop.swap(true, Ordering::SeqCst) {
+                    signal_hook::low_level::exit(128 + sig);
+                }
+            };
+            // SAFETY: the action only swaps an atomic and calls _exit, both
+            // async-signal-safe.
+            let id = unsafe { signal_hook::low_level::register(sig, action) }
+                .context("installing the signal handler")?;
+            actions.0.push(id);
         }
-        Ok(exits)
+        Ok(actions)
     }
 }
 
-impl Drop for SecondSignalExits {
+impl Drop for SignalsStop {
     fn drop(&mut self) {
         for id in self.0.drain(..) {
             signal_hook::low_level::unregister(id);
