@@ -8,9 +8,9 @@ mod common;
 use std::io::{BufRead, BufReader};
 use std::net::UdpSocket;
 use std::process::{Child, Stdio};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
-use common::rotorsim;
+use common::{rotorsim, wait_at_most};
 
 /// A loopback port free now (the OS picks it).
 fn free_port() -> u16 {
@@ -46,17 +46,11 @@ fn stop(mut child: Child, signal: &str) -> (i32, serde_json::Value) {
         .status()
         .unwrap()
         .success());
-    let t0 = Instant::now();
-    let status = loop {
-        if let Some(s) = child.try_wait().unwrap() {
-            break s;
-        }
-        if t0.elapsed() > Duration::from_secs(10) {
-            child.kill().unwrap();
-            panic!("still running 10 s after SIG{signal}");
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    };
+    let status = wait_at_most(
+        &mut child,
+        Duration::from_secs(10),
+        &format!("still running 10 s after SIG{signal}"),
+    );
     let mut out = String::new();
     std::io::Read::read_to_string(&mut child.stdout.take().unwrap(), &mut out).unwrap();
     let summary = serde_json::from_str(out.trim())

@@ -12,7 +12,7 @@ use std::process::{Child, Stdio};
 use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
-use common::rotorsim;
+use common::{rotorsim, wait_at_most};
 
 /// PX4 instance numbers far from the ports other tests use (14540-14599,
 /// 18570-18599): instance `FIRST + n` binds 14580 + that and 18570 + that.
@@ -69,17 +69,11 @@ fn kill(child: &Child, signal: &str) {
 
 /// Wait (at most 15 s) for the exit: (code, the stderr lines after the start).
 fn wait(mut child: Child, rx: mpsc::Receiver<String>) -> (i32, Vec<String>) {
-    let t0 = Instant::now();
-    let status = loop {
-        if let Some(s) = child.try_wait().unwrap() {
-            break s;
-        }
-        if t0.elapsed() > Duration::from_secs(15) {
-            child.kill().unwrap();
-            panic!("the fleet still runs 15 s after the signal");
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    };
+    let status = wait_at_most(
+        &mut child,
+        Duration::from_secs(15),
+        "the fleet still runs 15 s after the signal",
+    );
     let lines = rx.iter().collect();
     (status.code().expect("an exit code, not a signal"), lines)
 }

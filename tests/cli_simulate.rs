@@ -254,14 +254,11 @@ fn server_options_past_their_ends_are_refused_by_name() {
             .stderr(std::process::Stdio::piped())
             .spawn()
             .unwrap();
-        let t0 = std::time::Instant::now();
-        while child.try_wait().unwrap().is_none() {
-            if t0.elapsed() > std::time::Duration::from_secs(10) {
-                child.kill().unwrap();
-                panic!("{args:?} runs on instead of being refused");
-            }
-            std::thread::sleep(std::time::Duration::from_millis(20));
-        }
+        common::wait_at_most(
+            &mut child,
+            std::time::Duration::from_secs(10),
+            &format!("{args:?} runs on instead of being refused"),
+        );
         let out = child.wait_with_output().unwrap();
         let err = String::from_utf8_lossy(&out.stderr);
         assert_eq!(out.status.code(), Some(1), "{args:?}: {err}");
