@@ -94,8 +94,9 @@ def test_whole_multiples_of_control_dt_replay_the_1ms_run_bit_for_bit(version):
             assert np.array_equal(res[n][i], base[n][j]), (h, n)
 
 
-def run_points(version, model, points, record):
-    """Step a low-level slave through `points`; the outputs at the points in `record`."""
+def run_points(version, model, points, record, t0=0.0):
+    """Step a low-level slave from `t0` through `points`; the outputs at the
+    points in `record`."""
     _, _, start = SETUPS[model]
     s = Slave(version, model)
     try:
@@ -104,8 +105,8 @@ def run_points(version, model, points, record):
                 s.fmu.setBoolean([s.vr[k]], [v])
             else:
                 s.set(k, v)
-        s.init(0.0, points[-1])
-        rows, t = {}, 0.0
+        s.init(t0, points[-1])
+        rows, t = {}, t0
         for p in points:
             s.step(t, p - t)
             t = p
@@ -148,3 +149,23 @@ def test_a_host_whose_step_changes_at_every_call(version, model):
     print(f"\n{version} {model}: {len(hs)} steps in [{min(hs) * 1e3:.3f}, {max(hs) * 1e3:.3f}] ms, "
           f"{len(marks)} common points, max |a-b|/max(|b|,1e-3) = {d:.3g} ({name} at t = {marks[int(k)]:.2f} s)")
     assert d <= RTOL, (name, d)
+
+
+@pytest.mark.parametrize("version", VERSIONS)
+def test_a_host_clock_at_unix_time_flies_as_from_0(version):
+    """A host whose clock starts at a Unix time (1.7e9 s) and steps on fmpy's grid
+    (start + n·h) flies the loop as from 0 (docs/fmu.md, "Snapping"). fmpy's own
+    `simulate_fmu` cannot show it: it ends once the time is `math.isclose` to the
+    stop time (a relative 1e-9, 1.7 s there), so the steps are driven here."""
+    h, n = 1e-3, 2000
+    ends = []
+    for t0 in (0.0, 1.7e9):
+        points = [t0 + k * h for k in range(1, n + 1)]
+        ends.append(run_points(version, "Quadrotor", points, {points[-1]}, t0=t0)[points[-1]])
+    at0, late = ends
+    for name, v in at0.items():
+        assert abs(late[name] - v) <= max(RTOL * abs(v), ATOL), (name, late[name], v)
+    # fmpy's loop at that time (the documented host limit, fmpy 0.3.32)
+    res = simulate_fmu(fmu(version, "Quadrotor"), start_time=1.7e9, stop_time=1.7e9 + 2.0,
+                       output_interval=h)
+    assert res["time"][-1] - 1.7e9 < 0.5
