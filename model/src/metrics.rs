@@ -81,6 +81,11 @@ pub struct Metrics {
     /// RMS of the 3-D position error.
     pub position_rmse: f64,
     pub position_max: f64,
+    /// Largest norm of the attitude error (φ, θ, ψ) [rad], the counterpart of
+    /// `position_max` for the attitude RMSE of [`crate::compare::primary_metric`]
+    /// (the RMS of that norm). Absent from a file written before it: 0.
+    #[serde(default)]
+    pub attitude_max: f64,
     pub axes: Vec<AxisMetrics>,
     pub controls: Vec<ControlMetrics>,
     /// Seconds (in the window) in which the mixer saturated.
@@ -154,15 +159,15 @@ pub fn compute(trace: &Trace, window_start: f64) -> Option<Metrics> {
     let span: f64 = dt[first..].iter().sum();
     let mut axes = Vec::new();
     let mut pos_sq = vec![0.0; n];
+    let mut att_sq = vec![0.0; n];
     for (k, (name, rname, unit)) in AXES.iter().enumerate() {
         let (Some(y), Some(r)) = (trace.column(name), trace.column(rname)) else {
             continue;
         };
         let e: Vec<f64> = (0..n).map(|i| axis_error(k, r[i], y[i])).collect();
-        if k < 3 {
-            for i in 0..n {
-                pos_sq[i] += e[i] * e[i];
-            }
+        let norm_sq = if k < 3 { &mut pos_sq } else { &mut att_sq };
+        for i in 0..n {
+            norm_sq[i] += e[i] * e[i];
         }
         let mut sq = 0.0;
         let mut abs = 0.0;
@@ -207,9 +212,11 @@ pub fn compute(trace: &Trace, window_start: f64) -> Option<Metrics> {
     }
     let mut pos = 0.0;
     let mut pos_max: f64 = 0.0;
+    let mut att_max: f64 = 0.0;
     for i in first..n {
         pos += pos_sq[i] * dt[i];
         pos_max = pos_max.max(pos_sq[i].sqrt());
+        att_max = att_max.max(att_sq[i].sqrt());
     }
     let mut controls = Vec::new();
     for name in CONTROLS {
@@ -235,6 +242,7 @@ pub fn compute(trace: &Trace, window_start: f64) -> Option<Metrics> {
         samples: n - first,
         position_rmse: (pos / span).sqrt(),
         position_max: pos_max,
+        attitude_max: att_max,
         axes,
         controls,
         saturation_time,
@@ -263,5 +271,24 @@ mod tests {
         assert!((m.controls[0].effort - 10.0).abs() < 1e-9);
         // 99 jumps of 2 over 10 s
         assert!((m.controls[0].chattering - 19.8).abs() < 1e-9);
+    }
+
+    /// The attitude's largest error is the largest norm over φ, θ, ψ, as the
+    /// attitude RMSE is the RMS of that norm: with 0.1 rad on each axis both are
+    /// 0.1·√3 (the largest per-axis |e|, 0.1, once stood below the RMSE).
+    #[test]
+    fn attitude_max_is_the_largest_norm() {
+        let cols = ["t", "phi", "phi_ref", "theta", "theta_ref", "psi", "psi_ref"];
+        let mut tr = Trace::new(cols.iter().map(|c| c.to_string()).collect());
+        for i in 0..50 {
+            tr.push(&[i as f64 * 0.1, 0.0, 0.1, 0.0, -0.1, 0.2, 0.3]);
+        }
+        let m = compute(&tr, 0.0).unwrap();
+        let norm = 0.1 * 3f64.sqrt();
+        let (rmse, max) = crate::campaign::judged_error(&m, crate::compare::Focus::Attitude);
+        assert!((rmse - norm).abs() < 1e-12, "{rmse}");
+        assert!((max - norm).abs() < 1e-12, "{max}");
+        assert!((m.attitude_max - norm).abs() < 1e-12);
+        assert_eq!(m.position_max, 0.0);
     }
 }

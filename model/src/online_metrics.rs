@@ -160,6 +160,7 @@ pub struct OnlineMetrics {
     span: f64,
     pos: f64,
     pos_max: f64,
+    att_max: f64,
     saturation: f64,
     finite: bool,
     /// [`RowSink::control_step`] has been called: the effort and the chattering
@@ -232,6 +233,7 @@ impl OnlineMetrics {
             span: sum_zero(),
             pos: 0.0,
             pos_max: 0.0,
+            att_max: 0.0,
             saturation: sum_zero(),
             finite: true,
             stepped: false,
@@ -267,11 +269,13 @@ impl OnlineMetrics {
         }
         let Some(first) = self.first else { return };
         self.span += dt;
-        let mut pos_sq = 0.0;
+        let (mut pos_sq, mut att_sq) = (0.0, 0.0);
         for a in &mut self.axes {
             let e = axis_error(a.k, row[a.r], row[a.y]);
             if a.position {
                 pos_sq += e * e;
+            } else {
+                att_sq += e * e;
             }
             a.sq += e * e * dt;
             a.abs += e.abs() * dt;
@@ -279,6 +283,7 @@ impl OnlineMetrics {
         }
         self.pos += pos_sq * dt;
         self.pos_max = self.pos_max.max(pos_sq.sqrt());
+        self.att_max = self.att_max.max(att_sq.sqrt());
         for c in &mut self.controls {
             if self.stepped {
                 break;
@@ -383,6 +388,7 @@ impl OnlineMetrics {
             samples: (n - first) as usize,
             position_rmse: (self.pos / span).sqrt(),
             position_max: self.pos_max,
+            attitude_max: self.att_max,
             axes,
             controls,
             saturation_time,

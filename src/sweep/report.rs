@@ -134,9 +134,10 @@ pub(super) struct Cols {
     pub(super) status: usize,
     pass: usize,
     focus: Focus,
-    /// position_rmse and position_max, or the attitude's per-axis rmse and max.
+    /// position_rmse, or the attitude's per-axis rmse.
     rmse: Vec<usize>,
-    max: Vec<usize>,
+    /// position_max or attitude_max.
+    max: usize,
     feasible: Option<usize>,
     travel: Option<usize>,
 }
@@ -155,18 +156,17 @@ impl Cols {
 
     /// The judged error's largest value in a row.
     fn max(&self, r: &[String]) -> Option<f64> {
-        let v: Option<Vec<f64>> = self.max.iter().map(|&i| num(&r[i])).collect();
-        v.map(|v| v.into_iter().fold(0.0, f64::max))
+        num(&r[self.max])
     }
 }
 
 pub(super) fn cols(rows: &Rows, focus: Focus) -> Cols {
     let c = |n: &str| rows.col(n).unwrap_or(0);
     let (rmse, max) = match focus {
-        Focus::Position => (vec![c("position_rmse")], vec![c("position_max")]),
+        Focus::Position => (vec![c("position_rmse")], c("position_max")),
         Focus::Attitude => (
             ["rmse_phi", "rmse_theta", "rmse_psi"].map(c).to_vec(),
-            ["max_phi", "max_theta", "max_psi"].map(c).to_vec(),
+            c("attitude_max"),
         ),
     };
     Cols {

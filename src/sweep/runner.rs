@@ -27,6 +27,7 @@ pub fn metric_columns() -> Vec<String> {
         "steps",
         "position_rmse",
         "position_max",
+        "attitude_max",
         "saturation_fraction",
         "rotor_travel",
     ]
@@ -80,6 +81,7 @@ fn record(
     let m = row.metrics.as_ref();
     r.push(f(m.map(|m| m.position_rmse)));
     r.push(f(m.map(|m| m.position_max)));
+    r.push(f(m.map(|m| m.attitude_max)));
     r.push(f(m.map(|m| m.saturation_fraction)));
     r.push(f(row.rotor_travel.filter(|_| m.is_some())));
     for a in AXES {

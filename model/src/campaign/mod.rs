@@ -125,20 +125,12 @@ impl PassRule {
 }
 
 /// The judged error's (RMSE, largest value): the 3-D position's [m], or the
-/// attitude's over φ, θ, ψ [rad] ([`crate::compare::primary_metric`] and the
-/// largest |e| of the three).
+/// attitude's over φ, θ, ψ [rad] ([`crate::compare::primary_metric`], the RMS
+/// of the error's norm, and the largest norm).
 pub fn judged_error(m: &Metrics, focus: Focus) -> (f64, f64) {
     match focus {
         Focus::Position => (m.position_rmse, m.position_max),
-        Focus::Attitude => {
-            let max = m
-                .axes
-                .iter()
-                .filter(|a| ["phi", "theta", "psi"].contains(&a.axis.as_str()))
-                .map(|a| a.max_abs)
-                .fold(0.0, f64::max);
-            (crate::compare::primary_metric(m, focus), max)
-        }
+        Focus::Attitude => (crate::compare::primary_metric(m, focus), m.attitude_max),
     }
 }
 

@@ -106,7 +106,13 @@ impl Sampler {
                 };
                 set_path(&mut value, p, &field, put)?;
             }
-            values.push((v.key.clone(), x));
+            // an absolute draw is recorded as it was set: rounded into an
+            // integer field (a relative one is its factor)
+            let recorded = match v.paths.first() {
+                Some(p) if !v.relative => get_mut(&mut value, p).cloned().unwrap_or(x),
+                _ => x,
+            };
+            values.push((v.key.clone(), recorded));
         }
         let mut scenario = Scenario::from_document(value)?;
         scenario.name = format!("{}-{index}", self.campaign.name);

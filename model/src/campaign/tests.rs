@@ -322,3 +322,22 @@ fn a_draw_that_varies_nothing_or_twice_is_refused() {
     assert!(e.message.contains("varied by"), "{e:?}");
     assert!(prep("\"plant.motor_tau\" = { uniform = [0.0, 0.05] }").is_ok());
 }
+
+/// A draw into an integer field is rounded there, and its CSV column says the
+/// value that flew (it showed the raw draw, 3.7 for a run of 4).
+#[test]
+fn a_draw_into_an_integer_field_is_recorded_as_set() {
+    let base = preset("circle").unwrap();
+    let text = TEXT.replace(
+        "\"disturbance.scale\" = { choice = [0.0, 1.0, 2.0] }",
+        "\"sim.log_every\" = { uniform = [1, 9] }",
+    );
+    let s = Campaign::from_toml(&text).unwrap().prepare(&base).unwrap();
+    for k in 0..20 {
+        let a = s.sample(k).unwrap();
+        let col = a.values.iter().find(|(c, _)| c == "sim.log_every").unwrap();
+        let n = col.1.as_integer().expect("an integer column");
+        assert_eq!(n as u32, a.scenario.sim.log_every, "sample {k}");
+        assert!((1..=9).contains(&n));
+    }
+}
