@@ -110,10 +110,10 @@ pub fn run(args: &CompareArgs) -> Result<i32> {
         }
         // keep the `rotorsim sweep --results` sections across regeneration
         let kept = crate::sweep::results_section_of(path);
-        std::fs::write(
-            path,
-            results_doc(&rows, &scenarios, &controllers, &md, full_matrix(args)) + &kept,
-        )
+        // in the --jobs pool: its sections fly their own runs, side by side
+        let doc = pool
+            .install(|| results_doc(&rows, &scenarios, &controllers, &md, full_matrix(args)));
+        std::fs::write(path, doc + &kept)
         .with_context(|| format!("writing {}", path.display()))?;
         eprintln!("wrote {}", path.display());
     }
