@@ -247,9 +247,21 @@ pub fn begin(l: &Loaded, out: &Path, resume: bool) -> Result<Pending> {
         trim_partial_line(&csv_path)?;
         let rows = read_rows(&csv_path)?;
         if rows.header != header {
+            // the first column that differs: a file of another version of
+            // rotorsim (a metric column added) or edited by hand
+            let at = rows
+                .header
+                .iter()
+                .zip(&header)
+                .position(|(a, b)| a != b)
+                .unwrap_or(rows.header.len().min(header.len()));
+            let name = |h: &[String]| h.get(at).map_or("no column".into(), |c| format!("`{c}`"));
             bail!(
-                "{}: the header does not match this campaign",
-                csv_path.display()
+                "{}: the header does not match this campaign: column {} is {} there, {} here (written by another version of rotorsim?); use another --out",
+                csv_path.display(),
+                at + 1,
+                name(&rows.header),
+                name(&header)
             );
         }
         let pass_col = rows.col("pass").unwrap_or(0);
