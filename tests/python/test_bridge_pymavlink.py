@@ -267,8 +267,9 @@ def test_unknown_command_unsupported(gcs):
 
 
 def test_offboard_refused_without_setpoints(gcs):
+    # PX4 answers a mode it cannot switch to TEMPORARILY_REJECTED
     a = command(gcs, mavlink.MAV_CMD_DO_SET_MODE, 1, 6, 0)
-    assert a is not None and a.result == RESULT_DENIED
+    assert a is not None and a.result == mavlink.MAV_RESULT_TEMPORARILY_REJECTED
     assert wait_msg(gcs, "HEARTBEAT").custom_mode != MODE_OFFBOARD
 
 

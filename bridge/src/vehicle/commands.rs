@@ -87,10 +87,11 @@ impl Vehicle {
                 ];
                 self.command(link, from, c.command, p, Some((c.x, c.y, c.frame)));
             }
+            // PX4 turns SET_MODE into a DO_SET_MODE (MavlinkReceiver::handle_message_set_mode)
             MavMessage::SET_MODE(s) => {
                 let main = (s.custom_mode >> 16) & 0xff;
                 let sub = (s.custom_mode >> 24) & 0xff;
-                let _ = self.request_mode(main, sub);
+                let _ = self.set_mode_command(s.base_mode.bits() as u32, main, sub);
             }
             _ => {}
         }
@@ -152,13 +153,7 @@ impl Vehicle {
                 MAV_RESULT_ACCEPTED
             }
             MAV_CMD_NAV_RETURN_TO_LAUNCH => self.start_rtl(),
-            MAV_CMD_DO_SET_MODE => {
-                if (p[0] as u32) & 1 == 0 {
-                    MAV_RESULT_UNSUPPORTED
-                } else {
-                    self.request_mode(p[1] as u32, p[2] as u32)
-                }
-            }
+            MAV_CMD_DO_SET_MODE => self.set_mode_command(p[0] as u32, p[1] as u32, p[2] as u32),
             MAV_CMD_MISSION_START => self.mission_start(p[0]),
             MAV_CMD_REQUEST_MESSAGE
             | MAV_CMD_SET_MESSAGE_INTERVAL
@@ -244,6 +239,52 @@ impl Vehicle {
         self.takeoff_target = target;
         self.set_mode(Mode::Takeoff);
         MAV_RESULT_ACCEPTED
+    }
+
+    /// DO_SET_MODE (base mode, PX4 main and sub mode) as PX4's commander reads it
+    /// (Commander::handle_command). With MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, the
+    /// main and sub mode, AUTO without a sub mode being MISSION; without it, the
+    /// base mode alone: AUTO_ENABLED is MISSION, MANUAL_INPUT_ENABLED a manual
+    /// mode. PX4's manual modes (MANUAL, ALTCTL, POSCTL, ACRO, STABILIZED) need a
+    /// manual control input, which this vehicle has none of, and an AUTO sub-mode
+    /// it lacks (follow-target, precision land) cannot be entered: PX4 answers a
+    /// mode it cannot switch to TEMPORARILY_REJECTED, whatever stops it (OFFBOARD
+    /// without a set-point stream, MISSION without a mission, also refused here).
+    /// A request that names no mode changes nothing and is ACCEPTED, as PX4
+    /// answers it.
+    pub(super) fn set_mode_command(&mut self, base: u32, main: u32, sub: u32) -> MavResult {
+        use MavResult::*;
+        const CUSTOM_MODE_ENABLED: u32 = 1;
+        const AUTO_ENABLED: u32 = 4;
+        const MANUAL_INPUT_ENABLED: u32 = 64;
+        const AUTO: u32 = 4;
+        const MISSION: u32 = 4;
+        let (main, sub) = if base & CUSTOM_MODE_ENABLED != 0 {
+            (
+                main,
+                if main == AUTO && sub == 0 {
+                    MISSION
+                } else {
+                    sub
+                },
+            )
+        } else if base & AUTO_ENABLED != 0 {
+            (AUTO, MISSION)
+        } else if base & MANUAL_INPUT_ENABLED != 0 {
+            return MAV_RESULT_TEMPORARILY_REJECTED;
+        } else {
+            return MAV_RESULT_ACCEPTED;
+        };
+        match main {
+            // MANUAL, ALTCTL, POSCTL (whatever its sub-mode), ACRO, STABILIZED
+            1 | 2 | 3 | 5 | 7 => MAV_RESULT_TEMPORARILY_REJECTED,
+            4 | 6 if Mode::from_px4(main, sub).is_some() => match self.request_mode(main, sub) {
+                MAV_RESULT_DENIED => MAV_RESULT_TEMPORARILY_REJECTED,
+                r => r,
+            },
+            4 => MAV_RESULT_TEMPORARILY_REJECTED,
+            _ => MAV_RESULT_ACCEPTED,
+        }
     }
 
     pub(super) fn request_mode(&mut self, main: u32, sub: u32) -> MavResult {
@@ -456,7 +497,7 @@ mod tests {
             );
             assert_eq!(v.mode, mode);
         }
-        // MISSION without a mission is refused
+        // MISSION without a mission cannot be entered (PX4: temporarily rejected)
         assert_eq!(
             cmd(
                 &mut v,
@@ -464,7 +505,7 @@ mod tests {
                 [1.0, 4.0, 4.0, 0.0, 0.0, 0.0, 0.0],
                 255
             ),
-            Some(MavResult::MAV_RESULT_DENIED)
+            Some(MavResult::MAV_RESULT_TEMPORARILY_REJECTED)
         );
         // disarming in the air needs the force value
         let disarm = [0.0; 7];
@@ -504,6 +545,70 @@ mod tests {
         assert!(p[2].abs() < 0.01, "on the ground: z = {}", p[2]);
         assert!(drift < 0.01, "fell straight: horizontal drift {drift} m");
         assert!(!v.armed && !v.flying);
+    }
+
+    /// DO_SET_MODE and SET_MODE answered as PX4's commander answers them.
+    #[test]
+    fn set_mode_reads_the_base_mode_as_px4_does() {
+        use MavResult::*;
+        let mode = |v: &mut Vehicle, base: f32, main: f32, sub: f32| {
+            let p = [base, main, sub, 0.0, 0.0, 0.0, 0.0];
+            cmd(v, MavCmd::MAV_CMD_DO_SET_MODE, p, 255)
+        };
+        let mut v = vehicle();
+        arm_and_take_off(&mut v);
+        run(&mut v, 4.0);
+        // no mode named (neither CUSTOM nor AUTO nor MANUAL_INPUT): nothing changes, accepted
+        let before = v.mode;
+        assert_eq!(mode(&mut v, 0.0, 0.0, 0.0), Some(MAV_RESULT_ACCEPTED));
+        assert_eq!(mode(&mut v, 1.0, 9.0, 0.0), Some(MAV_RESULT_ACCEPTED));
+        assert_eq!(v.mode, before);
+        // (base, main, sub) PX4 cannot switch to here, each TEMPORARILY_REJECTED:
+        // the manual modes, which need a manual control input (MANUAL, ALTCTL,
+        // POSCTL, ACRO, STABILIZED, MANUAL_INPUT_ENABLED alone or with GUIDED);
+        // POSCTL's ORBIT sub-mode, POSCTL to PX4; an AUTO sub-mode this vehicle
+        // lacks; and MISSION without a mission, named as AUTO with no sub-mode or
+        // by the base mode AUTO_ENABLED alone
+        for (base, main, sub) in [
+            (1.0, 1.0, 0.0),
+            (1.0, 2.0, 0.0),
+            (1.0, 3.0, 0.0),
+            (1.0, 5.0, 0.0),
+            (1.0, 7.0, 0.0),
+            (64.0, 0.0, 0.0),
+            (72.0, 0.0, 0.0),
+            (1.0, 3.0, 1.0),
+            (1.0, 4.0, 8.0),
+            (1.0, 4.0, 0.0),
+            (4.0, 0.0, 0.0),
+        ] {
+            assert_eq!(
+                mode(&mut v, base, main, sub),
+                Some(MAV_RESULT_TEMPORARILY_REJECTED),
+                "{base} {main} {sub}"
+            );
+        }
+        assert_eq!(v.mode, before);
+        // SET_MODE is read the same way: LAND named by its custom mode is entered,
+        // and without the CUSTOM flag the custom mode is not read
+        let set_mode = |v: &mut Vehicle, mode: Mode, base: MavModeFlag| {
+            v.handle(inbound(
+                MavMessage::SET_MODE(SET_MODE_DATA {
+                    custom_mode: mode.custom_mode(),
+                    target_system: 1,
+                    base_mode: base,
+                }),
+                255,
+            ))
+        };
+        set_mode(
+            &mut v,
+            Mode::Land,
+            MavModeFlag::MAV_MODE_FLAG_CUSTOM_MODE_ENABLED,
+        );
+        assert_eq!(v.mode, Mode::Land);
+        set_mode(&mut v, Mode::Hold, MavModeFlag::empty());
+        assert_eq!(v.mode, Mode::Land);
     }
 
     #[test]

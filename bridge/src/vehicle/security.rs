@@ -111,17 +111,17 @@ mod tests {
         );
         assert!(!v.armed);
         assert_eq!(count(&v.counters.refused_not_allowed), 1);
-        // OFFBOARD without a set-point stream
+        // OFFBOARD without a set-point stream (PX4: temporarily rejected)
         assert_eq!(
             cmd(&mut v, MavCmd::MAV_CMD_DO_SET_MODE, OFFBOARD, 255),
-            Some(MavResult::MAV_RESULT_DENIED)
+            Some(MavResult::MAV_RESULT_TEMPORARILY_REJECTED)
         );
         // a NaN set-point is rejected and does not make the stream live
         v.handle(inbound(position_setpoint([f32::NAN, 0.0, 0.0]), 255));
         assert_eq!(count(&v.counters.rejected_values), 1);
         assert_eq!(
             cmd(&mut v, MavCmd::MAV_CMD_DO_SET_MODE, OFFBOARD, 255),
-            Some(MavResult::MAV_RESULT_DENIED)
+            Some(MavResult::MAV_RESULT_TEMPORARILY_REJECTED)
         );
     }
 
