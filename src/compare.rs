@@ -111,10 +111,9 @@ pub fn run(args: &CompareArgs) -> Result<i32> {
         // keep the `rotorsim sweep --results` sections across regeneration
         let kept = crate::sweep::results_section_of(path);
         // in the --jobs pool: its sections fly their own runs, side by side
-        let doc = pool
-            .install(|| results_doc(&rows, &scenarios, &controllers, &md, full_matrix(args)));
-        std::fs::write(path, doc + &kept)
-        .with_context(|| format!("writing {}", path.display()))?;
+        let doc =
+            pool.install(|| results_doc(&rows, &scenarios, &controllers, &md, full_matrix(args)));
+        std::fs::write(path, doc + &kept).with_context(|| format!("writing {}", path.display()))?;
         eprintln!("wrote {}", path.display());
     }
     let unstable = rows.iter().filter(|r| !r.stable()).count();

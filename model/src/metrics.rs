@@ -278,7 +278,15 @@ mod tests {
     /// 0.1·√3 (the largest per-axis |e|, 0.1, once stood below the RMSE).
     #[test]
     fn attitude_max_is_the_largest_norm() {
-        let cols = ["t", "phi", "phi_ref", "theta", "theta_ref", "psi", "psi_ref"];
+        let cols = [
+            "t",
+            "phi",
+            "phi_ref",
+            "theta",
+            "theta_ref",
+            "psi",
+            "psi_ref",
+        ];
         let mut tr = Trace::new(cols.iter().map(|c| c.to_string()).collect());
         for i in 0..50 {
             tr.push(&[i as f64 * 0.1, 0.0, 0.1, 0.0, -0.1, 0.2, 0.3]);
