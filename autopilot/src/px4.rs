@@ -358,6 +358,9 @@ struct Link {
     pending: std::collections::VecDeque<Taken>,
     seq: u8,
     tlog: Option<std::io::BufWriter<std::fs::File>>,
+    /// The peer's reply stamps are not its lockstep clock: a reply stamped
+    /// before the latest sensor message is the answer to it.
+    ignore_stamps: bool,
 }
 
 impl Link {
@@ -410,6 +413,12 @@ impl Link {
         self.counters
             .bytes
             .fetch_add(n as u64, std::sync::atomic::Ordering::Relaxed);
+        self.parse_pending();
+        Ok(true)
+    }
+
+    /// Parse the frames `buf` holds into `pending`; an incomplete one stays.
+    fn parse_pending(&mut self) {
         let mut out = Vec::new();
         let mut dropped = Vec::new();
         let used = self.parser.parse_stream_noting_drops(
@@ -432,7 +441,38 @@ impl Link {
                 self.pending.push_back(Taken::Msg(i.sysid, i.compid, m));
             }
         }
-        Ok(true)
+    }
+
+    /// An incomplete frame that has waited `lost_after` for its end while the
+    /// peer waits for the next sensor message: a false start (a stray 0xFE or
+    /// 0xFD, a header claiming more than comes) or a frame cut off with nothing
+    /// after it. Its first byte is dropped (counted as a truncated frame) and the
+    /// rest parsed again, which finds a reply behind a false start. A cut-off
+    /// HIL_ACTUATOR_CONTROLS (its header names it) with no reply behind it is
+    /// the unreadable reply, taken as a malformed one: the step goes on. False
+    /// when nothing was pending.
+    fn resync(&mut self) -> bool {
+        if self.buf.is_empty() {
+            return false;
+        }
+        let msgid = match self.buf[0] {
+            0xFD if self.buf.len() >= 10 => {
+                Some(self.buf[7] as u32 | (self.buf[8] as u32) << 8 | (self.buf[9] as u32) << 16)
+            }
+            0xFE if self.buf.len() >= 6 => Some(self.buf[5] as u32),
+            _ => None,
+        };
+        codec::inc(&self.counters.drop_truncated);
+        self.buf.remove(0);
+        self.parse_pending();
+        let replied = self.pending.iter().any(|t| match t {
+            Taken::MalformedActuator => true,
+            Taken::Msg(_, _, m) => matches!(**m, MavMessage::HIL_ACTUATOR_CONTROLS(_)),
+        });
+        if msgid == Some(HIL_ACTUATOR_CONTROLS_DATA::ID) && !replied {
+            self.pending.push_back(Taken::MalformedActuator);
+        }
+        true
     }
 }
 
@@ -482,10 +522,15 @@ fn drain(
                     let _ = writeln!(log, "px4-sim: lockstep from t = {} us", sim.time_us());
                 }
                 // PX4 stamps its reply with its lockstep clock, the time of the
-                // sensor message it answers
+                // sensor message it answers: an older stamp answers one queued
+                // while free-running, as long as such are unanswered (a client
+                // that stamps old times, with nothing else to answer, would
+                // otherwise wait for a reply that never comes)
                 if *lockstep && a.time_usec != 0 && a.time_usec < sim.time_us() {
                     sim.stats.stale_replies += 1;
-                    return Ok(Drained::Stale);
+                    if !link.ignore_stamps {
+                        return Ok(Drained::Stale);
+                    }
                 }
                 return Ok(Drained::Reply);
             }
@@ -533,6 +578,7 @@ pub fn serve(sim: &mut Px4Sim, cfg: &ServeConfig, log: &mut dyn Write) -> anyhow
         pending: Default::default(),
         seq: 0,
         tlog,
+        ignore_stamps: false,
     };
     let mut lockstep = false;
     let mut lock_start: Option<(Instant, u64)> = None;
@@ -566,10 +612,14 @@ pub fn serve(sim: &mut Px4Sim, cfg: &ServeConfig, log: &mut dyn Write) -> anyhow
         if lockstep {
             // exactly one step per reply; wait for it
             let mut heard = Instant::now();
+            let mut stale = false;
             let got = loop {
                 match drain(sim, &mut link, &mut lockstep, log)? {
                     Drained::Reply => break Wait::Reply,
-                    Drained::Stale => continue, // more may be queued
+                    Drained::Stale => {
+                        stale = true;
+                        continue; // more may be queued
+                    }
                     Drained::Nothing => {}
                 }
                 if cfg.stop.load(Ordering::Relaxed) {
@@ -591,6 +641,28 @@ pub fn serve(sim: &mut Px4Sim, cfg: &ServeConfig, log: &mut dyn Write) -> anyhow
                             continue;
                         }
                         heard = Instant::now();
+                        if link.resync() {
+                            writeln!(
+                                log,
+                                "px4-sim: dropped: an incomplete frame waited {:.1} s for its end at t = {} us",
+                                cfg.lost_after.as_secs_f64(),
+                                sim.time_us()
+                            )?;
+                            continue;
+                        }
+                        if stale {
+                            // nothing came after a reply stamped before the latest
+                            // sensor message: this peer does not stamp with its
+                            // lockstep clock (PX4 does); that reply was the answer
+                            link.ignore_stamps = true;
+                            writeln!(
+                                log,
+                                "px4-sim: a reply stamped before its sensor message, then nothing for {:.1} s at t = {} us: taken as the answer; replies are no longer judged by their stamps",
+                                cfg.lost_after.as_secs_f64(),
+                                sim.time_us()
+                            )?;
+                            break Wait::Reply;
+                        }
                         sim.stats.lost_peer_reports += 1;
                         writeln!(
                             log,

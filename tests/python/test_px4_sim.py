@@ -98,3 +98,38 @@ def test_px4_tlog_is_a_tlog_pymavlink_reads():
         assert kinds["HIL_ACTUATOR_CONTROLS"] == st["actuator_msgs"]
         assert kinds["HIL_GPS"] == 10 and kinds["HEARTBEAT"] >= 3 and kinds["COMMAND_ACK"] == 1
         assert all(abs(a - b) <= 1 for a, b in stamps)
+
+
+def test_px4_lockstep_survives_a_false_start_a_cut_off_reply_and_an_old_stamp():
+    """Lockstep never stalls on a bad reply the client will not resend, with
+    nothing behind it while the client waits for the next sensor message: a
+    stray 0xFE before a reply (a false v1 start whose length never arrives), a
+    reply cut off with nothing after it, and a reply stamped 1 us older than
+    the sensor message it answers. Each once stalled px4-sim for good; each now
+    costs one --lost-after wait."""
+    with s.Server("px4-sim", "--lost-after", "0.3", "--duration", "0.24") as srv:
+        px4 = s.Px4StandIn(srv.port)
+        seen, cut = 0, False
+        while True:
+            m = px4.recv()
+            if m is None:
+                break
+            if m.get_type() != "HIL_SENSOR":
+                continue
+            seen += 1
+            stamp = m.time_usec - (1 if seen == 30 else 0)
+            if seen == 10:
+                px4.reply(stamp, [0.0] * 4, False, raw=lambda b: b"\xfe" + b)
+            elif seen == 20:
+                cut = True
+                px4.reply(stamp, [0.0] * 4, False, raw=lambda b: b[:20])
+            else:
+                px4.reply(stamp, [0.0] * 4, False)
+        px4.close()
+        summ = srv.summary()
+    st = summ["stats"]
+    assert cut and seen == st["steps"] == 60, (seen, st)
+    # the false start and the cut-off frame each dropped once they had waited
+    assert summ["frames"]["drop_truncated"] == 2, summ["frames"]
+    # the cut-off reply answered its step with the previous outputs; the old stamp counted
+    assert st["actuator_malformed"] == 1 and st["stale_replies"] == 1, st
