@@ -122,7 +122,9 @@ pub struct Px4SimArgs {
 
 pub fn run_px4(a: &Px4SimArgs) -> anyhow::Result<i32> {
     let c = &a.common;
-    let mut sim = px4::Px4Sim::new(c.plant()?, AirframeMap::default(), c.sensors()?, c.seed);
+    let plant = c.plant()?;
+    let map = AirframeMap::for_plant(&c.airframe, &plant);
+    let mut sim = px4::Px4Sim::new(plant, map, c.sensors()?, c.seed);
     let (stop, which) = stop_on_signals()?;
     let cfg = px4::ServeConfig {
         bind: c.bind(px4::port(c.instance)),
@@ -161,7 +163,9 @@ pub struct ArduSimArgs {
 
 pub fn run_ardupilot(a: &ArduSimArgs) -> anyhow::Result<i32> {
     let c = &a.common;
-    let mut sim = ardupilot::ArduSim::new(c.plant()?, AirframeMap::default(), c.sensors()?, c.seed);
+    let plant = c.plant()?;
+    let map = AirframeMap::for_plant(&c.airframe, &plant);
+    let mut sim = ardupilot::ArduSim::new(plant, map, c.sensors()?, c.seed);
     let (stop, which) = stop_on_signals()?;
     let cfg = ardupilot::ServeConfig {
         bind: c.bind(ardupilot::port(c.instance)),

@@ -39,6 +39,29 @@ param_table! {
 pub const SPIN: [f64; 4] = [1.0, 1.0, -1.0, -1.0];
 
 impl AirframeMap {
+    /// The map for airframe `name` (`quadrotor::AIRFRAMES`) with plant `p`: the
+    /// Iris's for `iris`. Any other plant gets an X of its own arm length (each
+    /// rotor at l/√2 forward or back and sideways) whose outputs span its rotor
+    /// speeds as the Iris's span its own: idle at 1/11 of `omega_max` (100 of
+    /// 1100 rad/s) and the full output at `omega_max`. The Iris map on the
+    /// seed-000 plant (400 rad/s) hovered at 18 % of the PWM range and saturated
+    /// from 36 %, and its armed idle gave a quarter of the hover thrust.
+    pub fn for_plant(name: &str, p: &QuadParams) -> AirframeMap {
+        if name == "iris" {
+            return AirframeMap::default();
+        }
+        let d = p.arm_length / std::f64::consts::SQRT_2;
+        let idle = p.omega_max / 11.0;
+        AirframeMap {
+            front_x: d,
+            front_y: d,
+            rear_x: d,
+            rear_y: d,
+            omega_idle: idle,
+            omega_scale: p.omega_max - idle,
+        }
+    }
+
     /// Rotor positions (x forward, y right) in body FRD [m], motors 1..4.
     pub fn positions(&self) -> [[f64; 2]; 4] {
         [
@@ -132,6 +155,24 @@ mod tests {
         for i in 0..4 {
             assert!((got[i] - want[i]).abs() < 1e-9, "{got:?} {want:?}");
         }
+    }
+
+    /// The seed-000 map: full output at the plant's rotor speed limit, hover
+    /// near the middle of the range (PX4 u, ArduPilot PWM), the X's arm the plant's.
+    #[test]
+    fn a_plant_other_than_the_iris_gets_its_own_output_range() {
+        let p = QuadParams::default();
+        let m = AirframeMap::for_plant("seed000", &p);
+        assert_eq!(m.px4_rotor_speeds(&[1.0; 4], true), [p.omega_max; 4]);
+        assert_eq!(m.ardupilot_rotor_speeds(&[2000; 4]), [p.omega_max; 4]);
+        let u_hover = (p.hover_omega() - m.omega_idle) / m.omega_scale;
+        assert!((0.3..0.7).contains(&u_hover), "hover at u = {u_hover}");
+        let r = m.positions()[0];
+        assert!((r[0].hypot(r[1]) - p.arm_length).abs() < 1e-12);
+        assert_eq!(
+            AirframeMap::for_plant("iris", &QuadParams::iris()),
+            AirframeMap::default()
+        );
     }
 
     #[test]

@@ -131,12 +131,32 @@ pub fn scenario_and_metrics_start(
     source: Option<&Bound<'_, PyAny>>,
     overrides: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<anyhow::Result<(Scenario, bool)>> {
-    let over = overrides.map(|d| table(d, "")).transpose()?;
+    let mut over = overrides.map(|d| table(d, "")).transpose()?;
     let metrics_start = over
         .as_ref()
         .and_then(|o| o.get("sim"))
         .and_then(toml::Value::as_table)
         .is_some_and(|s| s.contains_key("metrics_start"));
+    // `sim.duration` without `sim.metrics_start` is applied as `duration=` and
+    // `--duration` apply it: the source's metrics_start (a preset's transient)
+    // at or past the new end becomes 0. It failed on a setting the caller never
+    // made ("sim.metrics_start: must be in [0, duration)").
+    let duration = match over.as_mut().and_then(|o| o.get_mut("sim")) {
+        Some(toml::Value::Table(sim)) if !metrics_start => match sim.get("duration") {
+            Some(toml::Value::Float(d)) => {
+                let d = *d;
+                sim.remove("duration");
+                Some(d)
+            }
+            Some(toml::Value::Integer(d)) => {
+                let d = *d as f64;
+                sim.remove("duration");
+                Some(d)
+            }
+            _ => None,
+        },
+        _ => None,
+    };
     let mut t = match source {
         None => preset_table("seed000"),
         Some(v) if v.is_instance_of::<PyString>() => {
@@ -182,9 +202,14 @@ pub fn scenario_and_metrics_start(
     if let Some(o) = over {
         merge(&mut t, o);
     }
-    Ok(Scenario::from_toml(&t.to_string())
-        .map(|s| (s, metrics_start))
-        .map_err(|e| anyhow::anyhow!("{e}")))
+    let parsed = Scenario::from_toml(&t.to_string()).map_err(|e| anyhow::anyhow!("{e}"));
+    Ok(parsed.and_then(|mut s| {
+        if let Some(d) = duration {
+            rotorsim::simulate::set_controller_and_duration(&mut s, None, Some(d))
+                .map_err(|e| anyhow::anyhow!("{e}"))?;
+        }
+        Ok((s, metrics_start))
+    }))
 }
 
 fn preset_table(name: &str) -> toml::Table {

@@ -426,3 +426,19 @@ def test_a_state_of_the_wrong_shape_names_its_shape():
     with pytest.raises(TypeError, match="state: expected numbers"):
         c.update(0.0, ["a"] * 12, np.zeros(12))
     assert np.isfinite(c.update(0.0, np.zeros(12), np.zeros(12))).all()
+
+
+def test_a_duration_override_moves_the_presets_metrics_start_as_duration_does():
+    # {"sim.duration": 3} on a preset whose metrics_start is 5 s: as duration=3 (it was
+    # refused, naming sim.metrics_start, a setting the caller never made); also in gym
+    by_override = rotorsim.simulate("circle", overrides={"sim.duration": 3})
+    by_argument = rotorsim.simulate("circle", duration=3.0)
+    assert by_override.metrics == by_argument.metrics
+    assert by_override.metrics["window_start"] == 0.0
+    from rotorsim.gym import TrackEnv
+    env = TrackEnv(overrides={"sim.duration": 3})
+    env.reset(seed=1)
+    env.close()
+    # a metrics_start the caller gives is kept, and refused past the end
+    with pytest.raises(ValueError, match="sim.metrics_start"):
+        rotorsim.simulate("circle", overrides={"sim.duration": 3, "sim.metrics_start": 5})
