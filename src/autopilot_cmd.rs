@@ -83,8 +83,19 @@ impl CommonArgs {
         })
     }
 
-    fn bind(&self, default_port: u16) -> SocketAddr {
-        SocketAddr::new(self.bind_ip, self.port.unwrap_or(default_port))
+    /// The address to listen on: `--port`, else the port of `--instance`
+    /// (`port_of`, None past 65535, which `--instance` is then refused for).
+    fn bind(&self, port_of: fn(u16) -> Option<u16>) -> anyhow::Result<SocketAddr> {
+        let port = match self.port {
+            Some(p) => p,
+            None => port_of(self.instance).ok_or_else(|| {
+                anyhow!(
+                    "--instance {}: its port would be past 65535 (PX4: 4560 + N; ArduPilot: 9002 + 10 N); give a smaller instance or --port",
+                    self.instance
+                )
+            })?,
+        };
+        Ok(SocketAddr::new(self.bind_ip, port))
     }
 }
 
@@ -127,7 +138,7 @@ pub fn run_px4(a: &Px4SimArgs) -> anyhow::Result<i32> {
     let mut sim = px4::Px4Sim::new(plant, map, c.sensors()?, c.seed);
     let (stop, which) = stop_on_signals()?;
     let cfg = px4::ServeConfig {
-        bind: c.bind(px4::port(c.instance)),
+        bind: c.bind(px4::port)?,
         lost_after: lost_after(c.lost_after)?,
         duration: sim_duration(c.duration)?,
         tlog: a.tlog.clone(),
@@ -168,7 +179,7 @@ pub fn run_ardupilot(a: &ArduSimArgs) -> anyhow::Result<i32> {
     let mut sim = ardupilot::ArduSim::new(plant, map, c.sensors()?, c.seed);
     let (stop, which) = stop_on_signals()?;
     let cfg = ardupilot::ServeConfig {
-        bind: c.bind(ardupilot::port(c.instance)),
+        bind: c.bind(ardupilot::port)?,
         lost_after: lost_after(c.lost_after)?,
         duration: sim_duration(c.duration)?,
         stop,

@@ -82,7 +82,7 @@ fn ardupilot_sim_prints_its_counters_when_stopped() {
             .unwrap();
         let (n, _) = sock.recv_from(&mut buf).expect("a JSON reply");
         assert!(
-            buf[..n].starts_with(b"{\"timestamp\""),
+            buf[..n].starts_with(b"\n{\"timestamp\"") && buf[..n].ends_with(b"}\n"),
             "{:?}",
             &buf[..n.min(40)]
         );

@@ -904,3 +904,18 @@ fn metrics_from_outside_their_window_are_warned_about() {
     let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert!(!j["warnings"].to_string().contains("metrics_window"));
 }
+
+/// An instance whose port is past 65535 is refused by name (the port wrapped:
+/// px4-sim --instance 65535 listened on 4559).
+#[test]
+fn an_instance_past_the_last_port_is_refused_by_name() {
+    for (sim, n) in [("px4-sim", "60976"), ("ardupilot-sim", "6554")] {
+        let out = rotorsim().args([sim, "--instance", n]).output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{sim}: {err}");
+        assert!(
+            err.contains("--instance") && err.contains("65535"),
+            "{sim}: {err}"
+        );
+    }
+}

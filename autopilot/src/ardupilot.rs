@@ -37,9 +37,9 @@ pub const MAGIC_32: u16 = 29569;
 /// Longest RK4 step [s] (the bridge's integration step).
 const INTEGRATION_DT: f64 = 0.001;
 
-/// UDP port of instance `n` (ArduPilot: 9002 + 10·instance).
-pub fn port(instance: u16) -> u16 {
-    9002 + 10 * instance
+/// UDP port of instance `n` (ArduPilot: 9002 + 10·instance); None past 65535.
+pub fn port(instance: u16) -> Option<u16> {
+    instance.checked_mul(10)?.checked_add(9002)
 }
 
 /// One servo packet.
@@ -201,10 +201,13 @@ impl ArduSim {
         let (att, _) = attitude_and_body_rates(&s);
         let (pos, vel) = ned_pos_vel(&s);
         let q = frames::euler_to_quat(att);
-        // the layout SIM_JSON's parser reads: "key":value, vectors as "[a, b, c]"
+        // the layout SIM_JSON's parser reads: "key":value, vectors as "[a, b, c]";
+        // a frame "preceded by and terminated with" a newline (ArduPilot's
+        // libraries/SITL/examples/JSON/readme.md): recv_fdm parses between two,
+        // and the first reply of a session had none before it
         let v3 = |v: [f64; 3]| format!("[{:?}, {:?}, {:?}]", v[0], v[1], v[2]);
         format!(
-            "{{\"timestamp\":{:?},\"imu\":{{\"gyro\":{},\"accel_body\":{}}},\"position\":{},\"velocity\":{},\"attitude\":{},\"quaternion\":[{:?}, {:?}, {:?}, {:?}]}}\n",
+            "\n{{\"timestamp\":{:?},\"imu\":{{\"gyro\":{},\"accel_body\":{}}},\"position\":{},\"velocity\":{},\"attitude\":{},\"quaternion\":[{:?}, {:?}, {:?}, {:?}]}}\n",
             self.t_us as f64 * 1e-6,
             v3(imu.gyro),
             v3(imu.acc),
@@ -244,7 +247,8 @@ pub fn serve(
     cfg: &ServeConfig,
     log: &mut dyn std::io::Write,
 ) -> anyhow::Result<Summary> {
-    let sock = UdpSocket::bind(cfg.bind)?;
+    let sock = UdpSocket::bind(cfg.bind)
+        .map_err(|e| anyhow::anyhow!("listening on udp {}: {e}", cfg.bind))?;
     writeln!(log, "ardupilot-sim: listening on {}", sock.local_addr()?)?;
     sock.set_read_timeout(Some(cfg.lost_after.min(crate::STOP_POLL)))?;
     let mut buf = [0u8; 2048];

@@ -45,9 +45,9 @@ pub const GYRO: u32 = 0x38;
 pub const MAG: u32 = 0x1C0;
 pub const BARO: u32 = 0x1A00;
 
-/// TCP port of instance `n` (PX4: 4560 + instance).
-pub fn port(instance: u16) -> u16 {
-    4560 + instance
+/// TCP port of instance `n` (PX4: 4560 + instance); None past 65535.
+pub fn port(instance: u16) -> Option<u16> {
+    4560u16.checked_add(instance)
 }
 
 /// Counts of the lockstep exchange.
@@ -547,7 +547,15 @@ fn drain(
 /// Serve one PX4 connection on `cfg.bind` until it closes (or `cfg.duration`).
 /// `log` gets the progress lines ("listening on", lockstep start, lost peer).
 pub fn serve(sim: &mut Px4Sim, cfg: &ServeConfig, log: &mut dyn Write) -> anyhow::Result<Summary> {
-    let listener = TcpListener::bind(cfg.bind)?;
+    // the .tlog first: a path that cannot be written fails before PX4 connects
+    let tlog = match &cfg.tlog {
+        Some(p) => Some(std::io::BufWriter::new(
+            std::fs::File::create(p).map_err(|e| anyhow::anyhow!("--tlog {}: {e}", p.display()))?,
+        )),
+        None => None,
+    };
+    let listener = TcpListener::bind(cfg.bind)
+        .map_err(|e| anyhow::anyhow!("listening on tcp {}: {e}", cfg.bind))?;
     writeln!(log, "px4-sim: listening on {}", listener.local_addr()?)?;
     // accept, looking at the stop flag every STOP_POLL
     listener.set_nonblocking(true)?;
@@ -566,10 +574,6 @@ pub fn serve(sim: &mut Px4Sim, cfg: &ServeConfig, log: &mut dyn Write) -> anyhow
     stream.set_nonblocking(false)?;
     stream.set_nodelay(true)?;
     writeln!(log, "px4-sim: connected: {peer}")?;
-    let tlog = match &cfg.tlog {
-        Some(p) => Some(std::io::BufWriter::new(std::fs::File::create(p)?)),
-        None => None,
-    };
     let mut link = Link {
         stream,
         parser: Parser::new(None, 0),
@@ -817,11 +821,14 @@ mod tests {
 
     #[test]
     fn instance_ports_follow_px4_and_ardupilot() {
-        assert_eq!((port(0), port(3)), (4560, 4563));
+        assert_eq!((port(0), port(3)), (Some(4560), Some(4563)));
         assert_eq!(
             (crate::ardupilot::port(0), crate::ardupilot::port(2)),
-            (9002, 9022)
+            (Some(9002), Some(9022))
         );
+        // past 65535: none (they wrapped, to 4559 and 9006)
+        assert_eq!((port(60975), port(60976)), (Some(65535), None));
+        assert_eq!(crate::ardupilot::port(6554), None);
     }
 
     #[test]
