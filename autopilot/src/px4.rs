@@ -571,6 +571,9 @@ pub fn serve(sim: &mut Px4Sim, cfg: &ServeConfig, log: &mut dyn Write) -> anyhow
             Err(e) => return Err(e.into()),
         }
     };
+    // one PX4 per simulator: a second one connecting is refused at once (it
+    // sat in the backlog, silent, until this run ended)
+    drop(listener);
     stream.set_nonblocking(false)?;
     stream.set_nodelay(true)?;
     writeln!(log, "px4-sim: connected: {peer}")?;
@@ -586,7 +589,12 @@ pub fn serve(sim: &mut Px4Sim, cfg: &ServeConfig, log: &mut dyn Write) -> anyhow
     };
     let mut lockstep = false;
     let mut lock_start: Option<(Instant, u64)> = None;
-    let max_ticks = cfg.duration.map(|d| (d / PX4_DT).round() as u64);
+    // the first step at or past the duration, as ardupilot-sim stops (rounded,
+    // a duration under half a step ran none); a step count within 1e-9 of a
+    // whole one is that one (0.24 s / 4 ms is 59.99… in floating point)
+    let max_ticks = cfg
+        .duration
+        .map(|d| ((d / PX4_DT) - 1e-9).ceil().max(1.0) as u64);
     let free_start = Instant::now();
     let mut free_ticks = 0u64;
     let mut send = true;

@@ -133,3 +133,24 @@ def test_px4_lockstep_survives_a_false_start_a_cut_off_reply_and_an_old_stamp():
     assert summ["frames"]["drop_truncated"] == 2, summ["frames"]
     # the cut-off reply answered its step with the previous outputs; the old stamp counted
     assert st["actuator_malformed"] == 1 and st["stale_replies"] == 1, st
+
+
+def test_px4_sim_serves_one_peer_and_a_short_duration_runs_a_step():
+    # --duration under half a step ran no step at all; a second PX4 sat unanswered
+    import socket
+    with s.Server("px4-sim", "--duration", "0.001") as srv:
+        px4 = s.Px4StandIn(srv.port)
+        first = px4.recv()
+        refused = False
+        try:
+            socket.create_connection(("127.0.0.1", srv.port), timeout=2.0).close()
+        except ConnectionRefusedError:
+            refused = True
+        while first is not None:
+            if first.get_type() == "HIL_SENSOR":
+                px4.reply(first.time_usec, [0.0] * 4, False)
+            first = px4.recv()
+        px4.close()
+        summ = srv.summary()
+    assert refused
+    assert summ["stats"]["steps"] == 1, summ["stats"]
