@@ -339,19 +339,19 @@ def compare(
         floats (an empty cell as None).
     """
     out = _out_dir(out, "compare")
-    argv = ["--out", out]
+    argv = [_opt("--out", out)]
     for s in _list(scenarios, "scenarios", "a preset name"):
-        argv += ["--scenario", s]
+        argv.append(_opt("--scenario", s))
     for c in _list(configs, "configs", "a scenario file", paths=True):
-        argv += ["--config", c]
+        argv.append(_opt("--config", c))
     names = _list(controllers, "controllers", "a registry name")
     for name, given in (("scenarios", scenarios), ("controllers", controllers)):
         if isinstance(given, (list, tuple)) and not given:
             raise ValueError(f"{name}: an empty list; None takes the default")
     if names:
-        argv += ["--controllers", ",".join(names)]
+        argv.append(_opt("--controllers", ",".join(names)))
     if jobs is not None:
-        argv += ["--jobs", str(_whole(jobs, "jobs"))]
+        argv.append(_opt("--jobs", str(_whole(jobs, "jobs"))))
     code = _cli(_native.compare, argv)
     return {"out": out, "exit_code": code, "rows": _read_csv(os.path.join(out, "compare.csv"))}
 
@@ -398,17 +398,17 @@ def identify(
         if wrong:
             raise ValueError(f"{wrong[0]}: only without csv= (an option of the TRMS mode)")
     out = _out_dir(out, "identify")
-    argv = ["--out", out, "--quiet"] + (["--force"] if force else [])
+    argv = [_opt("--out", out), "--quiet"] + (["--force"] if force else [])
     if seed is not None:
-        argv += ["--seed", str(seed)]
+        argv.append(_opt("--seed", str(seed)))
     if snr_db is not None:
-        argv += ["--snr-db", str(snr_db)]
+        argv.append(_opt("--snr-db", str(snr_db)))
     if csv is not None:
-        argv += ["--csv", _path(csv, "csv", "a CSV file")]
+        argv.append(_opt("--csv", _path(csv, "csv", "a CSV file")))
     if input is not None:
-        argv += ["--input", _name(input, "input", "a column name")]
+        argv.append(_opt("--input", _name(input, "input", "a column name")))
     if output is not None:
-        argv += ["--output", _name(output, "output", "a column name")]
+        argv.append(_opt("--output", _name(output, "output", "a column name")))
     argv += _options(options)
     summary = json.loads(_cli(_native.identify, argv))
     return summary
@@ -436,8 +436,18 @@ def _cli(native: Any, argv: List[str]) -> Any:
     try:
         return native(argv)
     except ValueError as e:
-        text = re.sub(r"--([a-z][a-z0-9-]*)( <[A-Z_]+>| [A-Z]+\b)?", _keyword, str(e))
-        raise ValueError(text) from None
+        raise ValueError(_keywords(str(e))) from None
+
+
+def _keywords(text: str) -> str:
+    """``text`` with the command-line flags it names as the keywords they are."""
+    return re.sub(r"--([a-z][a-z0-9-]*)( <[A-Z_]+>| [A-Z]+\b)?", _keyword, text)
+
+
+def _opt(flag: str, value: Any) -> str:
+    """``--flag=value``: a value that starts with ``-`` (a folder named ``-run1``)
+    is the value, not read as another flag as ``--flag value`` would be."""
+    return f"{flag}={value}"
 
 
 def _options(options: Mapping[str, Any]) -> List[str]:
@@ -449,7 +459,7 @@ def _options(options: Mapping[str, Any]) -> List[str]:
         elif v is False or v is None:
             continue
         else:
-            argv += [flag, str(v)]
+            argv.append(_opt(flag, v))
     return argv
 
 
@@ -500,15 +510,15 @@ def sweep(
         raise ValueError("chunk_size: only with backend='ray' (threads= sets the local pool)")
     out = _out_dir(out, "sweep")
     if backend == "local":
-        argv = ["--campaign", campaign, "--out", out, "--quiet"]
+        argv = [_opt("--campaign", campaign), _opt("--out", out), "--quiet"]
         if samples is not None:
-            argv += ["--samples", str(samples)]
+            argv.append(_opt("--samples", str(samples)))
         if resume:
             argv.append("--resume")
         if threads is not None:
-            argv += ["--threads", str(_whole(threads, "threads"))]
+            argv.append(_opt("--threads", str(_whole(threads, "threads"))))
         if results is not None:
-            argv += ["--results", results]
+            argv.append(_opt("--results", results))
         code, summary = _cli(_native.sweep_local, argv)
         if code == 130:
             raise KeyboardInterrupt(f"sweep interrupted; finished rows are in {out}/samples.csv")
@@ -522,7 +532,19 @@ def sweep(
 
         if chunk_size is not None:
             chunk_size = _whole(chunk_size, "chunk_size")
-        summary = _ray.sweep(campaign, out, samples, resume, chunk_size, results)
+            # before the plan writes samples.csv (a refused call left one behind,
+            # and the retry was then told to resume)
+            if chunk_size < 1:
+                raise ValueError(f"chunk_size: must be >= 1, got {chunk_size}")
+        if samples is not None:
+            samples = _whole(samples, "samples")
+        try:
+            summary = _ray.sweep(campaign, out, samples, resume, chunk_size, results)
+        except OverflowError:
+            raise ValueError(f"samples: {samples} is past the largest count") from None
+        except ValueError as e:
+            # the errors of the shared sweep code name its flags (--samples, --resume)
+            raise ValueError(_keywords(str(e))) from None
     else:
         raise ValueError(f"backend: expected 'local' or 'ray', got {backend!r}")
     s = json.loads(summary)

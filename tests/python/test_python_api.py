@@ -442,3 +442,24 @@ def test_a_duration_override_moves_the_presets_metrics_start_as_duration_does():
     # a metrics_start the caller gives is kept, and refused past the end
     with pytest.raises(ValueError, match="sim.metrics_start"):
         rotorsim.simulate("circle", overrides={"sim.duration": 3, "sim.metrics_start": 5})
+
+
+def test_a_folder_whose_name_starts_with_a_dash_is_a_folder(tmp_path, monkeypatch):
+    # out="-run1" was read as the command-line flag -r ("unexpected argument '-r'")
+    monkeypatch.chdir(tmp_path)
+    r = rotorsim.compare("hover", "pd", out="-run1")
+    assert r["out"] == "-run1" and len(r["rows"]) == 1
+    assert (tmp_path / "-run1" / "compare.csv").is_file()
+    with pytest.raises(ValueError, match="unknown scenario"):
+        rotorsim.compare("--help", "pd", out="-run2")
+
+
+def test_a_refused_ray_sweep_leaves_no_campaign_behind(tmp_path):
+    # chunk_size=0 was refused only after the plan had written samples.csv, and the
+    # retry was told to pass --resume; the checks now come first and name keywords
+    out = tmp_path / "r"
+    with pytest.raises(ValueError, match="chunk_size"):
+        rotorsim.sweep("robustness", backend="ray", samples=1, out=str(out), chunk_size=0)
+    assert not (out / "samples.csv").exists()
+    with pytest.raises(ValueError, match="samples"):
+        rotorsim.sweep("robustness", backend="ray", samples=10**20, out=str(tmp_path / "r2"))
