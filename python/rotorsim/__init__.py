@@ -450,16 +450,29 @@ def _opt(flag: str, value: Any) -> str:
     return f"{flag}={value}"
 
 
+# identify's other options by kind: a switch takes True or False, a number a
+# number (not its text), a count a whole number, a name a string
+_REALS = ("ts", "val_fraction")
+_COUNTS = ("nk_min", "nk_max")
+
+
 def _options(options: Mapping[str, Any]) -> List[str]:
     argv: List[str] = []
     for k, v in options.items():
         flag = "--" + k.replace("_", "-")
-        if v is True:
-            argv.append(flag)
-        elif v is False or v is None:
+        if v is None:
             continue
-        else:
-            argv.append(_opt(flag, v))
+        if k in _SWITCHES:
+            if _flag(v, k):
+                argv.append(flag)
+            continue
+        if isinstance(v, (bool, np.bool_)):
+            raise TypeError(f"{k}: expected a value, got {_type(v)} (a switch is one of {', '.join(_SWITCHES)})")
+        if k in _REALS:
+            v = _real(v, k)
+        elif k in _COUNTS:
+            v = _whole(v, k)
+        argv.append(_opt(flag, v))
     return argv
 
 

@@ -463,3 +463,17 @@ def test_a_refused_ray_sweep_leaves_no_campaign_behind(tmp_path):
     assert not (out / "samples.csv").exists()
     with pytest.raises(ValueError, match="samples"):
         rotorsim.sweep("robustness", backend="ray", samples=10**20, out=str(tmp_path / "r2"))
+
+
+def test_identify_options_are_checked_by_kind(tmp_path):
+    # integrating=np.True_ was passed on as the argument "True"; integrating=1 and
+    # nk_min=True reached the command line; ts="0.01" (text) was taken as a number
+    csv = tmp_path / "d.csv"
+    csv.write_text("t,u,y\n" + "".join(f"{k * 0.01},{(k // 7) % 2},{0.1 * k}\n" for k in range(200)))
+    for bad, kind in [({"integrating": 1}, TypeError), ({"nk_min": True}, TypeError),
+                      ({"ts": "0.01"}, TypeError), ({"nk_max": 2.5}, ValueError)]:
+        name = next(iter(bad))
+        with pytest.raises(kind, match=name):
+            rotorsim.identify(out=str(tmp_path / "o"), csv=str(csv), input="u", output="y", **bad)
+    with pytest.raises(TypeError, match="records"):
+        rotorsim.identify(out=str(tmp_path / "t"), records=1)
