@@ -28,7 +28,9 @@ Spaces and rules (one step = one control period, ``control_dt``, 1 ms):
   reset draws one of its samples (mass, inertia, drag, lags, disturbances ...)
   on this environment's scenario, from the environment's seed.
 * the vector form steps every vehicle in one native call (on every core from 64
-  vehicles on) and resets an ended vehicle on its next step (next-step autoreset).
+  vehicles on) and resets an ended vehicle on its next step (next-step autoreset);
+  a single environment raises ``gymnasium.error.ResetNeeded`` on a step before
+  ``reset()`` or after its episode has ended.
 
 Any scenario can be an environment: ``RotorsimEnv(scenario=..., overrides=...)``.
 """
@@ -142,17 +144,27 @@ class RotorsimEnv(gymnasium.Env):
         self.action_space, self.observation_space = _spaces(self._core)
         self.control_dt: float = self._core.control_dt
         self.scenario_toml: str = self._core.scenario_toml
+        # no episode yet: a step before reset(), or after the episode ended,
+        # raises (it began a new episode silently, from seed 0 before any reset)
+        self._episode = False
 
     def reset(
         self, *, seed: Optional[int] = None, options: Optional[Dict[str, Any]] = None
     ) -> Tuple[np.ndarray, Dict[str, Any]]:
         super().reset(seed=seed)
         self._core.seed(int(self.np_random.integers(0, 2**63)))
+        self._episode = True
         return self._core.reset()[0], {}
 
     def step(self, action: Any) -> Tuple[np.ndarray, float, bool, bool, Dict[str, Any]]:
+        if not self._episode:
+            raise gymnasium.error.ResetNeeded(
+                "call reset() first: no episode has started, or the last one has ended"
+            )
         a = _array(action, (4,), "action").reshape(1, 4)
         obs, reward, terminated, truncated = self._core.step(a)
+        ended = bool(terminated[0]) or bool(truncated[0])
+        self._episode = not ended
         return obs[0], float(reward[0]), bool(terminated[0]), bool(truncated[0]), {}
 
     @property

@@ -206,3 +206,23 @@ def test_arguments_of_the_wrong_kind_are_named():
         vec.step(np.zeros(8))
     obs, *_ = vec.step(np.zeros((2, 4)))
     assert obs.shape[0] == 2 and np.isfinite(obs).all()
+
+
+def test_a_single_env_steps_only_inside_an_episode():
+    # a step before reset() ran from the seed-0 state, and one after truncation
+    # began a new episode silently; the vector form keeps its next-step autoreset
+    import gymnasium
+    from rotorsim.gym import HoverEnv
+    env = HoverEnv(overrides={"sim.duration": 0.01})
+    with pytest.raises(gymnasium.error.ResetNeeded):
+        env.step(env.action_space.sample())
+    env.reset(seed=3)
+    hover = np.full(4, env.action_space.high[0] / 2)
+    truncated = False
+    while not truncated:
+        _, _, terminated, truncated, _ = env.step(hover)
+        assert not terminated
+    with pytest.raises(gymnasium.error.ResetNeeded):
+        env.step(hover)
+    env.reset()
+    env.step(hover)
