@@ -251,7 +251,9 @@ pub fn serve(
         .map_err(|e| anyhow::anyhow!("listening on udp {}: {e}", cfg.bind))?;
     writeln!(log, "ardupilot-sim: listening on {}", sock.local_addr()?)?;
     sock.set_read_timeout(Some(cfg.lost_after.min(crate::STOP_POLL)))?;
-    let mut buf = [0u8; 2048];
+    // the largest UDP datagram: a longer packet is logged at its own size (a
+    // 5048-byte one was "a servo packet of 2048 bytes")
+    let mut buf = vec![0u8; 65_536];
     let mut start: Option<Instant> = None;
     let mut heard = Instant::now();
     while !cfg.stop.load(Ordering::Relaxed) {

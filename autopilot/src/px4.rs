@@ -370,6 +370,8 @@ impl Link {
             let start = bytes.len();
             codec::encode(m, self.seq, None, &mut bytes);
             self.seq = self.seq.wrapping_add(1);
+            // the summary's frames.tx_frames (the bridge's counter, 0 here before)
+            codec::inc(&self.counters.tx_frames);
             if let Some(w) = &mut self.tlog {
                 w.write_all(&t_us.to_be_bytes())?;
                 w.write_all(&bytes[start..])?;
@@ -535,6 +537,12 @@ fn drain(
                 return Ok(Drained::Reply);
             }
             other => {
+                if matches!(
+                    other,
+                    MavMessage::COMMAND_LONG(_) | MavMessage::COMMAND_INT(_)
+                ) {
+                    codec::inc(&link.counters.commands);
+                }
                 if let Some(reply) = sim.handle_other(other) {
                     link.send(&[reply], sim.time_us())?;
                 }

@@ -27,6 +27,8 @@ def test_px4_standin_takes_off_holds_2m_and_lands_in_lockstep():
     assert rec["groups_ok"]
     # PX4's SET_MESSAGE_INTERVAL for the ground truth: accepted, 200 Hz on the 4 ms grid
     assert (511, 0) in rec["acks"]
+    # the summary counts it, and every frame sent (they read 0)
+    assert summ["frames"]["commands"] == 1 and summ["frames"]["tx_frames"] >= len(times)
     hsq = rec["hsq_times"]
     rate = (len(hsq) - 1) / ((hsq[-1] - hsq[0]) * 1e-6)
     assert abs(rate - 200.0) < 1.0, rate
