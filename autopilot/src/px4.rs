@@ -370,7 +370,7 @@ impl Link {
             let start = bytes.len();
             codec::encode(m, self.seq, None, &mut bytes);
             self.seq = self.seq.wrapping_add(1);
-            // the summary's frames.tx_frames (the bridge's counter, 0 here before)
+            // the summary's frames.tx_frames
             codec::inc(&self.counters.tx_frames);
             if let Some(w) = &mut self.tlog {
                 w.write_all(&t_us.to_be_bytes())?;
@@ -525,9 +525,8 @@ fn drain(
                 }
                 // PX4 stamps its reply with its lockstep clock, the time of the
                 // sensor message it answers: an older stamp answers one queued
-                // while free-running, as long as such are unanswered (a client
-                // that stamps old times, with nothing else to answer, would
-                // otherwise wait for a reply that never comes)
+                // while free-running, unless this peer was found not to stamp
+                // with its lockstep clock (the lockstep wait in `serve`)
                 if *lockstep && a.time_usec != 0 && a.time_usec < sim.time_us() {
                     sim.stats.stale_replies += 1;
                     if !link.ignore_stamps {
