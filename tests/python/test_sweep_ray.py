@@ -61,7 +61,8 @@ def test_ray_resume_skips_finished_pairs(tmp_path, local_ray):
     assert len(pending) == 24 - 10
     rotorsim.sweep(CAMPAIGN, backend="ray", out=part, resume=True)
     assert (part / "samples.csv").read_text() == (full / "samples.csv").read_text()
-    # without resume, an existing campaign folder is refused, and nothing is lost
-    with pytest.raises(ValueError, match="--resume"):
+    # without resume, an existing campaign folder is refused (naming the keyword,
+    # as the local backend does), and nothing is lost
+    with pytest.raises(ValueError, match=r"resume=True"):
         rotorsim.sweep(CAMPAIGN, backend="ray", out=part)
     assert (part / "samples.csv").read_text() == (full / "samples.csv").read_text()
