@@ -351,7 +351,7 @@ def compare(
     if names:
         argv.append(_opt("--controllers", ",".join(names)))
     if jobs is not None:
-        argv.append(_opt("--jobs", str(_whole(jobs, "jobs"))))
+        argv.append(_opt("--jobs", _whole(jobs, "jobs")))
     code = _cli(_native.compare, argv)
     return {"out": out, "exit_code": code, "rows": _read_csv(os.path.join(out, "compare.csv"))}
 
@@ -400,9 +400,9 @@ def identify(
     out = _out_dir(out, "identify")
     argv = [_opt("--out", out), "--quiet"] + (["--force"] if force else [])
     if seed is not None:
-        argv.append(_opt("--seed", str(seed)))
+        argv.append(_opt("--seed", seed))
     if snr_db is not None:
-        argv.append(_opt("--snr-db", str(snr_db)))
+        argv.append(_opt("--snr-db", snr_db))
     if csv is not None:
         argv.append(_opt("--csv", _path(csv, "csv", "a CSV file")))
     if input is not None:
@@ -525,11 +525,11 @@ def sweep(
     if backend == "local":
         argv = [_opt("--campaign", campaign), _opt("--out", out), "--quiet"]
         if samples is not None:
-            argv.append(_opt("--samples", str(samples)))
+            argv.append(_opt("--samples", samples))
         if resume:
             argv.append("--resume")
         if threads is not None:
-            argv.append(_opt("--threads", str(_whole(threads, "threads"))))
+            argv.append(_opt("--threads", _whole(threads, "threads")))
         if results is not None:
             argv.append(_opt("--results", results))
         code, summary = _cli(_native.sweep_local, argv)

@@ -37,6 +37,8 @@ def sweep(
     chunk_size: Optional[int],
     results: Optional[str],
 ) -> str:
+    # chunk_size (at least 1) and samples are checked by rotorsim.sweep, before
+    # the plan writes samples.csv
     text, base, _controllers, jobs = _native.sweep_plan(campaign, out, samples, resume)
     if not ray.is_initialized():
         ray.init()
@@ -44,8 +46,6 @@ def sweep(
         if chunk_size is None:
             cpus = max(1, int(ray.cluster_resources().get("CPU", 1)))
             chunk_size = max(1, math.ceil(len(jobs) / (4 * cpus)))
-        if chunk_size < 1:
-            raise ValueError(f"chunk_size: must be >= 1, got {chunk_size}")
         pending = [
             _run_chunk.remote(campaign, text, base, samples, jobs[i : i + chunk_size])
             for i in range(0, len(jobs), chunk_size)
