@@ -257,6 +257,8 @@ impl CascadeLaw for FuzzyDscGains {
         // position: output feedback through the high-gain observers
         let mut u = [0.0; 3];
         for i in 0..3 {
+            // ε is tunable: the observers take it from the gains at every step
+            st.observers[i].eps = g.observer_eps;
             let (_, v_hat) = st.observers[i].update(x[i], st.last_acc[i], dt);
             let (k1, k2) = if i < 2 {
                 (g.k1_xy, g.k2_xy)

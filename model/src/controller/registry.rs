@@ -174,6 +174,15 @@ macro_rules! controllers {
                 $( $(#[$attr])* self.$module.validate(concat!("controller.", $key))?; )+
                 Ok(())
             }
+
+            /// Set gain `index` of the selected controller's table, unchecked
+            /// (`ParamTable::set`); false when there is no such gain.
+            pub fn set_selected_gain(&mut self, index: usize, value: f64) -> bool {
+                $( $(#[$attr])* if self.name == $key {
+                    return $crate::params::ParamTable::set(&mut self.$module, index, value);
+                } )+
+                false
+            }
         }
 
         /// The registry. Order is stable: the index is the FMU's `controller` parameter.

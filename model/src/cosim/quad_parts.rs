@@ -262,26 +262,26 @@ pub(super) fn build_controller(
     let entry = controller::REGISTRY
         .get(idx)
         .ok_or_else(|| format!("no controller with index {idx}"))?;
-    let cfg = ControllerConfig {
+    let mut cfg = ControllerConfig {
         name: entry.name.to_string(),
         tilt_max: values[l.tilt_max],
         attitude_filter_omega: values[l.attitude_filter_omega],
         ..ControllerConfig::default()
     };
+    // every gain goes into the table the controller is built from, as the
+    // scenario's `[controller.<name>]` does: a fixed gain (the LQR's Bryson
+    // maxima, say) takes effect only there
+    let (first, n) = l.gains[idx];
+    for i in 0..n {
+        cfg.set_selected_gain(i, values[first + i]);
+    }
     let ctx = ControllerContext {
         nominal: nominal.clone(),
         control_dt: values[l.control_dt],
         seed: values[l.seed] as u64,
     };
-    let (first, n) = l.gains[idx];
     l.check_ordered(values)?;
     let mut c = controller::build(&cfg, &ctx).map_err(|e| e.to_string())?;
-    for i in 0..n {
-        if c.gain(i) != Some(values[first + i]) {
-            c.set_gain(i, values[first + i])
-                .map_err(|e| e.to_string())?;
-        }
-    }
     c.init();
     Ok(c)
 }

@@ -41,16 +41,15 @@ fn tables_have_unique_names_and_stable_tokens() {
     assert_eq!(tokens.len(), MODELS.len(), "tokens are pairwise different");
 }
 
-/// The closed-loop model replays `rotorsim simulate` bit for bit.
-#[test]
-fn quadrotor_matches_scenario_runner() {
-    let s = scenario::preset("seed000").unwrap();
+/// Step `m` beside the scenario runner of `s` for `steps` control periods, fed
+/// the scenario's reference and disturbance (and seed 000's parameter change at
+/// 10 s), asserting the same plant state bit for bit.
+fn assert_replays_scenario(s: &scenario::Scenario, m: &mut QuadrotorModel, steps: u64, what: &str) {
     let mut sim = s.build().unwrap();
-    let mut m = QuadrotorModel::new();
     let info = m.info().clone();
     let ix = |n: &str| info.index_of(n).unwrap();
     m.initialize(0.0).unwrap();
-    for k in 0..12_000u64 {
+    for k in 0..steps {
         let t = k as f64 * 1e-3;
         let sp = s.reference.sample(t);
         let d = s.disturbance.at(t);
@@ -65,18 +64,61 @@ fn quadrotor_matches_scenario_runner() {
         for n in ["mass_scale", "inertia_scale", "drag_scale"] {
             m.set(ix(n), sc).unwrap();
         }
-        assert_eq!(m.step(1e-3).unwrap(), StepResult::Ok);
+        assert_eq!(m.step(1e-3).unwrap(), StepResult::Ok, "{what}");
         sim.step();
         let st = sim.closed_loop.plant.state();
         for (i, v) in STATE_VARS.iter().enumerate() {
             assert_eq!(
                 m.get(ix(v.name)).to_bits(),
                 st[i].to_bits(),
-                "{} at step {k}",
+                "{what}: {} at step {k}",
                 v.name
             );
         }
-        assert_eq!(m.get(ix("U1")), sim.closed_loop.last.mix.wrench[0]);
+        assert_eq!(
+            m.get(ix("U1")),
+            sim.closed_loop.last.mix.wrench[0],
+            "{what}"
+        );
+    }
+}
+
+/// The closed-loop model replays `rotorsim simulate` bit for bit.
+#[test]
+fn quadrotor_matches_scenario_runner() {
+    let s = scenario::preset("seed000").unwrap();
+    assert_replays_scenario(&s, &mut QuadrotorModel::new(), 12_000, "seed000");
+}
+
+/// Every gain, fixed ones included (the LQR's Bryson maxima are its design, used
+/// once when it is built), reaches the controller the FMU builds as it reaches
+/// the one a scenario's `[controller.<name>]` table builds.
+#[test]
+fn every_gain_set_before_initialisation_flies_as_the_scenario_table() {
+    let base = scenario::preset("seed000").unwrap();
+    for (idx, entry) in crate::controller::REGISTRY.iter().enumerate() {
+        for (i, spec) in entry.gain_vars.iter().enumerate() {
+            let d = (entry.default_gain)(i).unwrap();
+            let mut s = base.clone();
+            s.controller.name = entry.name.into();
+            let Some(v) = [d * 1.25, d * 0.8, d + 0.01, d - 0.01]
+                .into_iter()
+                .find(|&v| {
+                    let mut c = s.controller.clone();
+                    v != d && c.set_selected_gain(i, v) && c.validate().is_ok()
+                })
+            else {
+                panic!("{}.{}: no other value", entry.name, spec.name);
+            };
+            s.controller.set_selected_gain(i, v);
+            let mut m = QuadrotorModel::new();
+            let name = format!("{}{}", quad_parts::prefix(entry.name), spec.name);
+            let info = m.info().clone();
+            m.set(info.index_of("controller").unwrap(), idx as f64)
+                .unwrap();
+            m.set(info.index_of(&name).unwrap(), v).unwrap();
+            assert_replays_scenario(&s, &mut m, 300, &format!("{name} = {v}"));
+        }
     }
 }
 
