@@ -32,6 +32,28 @@ impl Instance {
         })
     }
 
+    /// A snapshot in a mode of the other interface (step mode for Model
+    /// Exchange; event or continuous-time mode for co-simulation) would leave
+    /// this instance in a mode it has no calls for: refused.
+    fn check_interface(&self, mode: Mode) -> Result<(), String> {
+        let (state_me, this) = match mode {
+            Mode::Step => (false, "Model Exchange"),
+            Mode::Event | Mode::Continuous => (true, "co-simulation"),
+            _ => return Ok(()),
+        };
+        if state_me == self.me {
+            return Ok(());
+        }
+        Err(format!(
+            "the FMU state is of a {} instance ({mode:?} mode), and this one is {this}",
+            if state_me {
+                "Model Exchange"
+            } else {
+                "co-simulation"
+            }
+        ))
+    }
+
     pub fn restore(&mut self, s: &Snapshot) {
         self.model = s.model.boxed_clone();
         self.mode = s.mode;
@@ -88,6 +110,7 @@ impl Instance {
             .get(mode as usize)
             .copied()
             .ok_or("bad serialized FMU state: mode")?;
+        self.check_interface(mode)?;
         let mut model = self.model.boxed_clone();
         model.load(&model_bytes)?;
         let info = model.info();
@@ -152,10 +175,13 @@ pub unsafe fn get_state(inst: &Instance, func: &str, out: *mut *mut c_void) -> S
 /// As [`snapshot_ref`].
 pub unsafe fn set_state(inst: &mut Instance, func: &str, state: *mut c_void) -> Status {
     match snapshot_ref(state) {
-        Some(s) => {
-            inst.restore(s);
-            Status::Ok
-        }
+        Some(s) => match inst.check_interface(s.mode) {
+            Ok(()) => {
+                inst.restore(s);
+                Status::Ok
+            }
+            Err(e) => inst.error(&format!("{func}: {e}")),
+        },
         None => inst.error(&format!("{func}: NULL FMU state")),
     }
 }
@@ -330,6 +356,10 @@ mod tests {
     use super::*;
 
     fn instance(model: usize, fmi2: bool) -> Box<Instance> {
+        instance_of(model, fmi2, false)
+    }
+
+    fn instance_of(model: usize, fmi2: bool, me: bool) -> Box<Instance> {
         let token = CString::new((MODELS[model].info)().token()).unwrap();
         let logger = if fmi2 {
             Logger::Fmi2 {
@@ -342,7 +372,7 @@ mod tests {
                 env: std::ptr::null_mut(),
             }
         };
-        Instance::new(c"inst".as_ptr(), token.as_ptr(), logger, false, false).expect("instance")
+        Instance::new(c"inst".as_ptr(), token.as_ptr(), logger, false, me).expect("instance")
     }
 
     /// A serialized state whose bytes changed is refused (one flipped byte in
@@ -380,5 +410,45 @@ mod tests {
             panic!("accepted")
         };
         assert!(e.contains("mass") && e.contains("finite"), "{e}");
+    }
+
+    /// A state taken in step mode does not go into a Model Exchange instance,
+    /// nor one taken in event or continuous-time mode into a co-simulation
+    /// instance (both were restored with status OK, and every later call of the
+    /// instance was then an illegal call sequence); taken before
+    /// initialisation, it goes into either.
+    #[test]
+    fn a_state_of_the_other_interface_is_refused() {
+        for (model, entry) in MODELS.iter().enumerate() {
+            if (entry.info)().me.is_none() {
+                continue;
+            }
+            let mut cs = instance_of(model, true, false);
+            let mut me = instance_of(model, true, true);
+            let fresh = cs.snapshot();
+            assert!(me.check_interface(fresh.mode).is_ok());
+            for inst in [&mut cs, &mut me] {
+                assert_eq!(inst.enter_initialization("init", 0.0, None), Status::Ok);
+                assert_eq!(inst.exit_initialization("init"), Status::Ok);
+            }
+            assert_eq!(me.enter_continuous_time_mode("cont"), Status::Ok);
+            for (from, to) in [(&cs, &me), (&me, &cs)] {
+                let snap = from.snapshot();
+                let e = to.check_interface(snap.mode).unwrap_err();
+                assert!(e.contains("is of a"), "{}: {e}", entry.name);
+                let bytes = Instance::serialize(&snap);
+                assert_eq!(to.deserialize(&bytes).err(), Some(e));
+                assert!(from.deserialize(&bytes).is_ok());
+            }
+            let (cs_mode, me_mode) = (cs.mode, me.mode);
+            let s = me.snapshot();
+            let p = Box::into_raw(s) as *mut c_void;
+            // SAFETY: p is a state this library handed out; freed below
+            unsafe {
+                assert_eq!(set_state(&mut cs, "set", p), Status::Error);
+                drop_slot(p);
+            }
+            assert_eq!((cs.mode, me.mode), (cs_mode, me_mode), "nothing moved");
+        }
     }
 }
