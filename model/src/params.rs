@@ -156,11 +156,16 @@ pub fn check(spec: &VarSpec, prefix: &str, v: f64) -> Result<(), ParamError> {
 }
 
 /// `None` when `lo <= v <= hi`, else the message every range check gives:
-/// "`v` is out of range [`lo`, `hi`] `unit`" (a NaN is out of every range).
+/// "`v` is out of range [`lo`, `hi`] `unit`" (a NaN is out of every range); a
+/// dimensionless unit ("1" or none) is not written.
 pub fn out_of_range(v: f64, (lo, hi): (f64, f64), unit: &str) -> Option<String> {
     (!(lo..=hi).contains(&v)).then(|| {
+        let unit = match unit {
+            "" | "1" => String::new(),
+            u => format!(" {u}"),
+        };
         format!(
-            "{} is out of range [{}, {}] {unit}",
+            "{} is out of range [{}, {}]{unit}",
             Num(v),
             Num(lo),
             Num(hi)

@@ -128,15 +128,8 @@ impl CosimVar {
                 Num(v)
             ));
         }
-        if v < self.min || v > self.max {
-            return Err(format!(
-                "`{}`: {} is out of range [{}, {}] {}",
-                self.name,
-                Num(v),
-                Num(self.min),
-                Num(self.max),
-                self.unit
-            ));
+        if let Some(e) = crate::params::out_of_range(v, (self.min, self.max), self.unit) {
+            return Err(format!("`{}`: {e}", self.name));
         }
         if self.kind != Kind::Real && v.fract() != 0.0 {
             return Err(format!("`{}`: {} is not an integer", self.name, Num(v)));
