@@ -124,6 +124,15 @@ fn the_full_path_of_a_bad_value_inside_a_kind_table_is_named() {
         "[reference]\nkind = \"waypoints\"\npoints = [[0.0, 0.0, 1.0, 0.0], [1.0, 0.0, 1.0]]\nsegment_time = 2.0\n",
     );
     assert_eq!(f, "reference.points[1]", "{m}");
+    // two values that fit the message: the table, and both candidates
+    let (f, m) = field_err(
+        "[reference]\nkind = \"step\"\nfrom = [0.0, 0.0, 1.0, 0.0]\nto = [1.0, 0.0, 1.0, 0.0]\n",
+    );
+    assert_eq!(f, "reference", "{m}");
+    assert!(
+        m.ends_with("(in `reference.from` or `reference.to`)"),
+        "{m}"
+    );
     // outside a kind table serde's own path stays
     let (f, _) = field_err("[sim]\ninitial_position = [1.0]\n");
     assert_eq!(f, "sim.initial_position");

@@ -31,8 +31,19 @@ pub(super) fn explain(path: &str, message: &str, doc: &toml::Value) -> ConfigErr
             field = join(&field, key);
         }
     } else if let Some(sub) = lookup(doc, &field) {
-        if let Some(rel) = unique_match(sub, message) {
-            field = join(&field, &rel);
+        match innermost_matches(sub, message).as_slice() {
+            [one] if !one.is_empty() => field = join(&field, one),
+            // several values fit the message (two arrays of the wrong length):
+            // the error names the table, and the message the candidates
+            many @ [_, _, ..] if many.len() <= 4 && many.iter().all(|m| !m.is_empty()) => {
+                let named: Vec<String> = many
+                    .iter()
+                    .map(|m| format!("`{}`", join(&field, m)))
+                    .collect();
+                let message = format!("{message} (in {})", named.join(" or "));
+                return ConfigError { field, message };
+            }
+            _ => {}
         }
     }
     ConfigError {
@@ -112,28 +123,32 @@ fn lookup<'a>(doc: &'a toml::Value, path: &str) -> Option<&'a toml::Value> {
     Some(v)
 }
 
-/// The relative path (non-empty) of the only value below `v` that `message`
-/// describes, if exactly one does (counting only the innermost of nested matches).
-fn unique_match(v: &toml::Value, message: &str) -> Option<String> {
+/// The relative paths of the values below `v` that `message` describes
+/// (counting only the innermost of nested matches), in document order.
+fn innermost_matches(v: &toml::Value, message: &str) -> Vec<String> {
     let pred: Box<dyn Fn(&toml::Value) -> bool> =
         if let Some(rest) = message.strip_prefix("invalid length ") {
-            let n: usize = rest
+            let n: Option<usize> = rest
                 .split(|c: char| !c.is_ascii_digit())
-                .next()?
-                .parse()
-                .ok()?;
+                .next()
+                .and_then(|d| d.parse().ok());
+            let Some(n) = n else { return Vec::new() };
             Box::new(move |x| x.as_array().is_some_and(|a| a.len() == n))
         } else if let Some(rest) = message.strip_prefix("invalid type: ") {
-            let got = rest.split(", expected").next()?.to_string();
+            let got = rest
+                .split(", expected")
+                .next()
+                .unwrap_or_default()
+                .to_string();
             Box::new(move |x| describes(&got, x))
         } else {
-            return None;
+            return Vec::new();
         };
     let mut found = Vec::new();
     collect(v, String::new(), &*pred, &mut found);
     // serde reports the innermost value it could not read: drop a match that
     // holds another one (`parts`, a list of one table, above `parts[0].value`)
-    let inner: Vec<&String> = found
+    found
         .iter()
         .filter(|a| {
             !found.iter().any(|b| {
@@ -142,11 +157,8 @@ fn unique_match(v: &toml::Value, message: &str) -> Option<String> {
                     && (a.is_empty() || b[a.len()..].starts_with(['.', '[']))
             })
         })
-        .collect();
-    match inner.as_slice() {
-        [one] if !one.is_empty() => Some((*one).clone()),
-        _ => None,
-    }
+        .cloned()
+        .collect()
 }
 
 /// Does serde's description of an unexpected value (`string "a"`, `integer `5``,
