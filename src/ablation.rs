@@ -10,7 +10,8 @@ use rotorsim_model::campaign::{wilson, Campaign, Sampler};
 use rotorsim_model::compare::{focus, run_one, Focus, Row};
 use rotorsim_model::controller::dual_nn_smc::DualNnSmcGains;
 use rotorsim_model::endurance::{
-    dual_nn, fast_circle, fly, motor_lag, paper, quality, robust, waypoint_route, Flight,
+    coarse_rate, dual_nn, fast_circle, fly, motor_lag, paper, quality, robust, waypoint_route,
+    Flight,
 };
 use rotorsim_model::health::RINGING_TRAVEL;
 use rotorsim_model::scenario::{preset, preset_names, Scenario};
@@ -75,10 +76,15 @@ const VARIANTS: &[(&str, &str, Tweak)] = &[
         "`motor_filter = 0`",
         |g| g.motor_filter = 0.0,
     ),
+    (
+        "− sampled-data bound on k̂·λ̂1",
+        "`sampled_gain_max = 0`",
+        |g| g.sampled_gain_max = 0.0,
+    ),
 ];
 
 /// Number of hard cases per variant, see [`cases`].
-const CASES: usize = 5;
+const CASES: usize = 6;
 
 /// The built-in `robustness` campaign, prepared on its base preset.
 fn robustness_campaign() -> (Campaign, Sampler) {
@@ -140,6 +146,7 @@ fn cases(tweak: Tweak) -> Vec<Scenario> {
         with(motor_lag(0.1, 60.0), tweak),
         with(waypoint_route(40.0), tweak),
         with(fast_circle(40.0), tweak),
+        with(coarse_rate(60.0), tweak),
     ]
 }
 
@@ -189,8 +196,11 @@ Adaptive Control*, §11.4), a cap on λ2 on the attitude axes, the nominal feed-
 g + z̈_d) in (Ux, Uy, Uz), a thrust-vector tilt limit that keeps Uz (lean ≤ `tilt_vector_max`), eq. 4 with the measured yaw, \
 no translation adaptation while the nominal mixer clamps the thrust or the tilt limit acts and no \
 rotation adaptation while it scales the torques, a floor on the \
-attitude slope λ2 (eq. 26 alone closes a large attitude error at c = 0.2 rad/s) and a roll/pitch command \
-filter no faster than twice the nominal actuator bandwidth. Altitude-priority thrust U1 = Uz/(cφ cθ) at the \
+attitude slope λ2 (eq. 26 alone closes a large attitude error at c = 0.2 rad/s), a roll/pitch command \
+filter no faster than twice the nominal actuator bandwidth, and a bound on the corrective term's rate gain \
+k̂·λ̂1 ≤ M/control_dt (M the nominal mass or axis inertia; past it the argument of T is scaled down and the \
+amplitude k̂ kept, so that the torque held over one control period does not overshoot, which acts only at \
+coarse control rates). Altitude-priority thrust U1 = Uz/(cφ cθ) at the \
 measured attitude is an option (`vertical_thrust`), off by default: it did not help on the robustness campaign. \
 Each has a gain in the `dual-nn-smc` table below.\n\n";
     // seed000 side by side
@@ -321,8 +331,9 @@ after the metrics start.\n\n";
     d += "Position RMSE (after the metrics start) or how the run ended. Cases: `seed000` (40 s, with its \
 ringing figure, and 1 h); the `circle` preset with a 50 ms and a 100 ms motor lag (60 s; the issue's range is 0–50 ms, 100 ms shows the command filter); a five-point waypoint route \
 on `hover` (legs of 1.5 m and ±0.5 m in height, segment 6 s, prefilter 2 rad/s, 40 s); the `circle` preset \
-at 2 m and 1.5 rad/s (3 m/s, 40 s).\n\n";
-    d += "| variant | change | seed000 40 s | ringing [rad] | seed000 1 h | motor lag 50 ms | motor lag 100 ms | waypoints | 3 m/s circle |\n|---|---|---:|---:|---|---|---|---|---|\n";
+at 2 m and 1.5 rad/s (3 m/s, 40 s); the `figure8` preset controlled at 50 Hz (`control_dt = 0.02`, the \
+bridge's lowest `--rate`, 60 s; every other case at 1 kHz).\n\n";
+    d += "| variant | change | seed000 40 s | ringing [rad] | seed000 1 h | motor lag 50 ms | motor lag 100 ms | waypoints | 3 m/s circle | figure-8 at 50 Hz |\n|---|---|---:|---:|---|---|---|---|---|---|\n";
     let mut same = Vec::new();
     let mut default_row = String::new();
     for (v, (name, change, _)) in VARIANTS.iter().enumerate() {
@@ -334,13 +345,14 @@ at 2 m and 1.5 rad/s (3 m/s, 40 s).\n\n";
             format!("**{} at {:.1} s**", q.status, q.t_end)
         };
         let row = format!(
-            "{s0} | {:.4} | {} | {} | {} | {} | {}",
+            "{s0} | {:.4} | {} | {} | {} | {} | {} | {}",
             q.ringing,
             cell(&f[0]),
             cell(&f[1]),
             cell(&f[2]),
             cell(&f[3]),
-            cell(&f[4])
+            cell(&f[4]),
+            cell(&f[5])
         );
         if v == 0 {
             default_row = row.clone();

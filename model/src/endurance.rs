@@ -274,6 +274,16 @@ pub fn fast_circle(duration: f64) -> Scenario {
     s
 }
 
+/// The `figure8` preset controlled at 50 Hz (`control_dt` = 20 ms, the bridge's
+/// lowest `--rate`), every step logged.
+pub fn coarse_rate(duration: f64) -> Scenario {
+    let mut s = dual_nn("figure8", duration, robust);
+    s.sim.control_dt = 0.02;
+    s.sim.log_every = 1;
+    s.name = "figure8 at 50 Hz".into();
+    s
+}
+
 /// The `circle` preset with a first-order motor lag `tau` [s].
 pub fn motor_lag(tau: f64, duration: f64) -> Scenario {
     let mut s = dual_nn("circle", duration, robust);

@@ -9,7 +9,8 @@
 
 use rotorsim_model::controller::dual_nn_smc::DualNnSmcGains;
 use rotorsim_model::endurance::{
-    dual_nn, fast_circle, fly, motor_lag, paper, quality, robust, waypoint_route, Flight,
+    coarse_rate, dual_nn, fast_circle, fly, motor_lag, paper, quality, robust, waypoint_route,
+    Flight,
 };
 use rotorsim_model::metrics;
 use rotorsim_model::params::ParamTable;
@@ -124,6 +125,27 @@ fn waypoint_route_and_fast_circle_fly() {
     let f = fly(&fast_circle(40.0));
     assert_flies("fast circle", &f, 0.017);
     assert!(f.max_err <= 0.06, "{f:?}");
+}
+
+#[test]
+fn coarse_control_rates_fly_with_the_sampled_data_bound() {
+    // 100 and 50 Hz (the bridge's lowest --rate), 60 s, every step logged.
+    // measured (RMSE m, no health warning): seed000 0.0234, 0.0234; circle
+    // 0.0134, 0.0133; figure8 0.0054, 0.0057
+    for (name, bound) in [("seed000", 0.026), ("circle", 0.015), ("figure8", 0.007)] {
+        for dt in [0.01, 0.02] {
+            let mut s = dual_nn(name, 60.0, robust);
+            s.sim.control_dt = dt;
+            s.sim.log_every = 1;
+            assert_flies(&format!("{name} at control_dt {dt}"), &fly(&s), bound);
+        }
+    }
+    // without the bound k̂ at its projection bound flips roll and pitch every
+    // period: figure8 at 50 Hz crashed at 7.0 s, circle at 30.8 s
+    let mut s = coarse_rate(60.0);
+    s.controller.dual_nn_smc.sampled_gain_max = 0.0;
+    let f = fly(&s);
+    assert_eq!(f.status, "crashed", "{f:?}");
 }
 
 /// Apply `name=value,...` gain overrides (for exploring; see `tune`).

@@ -17,8 +17,10 @@
 //!   thrust-vector tilt limit that keeps Uz, eq. 4 with the measured yaw, no
 //!   translation adaptation while the nominal mixer clamps the thrust or the tilt limit
 //!   acts and no rotation adaptation while it scales the torques,
-//!   a floor on the attitude slope λ2 (eq. 26), and a roll/pitch command filter no
-//!   faster than `motor_filter` times the nominal actuator bandwidth. Altitude-priority
+//!   a floor on the attitude slope λ2 (eq. 26), a roll/pitch command filter no
+//!   faster than `motor_filter` times the nominal actuator bandwidth, and a bound on
+//!   the corrective term's rate gain k̂·λ̂1 by the control period (`sampled_gain_max`,
+//!   for coarse control rates). Altitude-priority
 //!   thrust (`vertical_thrust`) is an option, off by default.
 
 use rand::{Rng, SeedableRng};
@@ -105,6 +107,7 @@ param_table! {
         motor_filter: "1" = 2.0, [0.0, 1e3], tunable, "Robust: the roll/pitch command filter's bandwidth is at most motor_filter times the nominal actuator's (1/motor_tau or thrust_lag_omega), so phi_d, theta_d and their derivatives ask no faster than the rotors follow; 0 = attitude_filter_omega alone";
         lambda2_min_trans: "1/s" = 0.0, [0.0, 1e6], tunable, "Robust: floor of the scheduled slope lambda2 (eq. 26), x, y, z; with c/(eps + |e|) alone a large error closes at the constant speed c";
         lambda2_min_rot: "1/s" = 2.0, [0.0, 1e6], tunable, "Robust: floor of lambda2 (eq. 26), roll, pitch, yaw; with Table 2 alone a large attitude error closes at c = 0.2 rad/s, slower than the references move";
+        sampled_gain_max: "1" = 1.0, [0.0, 1e3], tunable, "Robust: largest k_hat lambda1 control_dt / M of the corrective term (M the nominal mass, or the axis inertia): past it the argument of T (eq. 22) is scaled down and the amplitude k_hat kept, so the torque held over one control period does not overshoot the rate it corrects (a rate loop K on an inertia M under a zero-order hold is stable for K dt/M < 2); acts only at coarse control periods; 0 = off";
     }
     ordered {
         lambda1_min <= lambda1_max;
@@ -302,6 +305,11 @@ struct Robust {
     lambda2_max: f64,
     w_max: f64,
     v_max: f64,
+    /// Largest small-signal rate gain k̂·λ̂1 of the corrective term per axis,
+    /// `sampled_gain_max`·M/dt (+inf when off): a rate loop of gain K on an
+    /// inertia M, its torque held over the control period dt, is stable for
+    /// K·dt/M < 2 (ω_{k+1} = (1 − K·dt/M)·ω_k).
+    k_lambda1_max: [f64; 3],
 }
 
 /// What one subsystem's control law computed at this step, kept for its
@@ -309,6 +317,9 @@ struct Robust {
 struct Forward {
     s: [f64; 3],
     tz: [f64; 3],
+    /// The scale β ≤ 1 of the corrective term's argument (1 unless the sampled-data
+    /// bound acts), for the chain rule of eq. 25.
+    beta: [f64; 3],
     sigma: [f64; HIDDEN],
     u: [f64; 3],
 }
@@ -359,13 +370,23 @@ fn forward(
             *u += net.w[h][j] * sigma[h];
         }
     }
-    // eq. 19–22: û_cor = k̂ T(Γ̂ᵀ χe), T = tanh, χe = [ė, e], Γ̂ = [λ̂1, λ2]
+    // eq. 19–22: û_cor = k̂ T(Γ̂ᵀ χe), T = tanh, χe = [ė, e], Γ̂ = [λ̂1, λ2]; the
+    // robust laws scale the argument by β = K_max/(k̂ λ̂1) where k̂ λ̂1 passes the
+    // sampled-data bound K_max (a boundary layer that widens with the control period)
     let mut u = [0.0; 3];
     let mut tz = [0.0; 3];
     let mut u_cor = [0.0; 3];
+    let mut beta = [1.0; 3];
     for i in 0..3 {
         let (e, ed) = err[i];
-        let z = corr[i].lambda1 * ed + lambda2[i] * e;
+        let mut z = corr[i].lambda1 * ed + lambda2[i] * e;
+        if let Some(r) = robust {
+            let gain = corr[i].k_hat * corr[i].lambda1;
+            if gain > r.k_lambda1_max[i] {
+                beta[i] = r.k_lambda1_max[i] / gain;
+                z *= beta[i];
+            }
+        }
         tz[i] = z.tanh();
         u_cor[i] = corr[i].k_hat * tz[i];
         u[i] = u_eq[i] + u_cor[i];
@@ -380,7 +401,13 @@ fn forward(
         signals[k + 5] = corr[i].lambda1;
         signals[k + 6] = lambda2[i];
     }
-    Forward { s, tz, sigma, u }
+    Forward {
+        s,
+        tz,
+        beta,
+        sigma,
+        u,
+    }
 }
 
 /// eq. 18 (e-modification, our reading): Ŵ̇ = F_W(σ̂ Sᵀ − κ‖S‖Ŵ),
@@ -438,7 +465,11 @@ fn adapt_corrective(
         let g = gains[i];
         let c = &mut corr[i];
         let (s, tz) = (f.s[i], f.tz[i]);
-        let dt_prime = 1.0 - tz * tz;
+        let dt_prime = if f.beta[i] < 1.0 {
+            f.beta[i] * (1.0 - tz * tz)
+        } else {
+            1.0 - tz * tz
+        };
         let k_hat = c.k_hat;
         match robust {
             None => {
@@ -477,6 +508,7 @@ impl DualNnSmcGains {
             lambda2_max,
             w_max,
             v_max: g.v_max,
+            k_lambda1_max: [f64::INFINITY; 3],
         };
         Some((
             r(g.k_max_trans, g.lambda2_min_trans, g.lambda2_max_trans, g.w_max_trans),
@@ -502,7 +534,16 @@ impl CascadeLaw for DualNnSmcGains {
         let (sp, x, dt) = (input.setpoint, input.state, input.dt);
         let g = self;
         let axis = g.axis();
-        let robust = g.robust();
+        let mut robust = g.robust();
+        if let Some((t, r)) = &mut robust {
+            // the sampled-data bound on the corrective term's rate gain, from the
+            // nominal mass and inertias and the control period
+            let (rho, n) = (g.sampled_gain_max, &c.nominal);
+            if rho > 0.0 {
+                t.k_lambda1_max = [rho * n.mass / dt; 3];
+                r.k_lambda1_max = [rho * n.ixx / dt, rho * n.iyy / dt, rho * n.izz / dt];
+            }
+        }
         let (rt, rr) = match &robust {
             Some((t, r)) => (Some(t), Some(r)),
             None => (None, None),
