@@ -362,7 +362,11 @@ pub fn observe_run<S: RowSink, P: Plant>(
         (Ending::Completed, Some(m)) => diverged_warning(s, m),
         _ => None,
     };
-    let outside = metrics.as_ref().and_then(|m| window_warning(s, m));
+    let outside = match (&ending, &metrics) {
+        (_, Some(m)) => window_warning(s, m),
+        (Ending::Completed, None) => Some(no_metrics_warning(s, sim.closed_loop.steps)),
+        _ => None,
+    };
     Outcome {
         ending,
         wall_seconds: start.elapsed().as_secs_f64(),
@@ -414,6 +418,20 @@ fn window_warning(s: &Scenario, m: &Metrics) -> Option<HealthWarning> {
             s.sim.metrics_start, s.sim.duration, s.sim.log_every, m.window_start
         ),
     })
+}
+
+/// A completed run that logged fewer than the two rows the metrics need (a
+/// `log_every` above the run's steps, or a run of one step): no metrics.
+fn no_metrics_warning(s: &Scenario, steps: u64) -> HealthWarning {
+    HealthWarning {
+        kind: "metrics_window".into(),
+        signal: None,
+        message: format!(
+            "the run logged fewer than the two rows the metrics need ({steps} control steps, \
+             log_every = {}): there are no metrics; lower log_every or fly longer",
+            s.sim.log_every
+        ),
+    }
 }
 
 impl Outcome {

@@ -903,6 +903,28 @@ fn metrics_from_outside_their_window_are_warned_about() {
     );
     let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert!(!j["warnings"].to_string().contains("metrics_window"));
+    // one logged row (a log_every above the run's steps): no metrics, and a
+    // warning that says so (it had `"metrics": null` and no warning)
+    let out = simulate(
+        d.path(),
+        &[
+            "--scenario",
+            "hover",
+            "--duration",
+            "10",
+            "--log-every",
+            "100000",
+            "--json",
+        ],
+    );
+    common::assert_ok(&out);
+    let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert!(j["metrics"].is_null());
+    let w = j["warnings"].to_string();
+    assert!(
+        w.contains("metrics_window") && w.contains("fewer than the two rows the metrics need"),
+        "{w}"
+    );
 }
 
 /// An instance whose port is past 65535 is refused by name (the port wrapped:

@@ -256,6 +256,19 @@ impl Reference {
                 None => Ok(()),
             }
         };
+        // a fixed point of the route below the ground is unreachable: the vehicle
+        // would sit on the ground with status "ok" (a NED z, down positive, is the
+        // usual slip)
+        let above_ground = |field: &str, z: f64| -> Result<(), crate::params::ParamError> {
+            if z >= 0.0 {
+                Ok(())
+            } else {
+                bad(
+                    field,
+                    format!("z = {} m is below the ground (z = 0, up positive)", Num(z)),
+                )
+            }
+        };
         let nonneg = |field: &str, x: f64| -> Result<(), crate::params::ParamError> {
             if x.is_finite() && x >= 0.0 {
                 Ok(())
@@ -266,6 +279,7 @@ impl Reference {
         match self {
             Reference::Hover { position, yaw } => {
                 finite("position", position)?;
+                above_ground("position", position[2])?;
                 finite("yaw", &[*yaw])
             }
             Reference::Step {
@@ -277,6 +291,8 @@ impl Reference {
             } => {
                 finite("from", from)?;
                 finite("to", to)?;
+                above_ground("from", from[2])?;
+                above_ground("to", to[2])?;
                 finite("t0", &[*t0])?;
                 finite("yaw", &[*yaw])?;
                 nonneg("rise_time", *rise_time)
@@ -289,6 +305,7 @@ impl Reference {
                 yaw,
             } => {
                 finite("start", start)?;
+                above_ground("start", start[2])?;
                 finite("velocity", velocity)?;
                 finite("t0", &[*t0])?;
                 finite("yaw", &[*yaw])?;
@@ -327,10 +344,12 @@ impl Reference {
                     _ => "radius",
                 };
                 finite("center", center)?;
+                above_ground("center", center[2])?;
                 nonneg("circle_start", *circle_start)?;
                 nonneg(size_field, *size)?;
                 finite("omega", &[*omega])?;
                 finite("start_altitude", &[*start_altitude])?;
+                above_ground("start_altitude", *start_altitude)?;
                 finite("yaw", &[*yaw])?;
                 if let Reference::Helix { climb_rate, .. } = self {
                     finite("climb_rate", &[*climb_rate])?;
@@ -345,8 +364,9 @@ impl Reference {
                 if points.is_empty() {
                     return bad("points", "needs at least one waypoint".into());
                 }
-                for p in points {
+                for (i, p) in points.iter().enumerate() {
                     finite("points", p)?;
+                    above_ground(&format!("points[{i}]"), p[2])?;
                 }
                 if !(segment_time.is_finite() && *segment_time > 0.0) {
                     return bad(
@@ -370,6 +390,7 @@ impl Reference {
                 phase,
             } => {
                 finite("position", position)?;
+                above_ground("position", position[2])?;
                 finite("offset", offset)?;
                 finite("amplitude", amplitude)?;
                 finite("omega", omega)?;

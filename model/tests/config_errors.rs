@@ -370,3 +370,30 @@ fn a_nominal_model_takes_the_plant_where_it_is_silent() {
     let s = Scenario::from_toml("[plant]\nmass = 0.7\n").unwrap();
     assert!(s.nominal.is_none() && s.nominal().mass == 0.7);
 }
+
+/// A fixed point of the reference below the ground is refused, named (it flew
+/// with status "ok", the vehicle sitting on the ground).
+#[test]
+fn a_reference_below_the_ground_is_named() {
+    for (text, field) in [
+        ("[reference]\nkind = \"hover\"\nposition = [0.0, 0.0, -3.0]\n", "reference.position"),
+        (
+            "[reference]\nkind = \"waypoints\"\npoints = [[0.0, 0.0, 1.0, 0.0], [1.0, 0.0, -5.0, 0.0]]\nsegment_time = 2.0\nprefilter_omega = 2.0\n",
+            "reference.points[1]",
+        ),
+        (
+            "[reference]\nkind = \"step\"\nfrom = [0.0, 0.0, 1.0]\nto = [0.0, 0.0, -1.0]\n",
+            "reference.to",
+        ),
+        (
+            "[reference]\nkind = \"circle\"\ncenter = [0.0, 0.0, -1.0]\nradius = 1.0\nomega = 0.5\n",
+            "reference.center",
+        ),
+    ] {
+        let (f, m) = field_err(text);
+        assert_eq!(f, field, "{m}");
+        assert!(m.contains("below the ground (z = 0, up positive)"), "{m}");
+    }
+    // on the ground is a place a route may go (a landing)
+    Scenario::from_toml("[reference]\nkind = \"hover\"\nposition = [0.0, 0.0, 0.0]\n").unwrap();
+}
