@@ -538,10 +538,10 @@ impl CascadeLaw for DualNnSmcGains {
         if let Some((t, r)) = &mut robust {
             // the sampled-data bound on the corrective term's rate gain, from the
             // nominal mass and inertias and the control period
-            let (rho, n) = (g.sampled_gain_max, &c.nominal);
-            if rho > 0.0 {
-                t.k_lambda1_max = [rho * n.mass / dt; 3];
-                r.k_lambda1_max = [rho * n.ixx / dt, rho * n.iyy / dt, rho * n.izz / dt];
+            if g.sampled_gain_max > 0.0 {
+                let (k, n) = (g.sampled_gain_max / dt, &c.nominal);
+                t.k_lambda1_max = [k * n.mass; 3];
+                r.k_lambda1_max = [k * n.ixx, k * n.iyy, k * n.izz];
             }
         }
         let (rt, rr) = match &robust {
