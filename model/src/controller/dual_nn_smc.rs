@@ -35,7 +35,7 @@ use super::{
     axis_errors, ControlInput, Controller, ControllerConfig, ControllerContext,
 };
 use crate::params::VarSpec;
-use crate::quadrotor::{inverse_mixer, Actuator};
+use crate::quadrotor::{inverse_mixer, Actuator, QuadParams};
 use crate::subnormal::flush_tiny;
 use crate::virtual_control::{attitude_from_virtual, thrust_for_vertical, MIN_THRUST};
 use crate::param_table;
@@ -465,11 +465,8 @@ fn adapt_corrective(
         let g = gains[i];
         let c = &mut corr[i];
         let (s, tz) = (f.s[i], f.tz[i]);
-        let dt_prime = if f.beta[i] < 1.0 {
-            f.beta[i] * (1.0 - tz * tz)
-        } else {
-            1.0 - tz * tz
-        };
+        // β = 1 unless the sampled-data bound acts (a product with 1.0 is exact)
+        let dt_prime = f.beta[i] * (1.0 - tz * tz);
         let k_hat = c.k_hat;
         match robust {
             None => {
@@ -493,13 +490,21 @@ fn adapt_corrective(
 }
 
 impl DualNnSmcGains {
-    /// The robust settings of (translation, rotation), or `None` for the paper's laws.
-    fn robust(&self) -> Option<(Robust, Robust)> {
+    /// The robust settings of (translation, rotation) at the control period `dt`
+    /// with the nominal model `n`, or `None` for the paper's laws.
+    fn robust(&self, dt: f64, n: &QuadParams) -> Option<(Robust, Robust)> {
         let g = self;
         if g.adaptation >= 0.5 {
             return None;
         }
-        let r = |k_max, lambda2_min, lambda2_max, w_max| Robust {
+        // the sampled-data bound on the corrective term's rate gain, from the
+        // nominal mass and inertias and the control period (+inf when off)
+        let k = if g.sampled_gain_max > 0.0 {
+            g.sampled_gain_max / dt
+        } else {
+            f64::INFINITY
+        };
+        let r = |k_max, lambda2_min, lambda2_max, w_max, k_lambda1_max| Robust {
             sigma_k: g.sigma_k,
             k_max,
             lambda1_min: g.lambda1_min,
@@ -508,11 +513,23 @@ impl DualNnSmcGains {
             lambda2_max,
             w_max,
             v_max: g.v_max,
-            k_lambda1_max: [f64::INFINITY; 3],
+            k_lambda1_max,
         };
         Some((
-            r(g.k_max_trans, g.lambda2_min_trans, g.lambda2_max_trans, g.w_max_trans),
-            r(g.k_max_rot, g.lambda2_min_rot, g.lambda2_max_rot, g.w_max_rot),
+            r(
+                g.k_max_trans,
+                g.lambda2_min_trans,
+                g.lambda2_max_trans,
+                g.w_max_trans,
+                [k * n.mass; 3],
+            ),
+            r(
+                g.k_max_rot,
+                g.lambda2_min_rot,
+                g.lambda2_max_rot,
+                g.w_max_rot,
+                [k * n.ixx, k * n.iyy, k * n.izz],
+            ),
         ))
     }
 }
@@ -534,16 +551,7 @@ impl CascadeLaw for DualNnSmcGains {
         let (sp, x, dt) = (input.setpoint, input.state, input.dt);
         let g = self;
         let axis = g.axis();
-        let mut robust = g.robust();
-        if let Some((t, r)) = &mut robust {
-            // the sampled-data bound on the corrective term's rate gain, from the
-            // nominal mass and inertias and the control period
-            if g.sampled_gain_max > 0.0 {
-                let (k, n) = (g.sampled_gain_max / dt, &c.nominal);
-                t.k_lambda1_max = [k * n.mass; 3];
-                r.k_lambda1_max = [k * n.ixx, k * n.iyy, k * n.izz];
-            }
-        }
+        let robust = g.robust(dt, &c.nominal);
         let (rt, rr) = match &robust {
             Some((t, r)) => (Some(t), Some(r)),
             None => (None, None),
