@@ -24,10 +24,11 @@ import csv
 import json
 import numbers
 import os
+import contextlib
 import re
 import tempfile
 from dataclasses import dataclass, field
-from typing import Any, Dict, List, Mapping, Optional, Sequence, Union
+from typing import Any, Dict, Iterator, List, Mapping, Optional, Sequence, Union
 
 import numpy as np
 
@@ -281,10 +282,23 @@ def campaigns() -> List[Dict[str, Any]]:
     ]
 
 
-def _out_dir(out: Optional[Union[str, "os.PathLike[str]"]], prefix: str) -> str:
-    if out is None:
-        return tempfile.mkdtemp(prefix=f"rotorsim-{prefix}-")
-    return _path(out, "out", "a folder")
+@contextlib.contextmanager
+def _out_dir(out: Optional[Union[str, "os.PathLike[str]"]], prefix: str) -> Iterator[str]:
+    """The folder a command writes to: ``out``, or a new temporary folder. A
+    call that fails before writing anything there removes the temporary folder
+    it made; one that wrote something (an interrupted sweep's rows) keeps it."""
+    if out is not None:
+        yield _path(out, "out", "a folder")
+        return
+    made = tempfile.mkdtemp(prefix=f"rotorsim-{prefix}-")
+    try:
+        yield made
+    except BaseException:
+        try:
+            os.rmdir(made)  # only an empty folder
+        except OSError:
+            pass
+        raise
 
 
 def _list(value: Any, name: str, what: str, paths: bool = False) -> List[str]:
@@ -338,22 +352,22 @@ def compare(
         ``{"out": folder, "rows": [...]}``: the rows of compare.csv, numbers as
         floats (an empty cell as None).
     """
-    out = _out_dir(out, "compare")
-    argv = [_opt("--out", out)]
-    for s in _list(scenarios, "scenarios", "a preset name"):
-        argv.append(_opt("--scenario", s))
-    for c in _list(configs, "configs", "a scenario file", paths=True):
-        argv.append(_opt("--config", c))
-    names = _list(controllers, "controllers", "a registry name")
-    for name, given in (("scenarios", scenarios), ("controllers", controllers)):
-        if isinstance(given, (list, tuple)) and not given:
-            raise ValueError(f"{name}: an empty list; None takes the default")
-    if names:
-        argv.append(_opt("--controllers", ",".join(names)))
-    if jobs is not None:
-        argv.append(_opt("--jobs", _whole(jobs, "jobs")))
-    code = _cli(_native.compare, argv)
-    return {"out": out, "exit_code": code, "rows": _read_csv(os.path.join(out, "compare.csv"))}
+    with _out_dir(out, "compare") as out:
+        argv = [_opt("--out", out)]
+        for s in _list(scenarios, "scenarios", "a preset name"):
+            argv.append(_opt("--scenario", s))
+        for c in _list(configs, "configs", "a scenario file", paths=True):
+            argv.append(_opt("--config", c))
+        names = _list(controllers, "controllers", "a registry name")
+        for name, given in (("scenarios", scenarios), ("controllers", controllers)):
+            if isinstance(given, (list, tuple)) and not given:
+                raise ValueError(f"{name}: an empty list; None takes the default")
+        if names:
+            argv.append(_opt("--controllers", ",".join(names)))
+        if jobs is not None:
+            argv.append(_opt("--jobs", _whole(jobs, "jobs")))
+        code = _cli(_native.compare, argv)
+        return {"out": out, "exit_code": code, "rows": _read_csv(os.path.join(out, "compare.csv"))}
 
 
 def identify(
@@ -397,21 +411,21 @@ def identify(
         wrong = [k for k in _TRMS_ONLY if k in given]
         if wrong:
             raise ValueError(f"{wrong[0]}: only without csv= (an option of the TRMS mode)")
-    out = _out_dir(out, "identify")
-    argv = [_opt("--out", out), "--quiet"] + (["--force"] if force else [])
-    if seed is not None:
-        argv.append(_opt("--seed", seed))
-    if snr_db is not None:
-        argv.append(_opt("--snr-db", snr_db))
-    if csv is not None:
-        argv.append(_opt("--csv", _path(csv, "csv", "a CSV file")))
-    if input is not None:
-        argv.append(_opt("--input", _name(input, "input", "a column name")))
-    if output is not None:
-        argv.append(_opt("--output", _name(output, "output", "a column name")))
-    argv += _options(options)
-    summary = json.loads(_cli(_native.identify, argv))
-    return summary
+    with _out_dir(out, "identify") as out:
+        argv = [_opt("--out", out), "--quiet"] + (["--force"] if force else [])
+        if seed is not None:
+            argv.append(_opt("--seed", seed))
+        if snr_db is not None:
+            argv.append(_opt("--snr-db", snr_db))
+        if csv is not None:
+            argv.append(_opt("--csv", _path(csv, "csv", "a CSV file")))
+        if input is not None:
+            argv.append(_opt("--input", _name(input, "input", "a column name")))
+        if output is not None:
+            argv.append(_opt("--output", _name(output, "output", "a column name")))
+        argv += _options(options)
+        summary = json.loads(_cli(_native.identify, argv))
+        return summary
 
 
 #: Options of ``identify(csv=...)`` and of its TRMS mode.
@@ -521,48 +535,48 @@ def sweep(
         raise ValueError("threads: only with backend='local' (chunk_size= divides a Ray sweep)")
     if chunk_size is not None and backend != "ray":
         raise ValueError("chunk_size: only with backend='ray' (threads= sets the local pool)")
-    out = _out_dir(out, "sweep")
-    if backend == "local":
-        argv = [_opt("--campaign", campaign), _opt("--out", out), "--quiet"]
-        if samples is not None:
-            argv.append(_opt("--samples", samples))
-        if resume:
-            argv.append("--resume")
-        if threads is not None:
-            argv.append(_opt("--threads", _whole(threads, "threads")))
-        if results is not None:
-            argv.append(_opt("--results", results))
-        code, summary = _cli(_native.sweep_local, argv)
-        if code == 130:
-            raise KeyboardInterrupt(f"sweep interrupted; finished rows are in {out}/samples.csv")
-        if code != 0:
-            raise RuntimeError(f"sweep ended with exit code {code}")
-    elif backend == "ray":
-        try:
-            from . import _ray
-        except ImportError as e:
-            raise ImportError(f"backend='ray' needs the ray package (pip install ray): {e}") from e
+    with _out_dir(out, "sweep") as out:
+        if backend == "local":
+            argv = [_opt("--campaign", campaign), _opt("--out", out), "--quiet"]
+            if samples is not None:
+                argv.append(_opt("--samples", samples))
+            if resume:
+                argv.append("--resume")
+            if threads is not None:
+                argv.append(_opt("--threads", _whole(threads, "threads")))
+            if results is not None:
+                argv.append(_opt("--results", results))
+            code, summary = _cli(_native.sweep_local, argv)
+            if code == 130:
+                raise KeyboardInterrupt(f"sweep interrupted; finished rows are in {out}/samples.csv")
+            if code != 0:
+                raise RuntimeError(f"sweep ended with exit code {code}")
+        elif backend == "ray":
+            try:
+                from . import _ray
+            except ImportError as e:
+                raise ImportError(f"backend='ray' needs the ray package (pip install ray): {e}") from e
 
-        if chunk_size is not None:
-            chunk_size = _whole(chunk_size, "chunk_size")
-            # before the plan writes samples.csv (a refused call left one behind,
-            # and the retry was then told to resume)
-            if chunk_size < 1:
-                raise ValueError(f"chunk_size: must be >= 1, got {chunk_size}")
-        if samples is not None:
-            samples = _whole(samples, "samples")
-        try:
-            summary = _ray.sweep(campaign, out, samples, resume, chunk_size, results)
-        except OverflowError:
-            raise ValueError(f"samples: {samples} is past the largest count") from None
-        except ValueError as e:
-            # the errors of the shared sweep code name its flags (--samples, --resume)
-            raise ValueError(_keywords(str(e))) from None
-    else:
-        raise ValueError(f"backend: expected 'local' or 'ray', got {backend!r}")
-    s = json.loads(summary)
-    s["out"] = out
-    return s
+            if chunk_size is not None:
+                chunk_size = _whole(chunk_size, "chunk_size")
+                # before the plan writes samples.csv (a refused call left one behind,
+                # and the retry was then told to resume)
+                if chunk_size < 1:
+                    raise ValueError(f"chunk_size: must be >= 1, got {chunk_size}")
+            if samples is not None:
+                samples = _whole(samples, "samples")
+            try:
+                summary = _ray.sweep(campaign, out, samples, resume, chunk_size, results)
+            except OverflowError:
+                raise ValueError(f"samples: {samples} is past the largest count") from None
+            except ValueError as e:
+                # the errors of the shared sweep code name its flags (--samples, --resume)
+                raise ValueError(_keywords(str(e))) from None
+        else:
+            raise ValueError(f"backend: expected 'local' or 'ray', got {backend!r}")
+        s = json.loads(summary)
+        s["out"] = out
+        return s
 
 
 def _results_file(results: Any) -> Optional[str]:

@@ -247,14 +247,13 @@ def test_two_instances_in_one_loaded_library(version, tmp_path):
                 s.close()
 
 
-def test_wrong_guid_is_refused():
+def test_wrong_guid_is_refused(tmp_path):
     from fmpy.fmi2 import FMU2Slave
     s = Slave("fmi2", "Quadrotor")
     s.close()
     from fmu_helpers import Log
-    import tempfile
     from fmpy import extract
-    d = tempfile.mkdtemp()
+    d = str(tmp_path)
     extract(s.path, d)
     log = Log()
     f = FMU2Slave(guid="{00000000-0000-0000-0000-000000000000}", unzipDirectory=d, modelIdentifier="Quadrotor")

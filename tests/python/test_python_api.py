@@ -9,6 +9,7 @@ import math
 import os
 import re
 import subprocess
+import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -257,7 +258,10 @@ def test_bad_input_raises_a_clear_exception(kwargs, exc, pattern):
     assert rotorsim.simulate("hover", duration=0.5).ok
 
 
-def test_bad_arguments_of_the_commands():
+def test_bad_arguments_of_the_commands(tmp_path, monkeypatch):
+    # without out=, each command makes a temporary folder; a refused call
+    # leaves none behind (they piled up in /tmp, one per bad call)
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))
     with pytest.raises(ValueError, match="unknown campaign"):
         rotorsim.sweep("no-such-campaign")
     with pytest.raises(ValueError, match="backend"):
@@ -285,6 +289,7 @@ def test_bad_arguments_of_the_commands():
     for kw in ({"controllers": []}, {"scenarios": []}):
         with pytest.raises(ValueError, match="an empty list"):
             rotorsim.compare(**kw)
+    assert not list(tmp_path.iterdir()), sorted(p.name for p in tmp_path.iterdir())
 
 
 def test_a_rust_panic_becomes_an_exception():
@@ -293,7 +298,9 @@ def test_a_rust_panic_becomes_an_exception():
     assert rotorsim.simulate("hover", duration=0.5).ok
 
 
-def test_the_readme_example_runs():
+def test_the_readme_example_runs(tmp_path, monkeypatch):
+    # its sweep writes to a new temporary folder, here one pytest removes
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))
     text = (ROOT / "README.md").read_text()
     m = re.search(r"<!-- python-example -->\s*```python\n(.*?)```", text, re.S)
     assert m, "README.md has a Python example marked <!-- python-example -->"

@@ -90,8 +90,11 @@ def test_libcosim_from_ssp_file(closed_loop):
     assert 0 < diff < PAIR_BOUND
 
 
-def test_ecos_from_ssp(closed_loop):
+def test_ecos_from_ssp(closed_loop, tmp_path, monkeypatch):
     from ecospy import EcosSimulation
+
+    # ecos unpacks the SSP below $TMPDIR (ecos_ssp_<uuid>) and leaves it there
+    monkeypatch.setenv("TMPDIR", str(tmp_path))
     n = int(round(DURATION / STEP))
     pos = np.zeros((n, 3))
     with EcosSimulation(ssp_path=SSP, step_size=STEP) as sim:
