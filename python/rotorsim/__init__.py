@@ -454,8 +454,13 @@ def _cli(native: Any, argv: List[str]) -> Any:
 
 
 def _keywords(text: str) -> str:
-    """``text`` with the command-line flags it names as the keywords they are."""
-    return re.sub(r"--([a-z][a-z0-9-]*)( <[A-Z_]+>| [A-Z]+\b)?", _keyword, text)
+    """``text`` with the command-line flags it names as the keywords they are;
+    a command it quotes (``see `rotorsim scenarios --show <base>` ``) is kept."""
+    parts = re.split(r"(`rotorsim [^`]*`)", text)
+    return "".join(
+        p if p.startswith("`rotorsim ") else re.sub(r"--([a-z][a-z0-9-]*)( <[A-Z_]+>| [A-Z]+\b)?", _keyword, p)
+        for p in parts
+    )
 
 
 def _opt(flag: str, value: Any) -> str:

@@ -292,6 +292,16 @@ def test_bad_arguments_of_the_commands(tmp_path, monkeypatch):
     assert not list(tmp_path.iterdir()), sorted(p.name for p in tmp_path.iterdir())
 
 
+def test_a_command_quoted_in_an_error_is_kept_as_written(tmp_path):
+    # the flags of the call become keywords (--samples is samples); a command
+    # the message tells you to run is kept (it read `rotorsim scenarios show <base>`)
+    camp = tmp_path / "c.toml"
+    camp.write_text('name = "c"\nbase = "hover"\ncontrollers = ["pd"]\nsamples = 2\n'
+                    '[vary]\n"plant.mas" = { uniform = [1, 2] }\n')
+    with pytest.raises(ValueError, match=re.escape("(see `rotorsim scenarios --show <base>`)")):
+        rotorsim.sweep(camp, out=tmp_path / "s")
+
+
 def test_a_rust_panic_becomes_an_exception():
     with pytest.raises(RuntimeError, match="Rust panic.*injected"):
         rotorsim._native._panic_guard_selftest("injected")
