@@ -690,7 +690,7 @@ impl Campaign {
             }
             set_path(&mut value, p, &format!("set.\"{k}\""), x.clone())?;
         }
-        sampler::keep_the_nominal_model(&mut value, &self.vary);
+        let nominal_from_plant = sampler::keep_the_nominal_model(&mut value, &self.vary);
         let mut drawn = std::collections::BTreeMap::new();
         for v in &self.vary {
             for p in &v.paths {
@@ -716,6 +716,7 @@ impl Campaign {
         let s = Sampler {
             campaign: self.clone(),
             base: value,
+            nominal_from_plant,
         };
         // A bad [set] value, a drawn value of the wrong type or a distribution
         // wholly outside a field's range makes every sample invalid: refused here,

@@ -14,6 +14,10 @@ use super::*;
 pub struct Sampler {
     pub campaign: Campaign,
     pub(super) base: toml::Value,
+    /// The base's `nominal` table is a copy of its `plant` (see
+    /// [`keep_the_nominal_model`]): an error there names the `plant` field the
+    /// campaign wrote.
+    pub(super) nominal_from_plant: bool,
 }
 
 /// One drawn sample.
@@ -114,7 +118,14 @@ impl Sampler {
             };
             values.push((v.key.clone(), recorded));
         }
-        let mut scenario = Scenario::from_document(value)?;
+        let mut scenario = Scenario::from_document(value).map_err(|mut e| {
+            if self.nominal_from_plant {
+                if let Some(rest) = e.field.strip_prefix("nominal.") {
+                    e.field = format!("plant.{rest}");
+                }
+            }
+            e
+        })?;
         scenario.name = format!("{}-{index}", self.campaign.name);
         if let Some(f) = &self.campaign.reference {
             let mut rng = stream(seed, index, "reference");
@@ -179,7 +190,8 @@ pub(super) fn check_draw(
 /// they keep the base's model (its `[nominal]`, else its plant with the `[set]`
 /// values), written into the base document as `[nominal]`. To tell them a draw,
 /// vary `nominal.*` with it (`"plant.mass, nominal.mass"`).
-pub(super) fn keep_the_nominal_model(base: &mut toml::Value, vary: &[Vary]) {
+/// Returns whether it copied the plant.
+pub(super) fn keep_the_nominal_model(base: &mut toml::Value, vary: &[Vary]) -> bool {
     let draws_vehicle = vary.iter().any(|v| {
         v.paths
             .iter()
@@ -189,9 +201,11 @@ pub(super) fn keep_the_nominal_model(base: &mut toml::Value, vary: &[Vary]) {
         if !t.contains_key("nominal") {
             if let Some(plant) = t.get("plant").cloned() {
                 t.insert("nominal".into(), plant);
+                return true;
             }
         }
     }
+    false
 }
 
 fn reseed(d: &mut crate::disturbance::Disturbance, rng: &mut ChaCha8Rng) {

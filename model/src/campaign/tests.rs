@@ -101,6 +101,14 @@ fn errors_name_the_field() {
         e.message,
         "invalid type: string \"heavy\", expected f64 (in sample 0; each of the first 32 samples is invalid for this field)"
     );
+    // a [set] plant value of the wrong type, with the plant drawn: the
+    // controllers' nominal model is a copy of that plant, and the error names
+    // the plant field the campaign wrote (it named `nominal.ixx`)
+    let text = "[set]\n\"plant.ixx\" = \"big\"\n[vary]\n\"plant.mass\" = { uniform = [1, 2] }";
+    let e = Campaign::from_toml(text)
+        .and_then(|c| c.prepare(&base).map(|_| ()))
+        .expect_err(text);
+    assert_eq!(e.field, "plant.ixx", "{e}");
 }
 
 /// A draw out of range by chance is that sample's (an invalid row), not the
