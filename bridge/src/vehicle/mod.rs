@@ -53,7 +53,7 @@ mod telemetry;
 mod test_util;
 
 pub use commands::Mode;
-pub use security::{is_state_changing, Security};
+pub use security::{for_this_component, is_state_changing, Security};
 
 /// An outgoing message: `link` None = every link.
 #[derive(Clone, Debug)]
@@ -360,9 +360,12 @@ impl Vehicle {
             Decoded::UnknownCommand {
                 command,
                 target_system,
+                target_component,
                 ..
             } => {
-                if target_system == me || target_system == 0 {
+                if (target_system == me || target_system == 0)
+                    && matches!(target_component, 0 | COMPONENT_ID)
+                {
                     inc(&self.counters.commands);
                     inc(&self.counters.commands_unsupported);
                     self.raw_ack(link, command, MavResult::MAV_RESULT_UNSUPPORTED, from);
@@ -371,11 +374,13 @@ impl Vehicle {
             }
             Decoded::Msg(b) => *b,
         };
-        if let Some(ts) = msg.target_system_id() {
-            if ts != me && ts != 0 {
-                inc(&self.counters.drop_not_for_us);
-                return;
-            }
+        let for_us = match msg.target_system_id() {
+            Some(ts) => ts == me || ts == 0,
+            None => true,
+        };
+        if !for_us || !for_this_component(&msg) {
+            inc(&self.counters.drop_not_for_us);
+            return;
         }
         use MavMessage as M;
         match msg {
@@ -423,7 +428,7 @@ impl Vehicle {
         if self.flying {
             let target = self.targets();
             let (yaw_t, yaw_rate_ff) = match self.mode {
-                Mode::Offboard => (self.offboard_yaw(dt), 0.0),
+                Mode::Offboard => self.offboard_yaw(dt),
                 _ => self.nav_yaw(),
             };
             self.nav_limits();

@@ -36,14 +36,21 @@ impl Vehicle {
         matches!(self.ob.last, Some(t) if self.t() - t <= self.params.get("COM_OF_LOSS_T"))
     }
 
-    /// The yaw reference of this period in OFFBOARD (a yaw rate integrates).
-    pub(super) fn offboard_yaw(&mut self, dt: f64) -> f64 {
-        if let (Some(r), Some(y)) = (self.ob.yaw_rate, self.ob.yaw) {
-            self.ob.yaw = Some(y + r * dt);
-        } else if let Some(r) = self.ob.yaw_rate {
-            self.ob.yaw = Some(self.pf.sp.yaw + r * dt);
+    /// The yaw target of this period in OFFBOARD and its rate feed-forward. A
+    /// yaw with a rate moves at that rate; a rate alone (yaw ignored) is flown
+    /// from where the reference is, so the reference turns at the rate whatever
+    /// the set-points' spacing (re-based on each set-point without the
+    /// feed-forward, it led by rate × 1/stream rate only and turned at 2 %).
+    pub(super) fn offboard_yaw(&mut self, dt: f64) -> (f64, f64) {
+        match (self.ob.yaw, self.ob.yaw_rate) {
+            (Some(y), Some(r)) => {
+                self.ob.yaw = Some(y + r * dt);
+                (y + r * dt, r)
+            }
+            (None, Some(r)) => (self.pf.sp.yaw, r),
+            (Some(y), None) => (y, 0.0),
+            (None, None) => (self.pf.sp.yaw, 0.0),
         }
-        self.ob.yaw.unwrap_or(self.pf.sp.yaw)
     }
 
     pub(super) fn position_target(&mut self, d: &SET_POSITION_TARGET_LOCAL_NED_DATA) {
@@ -252,5 +259,43 @@ mod tests {
         let q = v.ned_position();
         let moved = ((q[0] - p[0]).powi(2) + (q[1] - p[1]).powi(2) + (q[2] - p[2]).powi(2)).sqrt();
         assert!(moved < 0.05, "moved {moved} m after the stream stopped");
+    }
+
+    #[test]
+    fn a_yaw_rate_set_point_turns_at_that_rate() {
+        let mut v = vehicle();
+        arm_and_take_off(&mut v);
+        run(&mut v, 6.0);
+        // zero velocity, yaw ignored, 0.3 rad/s (NED: clockwise seen from above)
+        let rate = MavMessage::SET_POSITION_TARGET_LOCAL_NED(SET_POSITION_TARGET_LOCAL_NED_DATA {
+            target_system: 1,
+            coordinate_frame: MavFrame::MAV_FRAME_LOCAL_NED,
+            type_mask: PositionTargetTypemask::from_bits_truncate(0b010111000111),
+            yaw_rate: 0.3,
+            ..SET_POSITION_TARGET_LOCAL_NED_DATA::DEFAULT
+        });
+        v.handle(inbound(rate.clone(), 255));
+        assert_eq!(
+            cmd(&mut v, MavCmd::MAV_CMD_DO_SET_MODE, OFFBOARD, 255),
+            Some(MavResult::MAV_RESULT_ACCEPTED)
+        );
+        // 20 Hz set-points for 2 s to spin up, then 4 s measured
+        let yaw = |v: &Vehicle| -v.cl.plant.state()[5]; // ENU yaw, NED sense
+        let mut turned = 0.0f64;
+        for k in 0..120 {
+            let before = yaw(&v);
+            v.handle(inbound(rate.clone(), 255));
+            run(&mut v, 0.05);
+            if k >= 40 {
+                turned += rotorsim_model::controller::wrap_angle(yaw(&v) - before);
+            }
+        }
+        assert_eq!(v.mode, Mode::Offboard);
+        // it turned at 2 % of the rate (1.1 deg/s for 1 rad/s) before
+        assert!(
+            (turned / 4.0 - 0.3).abs() < 0.015,
+            "turned at {} rad/s",
+            turned / 4.0
+        );
     }
 }

@@ -2,7 +2,7 @@
 //! (signed frames when a key is configured, else an allow-list of ids).
 
 use mavlink::dialects::common::*;
-use mavlink::MessageData;
+use mavlink::{Message, MessageData};
 
 use super::Vehicle;
 use crate::codec::{inc, Decoded, Inbound};
@@ -14,6 +14,30 @@ pub struct Security {
     pub signing: bool,
     /// Without a key: (system, component) ids allowed to change state.
     pub allow: Vec<(u8, u8)>,
+}
+
+/// PX4 answers what is addressed to its own component or to all (0); its mission
+/// manager also takes the mission planner's id (`MAV_COMP_ID_MISSIONPLANNER`,
+/// 190). A command for a camera or a gimbal of this system is not the
+/// autopilot's: a force-disarm sent to component 99 must not stop the rotors.
+pub fn for_this_component(msg: &MavMessage) -> bool {
+    use MavMessage as M;
+    match msg.target_component_id() {
+        None | Some(0) | Some(crate::codec::COMPONENT_ID) => true,
+        Some(190) => matches!(
+            msg,
+            M::MISSION_COUNT(_)
+                | M::MISSION_ITEM_INT(_)
+                | M::MISSION_ITEM(_)
+                | M::MISSION_REQUEST_LIST(_)
+                | M::MISSION_REQUEST_INT(_)
+                | M::MISSION_REQUEST(_)
+                | M::MISSION_CLEAR_ALL(_)
+                | M::MISSION_SET_CURRENT(_)
+                | M::MISSION_ACK(_)
+        ),
+        Some(_) => false,
+    }
 }
 
 /// Message ids that change the vehicle's state (security policy applies).
@@ -123,6 +147,52 @@ mod tests {
             cmd(&mut v, MavCmd::MAV_CMD_DO_SET_MODE, OFFBOARD, 255),
             Some(MavResult::MAV_RESULT_TEMPORARILY_REJECTED)
         );
+    }
+
+    #[test]
+    fn a_command_for_another_component_is_not_the_autopilots() {
+        let mut v = vehicle();
+        arm_and_take_off(&mut v);
+        let force_disarm = |component: u8| {
+            inbound(
+                MavMessage::COMMAND_LONG(COMMAND_LONG_DATA {
+                    param1: 0.0,
+                    param2: 21196.0,
+                    command: MavCmd::MAV_CMD_COMPONENT_ARM_DISARM,
+                    target_system: 1,
+                    target_component: component,
+                    ..Default::default()
+                }),
+                255,
+            )
+        };
+        // a camera (100) and a gimbal (154) of this system: dropped, counted,
+        // not acknowledged, and the rotors keep turning
+        for component in [100, 154] {
+            v.out.clear();
+            v.handle(force_disarm(component));
+            assert!(
+                v.armed,
+                "a force-disarm for component {component} stopped the rotors"
+            );
+            assert_eq!(
+                sent(&v)
+                    .filter(|m| matches!(m, MavMessage::COMMAND_ACK(_)))
+                    .count(),
+                0
+            );
+        }
+        assert_eq!(count(&v.counters.drop_not_for_us), 2);
+        // a mission for the mission planner's id is the autopilot's, as in PX4
+        let list = MavMessage::MISSION_REQUEST_LIST(MISSION_REQUEST_LIST_DATA {
+            target_system: 1,
+            target_component: 190,
+            ..Default::default()
+        });
+        assert!(for_this_component(&list));
+        // to all components (0) or to the autopilot (1): executed
+        v.handle(force_disarm(0));
+        assert!(!v.armed);
     }
 
     #[test]
