@@ -27,6 +27,21 @@ fn wire_text(kind: Kind, v: f64) -> String {
     }
 }
 
+/// The MAVLink type a parameter of this kind is sent and set as.
+fn wire_type(kind: Kind) -> MavParamType {
+    match kind {
+        Kind::Real32 => MavParamType::MAV_PARAM_TYPE_REAL32,
+        Kind::Int32 => MavParamType::MAV_PARAM_TYPE_INT32,
+    }
+}
+
+/// `REAL32` for `MAV_PARAM_TYPE_REAL32`.
+fn type_name(t: MavParamType) -> String {
+    format!("{t:?}")
+        .trim_start_matches("MAV_PARAM_TYPE_")
+        .to_string()
+}
+
 impl Vehicle {
     /// The PARAM_* requests (the dispatch sends only these).
     pub(super) fn on_param(&mut self, link: usize, msg: MavMessage) {
@@ -63,10 +78,7 @@ impl Vehicle {
             param_count: self.params.params.len() as u16,
             param_index: i as u16,
             param_id: p.id.as_str().into(),
-            param_type: match p.kind {
-                Kind::Real32 => MavParamType::MAV_PARAM_TYPE_REAL32,
-                Kind::Int32 => MavParamType::MAV_PARAM_TYPE_INT32,
-            },
+            param_type: wire_type(p.kind),
         })
     }
 
@@ -82,10 +94,18 @@ impl Vehicle {
             );
             return;
         };
-        let v = self.params.decode_wire(i, s.param_value);
         let p = self.params.params[i].clone();
+        let v = self.params.decode_wire(i, s.param_value);
         let shown = wire_text(p.kind, v);
-        let refused: Option<String> = if !v.is_finite() {
+        // a value of the other type would be read by bit-cast (the bytes of
+        // INT32 100 as the float 1.4e-43): refused, as PX4 does
+        let refused: Option<String> = if s.param_type != wire_type(p.kind) {
+            Some(format!(
+                "{id} refused: type {}, not {}",
+                type_name(s.param_type),
+                type_name(wire_type(p.kind))
+            ))
+        } else if !v.is_finite() {
             Some(format!("{id}={shown} refused: not a number"))
         } else if v < p.min || v > p.max {
             Some(format!(
@@ -201,7 +221,14 @@ mod tests {
     use super::super::test_util::*;
     use super::*;
 
+    /// PARAM_SET as a ground station sends it, with the type the parameter
+    /// was announced with (`value` as is for a REAL32, its bits for an INT32).
     fn set(v: &mut Vehicle, id: &str, value: f32) -> Option<f32> {
+        let kind = v.params.params[v.params.index_of(id).expect("a parameter")].kind;
+        set_as(v, id, value, wire_type(kind))
+    }
+
+    fn set_as(v: &mut Vehicle, id: &str, value: f32, param_type: MavParamType) -> Option<f32> {
         v.out.clear();
         v.handle(inbound(
             MavMessage::PARAM_SET(PARAM_SET_DATA {
@@ -209,7 +236,7 @@ mod tests {
                 target_system: 1,
                 target_component: 1,
                 param_id: id.into(),
-                param_type: MavParamType::MAV_PARAM_TYPE_REAL32,
+                param_type,
             }),
             255,
         ));
@@ -248,6 +275,38 @@ mod tests {
                 assert!(refused.is_empty(), "{id} = {x}: {refused:?}");
             }
         }
+    }
+
+    #[test]
+    fn a_param_set_of_the_other_type_is_refused() {
+        let mut v = vehicle();
+        let fk = v.params.wire_value(v.params.index_of("RC_FK_X").unwrap());
+        // the bytes of INT32 100 are the float 1.4e-43: not taken for a gain
+        let int100 = f32::from_bits(100);
+        assert_eq!(
+            set_as(
+                &mut v,
+                "RC_FK_X",
+                int100,
+                MavParamType::MAV_PARAM_TYPE_INT32
+            ),
+            Some(fk)
+        );
+        assert_eq!(texts(&v), ["RC_FK_X refused: type INT32, not REAL32"]);
+        // nor a float 1.0 for an INT32 (its bits would be 1065353216)
+        let before = v
+            .params
+            .wire_value(v.params.index_of("NAV_DLL_ACT").unwrap());
+        assert_eq!(
+            set_as(
+                &mut v,
+                "NAV_DLL_ACT",
+                1.0,
+                MavParamType::MAV_PARAM_TYPE_REAL32
+            ),
+            Some(before)
+        );
+        assert_eq!(count(&v.counters.rejected_values), 2);
     }
 
     #[test]
