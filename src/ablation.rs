@@ -26,6 +26,9 @@ const VARIANTS: &[(&str, &str, Tweak)] = &[
     ("robust default", "—", robust),
     ("paper laws", "`adaptation = 1`", paper),
     ("− σ-modification", "`sigma_k = 0`", |g| g.sigma_k = 0.0),
+    ("fixed σ (no switching)", "`sigma_k_switch = 0`", |g| {
+        g.sigma_k_switch = 0.0
+    }),
     ("− k̂ projection", "`k_max_* = 1e6`", |g| {
         g.k_max_trans = 1e6;
         g.k_max_rot = 1e6;
@@ -189,7 +192,8 @@ seed 000's exact laws (eq. 4, 18, 24–26, Table 2). Its corrective gain law k̂
 negative while s ≠ 0, so k̂ grows for as long as the vehicle flies. Near e = 0 the corrective term acts \
 as a spring of stiffness k̂·λ2 with λ2 = c/ε (20 on roll/pitch, 100 on yaw), so the loop gets stiffer \
 until it rings through the attitude loop's lag, then diverges. The default `adaptation = 0` keeps \
-Table 2's gains and adds standard robust-adaptive-control modifications: σ-modification and projection \
+Table 2's gains and adds standard robust-adaptive-control modifications: switching σ-modification (no leakage of k̂ \
+below a tenth of its bound) and projection \
 of k̂ onto [0, k_max], projection of λ̂1 onto [λ1_min, λ1_max] (Ioannou & Sun, *Robust Adaptive \
 Control*, §4.6, §8.4.1), norm-ball projection of the network weights (Lavretsky & Wise, *Robust and \
 Adaptive Control*, §11.4), a cap on λ2 on the attitude axes, the nominal feed-forward m̂(ẍ_d, ÿ_d, \
@@ -369,7 +373,9 @@ bridge's lowest `--rate`, 60 s; every other case at 1 kHz).\n\n";
 turns the yaw quickly). They are kept as guards for flights these cases do not cover. A row better \
 than the default is reported as measured. The default keeps σ-modification because without it k̂ \
 is bounded by the projection alone and climbs to k_max for good (with neither, the 1 h flight \
-diverges), and keeps the anti-windup as the standard guard against adapting while the actuator \
+diverges). It switches σ off below a tenth of k_max because a fixed σ leaks k̂ towards 0 while \
+nothing excites it, and the corrective term is the loop's feedback: on a long hover the error then \
+grows in bursts (the rotor-travel column of the 1 h table; docs/model.md). It keeps the anti-windup as the standard guard against adapting while the actuator \
 cannot follow the command, at the cost the waypoint column shows.",
             same.join(", ")
         );

@@ -14,6 +14,7 @@ use rotorsim_model::endurance::{
 };
 use rotorsim_model::metrics;
 use rotorsim_model::params::ParamTable;
+use rotorsim_model::reference::Reference;
 use rotorsim_model::scenario::preset;
 
 const HOUR: f64 = 3600.0;
@@ -146,6 +147,30 @@ fn coarse_control_rates_fly_with_the_sampled_data_bound() {
     s.controller.dual_nn_smc.sampled_gain_max = 0.0;
     let f = fly(&s);
     assert_eq!(f.status, "crashed", "{f:?}");
+}
+
+#[test]
+fn a_long_hover_that_nothing_excites_keeps_its_feedback() {
+    // a 2 m move on the perfect-model `hover` preset, then 570 s of hover with
+    // nothing to excite the adaptation. A fixed σ leaks k̂ towards 0, and the
+    // corrective term is the loop's feedback: measured, max error over 30–600 s
+    // 14 mm in bursts (first in z at 60 s, k̂_z 2.4 → 0.67 N). Switching σ
+    // keeps what k̂ learned below a tenth of its bound: 2.8e-14 m.
+    let hover = |switch: f64| {
+        let mut s = dual_nn("hover", 600.0, |g| g.sigma_k_switch = switch);
+        s.sim.initial_position = [0.0, 0.0, 1.0];
+        s.reference = Reference::Hover {
+            position: [2.0, 0.0, 1.0],
+            yaw: 0.0,
+        };
+        s.sim.metrics_start = 30.0;
+        fly(&s)
+    };
+    let f = hover(DualNnSmcGains::default().sigma_k_switch);
+    assert_flies("hover after a 2 m move", &f, 1e-9);
+    assert!(f.max_err < 1e-9, "{f:?}");
+    let fixed = hover(0.0);
+    assert!(fixed.ok && fixed.max_err > 5e-3, "{fixed:?}");
 }
 
 /// Apply `name=value,...` gain overrides (for exploring; see `tune`).

@@ -12,7 +12,7 @@
 //!   after a few minutes (docs/model.md#dual-nn-smc).
 //! - `0` (default), the same laws and Table 2 gains with standard robust-adaptive
 //!   modifications, each a gain of the table (see [`super::robust_adaptive`]):
-//!   σ-modification and projection of k̂, projection of λ̂1, norm-ball projection of
+//!   switching σ-modification and projection of k̂, projection of λ̂1, norm-ball projection of
 //!   Ŵ and V̂, a cap on λ2, the nominal feed-forward m (ẍ_d, ÿ_d, g + z̈_d), a
 //!   thrust-vector tilt limit that keeps Uz, eq. 4 with the measured yaw, no
 //!   translation adaptation while the nominal mixer clamps the thrust or the tilt limit
@@ -29,7 +29,7 @@ use serde::{Deserialize, Serialize};
 
 use super::parts::cascade::{Cascade, CascadeLaw, CascadeParts};
 use super::parts::robust_adaptive::{
-    euclidean_norm, project_ball, project_interval, sigma_leak, tilt_limited_vector,
+    euclidean_norm, project_ball, project_interval, sigma_leak, switching_sigma, tilt_limited_vector,
 };
 use super::{
     axis_errors, ControlInput, Controller, ControllerConfig, ControllerContext,
@@ -108,6 +108,7 @@ param_table! {
         lambda2_min_trans: "1/s" = 0.0, [0.0, 1e6], tunable, "Robust: floor of the scheduled slope lambda2 (eq. 26), x, y, z; with c/(eps + |e|) alone a large error closes at the constant speed c";
         lambda2_min_rot: "1/s" = 2.0, [0.0, 1e6], tunable, "Robust: floor of lambda2 (eq. 26), roll, pitch, yaw; with Table 2 alone a large attitude error closes at c = 0.2 rad/s, slower than the references move";
         sampled_gain_max: "1" = 1.0, [0.0, 1e3], tunable, "Robust: largest k_hat lambda1 control_dt / M of the corrective term (M the nominal mass, or the axis inertia): past it the argument of T (eq. 22) is scaled down and the amplitude k_hat kept, so the torque held over one control period does not overshoot the rate it corrects (a rate loop K on an inertia M under a zero-order hold is stable for K dt/M < 2); acts only at coarse control periods; 0 = off";
+        sigma_k_switch: "1" = 0.1, [0.0, 1.0], tunable, "Robust: switching sigma-modification of k_hat (Ioannou & Sun 8.4.1): no leakage while k_hat < sigma_k_switch k_max, the full sigma_k from twice that, linear between; 0 = the fixed sigma_k always";
     }
     ordered {
         lambda1_min <= lambda1_max;
@@ -298,6 +299,8 @@ fn sigmoid(x: f64) -> f64 {
 #[derive(Clone, Copy)]
 struct Robust {
     sigma_k: f64,
+    /// Switching-σ threshold M0 on k̂ (0: the fixed σ always).
+    sigma_m0: f64,
     k_max: f64,
     lambda1_min: f64,
     lambda1_max: f64,
@@ -478,7 +481,8 @@ fn adapt_corrective(
                 c.lambda1 = flush_tiny(c.lambda1);
             }
             Some(r) => {
-                let k = k_hat + dt * g.fk * sigma_leak(s * tz, r.sigma_k, k_hat);
+                let sigma = switching_sigma(r.sigma_k, k_hat, r.sigma_m0);
+                let k = k_hat + dt * g.fk * sigma_leak(s * tz, sigma, k_hat);
                 c.k_hat = project_interval(k, 0.0, r.k_max);
                 let l1 = c.lambda1
                     + dt * g.fgamma
@@ -506,6 +510,7 @@ impl DualNnSmcGains {
         };
         let r = |k_max, lambda2_min, lambda2_max, w_max, k_lambda1_max| Robust {
             sigma_k: g.sigma_k,
+            sigma_m0: g.sigma_k_switch * k_max,
             k_max,
             lambda1_min: g.lambda1_min,
             lambda1_max: g.lambda1_max,

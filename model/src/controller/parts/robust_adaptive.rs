@@ -7,7 +7,8 @@
 //!   §8.4.1 "projection"); for an interval the projection of an explicit-Euler
 //!   update is the clamp.
 //! - [`sigma_leak`]: σ-modification (fixed leakage), θ̇ = Γ(φ ε − σ θ)
-//!   (Ioannou & Sun §8.4.1 "σ-modification").
+//!   (Ioannou & Sun §8.4.1 "σ-modification"); [`switching_sigma`], its
+//!   switching form, leaks only above a threshold.
 //! - [`project_ball`]: projection of a weight matrix onto a Frobenius-norm ball
 //!   ‖Ŵ‖ ≤ W_max, the discrete form of the projection operator for neural-network
 //!   weights (Lavretsky & Wise, *Robust and Adaptive Control*, 2013, §11.4).
@@ -36,6 +37,21 @@ pub fn project_interval(x: f64, lo: f64, hi: f64) -> f64 {
 #[inline]
 pub fn sigma_leak(drive: f64, sigma: f64, theta: f64) -> f64 {
     drive - sigma * theta
+}
+
+/// Switching σ (Ioannou & Sun §8.4.1): the leakage of a non-negative estimate
+/// θ is 0 below the threshold `m0`, rises linearly to `sigma0` at 2·`m0` and
+/// stays there, so an estimate that nothing excites keeps the value it learned
+/// below `m0` instead of leaking to 0. `m0` = 0 is the fixed σ-modification.
+#[inline]
+pub fn switching_sigma(sigma0: f64, theta: f64, m0: f64) -> f64 {
+    if m0 <= 0.0 || theta >= 2.0 * m0 {
+        sigma0
+    } else if theta <= m0 {
+        0.0
+    } else {
+        sigma0 * (theta / m0 - 1.0)
+    }
 }
 
 /// ‖w‖₂. The plain sum of squares overflows once an entry passes about 1e154,
@@ -108,6 +124,20 @@ mod tests {
         project_ball(&mut w, 1.0);
         assert_eq!(w, [0.3, 0.4]);
         assert_eq!(sigma_leak(1.0, 0.5, 2.0), 0.0);
+    }
+
+    #[test]
+    fn switching_sigma_leaks_only_above_its_threshold() {
+        // no threshold: the fixed σ, whatever θ
+        assert_eq!(switching_sigma(0.5, 0.0, 0.0), 0.5);
+        // none at or below m0, σ0 from 2 m0, continuous in between
+        assert_eq!(switching_sigma(0.5, 0.9, 1.0), 0.0);
+        assert_eq!(switching_sigma(0.5, 1.0, 1.0), 0.0);
+        assert_eq!(switching_sigma(0.5, 1.5, 1.0), 0.25);
+        assert_eq!(switching_sigma(0.5, 2.0, 1.0), 0.5);
+        assert_eq!(switching_sigma(0.5, 7.0, 1.0), 0.5);
+        // a diverged estimate stays diverged, as under the projections
+        assert!(switching_sigma(0.5, f64::NAN, 1.0).is_nan());
     }
 
     #[test]
