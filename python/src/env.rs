@@ -14,7 +14,7 @@
 
 use numpy::ndarray::{Array1, Array2};
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
-use pyo3::exceptions::PyValueError;
+use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use std::sync::Mutex;
@@ -87,9 +87,30 @@ pub struct EnvCore {
     max_tilt: f64,
     rng: ChaCha8Rng,
     vehicles: Vec<Vehicle>,
+    /// The pool that steps [`PARALLEL_FROM`] or more vehicles, with the id of
+    /// the process that built it. A child of `os.fork()` has none of its
+    /// parent's threads (rayon's global pool then waits for ever on workers
+    /// that are not there), so the child builds its own.
+    pool: Option<(u32, rayon::ThreadPool)>,
 }
 
 impl EnvCore {
+    /// Builds the pool in a process that has none of its own yet.
+    fn ensure_pool(&mut self) -> PyResult<()> {
+        let pid = std::process::id();
+        if !matches!(&self.pool, Some((p, _)) if *p == pid) {
+            let built = rayon::ThreadPoolBuilder::new()
+                .build()
+                .map_err(|e| PyRuntimeError::new_err(format!("no worker threads: {e}")))?;
+            // a parent's pool is not dropped in a child: its drop would signal
+            // threads that do not exist in this process
+            if let Some(old) = self.pool.replace((pid, built)) {
+                std::mem::forget(old);
+            }
+        }
+        Ok(())
+    }
+
     fn draw(&mut self) -> anyhow::Result<ScenarioSim> {
         let mut s = match &self.sampler {
             Some(sm) => {
@@ -277,6 +298,7 @@ impl EnvCore {
                 max_tilt,
                 rng: ChaCha8Rng::seed_from_u64(seed),
                 vehicles,
+                pool: None,
             })
         })
     }
@@ -395,14 +417,18 @@ impl EnvCore {
             };
             let rows = obs.as_slice_mut().expect("contiguous");
             let results: Vec<(f64, bool, bool)> = if n >= PARALLEL_FROM {
+                self.ensure_pool()?;
+                let (pool, vehicles) = (&self.pool.as_ref().expect("built").1, &mut self.vehicles);
                 py.detach(|| {
-                    self.vehicles
-                        .par_iter_mut()
-                        .zip(rows.par_chunks_mut(OBS_DIM))
-                        .zip(cmds.par_iter())
-                        .zip(fresh.par_iter())
-                        .map(one)
-                        .collect()
+                    pool.install(|| {
+                        vehicles
+                            .par_iter_mut()
+                            .zip(rows.par_chunks_mut(OBS_DIM))
+                            .zip(cmds.par_iter())
+                            .zip(fresh.par_iter())
+                            .map(one)
+                            .collect()
+                    })
                 })
             } else {
                 self.vehicles

@@ -226,3 +226,41 @@ def test_a_single_env_steps_only_inside_an_episode():
         env.step(hover)
     env.reset()
     env.step(hover)
+
+
+def test_a_forked_child_steps_a_large_vector_env():
+    """From 64 vehicles on, a step runs them on a thread pool. A child of
+    os.fork() (multiprocessing's default start on Linux) has none of its
+    parent's threads: stepping there hung for ever on workers that were not
+    there. The env now builds a pool of its own in the child."""
+    import os
+    import time
+
+    n = 64
+    v = rotorsim.gym.HoverVecEnv(n)
+    v.reset(seed=0)
+    v.step(np.zeros((n, 4)))
+    pid = os.fork()
+    if pid == 0:  # the child: the parent's env and a new one, then out
+        code = 1
+        try:
+            v.step(np.zeros((n, 4)))
+            w = rotorsim.gym.HoverVecEnv(n)
+            w.reset(seed=1)
+            w.step(np.zeros((n, 4)))
+            code = 0
+        finally:
+            os._exit(code)
+    deadline = time.monotonic() + 30
+    while time.monotonic() < deadline:
+        done, status = os.waitpid(pid, os.WNOHANG)
+        if done:
+            assert os.WIFEXITED(status) and os.WEXITSTATUS(status) == 0, status
+            break
+        time.sleep(0.05)
+    else:
+        os.kill(pid, 9)
+        os.waitpid(pid, 0)
+        pytest.fail("the forked child did not finish its steps within 30 s")
+    # and the parent's env still steps
+    v.step(np.zeros((n, 4)))
