@@ -226,6 +226,20 @@ impl EnvCore {
     ) -> PyResult<Self> {
         guarded(|| {
             let base = crate::value::scenario(scenario, overrides)?.map_err(value_error)?;
+            // the observation, the reward and Controller.update carry the
+            // position and yaw errors: an attitude task's roll and pitch
+            // references would be dropped, and it would fly a position hold
+            if matches!(
+                base.reference,
+                rotorsim_model::reference::Reference::Attitude { .. }
+            ) {
+                return Err(bad(format!(
+                    "scenario: `{}` is an attitude task (its reference sets roll and pitch and \
+                     leaves x and y free); an environment observes and rewards position and yaw \
+                     errors only, so it would fly a position hold. rotorsim.simulate flies it",
+                    base.name
+                )));
+            }
             let action = match action {
                 "rotor" => Action::Rotor,
                 "wrench" => Action::Wrench,

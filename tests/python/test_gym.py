@@ -181,6 +181,18 @@ def test_a_controller_never_hands_over_a_non_finite_command():
         np.testing.assert_array_equal(c.update(0.0, np.zeros(12), setpoint), hover)
 
 
+def test_an_attitude_task_is_refused_not_flown_as_a_position_hold():
+    # the observation and reward hold position and yaw errors only: on
+    # seed001-attitude-tracking the env held phi within 0.03 rad of 0 while the
+    # task asks for +-0.2 rad, and said nothing
+    for name in ("seed001-attitude-tracking", "seed002-attitude"):
+        with pytest.raises(ValueError, match="is an attitude task"):
+            rotorsim.gym.RotorsimEnv(scenario=name)
+        with pytest.raises(ValueError, match="is an attitude task"):
+            rotorsim.gym.RotorsimVecEnv(2, scenario=name)
+    rotorsim.gym.RotorsimEnv(scenario="seed001-circle").close()
+
+
 def test_arguments_of_the_wrong_kind_are_named():
     with pytest.raises(ValueError, match="num_envs: must be >= 1, got -2"):
         rotorsim.gym.HoverVecEnv(num_envs=-2)
