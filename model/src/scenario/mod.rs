@@ -293,7 +293,11 @@ impl Scenario {
         {
             return Err(ConfigError {
                 field: "sim.metrics_start".into(),
-                message: format!("must be in [0, duration), got {}", Num(s.metrics_start)),
+                message: format!(
+                    "must be in [0, sim.duration) = [0, {}), got {}",
+                    Num(s.duration),
+                    Num(s.metrics_start)
+                ),
             });
         }
         if s.log_every == 0 {
