@@ -87,11 +87,13 @@ impl Vehicle {
                 ];
                 self.command(link, from, c.command, p, Some((c.x, c.y, c.frame)));
             }
-            // PX4 turns SET_MODE into a DO_SET_MODE (MavlinkReceiver::handle_message_set_mode)
+            // PX4 turns SET_MODE into a DO_SET_MODE from outside, which its
+            // commander acknowledges (MavlinkReceiver::handle_message_set_mode)
             MavMessage::SET_MODE(s) => {
                 let main = (s.custom_mode >> 16) & 0xff;
                 let sub = (s.custom_mode >> 24) & 0xff;
-                let _ = self.set_mode_command(s.base_mode.bits() as u32, main, sub);
+                let r = self.set_mode_command(s.base_mode.bits() as u32, main, sub);
+                self.ack(link, from, MavCmd::MAV_CMD_DO_SET_MODE, r);
             }
             _ => {}
         }
@@ -601,12 +603,24 @@ mod tests {
                 255,
             ))
         };
+        v.out.clear();
         set_mode(
             &mut v,
             Mode::Land,
             MavModeFlag::MAV_MODE_FLAG_CUSTOM_MODE_ENABLED,
         );
         assert_eq!(v.mode, Mode::Land);
+        // and acknowledged as the DO_SET_MODE it becomes, as PX4's commander does
+        let acks: Vec<_> = sent(&v)
+            .filter_map(|m| match m {
+                MavMessage::COMMAND_ACK(a) => Some((a.command, a.result)),
+                _ => None,
+            })
+            .collect();
+        assert_eq!(
+            acks,
+            [(MavCmd::MAV_CMD_DO_SET_MODE, MavResult::MAV_RESULT_ACCEPTED)]
+        );
         set_mode(&mut v, Mode::Hold, MavModeFlag::empty());
         assert_eq!(v.mode, Mode::Land);
     }

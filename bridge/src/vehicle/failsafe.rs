@@ -82,9 +82,15 @@ impl Vehicle {
     pub(super) fn failsafes(&mut self) {
         self.geofence_breach();
         if self.mode == Mode::Offboard && !self.offboard_alive() {
+            // set-points still coming, but each refused for leaving the fence
+            let fenced = matches!(self.ob.fenced, Some(t) if self.t() - t <= self.params.get("COM_OF_LOSS_T"));
             self.text(
                 MavSeverity::MAV_SEVERITY_WARNING,
-                "Offboard set-points lost: holding",
+                if fenced {
+                    "Offboard set-points outside the fence: holding"
+                } else {
+                    "Offboard set-points lost: holding"
+                },
             );
             self.enter_hold();
         }
@@ -369,6 +375,36 @@ mod tests {
         v.handle(inbound(position_setpoint([20.0, 0.0, -2.0]), 255));
         assert_eq!(count(&v.counters.rejected_fence), 1);
         assert!(!v.offboard_alive());
+    }
+
+    #[test]
+    fn an_offboard_stream_that_leaves_the_fence_holds_and_says_why() {
+        let mut v = vehicle();
+        v.params.set_own("GF_MAX_HOR_DIST", 10.0);
+        arm_and_take_off(&mut v);
+        run(&mut v, 6.0);
+        v.handle(inbound(position_setpoint([1.0, 0.0, -2.5]), 255));
+        assert_eq!(
+            cmd(&mut v, MavCmd::MAV_CMD_DO_SET_MODE, OFFBOARD, 255),
+            Some(MavResult::MAV_RESULT_ACCEPTED)
+        );
+        // the client streams on at 20 Hz, every set-point 20 m out
+        let mut said = Vec::new();
+        for _ in 0..40 {
+            v.out.clear();
+            v.handle(inbound(position_setpoint([20.0, 0.0, -2.5]), 255));
+            for _ in 0..(0.05 / v.cl.control_dt) as usize {
+                v.tick();
+            }
+            said.extend(texts(&v));
+        }
+        assert_eq!(v.mode, Mode::Hold);
+        assert!(
+            said.iter()
+                .any(|t| t == "Offboard set-points outside the fence: holding"),
+            "{said:?}"
+        );
+        assert!(!said.iter().any(|t| t.contains("lost")), "{said:?}");
     }
 
     #[test]

@@ -12,6 +12,9 @@ use crate::prefilter::AxisTarget;
 pub(super) struct Offboard {
     /// Time of the last accepted set-point.
     last: Option<f64>,
+    /// Time of the last set-point refused for leaving the fence: a stream
+    /// that goes on outside it is not a lost stream.
+    pub(super) fenced: Option<f64>,
     pub(super) target: [AxisTarget; 3],
     yaw: Option<f64>,
     yaw_rate: Option<f64>,
@@ -22,6 +25,7 @@ impl Offboard {
     pub(super) fn new() -> Self {
         Offboard {
             last: None,
+            fenced: None,
             target: [AxisTarget::Velocity(0.0); 3],
             yaw: None,
             yaw_rate: None,
@@ -106,6 +110,7 @@ impl Vehicle {
                 if ign(4) { hold[2] } else { pos[2] },
             ]);
             if !self.in_fence(target_enu) {
+                self.ob.fenced = Some(self.t());
                 return self.fence_reject();
             }
         }
