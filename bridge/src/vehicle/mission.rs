@@ -575,6 +575,37 @@ mod tests {
     }
 
     #[test]
+    fn a_mission_that_ends_in_a_return_says_it_returns() {
+        let mut v = vehicle();
+        let ok = upload(
+            &mut v,
+            &[
+                item(0, MavCmd::MAV_CMD_NAV_TAKEOFF, 0, 0, -2.0),
+                item(1, MavCmd::MAV_CMD_NAV_RETURN_TO_LAUNCH, 0, 0, 0.0),
+            ],
+        );
+        assert_eq!(ok, [MavMissionResult::MAV_MISSION_ACCEPTED]);
+        cmd(&mut v, MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, ARM, 255);
+        cmd(&mut v, MavCmd::MAV_CMD_MISSION_START, [0.0; 7], 255);
+        let mut said = Vec::new();
+        for _ in 0..(15.0 / v.cl.control_dt) as usize {
+            v.tick();
+            said.extend(texts(&v));
+            v.out.clear();
+            if v.mode == Mode::Rtl {
+                break;
+            }
+        }
+        assert_eq!(v.mode, Mode::Rtl);
+        // it said "Mission finished, holding" and then returned
+        assert!(
+            said.iter().any(|t| t == "Mission finished, returning"),
+            "{said:?}"
+        );
+        assert!(!said.iter().any(|t| t.contains("holding")), "{said:?}");
+    }
+
+    #[test]
     fn a_mission_cleared_in_flight_leaves_the_vehicle_loitering_where_it_is() {
         for by_count_0 in [false, true] {
             let mut v = flying_a_mission();

@@ -48,7 +48,20 @@ impl Vehicle {
             if !flown_to {
                 self.hold_pos = self.pf.sp.pos;
             }
-            self.text(MavSeverity::MAV_SEVERITY_INFO, "Mission finished, holding");
+            // a mission that ends in a return item returns (the item sets RTL
+            // next); any other ends in a hold
+            let returns = matches!(
+                self.mission.items[0].get(finished).map(|i| i.command),
+                Some(MAV_CMD_NAV_RETURN_TO_LAUNCH)
+            );
+            self.text(
+                MavSeverity::MAV_SEVERITY_INFO,
+                if returns {
+                    "Mission finished, returning"
+                } else {
+                    "Mission finished, holding"
+                },
+            );
         }
         let mc = self.mission_current();
         self.send(None, mc);
