@@ -2,7 +2,7 @@
 //! today. `compare_cli` checks the sections `compare` writes; these ones
 //! (`robustness`, `seed000-gains` and the three claim campaigns) are only kept by
 //! `compare`, so without this test a change of behaviour could leave their
-//! published figures stale: the robust default's 100 % on `robustness`, its
+//! published figures stale: the robust default's pass rate on `robustness`, its
 //! ringing count, the claim verdicts. Each runs at its published sample count
 //! (about 3.5 minutes in release on 2 cores, most of it `seed002-quantizer` and
 //! `seed003-identification`).

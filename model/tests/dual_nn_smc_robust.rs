@@ -65,15 +65,15 @@ fn paper_variant_drifts_and_crashes_on_a_long_circle() {
 #[test]
 fn seed000_tracks_without_ringing_or_chattering() {
     let q = quality(&dual_nn("seed000", 40.0, robust));
-    assert!(q.rmse <= 0.026, "{q:?}"); // measured 0.0249 m (paper laws: 0.0296 m)
-    assert!(q.ringing <= 0.0012, "{q:?}"); // measured 0.00090 rad (paper laws: 0.0853 rad)
+    assert!(q.rmse <= 0.026, "{q:?}"); // measured 0.0246 m (paper laws: 0.0296 m)
+    assert!(q.ringing <= 0.0012, "{q:?}"); // measured 0.00086 rad (paper laws: 0.0853 rad)
                                            // chattering within 5x of LQR's (1.24e-3, 1.28e-3), the smoothest of the
                                            // classic baselines; the smoothest controller overall is se3-geometric
-                                           // (1.19e-3 on U3: the dual-NN SMC is 5.0x it, as docs/results.md says)
+                                           // (1.19e-3 on U3: the dual-NN SMC is 4.8x it, as docs/results.md says)
     let mut lqr = preset("seed000").unwrap();
     lqr.controller.name = "lqr".into();
     let best = quality(&lqr).chattering;
-    // measured 3.7e-3 and 6.0e-3 (paper laws: 0.69, 0.70)
+    // measured 3.5e-3 and 5.7e-3 (paper laws: 0.69, 0.70)
     assert!(q.chattering[0] <= 5.0 * best[0], "U2 {q:?} lqr {best:?}");
     assert!(q.chattering[1] <= 5.0 * best[1], "U3 {q:?} lqr {best:?}");
     let p = quality(&dual_nn("seed000", 40.0, paper));
@@ -83,14 +83,18 @@ fn seed000_tracks_without_ringing_or_chattering() {
 #[test]
 fn one_hour_flights_stay_bounded() {
     // measured (RMSE m, max k̂ x/y/z N): seed000 0.0185, 27.7; circle 0.0124, 6.9;
-    // figure8 0.0033, 2.5; hover 0.0016, 2.2; waypoints 0.0034, 5.0. Max λ̂1 1.12,
-    // ‖Ŵ‖ 0.99, ‖V̂‖ 0.40, k̂ roll/pitch/yaw 1.0 N m (the projection bound).
+    // figure8 0.0007, 2.9; hover 0.0002, 2.3; waypoints 0.0012, 5.2. Max λ̂1 1.12,
+    // ‖Ŵ‖ 0.99, ‖V̂‖ 0.40, k̂ roll/pitch/yaw 1.0 N m (the projection bound). With
+    // a fixed σ (before the switching σ) figure8 0.0033, hover 0.0016, waypoints
+    // 0.0034 m, and the rotor commands travelled 0.13-0.14 hover speeds per
+    // second on seed000, circle and figure8: the error came back in bursts as
+    // k̂ leaked; now 0.00-0.02.
     let cases = [
         ("seed000", dual_nn("seed000", HOUR, robust), 0.020),
         ("circle", dual_nn("circle", HOUR, robust), 0.014),
-        ("figure8", dual_nn("figure8", HOUR, robust), 0.004),
-        ("hover", dual_nn("hover", HOUR, robust), 0.002),
-        ("waypoints", waypoint_route(HOUR), 0.004),
+        ("figure8", dual_nn("figure8", HOUR, robust), 0.001),
+        ("hover", dual_nn("hover", HOUR, robust), 0.0005),
+        ("waypoints", waypoint_route(HOUR), 0.0015),
     ];
     let flights: Vec<Flight> = std::thread::scope(|sc| {
         let h: Vec<_> = cases.iter().map(|(_, s, _)| sc.spawn(|| fly(s))).collect();
@@ -99,12 +103,13 @@ fn one_hour_flights_stay_bounded() {
     for ((name, _, bound), f) in cases.iter().zip(&flights) {
         assert_flies(&format!("{name} 1 h"), f, *bound);
         assert!((f.t_end - HOUR).abs() < 1e-6);
+        assert!(f.rotor_travel <= 0.06, "{name} 1 h: the rotors work: {f:?}");
     }
 }
 
 #[test]
 fn motor_lags_up_to_50_ms_and_the_qball_lag_fly() {
-    // measured RMSE 0.0134, 0.0134, 0.0133, 0.0133, 0.0130 m
+    // measured RMSE 0.0131, 0.0131, 0.0130, 0.0129, 0.0127 m
     for tau in [0.0, 0.01, 0.02, 0.035, 0.05] {
         assert_flies(
             &format!("motor lag {tau}"),
@@ -112,16 +117,16 @@ fn motor_lags_up_to_50_ms_and_the_qball_lag_fly() {
             0.015,
         );
     }
-    // measured 0.0044 m
+    // measured 0.0041 m
     let f = fly(&dual_nn("seed002-position", 60.0, robust));
     assert_flies("seed002-position", &f, 0.006);
 }
 
 #[test]
 fn waypoint_route_and_fast_circle_fly() {
-    // measured 0.0132 m
+    // measured 0.0122 m
     assert_flies("waypoints", &fly(&waypoint_route(40.0)), 0.016);
-    // 3 m/s: measured RMSE 0.0145 m, max 0.052 m (other controllers, `rotorsim
+    // 3 m/s: measured RMSE 0.0143 m, max 0.051 m (other controllers, `rotorsim
     // simulate`: 0.19-0.30 m RMSE, max 0.47-0.69 m)
     let f = fly(&fast_circle(40.0));
     assert_flies("fast circle", &f, 0.017);
@@ -131,8 +136,8 @@ fn waypoint_route_and_fast_circle_fly() {
 #[test]
 fn coarse_control_rates_fly_with_the_sampled_data_bound() {
     // 100 and 50 Hz (the bridge's lowest --rate), 60 s, every step logged.
-    // measured (RMSE m, no health warning): seed000 0.0234, 0.0234; circle
-    // 0.0134, 0.0133; figure8 0.0054, 0.0057
+    // measured (RMSE m, no health warning): seed000 0.0232, 0.0233; circle
+    // 0.0131, 0.0130; figure8 0.0054, 0.0056
     for (name, bound) in [("seed000", 0.026), ("circle", 0.015), ("figure8", 0.007)] {
         for dt in [0.01, 0.02] {
             let mut s = dual_nn(name, 60.0, robust);
@@ -142,7 +147,7 @@ fn coarse_control_rates_fly_with_the_sampled_data_bound() {
         }
     }
     // without the bound k̂ at its projection bound flips roll and pitch every
-    // period: figure8 at 50 Hz crashed at 7.0 s, circle at 30.8 s
+    // period: figure8 at 50 Hz crashed at 11.2 s, circle at 20.0 s
     let mut s = coarse_rate(60.0);
     s.controller.dual_nn_smc.sampled_gain_max = 0.0;
     let f = fly(&s);
@@ -154,7 +159,8 @@ fn a_long_hover_that_nothing_excites_keeps_its_feedback() {
     // a 2 m move on the perfect-model `hover` preset, then 570 s of hover with
     // nothing to excite the adaptation. A fixed σ leaks k̂ towards 0, and the
     // corrective term is the loop's feedback: measured, max error over 30–600 s
-    // 14 mm in bursts (first in z at 60 s, k̂_z 2.4 → 0.67 N). Switching σ
+    // 14 mm in bursts (the first, 9.3 mm in z, at about 60 s, k̂_z 2.4 → about
+    // 0.7 N). Switching σ
     // keeps what k̂ learned below a tenth of its bound: 2.8e-14 m.
     let hover = |switch: f64| {
         let mut s = dual_nn("hover", 600.0, |g| g.sigma_k_switch = switch);
