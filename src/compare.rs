@@ -6,6 +6,8 @@
 
 use std::fmt::Write as _;
 use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
 use std::time::Instant;
 
 use anyhow::{bail, Context, Result};
@@ -73,16 +75,28 @@ pub fn run(args: &CompareArgs) -> Result<i32> {
         .flat_map(|i| (0..controllers.len()).map(move |j| (i, j)))
         .collect();
     let pool = crate::worker_pool::build("--jobs", args.jobs)?;
+    // Ctrl-C stops every run within 1000 steps and writes nothing (exit 130),
+    // as `sweep` does; it is also how an interrupt reaches a call from Python,
+    // whose own handler only runs between the interpreter's instructions
+    let stop = Arc::new(AtomicBool::new(false));
+    let sig = signal_hook::flag::register(signal_hook::consts::SIGINT, Arc::clone(&stop))
+        .context("installing the SIGINT handler")?;
+    let stopped = || stop.load(Ordering::SeqCst);
     let start = Instant::now();
-    let results: Vec<(Row, f64)> = pool.install(|| {
+    let results: Vec<Option<(Row, f64)>> = pool.install(|| {
         jobs.par_iter()
             .map(|&(i, j)| {
                 let t0 = Instant::now();
-                let row = compare::run_one(&scenarios[i], &controllers[j], PLOT_EVERY);
-                (row, t0.elapsed().as_secs_f64())
+                compare::run_one_until(&scenarios[i], &controllers[j], PLOT_EVERY, &stopped)
+                    .map(|row| (row, t0.elapsed().as_secs_f64()))
             })
             .collect()
     });
+    signal_hook::low_level::unregister(sig);
+    let Some(results) = results.into_iter().collect::<Option<Vec<_>>>() else {
+        eprintln!("interrupted: no table written");
+        return Ok(130);
+    };
     let wall = start.elapsed().as_secs_f64();
     let rows: Vec<Row> = results.iter().map(|(r, _)| r.clone()).collect();
 

@@ -263,3 +263,41 @@ fn compare_takes_scenario_files_next_to_presets() {
     assert_eq!(o.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&o.stderr).contains("plant.mass"));
 }
+
+#[test]
+fn ctrl_c_stops_a_comparison_at_once_and_writes_nothing() {
+    let d = tempfile::tempdir().unwrap();
+    let cfg = d.path().join("long.toml");
+    // two runs of 30,000 s: about 10 s of work uninterrupted
+    std::fs::write(
+        &cfg,
+        "preset = \"hover\"\n[sim]\nduration = 30000.0\nlog_every = 1000\n",
+    )
+    .unwrap();
+    let out = d.path().join("out");
+    let child = common::rotorsim()
+        .args(["compare", "--controllers", "pd,lqr", "--config"])
+        .arg(&cfg)
+        .arg("--out")
+        .arg(&out)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(500));
+    let t0 = std::time::Instant::now();
+    let st = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(st.success());
+    let o = child.wait_with_output().unwrap();
+    common::assert_exit(&o, 130);
+    assert!(t0.elapsed().as_secs_f64() < 2.0, "{:?}", t0.elapsed());
+    assert!(
+        common::stderr(&o).contains("interrupted"),
+        "{}",
+        common::stderr(&o)
+    );
+    assert!(!out.join("compare.csv").exists());
+}

@@ -166,6 +166,28 @@ pub fn divergence(f: Focus, m: &Metrics) -> Option<String> {
 /// Fly `base` with `controller`: its row of the matrix, with every
 /// `plot_every`-th logged row kept for the plots (at most [`MAX_PLOT_ROWS`]).
 pub fn run_one(base: &Scenario, controller: &str, plot_every: usize) -> Row {
+    run_until(base, controller, plot_every, &|| false).0
+}
+
+/// [`run_one`], stopped within 1000 steps once `stop` says so (an interrupted
+/// comparison): the row of a stopped run is of no use, and `None`.
+pub fn run_one_until(
+    base: &Scenario,
+    controller: &str,
+    plot_every: usize,
+    stop: &(dyn Fn() -> bool + Sync),
+) -> Option<Row> {
+    let row = run_until(base, controller, plot_every, stop);
+    row.1.then_some(row.0)
+}
+
+/// The run of [`run_one_until`], and whether it went to its end.
+fn run_until(
+    base: &Scenario,
+    controller: &str,
+    plot_every: usize,
+    stop: &(dyn Fn() -> bool + Sync),
+) -> (Row, bool) {
     let mut s = base.clone();
     s.controller.name = controller.to_string();
     let f = focus(&s);
@@ -184,7 +206,7 @@ pub fn run_one(base: &Scenario, controller: &str, plot_every: usize) -> Row {
         Ok(sim) => sim,
         Err(e) => {
             row.status = format!("error: {e}");
-            return row;
+            return (row, true);
         }
     };
     // The metrics are taken online (bit for bit the batch metrics of the whole
@@ -200,8 +222,17 @@ pub fn run_one(base: &Scenario, controller: &str, plot_every: usize) -> Row {
     let end = sim.run_with(
         s.sim.log_every,
         &mut (&mut online, (&mut plot, &mut travel)),
-        |_| ControlFlow::Continue(()),
+        |_| {
+            if stop() {
+                ControlFlow::Break(())
+            } else {
+                ControlFlow::Continue(())
+            }
+        },
     );
+    if end.stopped {
+        return (row, false);
+    }
     row.rotor_travel = travel.busiest().map(|(_, x)| x);
     row.t_end = end.t_end;
     let m = online.finish();
@@ -219,7 +250,7 @@ pub fn run_one(base: &Scenario, controller: &str, plot_every: usize) -> Row {
     }
     row.metrics = m;
     row.plot = Some(plot.trace);
-    row
+    (row, true)
 }
 
 /// Most rows a run keeps for its plots: a long flight is thinned further than

@@ -350,7 +350,8 @@ def compare(
 
     Returns:
         ``{"out": folder, "rows": [...]}``: the rows of compare.csv, numbers as
-        floats (an empty cell as None).
+        floats (an empty cell as None). Ctrl-C stops every run within 1000
+        steps and raises KeyboardInterrupt; no table is written.
     """
     with _out_dir(out, "compare") as out:
         argv = [_opt("--out", out)]
@@ -367,6 +368,8 @@ def compare(
         if jobs is not None:
             argv.append(_opt("--jobs", _whole(jobs, "jobs")))
         code = _cli(_native.compare, argv)
+        if code == 130:
+            raise KeyboardInterrupt("compare interrupted; no table written")
         return {"out": out, "exit_code": code, "rows": _read_csv(os.path.join(out, "compare.csv"))}
 
 

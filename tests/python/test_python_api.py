@@ -346,6 +346,38 @@ def test_ctrl_c_stops_a_long_run_with_keyboard_interrupt():
     assert rotorsim.simulate("hover", duration=0.5).ok
 
 
+def test_ctrl_c_stops_a_long_comparison_with_keyboard_interrupt(tmp_path):
+    import signal
+    import threading
+    import time
+
+    # it was seen only after every run had finished, and the tables were lost
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    timer = threading.Timer(0.3, lambda: os.kill(os.getpid(), signal.SIGINT))
+    t = time.monotonic()
+    timer.start()
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            # 2 x 30,000 s of flight: about 10 s of work uninterrupted
+            rotorsim.compare(configs=[_long_hover(tmp_path, 30000.0)], controllers="pd,lqr",
+                             out=tmp_path / "c")
+    finally:
+        timer.cancel()
+        signal.signal(signal.SIGINT, previous)
+    assert time.monotonic() - t < 2.0
+    assert not (tmp_path / "c" / "compare.csv").exists()
+    # and the next comparison runs
+    r = rotorsim.compare(configs=[_long_hover(tmp_path, 2.0)], controllers="pd", out=tmp_path / "d")
+    assert len(r["rows"]) == 1
+
+
+def _long_hover(d, duration):
+    f = d / f"hover{duration:.0f}.toml"
+    f.write_text(f'preset = "hover"\nname = "hover{duration:.0f}"\n[sim]\nduration = {duration}\n'
+                 'metrics_start = 1.0\nlog_every = 1000\n')
+    return f
+
+
 def test_a_dict_that_contains_itself_is_an_error_not_a_crash():
     """A scenario value nested past any scenario's depth (a dict or list that
     contains itself) raises; it overflowed the stack and killed the interpreter."""
