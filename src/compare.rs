@@ -7,7 +7,6 @@
 use std::fmt::Write as _;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::Arc;
 use std::time::Instant;
 
 use anyhow::{bail, Context, Result};
@@ -45,6 +44,12 @@ pub struct CompareArgs {
 const PLOT_EVERY: usize = 20;
 
 pub fn run(args: &CompareArgs) -> Result<i32> {
+    crate::interrupt::on_sigint(|stop| run_until(args, stop))
+}
+
+/// [`run`], every run stopped within 1000 steps once `stop` is set: nothing is
+/// written then, and the exit code is 130.
+pub fn run_until(args: &CompareArgs, stop: &AtomicBool) -> Result<i32> {
     let scenarios = chosen_scenarios(args)?;
     let controllers: Vec<String> = if args.controllers.is_empty() {
         rotorsim_model::controller::names()
@@ -76,11 +81,7 @@ pub fn run(args: &CompareArgs) -> Result<i32> {
         .collect();
     let pool = crate::worker_pool::build("--jobs", args.jobs)?;
     // Ctrl-C stops every run within 1000 steps and writes nothing (exit 130),
-    // as `sweep` does; it is also how an interrupt reaches a call from Python,
-    // whose own handler only runs between the interpreter's instructions
-    let stop = Arc::new(AtomicBool::new(false));
-    let sig = signal_hook::flag::register(signal_hook::consts::SIGINT, Arc::clone(&stop))
-        .context("installing the SIGINT handler")?;
+    // as `sweep` does
     let stopped = || stop.load(Ordering::SeqCst);
     let start = Instant::now();
     let results: Vec<Option<(Row, f64)>> = pool.install(|| {
@@ -92,7 +93,6 @@ pub fn run(args: &CompareArgs) -> Result<i32> {
             })
             .collect()
     });
-    signal_hook::low_level::unregister(sig);
     let Some(results) = results.into_iter().collect::<Option<Vec<_>>>() else {
         eprintln!("interrupted: no table written");
         return Ok(130);

@@ -11,6 +11,7 @@ pub mod claims;
 pub mod compare;
 pub mod decimate;
 pub mod identify;
+pub mod interrupt;
 pub mod linearize;
 pub mod plant_fmu;
 pub mod platform;

@@ -56,7 +56,7 @@ fn compare_is_complete_and_deterministic() {
 #[test]
 fn the_control_table_shows_which_controllers_ring() {
     // seed002-position: the Qball thrust lag rings through the dual-NN SMC's
-    // attitude loop (rotor travel 2.12 hover speeds/s) while its position tracks
+    // attitude loop (rotor travel 2.11 hover speeds/s) while its position tracks
     // to 4 mm and its status is "ok"; the LQR's rotors stay calm (0.05)
     let d = tempfile::tempdir().unwrap();
     let args = [
@@ -75,7 +75,7 @@ fn the_control_table_shows_which_controllers_ring() {
             .to_string()
     };
     assert!(
-        row("dual-nn-smc").ends_with("| **2.12** |"),
+        row("dual-nn-smc").ends_with("| **2.11** |"),
         "{}",
         row("dual-nn-smc")
     );

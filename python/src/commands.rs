@@ -5,6 +5,7 @@
 use clap::{Args, Parser};
 use pyo3::prelude::*;
 use rotorsim::sweep;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 use crate::{guarded, value_error};
 
@@ -28,13 +29,51 @@ fn parse<A: Args>(argv: Vec<String>) -> PyResult<A> {
         })
 }
 
-/// `rotorsim compare` with these arguments; its exit code (the files are in --out).
+/// `f` on a worker thread with a stop flag that this thread sets once the
+/// interpreter sees a signal (Ctrl-C). Python runs its signal handlers on the
+/// main thread only, between instructions; the work goes on elsewhere so that
+/// this thread can look every 20 ms. The signal's exception, if one came and
+/// the work did not stop for it (`stopped` false), is returned instead.
+fn interruptible<T: Send>(
+    py: Python<'_>,
+    f: impl FnOnce(&AtomicBool) -> anyhow::Result<T> + Send,
+    stopped: impl Fn(&T) -> bool,
+) -> PyResult<T> {
+    let stop = AtomicBool::new(false);
+    let mut signal: Option<PyErr> = None;
+    let r = py.detach(|| {
+        std::thread::scope(|s| {
+            let work = s.spawn(|| f(&stop));
+            while !work.is_finished() {
+                std::thread::sleep(std::time::Duration::from_millis(20));
+                if signal.is_none() {
+                    if let Err(e) = Python::attach(|py| py.check_signals()) {
+                        signal = Some(e);
+                        stop.store(true, Ordering::SeqCst);
+                    }
+                }
+            }
+            work.join().unwrap_or_else(|p| std::panic::resume_unwind(p))
+        })
+    });
+    let r = r.map_err(value_error)?;
+    match signal {
+        Some(e) if !stopped(&r) => Err(e),
+        _ => Ok(r),
+    }
+}
+
+/// `rotorsim compare` with these arguments; its exit code (the files are in
+/// --out; 130 when Ctrl-C stopped it, with nothing written).
 #[pyfunction]
 fn compare(py: Python<'_>, argv: Vec<String>) -> PyResult<i32> {
     guarded(|| {
         let args: rotorsim::compare::CompareArgs = parse(argv)?;
-        py.detach(|| rotorsim::compare::run(&args))
-            .map_err(value_error)
+        interruptible(
+            py,
+            |stop| rotorsim::compare::run_until(&args, stop),
+            |code| *code == 130,
+        )
     })
 }
 
@@ -65,16 +104,19 @@ fn sweep_local(py: Python<'_>, argv: Vec<String>) -> PyResult<(i32, String)> {
             .clone()
             .ok_or_else(|| value_error(anyhow::anyhow!("sweep: --out is required here")))?;
         let src = args.campaign.clone().unwrap_or_default();
-        py.detach(|| -> anyhow::Result<(i32, String)> {
-            let l = sweep::load_source(&src, args.samples)?;
-            let code = sweep::run_campaign(&l, &args, &out)?;
-            if code != 0 {
-                return Ok((code, String::new()));
-            }
-            let s = sweep::finish(&l, &out, args.results.as_deref(), false)?;
-            Ok((0, serde_json::to_string(&s)?))
-        })
-        .map_err(value_error)
+        interruptible(
+            py,
+            |stop| -> anyhow::Result<(i32, String)> {
+                let l = sweep::load_source(&src, args.samples)?;
+                let code = sweep::run_campaign_until(&l, &args, &out, stop)?;
+                if code != 0 {
+                    return Ok((code, String::new()));
+                }
+                let s = sweep::finish(&l, &out, args.results.as_deref(), false)?;
+                Ok((0, serde_json::to_string(&s)?))
+            },
+            |(code, _)| *code == 130,
+        )
     })
 }
 

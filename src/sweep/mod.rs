@@ -17,7 +17,10 @@ use rotorsim_model::campaign::{Campaign, Sampler};
 use rotorsim_model::scenario::{self, Scenario};
 
 pub use report::{check_results_target, replace_results_section, results_section_of, Summary};
-pub use runner::{append_rows, begin, campaign as run_campaign, run_pair, Pending};
+pub use runner::{
+    append_rows, begin, campaign as run_campaign, campaign_until as run_campaign_until, run_pair,
+    Pending,
+};
 
 /// Built-in campaigns: (name, file text).
 pub const BUILTIN: &[(&str, &str)] = &[

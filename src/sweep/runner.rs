@@ -6,7 +6,7 @@ use std::fs::{File, OpenOptions};
 use std::io::{IsTerminal, Read, Seek, SeekFrom, Write};
 use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::{Arc, Mutex};
+use std::sync::Mutex;
 use std::time::Instant;
 
 use anyhow::{bail, Context, Result};
@@ -308,6 +308,11 @@ pub fn append_rows(out: &Path, records: &[Vec<String>]) -> Result<()> {
 /// Run (or resume) the campaign into `out/samples.csv`. 0 when complete, 130
 /// when interrupted by SIGINT (the file then holds every finished row).
 pub fn campaign(l: &Loaded, args: &SweepArgs, out: &Path) -> Result<i32> {
+    crate::interrupt::on_sigint(|stop| campaign_until(l, args, out, stop))
+}
+
+/// [`campaign`], stopped between runs once `stop` is set (130).
+pub fn campaign_until(l: &Loaded, args: &SweepArgs, out: &Path, stop: &AtomicBool) -> Result<i32> {
     // before samples.csv is created: a refused count leaves no file behind
     // that the next run would have to --resume
     let pool = crate::worker_pool::build("--threads", args.threads)?;
@@ -339,9 +344,6 @@ pub fn campaign(l: &Loaded, args: &SweepArgs, out: &Path) -> Result<i32> {
         bar,
         controllers: l.campaign.controllers.clone(),
     });
-    let stop = Arc::new(AtomicBool::new(false));
-    let sig = signal_hook::flag::register(signal_hook::consts::SIGINT, Arc::clone(&stop))
-        .context("installing the SIGINT handler")?;
     let threads = pool.current_num_threads();
     let start = Instant::now();
     let cpu0 = cpu_seconds();
@@ -371,7 +373,6 @@ pub fn campaign(l: &Loaded, args: &SweepArgs, out: &Path) -> Result<i32> {
             s.bar.set_message(msg);
         });
     });
-    signal_hook::low_level::unregister(sig);
     let wall = start.elapsed().as_secs_f64();
     let mut s = sink.into_inner().unwrap_or_else(|p| p.into_inner());
     s.csv.flush()?;

@@ -4,12 +4,16 @@ Python results must equal the CLI's bit for bit; bad input raises clear
 exceptions and never crashes the interpreter.
 """
 
+import contextlib
 import json
 import math
 import os
 import re
+import signal
 import subprocess
 import tempfile
+import threading
+import time
 from pathlib import Path
 
 import numpy as np
@@ -324,46 +328,36 @@ def test_the_type_stubs_cover_the_native_module():
             assert re.search(rf"\b{name}\b", stub), f"_native.pyi lacks {name}"
 
 
-def test_ctrl_c_stops_a_long_run_with_keyboard_interrupt():
-    import signal
-    import threading
-    import time
-
-    # Python's own SIGINT handler, as a fresh interpreter has it (a client library
-    # loaded by an earlier test may have replaced it)
+@contextlib.contextmanager
+def _ctrl_c_after(seconds):
+    """SIGINT to this process after `seconds`, under Python's own SIGINT handler,
+    as a fresh interpreter has it (a client library loaded by an earlier test may
+    have replaced it); yields the start time."""
     previous = signal.signal(signal.SIGINT, signal.default_int_handler)
-    timer = threading.Timer(0.3, lambda: os.kill(os.getpid(), signal.SIGINT))
+    timer = threading.Timer(seconds, lambda: os.kill(os.getpid(), signal.SIGINT))
     t = time.monotonic()
     timer.start()
     try:
-        with pytest.raises(KeyboardInterrupt):
-            # about 20 s of work uninterrupted; a row per second keeps the trace small
-            rotorsim.simulate("hover", duration=3600.0, overrides={"sim.log_every": 1000})
+        yield t
     finally:
         timer.cancel()
         signal.signal(signal.SIGINT, previous)
+
+
+def test_ctrl_c_stops_a_long_run_with_keyboard_interrupt():
+    with _ctrl_c_after(0.3) as t, pytest.raises(KeyboardInterrupt):
+        # about 20 s of work uninterrupted; a row per second keeps the trace small
+        rotorsim.simulate("hover", duration=3600.0, overrides={"sim.log_every": 1000})
     assert time.monotonic() - t < 5.0
     assert rotorsim.simulate("hover", duration=0.5).ok
 
 
 def test_ctrl_c_stops_a_long_comparison_with_keyboard_interrupt(tmp_path):
-    import signal
-    import threading
-    import time
-
     # it was seen only after every run had finished, and the tables were lost
-    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
-    timer = threading.Timer(0.3, lambda: os.kill(os.getpid(), signal.SIGINT))
-    t = time.monotonic()
-    timer.start()
-    try:
-        with pytest.raises(KeyboardInterrupt):
-            # 2 x 30,000 s of flight: about 10 s of work uninterrupted
-            rotorsim.compare(configs=[_long_hover(tmp_path, 30000.0)], controllers="pd,lqr",
-                             out=tmp_path / "c")
-    finally:
-        timer.cancel()
-        signal.signal(signal.SIGINT, previous)
+    with _ctrl_c_after(0.3) as t, pytest.raises(KeyboardInterrupt):
+        # 2 x 30,000 s of flight: about 10 s of work uninterrupted
+        rotorsim.compare(configs=[_long_hover(tmp_path, 30000.0)], controllers="pd,lqr",
+                         out=tmp_path / "c")
     assert time.monotonic() - t < 2.0
     assert not (tmp_path / "c" / "compare.csv").exists()
     # and the next comparison runs

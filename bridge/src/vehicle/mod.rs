@@ -53,7 +53,7 @@ mod telemetry;
 mod test_util;
 
 pub use commands::Mode;
-pub use security::{for_this_component, is_state_changing, Security};
+pub use security::{for_this_component, is_mission_message, is_state_changing, Security};
 
 /// An outgoing message: `link` None = every link.
 #[derive(Clone, Debug)]
@@ -394,14 +394,7 @@ impl Vehicle {
             M::PARAM_REQUEST_LIST(_) | M::PARAM_REQUEST_READ(_) | M::PARAM_SET(_) => {
                 self.on_param(link, msg)
             }
-            M::MISSION_COUNT(_)
-            | M::MISSION_ITEM_INT(_)
-            | M::MISSION_REQUEST_LIST(_)
-            | M::MISSION_REQUEST_INT(_)
-            | M::MISSION_REQUEST(_)
-            | M::MISSION_CLEAR_ALL(_)
-            | M::MISSION_SET_CURRENT(_)
-            | M::MISSION_ACK(_) => self.on_mission(link, from, msg),
+            msg if is_mission_message(&msg) => self.on_mission(link, from, msg),
             M::FILE_TRANSFER_PROTOCOL(_) | M::TIMESYNC(_) | M::PING(_) => {
                 self.on_link_service(link, from, msg)
             }

@@ -21,23 +21,27 @@ pub struct Security {
 /// 190). A command for a camera or a gimbal of this system is not the
 /// autopilot's: a force-disarm sent to component 99 must not stop the rotors.
 pub fn for_this_component(msg: &MavMessage) -> bool {
-    use MavMessage as M;
     match msg.target_component_id() {
         None | Some(0) | Some(crate::codec::COMPONENT_ID) => true,
-        Some(190) => matches!(
-            msg,
-            M::MISSION_COUNT(_)
-                | M::MISSION_ITEM_INT(_)
-                | M::MISSION_ITEM(_)
-                | M::MISSION_REQUEST_LIST(_)
-                | M::MISSION_REQUEST_INT(_)
-                | M::MISSION_REQUEST(_)
-                | M::MISSION_CLEAR_ALL(_)
-                | M::MISSION_SET_CURRENT(_)
-                | M::MISSION_ACK(_)
-        ),
+        Some(190) => is_mission_message(msg),
         Some(_) => false,
     }
+}
+
+/// The messages of the mission protocol (`mission.rs`).
+pub fn is_mission_message(msg: &MavMessage) -> bool {
+    use MavMessage as M;
+    matches!(
+        msg,
+        M::MISSION_COUNT(_)
+            | M::MISSION_ITEM_INT(_)
+            | M::MISSION_REQUEST_LIST(_)
+            | M::MISSION_REQUEST_INT(_)
+            | M::MISSION_REQUEST(_)
+            | M::MISSION_CLEAR_ALL(_)
+            | M::MISSION_SET_CURRENT(_)
+            | M::MISSION_ACK(_)
+    )
 }
 
 /// Message ids that change the vehicle's state (security policy applies).
