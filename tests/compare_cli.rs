@@ -286,11 +286,7 @@ fn ctrl_c_stops_a_comparison_at_once_and_writes_nothing() {
         .unwrap();
     std::thread::sleep(std::time::Duration::from_millis(500));
     let t0 = std::time::Instant::now();
-    let st = Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
-        .status()
-        .unwrap();
-    assert!(st.success());
+    common::interrupt(&child);
     let o = child.wait_with_output().unwrap();
     common::assert_exit(&o, 130);
     assert!(t0.elapsed().as_secs_f64() < 2.0, "{:?}", t0.elapsed());

@@ -189,11 +189,7 @@ fn sigint_then_resume_equals_an_uninterrupted_run() {
         assert!(t0.elapsed() < Duration::from_secs(60), "no progress");
         std::thread::sleep(Duration::from_millis(5));
     }
-    let st = Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
-        .status()
-        .unwrap();
-    assert!(st.success());
+    common::interrupt(&child);
     let out = child.wait_with_output().unwrap();
     common::assert_exit(&out, 130);
     let partial = std::fs::read_to_string(&csv).unwrap().lines().count();
