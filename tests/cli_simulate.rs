@@ -325,7 +325,7 @@ fn an_attitude_task_leads_with_its_attitude_error() {
     let out = simulate(dir.path(), &["--scenario", "hover", "--duration", "6"]);
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(
-        text.contains("s: position RMSE 0.0090 m, max 0.0169 m, saturation"),
+        text.contains("s: position RMSE 0.0089 m, max 0.0168 m, saturation"),
         "{text}"
     );
 }

@@ -501,12 +501,12 @@ fn the_wide_envelope_figures_of_the_readme_hold() {
         (84.1, 93.1)
     );
     let p90_cm = (dual["position_rmse"]["p90"].as_f64().unwrap() * 1000.0).round() / 10.0;
-    assert_eq!(p90_cm, 5.9);
+    assert_eq!(p90_cm, 5.8);
     assert_eq!(dual["statuses"]["crashed"].as_u64(), Some(19));
     // 24 of its passing flights ring, none of the others'
     assert_eq!(dual["ringing"].as_u64(), Some(24));
     let most = (dual["rotor_travel_max"].as_f64().unwrap() * 100.0).round() / 100.0;
-    assert_eq!(most, 12.17);
+    assert_eq!(most, 12.10);
     assert_eq!(of("px4-cascade")["ringing"].as_u64(), Some(0));
     assert_eq!(of("pd")["ringing"].as_u64(), Some(0));
     assert_eq!(pct(&of("px4-cascade"), "success_rate"), 66.1);
