@@ -83,7 +83,7 @@ impl Vehicle {
         self.geofence_breach();
         if self.mode == Mode::Offboard && !self.offboard_alive() {
             // set-points still coming, but each refused for leaving the fence
-            let fenced = matches!(self.ob.fenced, Some(t) if self.t() - t <= self.params.get("COM_OF_LOSS_T"));
+            let fenced = self.within_offboard_loss_time(self.ob.fenced);
             self.text(
                 MavSeverity::MAV_SEVERITY_WARNING,
                 if fenced {

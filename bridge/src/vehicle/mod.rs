@@ -53,7 +53,8 @@ mod telemetry;
 mod test_util;
 
 pub use commands::Mode;
-pub use security::{for_this_component, is_mission_message, is_state_changing, Security};
+use security::{for_this_component, is_mission_message};
+pub use security::{is_state_changing, Security};
 
 /// An outgoing message: `link` None = every link.
 #[derive(Clone, Debug)]

@@ -37,7 +37,12 @@ impl Offboard {
 impl Vehicle {
     /// A set-point arrived within COM_OF_LOSS_T.
     pub(super) fn offboard_alive(&self) -> bool {
-        matches!(self.ob.last, Some(t) if self.t() - t <= self.params.get("COM_OF_LOSS_T"))
+        self.within_offboard_loss_time(self.ob.last)
+    }
+
+    /// `t` is a time no longer than COM_OF_LOSS_T ago.
+    pub(super) fn within_offboard_loss_time(&self, t: Option<f64>) -> bool {
+        matches!(t, Some(t) if self.t() - t <= self.params.get("COM_OF_LOSS_T"))
     }
 
     /// The yaw target of this period in OFFBOARD and its rate feed-forward. A
