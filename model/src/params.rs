@@ -179,6 +179,12 @@ pub trait ParamTable {
     /// Pairs of variables that bound an interval, lower first: `validate`
     /// refuses a lower bound above its upper one.
     const ORDERED: &'static [(&'static str, &'static str)] = &[];
+    /// A relation between several fields that no range can say (the principal
+    /// moments of a rigid body): the field it faults and why, checked by
+    /// `validate` after the ranges.
+    fn relations(&self) -> Result<(), (&'static str, String)> {
+        Ok(())
+    }
     fn get(&self, index: usize) -> Option<f64>;
     /// Set without validation; use [`ParamTable::set_checked`] for user input.
     fn set(&mut self, index: usize, value: f64) -> bool;
@@ -197,22 +203,22 @@ pub trait ParamTable {
         Ok(())
     }
 
-    /// Validate every field (finite and in range) and every [`ORDERED`](Self::ORDERED)
-    /// pair; the error names the field.
+    /// Validate every field (finite and in range), every [`ORDERED`](Self::ORDERED)
+    /// pair and the [`relations`](Self::relations); the error names the field.
     fn validate(&self, prefix: &str) -> Result<(), ParamError> {
         for (i, spec) in Self::VARS.iter().enumerate() {
             check(spec, prefix, self.get(i).unwrap_or(f64::NAN))?;
         }
+        let field = |name: &str| match prefix {
+            "" => name.to_string(),
+            _ => format!("{prefix}.{name}"),
+        };
         let value = |name: &str| Self::index_of(name).and_then(|i| self.get(i));
         for &(lo, hi) in Self::ORDERED {
             if let (Some(l), Some(h)) = (value(lo), value(hi)) {
                 if l > h {
                     return Err(ParamError {
-                        field: if prefix.is_empty() {
-                            lo.to_string()
-                        } else {
-                            format!("{prefix}.{lo}")
-                        },
+                        field: field(lo),
                         message: format!(
                             "{} is above {hi} = {}: [{lo}, {hi}] is an interval",
                             Num(l),
@@ -222,7 +228,10 @@ pub trait ParamTable {
                 }
             }
         }
-        Ok(())
+        self.relations().map_err(|(name, message)| ParamError {
+            field: field(name),
+            message,
+        })
     }
 }
 
@@ -238,6 +247,9 @@ pub trait ParamTable {
 ///     }
 ///     // optional: variables that bound an interval, checked by `validate`
 ///     ordered { kp_min <= kp_max; }
+///     // optional: a function `fn(&Gains) -> Result<(), (&'static str, String)>`
+///     // for a relation of several fields, checked by `validate` last
+///     relations check_gains;
 /// }
 /// ```
 #[macro_export]
@@ -248,6 +260,7 @@ macro_rules! param_table {
             $( $field:ident $(as $vname:literal)? : $unit:literal = $default:expr, [$min:expr, $max:expr], $tun:ident, $desc:literal; )*
         }
         $( ordered { $( $lo:ident <= $hi:ident; )* } )?
+        $( relations $relations:path; )?
     ) => {
         $(#[$meta])*
         #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -277,6 +290,9 @@ macro_rules! param_table {
             ];
             $( const ORDERED: &'static [(&'static str, &'static str)] =
                 &[ $( (stringify!($lo), stringify!($hi)), )* ]; )?
+            $( fn relations(&self) -> Result<(), (&'static str, String)> {
+                $relations(self)
+            } )?
             fn get(&self, index: usize) -> Option<f64> {
                 [$( self.$field ),*].get(index).copied()
             }

@@ -28,6 +28,48 @@ param_table! {
         thrust_lag_omega: "rad/s" = 0.0, [0.0, 1e4], fixed, "Qball-X4 thrust lag bandwidth w_a of F = K u w_a/(s + w_a) (seed 002); 0 = off";
         crash_speed: "m/s" = 3.0, [0.0, 1e3], tunable, "Vertical speed at ground contact above which the vehicle is crashed";
     }
+    relations rigid_body;
+}
+
+/// `x` to four significant digits, for a message.
+fn four_digits(x: f64) -> Num {
+    let scale = 10f64.powi(3 - x.abs().log10().floor() as i32);
+    Num((x * scale).round() / scale)
+}
+
+/// How far past the sum of the other two a principal moment of inertia may be
+/// (a fraction of that sum) before [`rigid_body`] refuses it.
+pub const INERTIA_SLACK: f64 = 0.1;
+
+/// The principal moments of a rigid body: each is at most the sum of the other
+/// two (I_z = ∫(x² + y²) dm ≤ ∫(y² + z²) dm + ∫(x² + z²) dm = I_x + I_y, equal
+/// for a flat body). A measured table can be a little past it (seed 000's
+/// Table 1 has I_z 0.13 % above I_x + I_y), so up to [`INERTIA_SLACK`] is
+/// taken. Far past it the couplings of seed 000 eq. 1, such as (I_z − I_x)/I_y,
+/// which no body has above 1, reach thousands and a flight turns non-finite
+/// within a second (I_x = 1000 kg m² with Table 1's I_y, I_z: at 0.07 s).
+fn rigid_body(p: &QuadParams) -> Result<(), (&'static str, String)> {
+    let moments = [
+        ("ixx", p.ixx, ("iyy", p.iyy), ("izz", p.izz)),
+        ("iyy", p.iyy, ("ixx", p.ixx), ("izz", p.izz)),
+        ("izz", p.izz, ("ixx", p.ixx), ("iyy", p.iyy)),
+    ];
+    for (name, i, (a, ia), (b, ib)) in moments {
+        if i > (1.0 + INERTIA_SLACK) * (ia + ib) {
+            return Err((
+                name,
+                format!(
+                    "{} kg.m2 is more than {a} + {b} = {} kg.m2: no rigid body has these \
+                     principal moments (each is at most the sum of the other two; a table up \
+                     to {} % past it is taken)",
+                    four_digits(i),
+                    four_digits(ia + ib),
+                    Num(100.0 * INERTIA_SLACK)
+                ),
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// Names of the 12 rigid-body states, in state-vector order (z up, Euler rates).
@@ -140,17 +182,12 @@ impl QuadParams {
         if h * rate <= RK4_STABILITY {
             return Ok(());
         }
-        // four significant digits
-        let sig = |x: f64| {
-            let scale = 10f64.powi(3 - x.abs().log10().floor() as i32);
-            Num((x * scale).round() / scale)
-        };
         Err(format!(
             "{drag} / {by} = {} 1/s is too fast a drag for RK4 steps of {} s (unstable \
              past {RK4_STABILITY} / rate = {} s)",
-            sig(rate),
+            four_digits(rate),
             Num(h),
-            sig(RK4_STABILITY / rate)
+            four_digits(RK4_STABILITY / rate)
         ))
     }
 

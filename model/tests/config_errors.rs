@@ -46,6 +46,27 @@ fn negative_mass_or_inertia_is_named() {
     assert!(e.contains("plant.izz"), "{e}");
 }
 
+/// One principal moment far above the sum of the other two (a unit slip in one
+/// field): no rigid body, and the run would turn non-finite within a second.
+/// Refused, naming the moment, in the vehicle and in the controllers' model;
+/// the seed's own table (I_z 0.13 % above I_x + I_y) and a pair scaled by 0.95
+/// (5 % past) are taken.
+#[test]
+fn inertias_no_rigid_body_has_are_named() {
+    let e = err("[plant]\nixx = 1000\n");
+    assert!(
+        e.contains("plant.ixx")
+            && e.contains("1000 kg.m2 is more than iyy + izz = 0.01147 kg.m2")
+            && e.contains("no rigid body"),
+        "{e}"
+    );
+    let e = err("[nominal]\nizz = 0.5\n");
+    assert!(e.contains("nominal.izz") && e.contains("ixx + iyy"), "{e}");
+    Scenario::from_toml("[plant]\nixx = 3.629e-3\niyy = 3.629e-3\n").unwrap();
+    let e = err("[plant]\nixx = 3.4e-3\niyy = 3.4e-3\n");
+    assert!(e.contains("plant.izz"), "{e}");
+}
+
 #[test]
 fn duration_below_one_control_step_is_named() {
     // 1e-4 s rounds to no step of the 1 ms control step; before the check the

@@ -131,7 +131,7 @@ impl Vehicle {
                     self.apply_limits();
                 }
                 if matches!(p.source, Source::Plant(_)) {
-                    self.warn_if_it_cannot_hover(id, v);
+                    self.warn_about_the_plant(id, v);
                 }
             }
             Some(why) => {
@@ -193,18 +193,24 @@ impl Vehicle {
     }
 
     /// A plant parameter is the user's to set, also to a vehicle its rotors cannot
-    /// lift (a take-off that fails is a test too); the ground station is told.
-    fn warn_if_it_cannot_hover(&mut self, id: &str, v: f64) {
+    /// lift (a take-off that fails is a test too) or to inertias no rigid body
+    /// has (they are set one at a time, and the way from one body to another
+    /// can pass through such a table); the ground station is told.
+    fn warn_about_the_plant(&mut self, id: &str, v: f64) {
         let Some(p) = self.cl.plant.params() else {
             return;
         };
-        if !p.can_hover() {
+        let warning = if !p.can_hover() {
             let (need, max) = (p.hover_omega(), p.omega_max);
-            self.text(
-                MavSeverity::MAV_SEVERITY_WARNING,
-                &format!("{id}={v}: cannot hover, {need:.0}>{max:.0} rad/s"),
-            );
-        }
+            format!("{id}={v}: cannot hover, {need:.0}>{max:.0} rad/s")
+        } else if let Err(e) = p.validate("") {
+            // the ranges hold (the value was set checked): a relation of the
+            // inertias, in 50 bytes
+            format!("{id}={v}: {} too large for a rigid body", e.field)
+        } else {
+            return;
+        };
+        self.text(MavSeverity::MAV_SEVERITY_WARNING, &warning);
     }
 
     /// The prefilter's speed limits from the MPC_* parameters.
@@ -339,45 +345,35 @@ mod tests {
                 })
                 .collect()
         };
-        assert_eq!(set(&mut v, "RP_MASS", 100.0), Some(100.0));
-        assert_eq!(
-            texts(&v),
-            [(
-                MavSeverity::MAV_SEVERITY_WARNING,
-                "RP_MASS=100: cannot hover, 2869>400 rad/s".to_string()
-            )]
+        let (warning, error) = (
+            MavSeverity::MAV_SEVERITY_WARNING,
+            MavSeverity::MAV_SEVERITY_ERROR,
         );
+        let says = |v: &Vehicle, severity, text: &str| {
+            assert_eq!(texts(v), [(severity, text.to_string())]);
+        };
+        assert_eq!(set(&mut v, "RP_MASS", 100.0), Some(100.0));
+        says(&v, warning, "RP_MASS=100: cannot hover, 2869>400 rad/s");
         assert_eq!(set(&mut v, "RP_MASS", 0.5), Some(0.5));
         assert!(texts(&v).is_empty(), "a plant that can hover: no warning");
         // a drag within its range but too fast for the RK4 step (kfrx / ixx =
         // 5236 1/s at 1 ms): refused, the plant unchanged
         assert_eq!(set(&mut v, "RP_KFRX", 20.0), Some(5.56e-4));
-        assert_eq!(
-            texts(&v),
-            [(
-                MavSeverity::MAV_SEVERITY_ERROR,
-                "RP_KFRX=20 refused: too fast for RK4 at 0.001 s".to_string()
-            )]
-        );
+        says(&v, error, "RP_KFRX=20 refused: too fast for RK4 at 0.001 s");
         assert_eq!(set(&mut v, "RP_KFRX", 1.0), Some(1.0));
+        // inertias are set one at a time: a table no rigid body has on the way
+        // from one body to another is taken, and the ground station warned
+        assert_eq!(set(&mut v, "RP_IZZ", 0.055), Some(0.055));
+        says(&v, warning, "RP_IZZ=0.055: izz too large for a rigid body");
+        assert_eq!(set(&mut v, "RP_IXX", 0.029), Some(0.029));
+        assert_eq!(set(&mut v, "RP_IYY", 0.029), Some(0.029));
+        assert!(texts(&v).is_empty(), "the Iris's inertias: no warning");
         // a projection bound is not set past the bound it pairs with
         assert_eq!(set(&mut v, "RC_LAMBDA1_MIN", 50.0), Some(1.0));
-        assert_eq!(
-            texts(&v),
-            [(
-                MavSeverity::MAV_SEVERITY_ERROR,
-                "RC_LAMBDA1_MIN=50 refused: above lambda1_max".to_string()
-            )]
-        );
+        says(&v, error, "RC_LAMBDA1_MIN=50 refused: above lambda1_max");
         // a value far out of range is shown as it was written, in full
         assert_eq!(set(&mut v, "RC_LAMBDA1_MIN", 1e30), Some(1.0));
-        assert_eq!(
-            texts(&v),
-            [(
-                MavSeverity::MAV_SEVERITY_ERROR,
-                "RC_LAMBDA1_MIN=1e30 refused: range [0, 1000]".to_string()
-            )]
-        );
+        says(&v, error, "RC_LAMBDA1_MIN=1e30 refused: range [0, 1000]");
         assert_eq!(set(&mut v, "RC_LAMBDA1_MAX", 60.0), Some(60.0));
         assert_eq!(set(&mut v, "RC_LAMBDA1_MIN", 50.0), Some(50.0));
         // a list request answers every parameter once, with its index

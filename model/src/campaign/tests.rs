@@ -11,7 +11,7 @@ seed = 3
 "sim.duration" = 12.0
 [vary]
 "plant.mass" = { uniform = [0.8, 1.2], relative = true }
-"plant.ixx, plant.iyy" = { normal = [1.0, 0.1], relative = true }
+"plant.ixx, plant.iyy, plant.izz" = { normal = [1.0, 0.1], relative = true }
 "disturbance.scale" = { choice = [0.0, 1.0, 2.0] }
 [reference]
 families = ["circle", "waypoints"]
@@ -39,9 +39,14 @@ fn sample_depends_only_on_seed_and_index() {
     assert!([0.0, 1.0, 2.0].contains(&col("disturbance.scale").as_float().unwrap()));
     assert_eq!(a.scenario.plant.mass, base.plant.mass * f);
     assert!((0.8..=1.2).contains(&f));
+    // one factor for the three moments: a rigid body's inertias stay one
     assert_eq!(
         a.scenario.plant.ixx / base.plant.ixx,
         a.scenario.plant.iyy / base.plant.iyy
+    );
+    assert_eq!(
+        a.scenario.plant.ixx / base.plant.ixx,
+        a.scenario.plant.izz / base.plant.izz
     );
     assert_eq!(a.scenario.sim.duration, 12.0);
 }
@@ -322,7 +327,8 @@ fn a_draw_that_varies_nothing_or_twice_is_refused() {
         prep("\"plant.mass, plant.ixx\" = { uniform = [0.8, 1.2], relative = true }").unwrap_err();
     assert_eq!(e.field, "vary.\"plant.mass, plant.ixx\"");
     assert!(
-        e.message.contains("varied by `plant.ixx, plant.iyy` too"),
+        e.message
+            .contains("varied by `plant.ixx, plant.iyy, plant.izz` too"),
         "{e:?}"
     );
     let e =

@@ -595,6 +595,39 @@ fn a_drag_too_fast_for_the_rk4_step_is_an_error() {
     assert!(p.step(1e-3).unwrap_err().contains("3927 1/s"));
 }
 
+/// Inertias no rigid body has (one principal moment far above the sum of the
+/// other two) are refused at initialisation, naming the moment, by each
+/// model that takes a quadrotor table: the closed loop and the plant (their
+/// vehicle), the controller (its nominal model).
+#[test]
+fn inertias_no_rigid_body_has_are_refused_at_initialisation() {
+    let refused = |m: &mut dyn CosimModel| {
+        let ixx = m.info().index_of("ixx").unwrap();
+        m.set(ixx, 1000.0).unwrap();
+        let e = m.initialize(0.0).unwrap_err();
+        assert!(
+            e.contains("`ixx`: 1000 kg.m2 is more than iyy + izz") && e.contains("no rigid body"),
+            "{e}"
+        );
+        // a table 5 % past the bound, as a measured one can be, is taken
+        m.set(ixx, 1.05 * (3.82e-3 + 7.65e-3)).unwrap();
+        m.initialize(0.0).unwrap();
+    };
+    refused(&mut QuadrotorModel::new());
+    refused(&mut PlantModel::new());
+    refused(&mut ControllerModel::new());
+    // in step mode, the next step refuses it and moves nothing
+    let mut q = QuadrotorModel::new();
+    let ixx = q.info().index_of("ixx").unwrap();
+    q.initialize(0.0).unwrap();
+    assert_eq!(q.step(1e-3).unwrap(), StepResult::Ok);
+    q.set(ixx, 1000.0).unwrap();
+    assert!(q.step(1e-3).unwrap_err().contains("no rigid body"));
+    assert_eq!(q.time(), 1e-3);
+    q.set(ixx, 3.82e-3).unwrap();
+    assert_eq!(q.step(1e-3).unwrap(), StepResult::Ok);
+}
+
 /// A gain bound above the bound it pairs with is refused at initialisation,
 /// named (each gain is set on its own, so only the whole table can be checked).
 #[test]
