@@ -79,12 +79,16 @@ impl Vehicle {
     }
 
     pub(super) fn heartbeat(&self) -> MavMessage {
+        // the flags of PX4's get_mavlink_navigation_mode: the auto modes and
+        // OFFBOARD are AUTO | STABILIZE | GUIDED; ORBIT, a POSCTL sub-mode,
+        // has the manual input in place of AUTO
         let mut base = MavModeFlag::MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
             | MavModeFlag::MAV_MODE_FLAG_STABILIZE_ENABLED
             | MavModeFlag::MAV_MODE_FLAG_GUIDED_ENABLED;
-        if !matches!(self.mode, Mode::Offboard | Mode::Orbit) {
-            base |= MavModeFlag::MAV_MODE_FLAG_AUTO_ENABLED;
-        }
+        base |= match self.mode {
+            Mode::Orbit => MavModeFlag::MAV_MODE_FLAG_MANUAL_INPUT_ENABLED,
+            _ => MavModeFlag::MAV_MODE_FLAG_AUTO_ENABLED,
+        };
         if self.armed {
             base |= MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED;
         }
@@ -524,6 +528,39 @@ mod tests {
             "{}",
             p.z
         );
+    }
+
+    /// HEARTBEAT's base mode carries PX4's flags for each mode, and its custom
+    /// mode PX4's main and sub mode.
+    #[test]
+    fn the_heartbeat_says_each_mode_as_px4_does() {
+        use MavModeFlag as F;
+        let mut v = vehicle();
+        let common = F::MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
+            | F::MAV_MODE_FLAG_STABILIZE_ENABLED
+            | F::MAV_MODE_FLAG_GUIDED_ENABLED;
+        let modes = [
+            (Mode::Takeoff, F::MAV_MODE_FLAG_AUTO_ENABLED, (4, 2)),
+            (Mode::Hold, F::MAV_MODE_FLAG_AUTO_ENABLED, (4, 3)),
+            (Mode::Mission, F::MAV_MODE_FLAG_AUTO_ENABLED, (4, 4)),
+            (Mode::Rtl, F::MAV_MODE_FLAG_AUTO_ENABLED, (4, 5)),
+            (Mode::Land, F::MAV_MODE_FLAG_AUTO_ENABLED, (4, 6)),
+            (Mode::Offboard, F::MAV_MODE_FLAG_AUTO_ENABLED, (6, 0)),
+            (Mode::Orbit, F::MAV_MODE_FLAG_MANUAL_INPUT_ENABLED, (3, 1)),
+        ];
+        for (mode, flag, (main, sub)) in modes {
+            v.mode = mode;
+            let MavMessage::HEARTBEAT(h) = v.heartbeat() else {
+                panic!()
+            };
+            assert_eq!(h.base_mode, common | flag, "{mode:?}");
+            assert_eq!(h.custom_mode, (main << 16) | (sub << 24), "{mode:?}");
+        }
+        arm_and_take_off(&mut v);
+        let MavMessage::HEARTBEAT(h) = v.heartbeat() else {
+            panic!()
+        };
+        assert!(h.base_mode.contains(F::MAV_MODE_FLAG_SAFETY_ARMED));
     }
 
     #[test]
