@@ -37,12 +37,13 @@ Any scenario can be an environment: ``RotorsimEnv(scenario=..., overrides=...)``
 
 from __future__ import annotations
 
-from typing import Any, Dict, Mapping, Optional, Sequence, Tuple
+from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple, Union
 
 import gymnasium
 import numpy as np
 from gymnasium import spaces
 from gymnasium.vector import AutoresetMode, VectorEnv
+from gymnasium.utils import seeding
 from gymnasium.vector.utils import batch_space
 
 from . import _array, _mapping, _native, _path, _real, _source, _type, _whole
@@ -103,6 +104,19 @@ def _num_envs(num_envs: Any) -> int:
             f"simulation, about 4 kB), got {n}"
         )
     return n
+
+
+def _seed_list(seed: Any, n: int) -> List[Optional[int]]:
+    """A vector's list of seeds: one per vehicle, each an int or None."""
+    if isinstance(seed, (str, bytes)) or not isinstance(seed, (Sequence, np.ndarray)):
+        raise TypeError(f"seed: expected an int, a list of {n} ints or None, got {_type(seed)}")
+    seeds = list(seed)
+    if len(seeds) != n:
+        raise ValueError(f"seed: {len(seeds)} seeds for {n} environments")
+    for i, s in enumerate(seeds):
+        if s is not None and (isinstance(s, (bool, np.bool_)) or not isinstance(s, (int, np.integer))):
+            raise TypeError(f"seed[{i}]: expected an int or None, got {_type(s)}")
+    return [None if s is None else int(s) for s in seeds]
 
 
 def _spaces(core: Any) -> Tuple[spaces.Box, spaces.Box]:
@@ -210,10 +224,24 @@ class RotorsimVecEnv(VectorEnv):
         self.control_dt: float = self._core.control_dt
 
     def reset(
-        self, *, seed: Optional[int] = None, options: Optional[Dict[str, Any]] = None
+        self,
+        *,
+        seed: Union[int, Sequence[Optional[int]], None] = None,
+        options: Optional[Dict[str, Any]] = None,
     ) -> Tuple[np.ndarray, Dict[str, Any]]:
-        super().reset(seed=seed)
-        self._core.seed(int(self.np_random.integers(0, 2**63)))
+        """``seed``: an int seeds the vector (vehicle i draws from stream i of
+        it); a list gives each vehicle its own, as ``RotorsimEnv.reset(seed=)``
+        seeds a single vehicle (``None`` in it: a fresh seed for that one)."""
+        if seed is None or isinstance(seed, (int, np.integer)):
+            super().reset(seed=None if seed is None else int(seed))
+            self._core.seed(int(self.np_random.integers(0, 2**63)))
+        else:
+            seeds = _seed_list(seed, self.num_envs)
+            super().reset(seed=None)
+            self._core.seed_each([
+                int((self.np_random if s is None else seeding.np_random(s)[0]).integers(0, 2**63))
+                for s in seeds
+            ])
         return self._core.reset(), {}
 
     def step(self, actions: Any) -> Tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, Dict[str, Any]]:

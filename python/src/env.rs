@@ -85,13 +85,27 @@ pub struct EnvCore {
     init_noise: [f64; 4],
     max_position_error: f64,
     max_tilt: f64,
-    rng: ChaCha8Rng,
+    /// Each vehicle's draws of initial states and campaign samples: its own
+    /// stream, so that a vehicle's episodes do not depend on when the others
+    /// end, and a vehicle seeded alone flies as a single environment so seeded.
+    rngs: Vec<ChaCha8Rng>,
     vehicles: Vec<Vehicle>,
     /// The pool that steps [`PARALLEL_FROM`] or more vehicles, with the id of
     /// the process that built it. A child of `os.fork()` has none of its
     /// parent's threads (rayon's global pool then waits for ever on workers
     /// that are not there), so the child builds its own.
     pool: Option<(u32, rayon::ThreadPool)>,
+}
+
+/// `n` streams of one seed: stream i for vehicle i.
+fn streams(seed: u64, n: usize) -> Vec<ChaCha8Rng> {
+    (0..n)
+        .map(|i| {
+            let mut r = ChaCha8Rng::seed_from_u64(seed);
+            r.set_stream(i as u64);
+            r
+        })
+        .collect()
 }
 
 impl EnvCore {
@@ -111,11 +125,12 @@ impl EnvCore {
         Ok(())
     }
 
-    fn draw(&mut self) -> anyhow::Result<ScenarioSim> {
+    fn draw(&mut self, i: usize) -> anyhow::Result<ScenarioSim> {
+        let rng = &mut self.rngs[i];
         let mut s = match &self.sampler {
             Some(sm) => {
                 // one of the campaign's samples, as a sweep of it runs them
-                let k = self.rng.gen_range(0..sm.campaign.samples);
+                let k = rng.gen_range(0..sm.campaign.samples);
                 let mut x = sm
                     .sample(k)
                     .map_err(|e| anyhow::anyhow!("campaign sample {k}: {e}"))?
@@ -128,7 +143,7 @@ impl EnvCore {
         let [np, na, nv, nr] = self.init_noise;
         let mut u = |a: f64| {
             if a > 0.0 {
-                self.rng.gen_range(-a..=a)
+                rng.gen_range(-a..=a)
             } else {
                 0.0
             }
@@ -144,7 +159,7 @@ impl EnvCore {
     }
 
     fn reset_vehicle(&mut self, i: usize) -> anyhow::Result<()> {
-        let sim = self.draw()?;
+        let sim = self.draw(i)?;
         self.vehicles[i] = Vehicle {
             sim: Mutex::new(sim),
             steps: 0,
@@ -310,7 +325,7 @@ impl EnvCore {
                 init_noise,
                 max_position_error,
                 max_tilt,
-                rng: ChaCha8Rng::seed_from_u64(seed),
+                rngs: streams(seed, n),
                 vehicles,
                 pool: None,
             })
@@ -356,9 +371,25 @@ impl EnvCore {
         }
     }
 
-    /// Reseed the draws of initial states and campaign samples.
+    /// Reseed the draws of initial states and campaign samples: vehicle i
+    /// draws from stream i of `seed` (vehicle 0's is the seed's first stream,
+    /// which a single environment draws from).
     fn seed(&mut self, seed: u64) {
-        self.rng = ChaCha8Rng::seed_from_u64(seed);
+        self.rngs = streams(seed, self.vehicles.len());
+    }
+
+    /// Reseed each vehicle's draws with its own seed, as [`seed`](Self::seed)
+    /// seeds a single environment.
+    fn seed_each(&mut self, seeds: Vec<u64>) -> PyResult<()> {
+        if seeds.len() != self.vehicles.len() {
+            return Err(PyValueError::new_err(format!(
+                "seed: {} seeds for {} environments",
+                seeds.len(),
+                self.vehicles.len()
+            )));
+        }
+        self.rngs = seeds.into_iter().map(ChaCha8Rng::seed_from_u64).collect();
+        Ok(())
     }
 
     /// Reset every vehicle; the observations (n × 20).

@@ -125,6 +125,36 @@ def test_vector_env_matches_its_single_vehicles_and_autoresets():
     assert np.linalg.norm(obs[0, 12:15]) < 0.1  # back near the hover point
 
 
+def test_a_vector_env_seeds_each_vehicle_as_a_single_env_is_seeded():
+    n = 3
+    vec = rotorsim.gym.HoverVecEnv(num_envs=n)
+    first, _ = vec.reset(seed=[5, 6, 7])
+    singles = [rotorsim.gym.HoverEnv() for _ in range(n)]
+    obs = [e.reset(seed=s)[0] for e, s in zip(singles, [5, 6, 7])]
+    np.testing.assert_array_equal(first, np.stack(obs))
+    for _ in range(20):
+        o, r, *_ = vec.step(np.full((n, 4), 0.01))
+        for i, e in enumerate(singles):
+            oi, ri, *_ = e.step(np.full(4, 0.01))
+            np.testing.assert_array_equal(o[i], oi)
+            assert r[i] == ri
+    # a vehicle's draw depends on its own seed only; None draws a fresh one
+    again, _ = vec.reset(seed=[5, 99, None])
+    np.testing.assert_array_equal(again[0], first[0])
+    assert not np.array_equal(again[1], first[1])
+    # one int: vehicle 0 as a single env with that seed, the others their own
+    by_int, _ = vec.reset(seed=5)
+    np.testing.assert_array_equal(by_int[0], first[0])
+    assert len({tuple(row) for row in by_int}) == n
+    np.testing.assert_array_equal(vec.reset(seed=5)[0], by_int)
+    with pytest.raises(ValueError, match="seed: 2 seeds for 3 environments"):
+        vec.reset(seed=[1, 2])
+    with pytest.raises(TypeError, match=r"seed\[0\]: expected an int or None"):
+        vec.reset(seed=[1.5, 2, 3])
+    with pytest.raises(TypeError, match="seed: expected an int, a list of 3 ints or None"):
+        vec.reset(seed="123")
+
+
 def test_bad_actions_raise():
     env = rotorsim.gym.HoverEnv()
     env.reset(seed=0)
