@@ -223,8 +223,9 @@ pub fn compute(trace: &Trace, window_start: f64) -> Option<Metrics> {
         let Some(u) = trace.column(name) else {
             continue;
         };
-        let effort: f64 = (first..n).map(|i| u[i] * u[i] * dt[i]).sum();
-        let tv: f64 = (first + 1..n).map(|i| (u[i] - u[i - 1]).abs()).sum();
+        // `0.0 +`: the sum of no terms is -0.0, which would print as "-0"
+        let effort: f64 = 0.0 + (first..n).map(|i| u[i] * u[i] * dt[i]).sum::<f64>();
+        let tv: f64 = 0.0 + (first + 1..n).map(|i| (u[i] - u[i - 1]).abs()).sum::<f64>();
         controls.push(ControlMetrics {
             signal: name.to_string(),
             effort,
@@ -271,6 +272,17 @@ mod tests {
         assert!((m.controls[0].effort - 10.0).abs() < 1e-9);
         // 99 jumps of 2 over 10 s
         assert!((m.controls[0].chattering - 19.8).abs() < 1e-9);
+    }
+
+    /// A window of one row has no change of a control: its chattering is 0,
+    /// not the -0 of an empty sum (printed "-0.0000e0").
+    #[test]
+    fn a_window_of_one_row_has_no_negative_zero() {
+        let mut tr = Trace::new(vec!["t".into(), "x".into(), "x_ref".into(), "U1".into()]);
+        tr.push(&[0.0, 0.0, 0.5, 1.0]);
+        tr.push(&[0.1, 0.0, 0.5, 1.0]);
+        let m = compute(&tr, 0.1).unwrap();
+        assert_eq!(m.controls[0].chattering.to_bits(), 0.0f64.to_bits());
     }
 
     /// The attitude's largest error is the largest norm over φ, θ, ψ, as the

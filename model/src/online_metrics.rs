@@ -377,8 +377,9 @@ impl OnlineMetrics {
             .iter()
             .map(|c| ControlMetrics {
                 signal: c.name.to_string(),
-                effort: c.effort,
-                chattering: c.tv / span,
+                // as the batch code: `0.0 +` makes an empty sum's -0.0 a 0
+                effort: 0.0 + c.effort,
+                chattering: (0.0 + c.tv) / span,
             })
             .collect();
         let saturation_time = 0.0 + self.saturated.map_or(0.0, |_| self.saturation);
