@@ -201,8 +201,9 @@ def simulate(
             in ``overrides`` is kept (and one at or past the duration raises
             ValueError).
         overrides: values merged into the scenario, nested
-            (``{"plant": {"mass": 2.0}}``) or dotted (``{"plant.mass": 2.0}``);
-            numpy arrays and scalars are taken as lists and numbers.
+            (``{"plant": {"mass": 2.0}}``) or dotted (``{"plant.mass": 2.0}``,
+            ``{"events.param_change[0].t": 5.0}`` into an array, set after the
+            merge); numpy arrays and scalars are taken as lists and numbers.
 
     Returns:
         A :class:`Result`. The trace columns are bit for bit those of the CLI's

@@ -131,7 +131,16 @@ pub fn scenario_and_metrics_start(
     source: Option<&Bound<'_, PyAny>>,
     overrides: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<anyhow::Result<(Scenario, bool)>> {
-    let mut over = overrides.map(|d| table(d, "")).transpose()?;
+    // a path into an array (`events.param_change[0].t`) is set on the whole
+    // scenario after the merge, as a campaign's [set] sets it
+    let (over, indexed) = match overrides {
+        Some(d) => {
+            let (plain, indexed) = split_indexed(d)?;
+            (Some(plain), indexed)
+        }
+        None => (None, Vec::new()),
+    };
+    let mut over = over.map(|d| table(&d, "")).transpose()?;
     let metrics_start = over
         .as_ref()
         .and_then(|o| o.get("sim"))
@@ -202,7 +211,12 @@ pub fn scenario_and_metrics_start(
     if let Some(o) = over {
         merge(&mut t, o);
     }
-    let parsed = Scenario::from_toml(&t.to_string()).map_err(|e| anyhow::anyhow!("{e}"));
+    let parsed = Scenario::from_toml(&t.to_string())
+        .and_then(|s| match indexed.is_empty() {
+            true => Ok(s),
+            false => rotorsim_model::campaign::apply_set(&s, &indexed),
+        })
+        .map_err(|e| anyhow::anyhow!("{e}"));
     Ok(parsed.and_then(|mut s| {
         if let Some(d) = duration {
             rotorsim::simulate::set_controller_and_duration(&mut s, None, Some(d))
@@ -210,6 +224,25 @@ pub fn scenario_and_metrics_start(
         }
         Ok((s, metrics_start))
     }))
+}
+
+/// The entries of `overrides` whose key indexes an array (`a.b[0].c`), apart
+/// from the others.
+#[allow(clippy::type_complexity)]
+fn split_indexed<'py>(
+    d: &Bound<'py, PyDict>,
+) -> PyResult<(Bound<'py, PyDict>, Vec<(String, toml::Value)>)> {
+    let plain = PyDict::new(d.py());
+    let mut indexed = Vec::new();
+    for (k, v) in d.iter() {
+        match k.extract::<String>() {
+            Ok(key) if key.contains('[') => {
+                indexed.push((key.clone(), to_toml_at(&v, &key, 1)?));
+            }
+            _ => plain.set_item(k, v)?,
+        }
+    }
+    Ok((plain, indexed))
 }
 
 fn preset_table(name: &str) -> toml::Table {

@@ -86,6 +86,33 @@ def test_a_dict_with_overrides_equals_the_cli_config(tmp_path):
     assert same_bits(p.trace["y"], trace["y"])
 
 
+def test_an_override_into_an_array_equals_the_cli_config(tmp_path):
+    # a path with an index, as a campaign's [set] takes it: seed000's parameter
+    # change moved to 5 s, against the file that writes the whole event
+    cfg = tmp_path / "s.toml"
+    cfg.write_text(
+        'preset = "seed000"\n[sim]\nduration = 8.0\n'
+        "[[events.param_change]]\nt = 5.0\nmass = 1.5\ninertia = 1.5\ndrag = 1.5\n"
+    )
+    trace, metrics = cli_trace(tmp_path, "--config", str(cfg))
+    r = rotorsim.simulate(
+        {"preset": "seed000"}, overrides={"sim.duration": 8.0, "events.param_change[0].t": 5.0}
+    )
+    assert_same_run(r, trace, metrics)
+    # merged tables first, then the indexed path: a sum's part set by index
+    w = rotorsim.simulate("hover", duration=1.0, overrides={
+        "disturbance": {"kind": "sum", "parts": [{"kind": "wind", "accel": 0.0}]},
+        "disturbance.parts[0].accel": 0.7,
+    })
+    assert 'accel = 0.7' in w.scenario_toml
+    with pytest.raises(ValueError, match=r"`events.param_change\[3\].t`: no such field"):
+        rotorsim.simulate("seed000", duration=1.0, overrides={"events.param_change[3].t": 5.0})
+    with pytest.raises(ValueError, match=r"`events.param_change\[0\].mass`: must be finite and positive"):
+        rotorsim.simulate("seed000", duration=1.0, overrides={"events.param_change[0].mass": -1.0})
+    with pytest.raises(ValueError, match=r"`events.param_change\[x\].t`: bad index `x`"):
+        rotorsim.simulate("seed000", duration=1.0, overrides={"events.param_change[x].t": 1.0})
+
+
 def test_numpy_values_in_overrides_are_the_plain_ones():
     # a numpy user passes arrays and numpy scalars; an np.int64 stays an integer
     # (sim.seed and sim.log_every take integers), an array becomes a list

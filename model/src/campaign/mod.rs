@@ -257,6 +257,28 @@ pub fn parse_path(text: &str) -> Result<Vec<Seg>, String> {
     Ok(out)
 }
 
+/// `base` with each (path, value) of `sets` set as a campaign's `[set]` sets
+/// it (`events.param_change[0].t`, `disturbance.parts[1].accel`: a path into
+/// an array too), then validated. An error names the path as written.
+pub fn apply_set(base: &Scenario, sets: &[(String, toml::Value)]) -> Result<Scenario, ConfigError> {
+    let mut value = toml::Value::try_from(base).map_err(|e| ConfigError {
+        field: String::new(),
+        message: format!("internal: the scenario does not serialise: {e}"),
+    })?;
+    for (key, x) in sets {
+        let path = parse_path(key).map_err(|message| ConfigError {
+            field: key.clone(),
+            message: message
+                .strip_prefix(&format!("`{key}`: "))
+                .map_or(message.clone(), str::to_string),
+        })?;
+        set_path(&mut value, &path, key, x.clone())?;
+    }
+    let s = Scenario::from_document(value)?;
+    s.validate()?;
+    Ok(s)
+}
+
 fn get_mut<'a>(v: &'a mut toml::Value, path: &[Seg]) -> Option<&'a mut toml::Value> {
     let mut cur = v;
     for s in path {
