@@ -354,7 +354,7 @@ pub fn observe_run<S: RowSink, P: Plant>(
     let ending = run_guarded(
         sim,
         s.sim.log_every,
-        &mut (sink, &mut online, (&mut last_t, &mut health)),
+        &mut ((sink, &mut online), (&mut last_t, &mut health)),
         progress,
     );
     let metrics = online.finish();

@@ -44,7 +44,7 @@ impl<S: RowSink + ?Sized> RowSink for &mut S {
 }
 
 /// Both sinks get every row; a `Break` from either stops the run, but the other
-/// still receives that row.
+/// still receives that row. More sinks nest: `((a, b), c)`.
 impl<A: RowSink, B: RowSink> RowSink for (A, B) {
     fn push(&mut self, row: &[f64]) -> ControlFlow<()> {
         let a = self.0.push(row);
@@ -59,24 +59,5 @@ impl<A: RowSink, B: RowSink> RowSink for (A, B) {
     fn control_step(&mut self, t: f64, wrench: &[f64; 4], omega: &[f64; 4]) {
         self.0.control_step(t, wrench, omega);
         self.1.control_step(t, wrench, omega);
-    }
-}
-
-impl<A: RowSink, B: RowSink, C: RowSink> RowSink for (A, B, C) {
-    fn push(&mut self, row: &[f64]) -> ControlFlow<()> {
-        let a = self.0.push(row);
-        let b = self.1.push(row);
-        let c = self.2.push(row);
-        if a.is_break() || b.is_break() || c.is_break() {
-            ControlFlow::Break(())
-        } else {
-            ControlFlow::Continue(())
-        }
-    }
-
-    fn control_step(&mut self, t: f64, wrench: &[f64; 4], omega: &[f64; 4]) {
-        self.0.control_step(t, wrench, omega);
-        self.1.control_step(t, wrench, omega);
-        self.2.control_step(t, wrench, omega);
     }
 }
