@@ -11,6 +11,15 @@ use rotorsim_model::quadrotor::QuadParams;
 use rotorsim_model::quantizer::{HysteresisQuantizer, QuantizerConfig, WrenchQuantizer};
 use rotorsim_model::scenario::preset;
 
+/// Every eigenvalue of the symmetric `m` is positive.
+fn positive_definite(m: &DMatrix<f64>) -> bool {
+    m.clone()
+        .symmetric_eigen()
+        .eigenvalues
+        .iter()
+        .all(|&l| l > 0.0)
+}
+
 fn ctx() -> ControllerContext {
     ControllerContext {
         nominal: QuadParams::default(),
@@ -31,12 +40,7 @@ fn elm_lyapunov_solution_satisfies_the_equation() {
         "{}",
         lyapunov_residual(&a, &p, &q)
     );
-    assert!(p
-        .clone()
-        .symmetric_eigen()
-        .eigenvalues
-        .iter()
-        .all(|&l| l > 0.0));
+    assert!(positive_definite(&p));
     // the surface the controller uses is eᵀPB = P12 e + P22 ė, of slope
     // P12/P22 = k2 q_e/(q_e + k1) (10 by design, docs/model.md#seed-001-controllers)
     let (p12, p22) = rotorsim_model::controller::elm_smc::surface_weights(g.k1, g.k2, g.q_e);
@@ -58,12 +62,7 @@ fn lqr_gain_satisfies_the_riccati_equation() {
         pm.norm()
     );
     assert!((&pm - pm.transpose()).norm() < 1e-9 * pm.norm());
-    assert!(pm
-        .clone()
-        .symmetric_eigen()
-        .eigenvalues
-        .iter()
-        .all(|&l| l > 0.0));
+    assert!(positive_definite(&pm));
     // K = R⁻¹BᵀP and A − BK is Hurwitz
     let k2 = r.clone().try_inverse().unwrap() * b.transpose() * &pm;
     assert!((&k - k2).norm() < 1e-12 * k.norm());
