@@ -383,8 +383,10 @@ pub fn campaign_until(l: &Loaded, args: &SweepArgs, out: &Path, stop: &AtomicBoo
     let ran = s.done - done.len() as u64;
     let cpu = cpu_seconds() - cpu0;
     eprintln!(
-        "{ran} runs, {} vehicle-steps in {wall:.2} s on {threads} threads: {:.2} M vehicle-steps/s ({:.2} M per CPU-second, {cpu:.2} CPU-s)",
+        "{ran} run{}, {} vehicle-steps in {wall:.2} s on {threads} thread{}: {:.2} M vehicle-steps/s ({:.2} M per CPU-second, {cpu:.2} CPU-s)",
+        if ran == 1 { "" } else { "s" },
         s.steps,
+        if threads == 1 { "" } else { "s" },
         s.steps as f64 / wall.max(1e-9) / 1e6,
         s.steps as f64 / cpu.max(1e-9) / 1e6
     );
