@@ -8,8 +8,12 @@
 //! [`AirframeMap`] produces (thrust `kp ω²` per rotor, reaction torque `kd ω²`),
 //! rewrites it in the plant's body frame ([`frames::frd_to_flu`]) and realises it
 //! on the plus frame with the plant's inverse mixer (docs/model.md#mixer). The
-//! rigid-body response is the X frame's; only the rotor gyroscopic term (tiny)
-//! and the saturation boundary follow the plus frame.
+//! rigid-body response is the X frame's wherever the plus frame can give that
+//! wrench within its rotor limits; the rotor gyroscopic term (tiny) and the
+//! motor lag act on the plus rotors. The Iris plant's plus arm (0.42 m) gives
+//! it the X frame's full roll and pitch torque, so a full roll or pitch command
+//! is realised exactly; only commands near the corners of the X's range (one
+//! rotor at the limit, the others stopped) are scaled down by the mixer.
 //!
 //! Motor outputs: PX4's HIL_ACTUATOR_CONTROLS `u` in 0..1 gives
 //! `ω = omega_idle + omega_scale·u` when armed and 0 when disarmed (Gazebo
@@ -155,6 +159,60 @@ mod tests {
         for i in 0..4 {
             assert!((got[i] - want[i]).abs() < 1e-9, "{got:?} {want:?}");
         }
+    }
+
+    /// The Iris's plus arm realises the X frame's full roll and full pitch
+    /// torque, and nearly every command of its flight range, exactly (the
+    /// torque scale stays 1); at the 0.22 m it had, a full roll command was
+    /// scaled to 0.52.
+    #[test]
+    fn the_iris_plus_frame_realises_full_roll_and_pitch_commands() {
+        let p = QuadParams::iris();
+        let m = AirframeMap::default();
+        let w = |u: [f64; 4]| m.px4_rotor_speeds(&u, true);
+        let scale = |u: [f64; 4]| {
+            let (t, tau) = m.wrench_frd(&p, &w(u));
+            let [u2, u3, u4] = frames::frd_to_flu(tau);
+            inverse_mixer(&p, &[t, u2, u3, u4]).torque_scale
+        };
+        for u in [
+            [0.0, 1.0, 1.0, 0.0],
+            [1.0, 0.0, 0.0, 1.0],
+            [1.0, 0.0, 1.0, 0.0],
+        ] {
+            assert_eq!(scale(u), 1.0, "{u:?}");
+        }
+        // the commands with every output in {0.3, 0.4, ..., 0.8} (hover is at
+        // 0.69): the share realised exactly, and the smallest torque scale
+        let grid = |p: &QuadParams| {
+            let mut exact = 0;
+            let mut least: f64 = 1.0;
+            for k in 0..6u32.pow(4) {
+                let u: [f64; 4] =
+                    std::array::from_fn(|i| 0.3 + 0.1 * ((k / 6u32.pow(i as u32)) % 6) as f64);
+                let (t, tau) = m.wrench_frd(p, &w(u));
+                let [u2, u3, u4] = frames::frd_to_flu(tau);
+                let s = inverse_mixer(p, &[t, u2, u3, u4]).torque_scale;
+                exact += (s == 1.0) as u32;
+                least = least.min(s);
+            }
+            (exact as f64 / 6f64.powi(4), least)
+        };
+        let (exact, least) = grid(&p);
+        // 1295 of the 1296 exactly; [0.3, 0.3, 0.8, 0.3] at 0.97
+        assert!(exact > 0.999 && least > 0.96, "{exact} {least}");
+        let mut narrow = p.clone();
+        narrow.arm_length = 0.22;
+        let (t, tau) = m.wrench_frd(&narrow, &w([0.0, 1.0, 1.0, 0.0]));
+        let [u2, u3, u4] = frames::frd_to_flu(tau);
+        let s = inverse_mixer(&narrow, &[t, u2, u3, u4]).torque_scale;
+        assert!((s - 0.52).abs() < 0.01, "{s}");
+        let (exact_narrow, least_narrow) = grid(&narrow);
+        // at 0.22 m: 92.7 % exactly, the least at 0.66
+        assert!(
+            exact_narrow < 0.93 && least_narrow < 0.67,
+            "{exact_narrow} {least_narrow}"
+        );
     }
 
     /// The seed-000 map: full output at the plant's rotor speed limit, hover

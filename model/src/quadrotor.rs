@@ -126,14 +126,19 @@ impl QuadParams {
     /// (PX4-SITL_gazebo-classic `models/iris/iris.sdf`: mass 1.5 kg, inertia
     /// 0.029125 / 0.029125 / 0.055225 kg m², `motorConstant` 5.84e-6, `momentConstant`
     /// 0.06, so kd = 0.06 · 5.84e-6; `maxRotVelocity` 1100 rad/s; `timeConstantUp`
-    /// 0.0125 s as the motor lag). The arm length is the plant's plus-frame arm that
-    /// realises the Iris's X-frame wrench (rotors at ±0.13 m forward, ±0.22 m / ±0.20 m
-    /// sideways; `rotorsim-autopilot`'s airframe map); the rotor inertia Jr and the
-    /// drag coefficients keep the seed-000 values (the Iris model has no linear drag).
+    /// 0.0125 s as the motor lag). The arm length is that of the plant's plus frame
+    /// that realises the Iris's X-frame wrench (rotors at ±0.13 m forward, ±0.22 m /
+    /// ±0.20 m sideways; `rotorsim-autopilot`'s airframe map): 0.22 + 0.20 m, so that
+    /// the plus frame has the X frame's full roll torque (both left rotors at the
+    /// limit, both right ones stopped: 0.42 kp ω_max²) within its own rotor limits.
+    /// At 0.22 m it had half, and the inverse mixer scaled a full roll command of
+    /// PX4's down to 0.52 of its torque. Pitch needs less (±0.13 m). The rotor
+    /// inertia Jr and the drag coefficients keep the seed-000 values (the Iris model
+    /// has no linear drag).
     pub fn iris() -> Self {
         QuadParams {
             mass: 1.5,
-            arm_length: 0.22,
+            arm_length: 0.42,
             kp: 5.84e-6,
             kd: 0.06 * 5.84e-6,
             ixx: 0.029125,

@@ -117,7 +117,7 @@ fn the_metrics_of_the_commands_do_not_depend_on_log_every() {
         let mut travel = RotorTravel::new(&columns, s.plant.hover_omega(), s.sim.metrics_start);
         let end = sim.run_with(
             log_every,
-            &mut (&mut trace, &mut online, &mut travel),
+            &mut ((&mut trace, &mut online), &mut travel),
             |_| ControlFlow::Continue(()),
         );
         assert!(end.status.is_ok());
