@@ -85,6 +85,8 @@ pub struct Px4Sim {
     baro: Baro,
     mag: [f64; 3],
     pub stats: Px4Stats,
+    /// When a rejected message was last logged, and how many were not since.
+    drop_logged: (Option<u64>, u64),
 }
 
 /// Whether a periodic message of `period_us` is due at `t_us` (on the 4 ms grid).
@@ -115,6 +117,7 @@ impl Px4Sim {
             baro,
             mag: [0.0; 3],
             stats: Px4Stats::default(),
+            drop_logged: (None, 0),
         }
     }
 
@@ -237,6 +240,13 @@ impl Px4Sim {
     /// previous outputs are then held.
     pub fn apply(&mut self, m: &HIL_ACTUATOR_CONTROLS_DATA) -> Result<(), String> {
         self.stats.actuator_msgs += 1;
+        // disarmed, the motors stop whatever the controls hold (a peer may mark
+        // stopped or unused outputs NaN): the controls are read only when armed
+        if !m.mode.contains(MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED) {
+            self.armed = false;
+            self.omega_x = self.map.px4_rotor_speeds(&[0.0; 4], false);
+            return Ok(());
+        }
         let u: [f64; 4] = std::array::from_fn(|i| m.controls[i] as f64);
         if let Some(i) = (0..4).find(|&i| !u[i].is_finite() || !(-1.0..=1.0).contains(&u[i])) {
             self.stats.actuator_rejected += 1;
@@ -245,9 +255,26 @@ impl Px4Sim {
                 u[i]
             ));
         }
-        self.armed = m.mode.contains(MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED);
-        self.omega_x = self.map.px4_rotor_speeds(&u, self.armed);
+        self.armed = true;
+        self.omega_x = self.map.px4_rotor_speeds(&u, true);
         Ok(())
+    }
+
+    /// The log line of a rejected message: the first, then at most one per
+    /// simulated second with the count of those not logged (PX4 sends 250 a
+    /// second, and a peer that keeps sending a bad one flooded the log).
+    pub fn drop_line(&mut self, e: &str) -> Option<String> {
+        let t = self.time_us();
+        let (last, quiet) = &mut self.drop_logged;
+        if last.is_some_and(|l| t < l + 1_000_000) {
+            *quiet += 1;
+            return None;
+        }
+        *last = Some(t);
+        Some(match std::mem::take(quiet) {
+            0 => e.to_string(),
+            n => format!("{e} ({n} more since the last line)"),
+        })
     }
 
     /// Advance the plant one 4 ms step under the held outputs.
@@ -513,8 +540,8 @@ fn drain(
         link.record_in(sysid, compid, &m, sim.time_us())?;
         match &m {
             MavMessage::HIL_ACTUATOR_CONTROLS(a) => {
-                if let Err(e) = sim.apply(a) {
-                    let _ = writeln!(log, "px4-sim: dropped: {e}");
+                if let Some(line) = sim.apply(a).err().and_then(|e| sim.drop_line(&e)) {
+                    let _ = writeln!(log, "px4-sim: dropped: {line}");
                 }
                 if a.flags
                     .contains(HilActuatorControlsFlags::HIL_ACTUATOR_CONTROLS_FLAGS_LOCKSTEP)
@@ -858,6 +885,22 @@ mod tests {
         assert!(s.apply(&bad).is_err());
         assert_eq!(s.omega_x, held);
         assert_eq!((s.stats.actuator_msgs, s.stats.actuator_rejected), (3, 2));
+        // logged: the first, then one a simulated second with the count between
+        let e = "HIL_ACTUATOR_CONTROLS.controls[2] = NaN";
+        assert_eq!(s.drop_line(e).as_deref(), Some(e));
+        assert_eq!(s.drop_line(e), None);
+        s.ticks += 250;
+        assert_eq!(
+            s.drop_line(e).unwrap(),
+            format!("{e} (1 more since the last line)")
+        );
+        // a disarm is taken whatever its controls hold: the motors stop
+        let mut off = controls(0.7, false);
+        off.controls[0] = f32::NAN;
+        off.controls[1] = 3.0;
+        s.apply(&off).unwrap();
+        assert!(!s.armed && s.omega_x == [0.0; 4]);
+        assert_eq!(s.stats.actuator_rejected, 2);
     }
 
     #[test]
