@@ -300,8 +300,12 @@ impl Px4Sim {
                 self.stats.heartbeats_rx += 1;
                 None
             }
-            MavMessage::COMMAND_LONG(c) if c.command == MavCmd::MAV_CMD_SET_MESSAGE_INTERVAL => {
-                let ok = c.param1 as u32 == HIL_STATE_QUATERNION_DATA::ID && c.param2.is_finite();
+            MavMessage::COMMAND_LONG(c) => {
+                // SET_MESSAGE_INTERVAL for HIL_STATE_QUATERNION (0: its default,
+                // off; -1: off); any other command is answered UNSUPPORTED
+                let ok = c.command == MavCmd::MAV_CMD_SET_MESSAGE_INTERVAL
+                    && c.param1 as u32 == HIL_STATE_QUATERNION_DATA::ID
+                    && c.param2.is_finite();
                 if ok {
                     self.state_interval_us = if c.param2 > 0.0 {
                         (c.param2 as u64).max(STEP_US)
