@@ -287,18 +287,29 @@ pub enum Piece {
 /// [now, now + h), and the holds between them.
 #[derive(Clone, Copy, Debug)]
 pub struct Split {
+    h: f64,
     left: f64,
     dt: f64,
     tol: f64,
+    /// What the holds up to the last update instant reached covered: the
+    /// partial periods (the first, when the interval starts between instants)
+    /// and the count of whole ones, so that `left` is `h − partial − whole·dt`,
+    /// counted, not the difference of as many subtractions (a single 100 s step
+    /// at 1 ms ended 1.1e-10 s short of its communication point).
+    partial: f64,
+    whole: u64,
 }
 
 impl Split {
     /// An interval of length `h` from time `t` on a clock of period `dt`.
     pub fn new(h: f64, dt: f64, t: f64) -> Self {
         Split {
+            h,
             left: h,
             dt,
             tol: SNAP * dt + (TIME_REL * t.abs()).min(TOL_MAX * dt),
+            partial: 0.0,
+            whole: 0,
         }
     }
 
@@ -320,7 +331,12 @@ impl Split {
         if self.left >= *rest - tol {
             // reaches the next update instant (an end within `tol` before it snaps onto it)
             let len = *rest;
-            self.left -= len;
+            if len == self.dt {
+                self.whole += 1;
+            } else {
+                self.partial += len;
+            }
+            self.left = self.h - self.partial - self.whole as f64 * self.dt;
             *rest = 0.0;
             Some(Piece::Hold(len))
         } else {

@@ -51,7 +51,7 @@ def test_invalid_value_reference(q):
     expect_error(q, get, [99999], text="invalid value reference 99999")
     # a Real accessed as Integer
     get_int = q.fmu.getInteger if q.version == "fmi2" else q.fmu.getInt32
-    expect_error(q, get_int, [q.vr["z"]], text="not a Integer")
+    expect_error(q, get_int, [q.vr["z"]], text="not an Integer")
     assert math.isfinite(q.get("z"))
 
 

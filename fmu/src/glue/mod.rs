@@ -260,10 +260,19 @@ impl Instance {
         let i = (vr as usize).wrapping_sub(1);
         match vars.get(i) {
             Some(v) if v.kind == kind => Ok(i),
-            Some(v) => Err(format!(
-                "value reference {vr} (`{}`) is a {:?}, not a {kind:?}",
-                v.name, v.kind
-            )),
+            Some(v) => {
+                // "an Integer", "a Real"
+                let a = |k: Kind| match format!("{k:?}").starts_with(['A', 'E', 'I', 'O', 'U']) {
+                    true => format!("an {k:?}"),
+                    false => format!("a {k:?}"),
+                };
+                Err(format!(
+                    "value reference {vr} (`{}`) is {}, not {}",
+                    v.name,
+                    a(v.kind),
+                    a(kind)
+                ))
+            }
             None => Err(format!("invalid value reference {vr}")),
         }
     }

@@ -143,23 +143,25 @@ impl CosimModel for ControllerModel {
             }
             let t = s.t0 + s.steps as f64 * dt;
             let sp = setpoint(&self.values, &l.reference, &mut s.prefilter, dt);
-            s.u = s.controller.update(&ControlInput {
+            let u = s.controller.update(&ControlInput {
                 t,
                 dt,
                 setpoint: &sp,
                 state: &state,
             });
-            s.mix = inverse_mixer(&s.nominal, &s.u);
             s.steps += 1;
-            if s.u.iter().any(|u| !u.is_finite()) {
+            if u.iter().any(|u| !u.is_finite()) {
                 // a measured state far beyond what the law can act on; an
-                // adaptive law keeps the non-finite weights, so it cannot go on
-                self.write_outputs();
+                // adaptive law keeps the non-finite weights, so it cannot go on.
+                // The outputs keep the last finite command: a host that reads
+                // them after this step (libcosim does) gets no NaN.
                 return Ok(StepResult::Terminated {
                     reason: format!("the controller's command at t = {t} s is not finite"),
                     last_successful_time: t,
                 });
             }
+            s.u = u;
+            s.mix = inverse_mixer(&s.nominal, &s.u);
         }
         self.write_outputs();
         Ok(StepResult::Ok)

@@ -439,6 +439,11 @@ fn controller_model_terminates_on_a_non_finite_command() {
     let (reason, t) = ended.expect("a non-finite command ends the run");
     assert!(reason.contains("not finite"), "{reason}");
     assert!((0.005..0.016).contains(&t), "ended at {t}");
+    // the outputs a host reads after it are the last finite command
+    for name in ["omega1", "omega4", "U1", "U2", "U3", "U4"] {
+        let v = c.get(info.index_of(name).unwrap());
+        assert!(v.is_finite(), "{name} = {v}");
+    }
 }
 
 #[test]
@@ -541,6 +546,27 @@ fn a_step_of_more_than_1e8_periods_is_refused() {
         // nothing moved: the next ordinary step is the first
         assert_eq!(m.time(), 0.0, "{}", entry.name);
         assert_eq!(m.step(1e-3).unwrap(), StepResult::Ok, "{}", entry.name);
+    }
+}
+
+/// A single long step ends on its communication point: the time left is
+/// counted in whole periods, not the difference of 100,000 subtractions (a
+/// 100 s step at 1 ms ended 1.1e-10 s short, 1e4 s 1.6e-6 s short).
+#[test]
+fn a_long_single_step_ends_on_its_communication_point() {
+    for (name, mut m) in [
+        (
+            "Quadrotor",
+            Box::new(QuadrotorModel::new()) as Box<dyn CosimModel>,
+        ),
+        ("DualNnSmc", Box::new(ControllerModel::new())),
+    ] {
+        m.initialize(0.0).unwrap();
+        assert_eq!(m.step(0.0137).unwrap(), StepResult::Ok, "{name}");
+        assert_eq!(m.step(100.0).unwrap(), StepResult::Ok, "{name}");
+        let t = m.time();
+        assert!((t - 100.0137).abs() <= 1e-13 * t, "{name}: {t}");
+        assert_eq!(m.step(0.001).unwrap(), StepResult::Ok, "{name}");
     }
 }
 
