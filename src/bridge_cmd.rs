@@ -37,11 +37,13 @@ pub struct BridgeArgs {
     /// Simulation speed as a multiple of real time.
     #[arg(long, default_value_t = 1.0)]
     pub speed: f64,
-    /// API link (MAVSDK) remote endpoint, PX4 SITL default.
-    #[arg(long, default_value = "127.0.0.1:14540")]
+    /// API link (MAVSDK) remote endpoint, PX4 SITL default. Not with
+    /// --instance or --count, which give each vehicle PX4's ports.
+    #[arg(long, default_value = "127.0.0.1:14540", conflicts_with_all = ["instance", "count"])]
     pub api: SocketAddr,
-    /// GCS link (QGroundControl, MAVProxy, pymavlink) remote endpoint.
-    #[arg(long, default_value = "127.0.0.1:14550")]
+    /// GCS link (QGroundControl, MAVProxy, pymavlink) remote endpoint. Not
+    /// with --instance or --count.
+    #[arg(long, default_value = "127.0.0.1:14550", conflicts_with_all = ["instance", "count"])]
     pub gcs: SocketAddr,
     /// Further UDP links (repeatable), host:port.
     #[arg(long = "udp")]

@@ -941,3 +941,21 @@ fn an_instance_past_the_last_port_is_refused_by_name() {
         );
     }
 }
+
+/// A fleet's or an instance's links are PX4's ports: an --api or --gcs given
+/// with them is refused, not dropped without a word.
+#[test]
+fn explicit_links_with_an_instance_or_a_fleet_are_refused() {
+    for args in [
+        ["--count", "3", "--api", "127.0.0.1:47100"],
+        ["--instance", "1", "--gcs", "127.0.0.1:47101"],
+    ] {
+        let out = rotorsim().arg("bridge").args(args).output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{err}");
+        assert!(
+            err.contains("cannot be used with") && err.contains(args[2]),
+            "{err}"
+        );
+    }
+}
