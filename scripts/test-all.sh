@@ -23,8 +23,18 @@ fi
 #    the lowest CPU priority so that the compiler keeps both cores; the log is
 #    printed when it is waited for.
 venv_log=$(mktemp)
-trap 'kill "${venv_pid:-}" 2>/dev/null || true; rm -f "$venv_log"' EXIT
+campaigns_log=$(mktemp)
+cleanup() {
+  # the background jobs, and the rotorsim runs the campaigns' test has started
+  if [ -n "${campaigns_pid:-}" ]; then
+    pkill -P "$campaigns_pid" 2>/dev/null || true
+  fi
+  kill "${venv_pid:-}" "${campaigns_pid:-}" 2>/dev/null || true
+  rm -f "$venv_log" "$campaigns_log"
+}
+trap cleanup EXIT
 venv_pid=""
+campaigns_pid=""
 if [ ! -x .venv/bin/python ] || ! .venv/bin/python -c "import fmpy, libcosimpy, ecospy, pymavlink, mavsdk, pytest, xdist, numpy, pandas, pyarrow, gymnasium, ray, maturin" 2>/dev/null; then
   python3 -m venv .venv
   nice -n 19 bash -c '
@@ -35,9 +45,24 @@ if [ ! -x .venv/bin/python ] || ! .venv/bin/python -c "import fmpy, libcosimpy, 
 fi
 export PATH="$PWD/.venv/bin:$PATH"
 
-# 3. Rust: formatting and lints first (any warning fails), then build everything
-#    in release and run every Rust test; then the behaviour fingerprint.
+# 3. Rust: formatting first; then the CLI and the published campaign sections'
+#    test (tests/published_campaigns.rs: about 5 CPU-minutes on the two cores),
+#    which run in the background at idle priority (SCHED_IDLE) from here to step 6,
+#    on whatever CPU the lints, the builds and the other tests leave (most of the
+#    Python tests wait on a bridge flying in real time). Its test binary is run
+#    directly, since `cargo test` would hold the build directory's lock against the
+#    builds below; the other tests skip it. Then the lints (any warning fails), the
+#    build of everything and every other Rust test; then the behaviour fingerprint.
+#    `--workspace` everywhere, so that every step builds the same units.
 cargo fmt --all --check
+campaigns_test=campaign_sections_of_results_md_are_what_sweep_and_claims_write_today
+campaigns_bin=$(cargo test --release --workspace --test published_campaigns --no-run 2>&1 |
+  tee /dev/stderr | sed -n 's/^ *Executable tests\/published_campaigns\.rs (\(.*\))$/\1/p')
+[ -x "$campaigns_bin" ] || { echo "tests/published_campaigns.rs was not built" >&2; exit 1; }
+idle="nice -n 19"
+command -v chrt >/dev/null 2>&1 && chrt --idle 0 true 2>/dev/null && idle="chrt --idle 0"
+$idle "$campaigns_bin" --exact "$campaigns_test" >"$campaigns_log" 2>&1 &
+campaigns_pid=$!
 cargo clippy --release --workspace --all-targets -- -D warnings
 cargo build --release --workspace --all-targets
 if [ -n "$venv_pid" ] && ! wait "$venv_pid"; then
@@ -46,7 +71,7 @@ if [ -n "$venv_pid" ] && ! wait "$venv_pid"; then
   exit 1
 fi
 cat "$venv_log"
-cargo test --release --workspace
+cargo test --release --workspace -- --skip "$campaigns_test"
 # (the comparison's part of the fingerprint is checked by tests/compare_cli.rs above)
 scripts/behaviour-hashes.sh --no-compare
 
@@ -60,12 +85,22 @@ scripts/behaviour-hashes.sh --no-compare
 .venv/bin/pip install -q --force-reinstall --no-deps target/wheels/rotorsim-*-abi3-*.whl
 
 # 5. Python client tests (fmpy, libcosimpy, ecospy, pymavlink, MAVSDK, MAVProxy,
-#    the rotorsim module with gymnasium and a local Ray instance). Four workers
+#    the rotorsim module with gymnasium and a local Ray instance). Eight workers
 #    (pytest-xdist) on the two cores: most of these tests wait on a bridge flying in
-#    real time or on a client's timeout, so four keep both cores busy. Every test
-#    starts its own servers on free loopback ports, so they do not meet.
+#    real time or on a client's timeout (with four, the cores were idle 58 % of the
+#    time). Every test starts its own servers on free loopback ports, so they do not meet.
 if ls tests/python/test_*.py >/dev/null 2>&1; then
-  .venv/bin/python -m pytest -q -n 4 tests/python
+  .venv/bin/python -m pytest -q -n 8 tests/python
+fi
+# The published campaign sections, started in step 3: waited for before step 6
+# rebuilds the rotorsim binary they run.
+campaigns_ok=0
+wait "$campaigns_pid" || campaigns_ok=$?
+campaigns_pid=""
+cat "$campaigns_log"
+if [ "$campaigns_ok" != 0 ]; then
+  echo "tests/published_campaigns.rs failed" >&2
+  exit 1
 fi
 # 6. A controller is one file plus one registry line: the feature-gated test
 #    controller is found by every front end. Last, because it rebuilds the

@@ -78,7 +78,7 @@ pub struct SweepArgs {
     /// for --replay, the first for --export).
     #[arg(long)]
     pub controller: Option<String>,
-    /// Also write the robustness section of this results file (e.g. docs/results.md).
+    /// Also write (or replace) the campaign's section of this results file (e.g. docs/results.md).
     #[arg(long)]
     pub results: Option<PathBuf>,
     /// No progress bar.
@@ -253,7 +253,7 @@ pub fn run(args: &SweepArgs) -> Result<i32> {
 }
 
 /// A finished campaign in `out`: samples.csv in (sample, controller) order,
-/// summary.json and report.html written (and the robustness section of
+/// summary.json and report.html written (and the campaign's section of
 /// `results`, when given); the summary, printed when `print`.
 pub fn finish(l: &Loaded, out: &Path, results: Option<&Path>, print: bool) -> Result<Summary> {
     let csv_path = out.join("samples.csv");
@@ -270,7 +270,11 @@ pub fn finish(l: &Loaded, out: &Path, results: Option<&Path>, print: bool) -> Re
     }
     if let Some(path) = results {
         report::write_results_section(path, l, &summary)?;
-        eprintln!("wrote the robustness section of {}", path.display());
+        eprintln!(
+            "wrote the `{}` campaign section of {}",
+            l.campaign.name,
+            path.display()
+        );
     }
     if print {
         eprintln!(

@@ -1,4 +1,4 @@
-//! summary.json, report.html and the robustness section of docs/results.md.
+//! summary.json, report.html and the campaign's section of docs/results.md.
 
 use rotorsim_model::health::RINGING_TRAVEL;
 use std::collections::BTreeMap;
