@@ -121,6 +121,9 @@ pub struct ArduStats {
     pub bad_size: u64,
     pub bad_rate: u64,
     pub lost_peer_reports: u64,
+    /// Servo packets from another address than the one before (a second SITL on
+    /// this port, or the first restarted on a new port); each is answered.
+    pub peer_changes: u64,
     pub crashes: u64,
 }
 
@@ -256,6 +259,9 @@ pub fn serve(
     let mut buf = vec![0u8; 65_536];
     let mut start: Option<Instant> = None;
     let mut heard = Instant::now();
+    // the latest sender, and when (simulated µs) a change of sender was last logged
+    let mut peer: Option<SocketAddr> = None;
+    let (mut changes_unlogged, mut change_logged_at) = (0u64, None::<u64>);
     while !cfg.stop.load(Ordering::Relaxed) {
         let (n, from) = match sock.recv_from(&mut buf) {
             Ok(x) => x,
@@ -287,6 +293,26 @@ pub fn serve(
         };
         start.get_or_insert_with(Instant::now);
         heard = Instant::now();
+        if let Some(was) = peer.filter(|p| *p != from) {
+            // logged at the first change, then at most once per simulated second
+            // (two SITLs on one port alternate at their frame rate)
+            sim.stats.peer_changes += 1;
+            changes_unlogged += 1;
+            if change_logged_at.is_none_or(|t| sim.t_us >= t + 1_000_000) {
+                writeln!(
+                    log,
+                    "ardupilot-sim: servo packets now come from {from}, not {was}, at t = {} us \
+                     ({changes_unlogged} change{} of sender since the last such line: a second \
+                     SITL on this port, or the first restarted on a new port); each packet is \
+                     answered to its sender",
+                    sim.t_us,
+                    if changes_unlogged == 1 { "" } else { "s" }
+                )?;
+                changes_unlogged = 0;
+                change_logged_at = Some(sim.t_us);
+            }
+        }
+        peer = Some(from);
         match sim.handle(&buf[..n]) {
             Ok(line) => {
                 sock.send_to(line.as_bytes(), from)?;

@@ -2,6 +2,7 @@
 one frame per servo packet at the packet's frame rate, both packet layouts,
 duplicates, bad packets, and the take-off / 2 m hold / landing flight."""
 
+import json
 import socket
 
 import autopilot_standin as s
@@ -33,3 +34,34 @@ def test_ardupilot_standin_takes_off_holds_2m_and_lands():
     assert rec["landed_at"] is not None and abs(rec["truth"][-1][1]) < 0.02
     print(f"ardupilot-sim: {summ['sim_time_s']:.1f} s simulated in {summ['wall_s']:.2f} s "
           f"(x{summ['speedup']:.1f} real time, including the stand-in)")
+
+
+def test_a_second_sender_is_reported_and_answered():
+    """Servo packets from a second address (a second SITL on the port, or the first
+    restarted on a new port) are answered to their sender; the change of sender is
+    counted and logged, the first at once and then at most once per simulated second."""
+    with s.Server("ardupilot-sim", "--duration", "5", kind=socket.SOCK_DGRAM) as srv:
+        socks = []
+        for _ in range(2):
+            k = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+            k.bind(("127.0.0.1", 0))
+            k.settimeout(5.0)
+            socks.append(k)
+        dest = ("127.0.0.1", srv.port)
+        answered = [0, 0]
+        # 200 frames at 400 Hz, the sender alternating every frame: 199 changes in 0.5 s
+        for count in range(1, 201):
+            k = count % 2
+            socks[k].sendto(s.servo_packet(400, count, [1000] * 4), dest)
+            reply, _ = socks[k].recvfrom(65536)
+            answered[k] += b"timestamp" in reply
+        for k in socks:
+            k.close()
+        srv.proc.terminate()
+        out, err = srv.proc.communicate(timeout=20)
+    assert answered == [100, 100], answered
+    lines = [l for l in err.splitlines() if "servo packets now come from" in l]
+    # within one simulated second: only the first change is logged
+    assert len(lines) == 1 and "(1 change of sender" in lines[0], err
+    summary = json.loads(out.strip().splitlines()[-1])
+    assert summary["stats"]["peer_changes"] == 199, summary["stats"]
