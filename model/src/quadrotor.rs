@@ -291,6 +291,10 @@ pub fn wrench_to_w2<S: Scalar>(p: &QuadParams, u: &[S; 4]) -> (S, [S; 4]) {
     (base, [-b + d, -a - d, b + d, a - d])
 }
 
+/// Torque requests [N m] larger than this are saturated in their direction
+/// before the mixer's arithmetic (any real vehicle saturates far below).
+const TORQUE_HUGE: f64 = 1e150;
+
 /// Inverse of eq. 2 with thrust priority (docs/model.md#mixer, engineering choice 2): the total
 /// thrust U1 is clamped to what four rotors can give, then the torque part
 /// (U2, U3, U4) is scaled down until every w^2 lies in [0, omega_max^2].
@@ -299,7 +303,16 @@ pub fn inverse_mixer(p: &QuadParams, u: &[f64; 4]) -> MixOutput {
     let w2_max = p.omega_max * p.omega_max;
     let u1_max = 4.0 * p.kp * w2_max;
     let u1 = u[0].clamp(0.0, u1_max);
-    let (base, dt) = wrench_to_w2(p, &[u1, u[1], u[2], u[3]]);
+    // A torque request past TORQUE_HUGE is brought down to it in its own
+    // direction first: saturated, its result depends on the direction alone,
+    // and at |U| ≳ 1e305 its w^2 overflowed to ±inf and the scaling gave NaN.
+    let m = u[1].abs().max(u[2].abs()).max(u[3].abs());
+    let f = if m > TORQUE_HUGE {
+        TORQUE_HUGE / m
+    } else {
+        1.0
+    };
+    let (base, dt) = wrench_to_w2(p, &[u1, u[1] * f, u[2] * f, u[3] * f]);
     let mut scale: f64 = 1.0;
     for d in dt {
         if d > 0.0 && base + d > w2_max {

@@ -140,6 +140,21 @@ fn saturation_is_reported_and_thrust_keeps_priority() {
     // negative thrust: rotors stop
     let m = inverse_mixer(&p, &[-1.0, 0.0, 0.0, 0.0]);
     assert!(m.saturated && m.omega == [0.0; 4]);
+    // a torque request of any finite size saturates in its direction (past
+    // 1e305 its w^2 overflowed and the rotor speeds were NaN)
+    for huge in [1e305, 1e308, f64::MAX] {
+        let m = inverse_mixer(&p, &[hover_thrust, huge, 0.0, -huge]);
+        let big = inverse_mixer(&p, &[hover_thrust, 1e6, 0.0, -1e6]);
+        assert!(m.saturated, "{huge}");
+        for (a, b) in m.omega.iter().zip(big.omega) {
+            assert!(
+                (a - b).abs() <= 1e-9 * p.omega_max,
+                "{huge}: {:?} {:?}",
+                m.omega,
+                big.omega
+            );
+        }
+    }
 }
 
 /// RK4 on the plant itself: 4th-order convergence on a smooth manoeuvre.
