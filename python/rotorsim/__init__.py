@@ -192,7 +192,7 @@ def simulate(
     Args:
         scenario: a preset name (see :func:`scenarios`), a path to a scenario TOML
             file, or a dict with a scenario file's tables (``{"preset": "hover",
-            "sim": {"duration": 5.0}}``). Default ``seed000``.
+            "sim": {"duration": 10.0}}``). Default ``seed000``.
         controller: a registry name (see :func:`controllers`); default the
             scenario's.
         duration: simulated seconds; default the scenario's. A duration that
@@ -526,7 +526,7 @@ def sweep(
         threads: local backend: worker threads (default every core).
         chunk_size: Ray backend: (sample, controller) pairs per task (default:
             about four tasks per CPU of the cluster).
-        results: also write the robustness section of this results file. It
+        results: also write (or replace) the campaign's section of this results file. It
             is checked before the campaign runs: not a folder, its folder
             created, an existing file writable.
 

@@ -29,8 +29,8 @@ Spaces and rules (one step = one control period, ``control_dt``, 1 ms):
   on this environment's scenario, from the environment's seed.
 * the vector form steps every vehicle in one native call (on every core from 64
   vehicles on) and resets an ended vehicle on its next step (next-step autoreset);
-  a single environment raises ``gymnasium.error.ResetNeeded`` on a step before
-  ``reset()`` or after its episode has ended.
+  a step before ``reset()`` raises ``gymnasium.error.ResetNeeded``, and so does a
+  single environment's step after its episode has ended.
 
 Any scenario can be an environment: ``RotorsimEnv(scenario=..., overrides=...)``.
 """
@@ -175,8 +175,11 @@ class RotorsimEnv(gymnasium.Env):
             raise gymnasium.error.ResetNeeded(
                 "call reset() first: no episode has started, or the last one has ended"
             )
-        a = _array(action, (4,), "action").reshape(1, 4)
-        obs, reward, terminated, truncated = self._core.step(a)
+        a = _array(action, (4,), "action")
+        bad = np.flatnonzero(~np.isfinite(a))
+        if bad.size:
+            raise ValueError(f"action[{bad[0]}]: must be finite, got {a[bad[0]]}")
+        obs, reward, terminated, truncated = self._core.step(a.reshape(1, 4))
         ended = bool(terminated[0]) or bool(truncated[0])
         self._episode = not ended
         return obs[0], float(reward[0]), bool(terminated[0]), bool(truncated[0]), {}
@@ -222,6 +225,9 @@ class RotorsimVecEnv(VectorEnv):
         self.action_space = batch_space(self.single_action_space, self.num_envs)
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.control_dt: float = self._core.control_dt
+        # no reset yet: a step raises, as a single environment's does (it began
+        # every vehicle's episode silently, from one fixed seed)
+        self._started = False
 
     def reset(
         self,
@@ -242,9 +248,12 @@ class RotorsimVecEnv(VectorEnv):
                 int((self.np_random if s is None else seeding.np_random(s)[0]).integers(0, 2**63))
                 for s in seeds
             ])
+        self._started = True
         return self._core.reset(), {}
 
     def step(self, actions: Any) -> Tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, Dict[str, Any]]:
+        if not self._started:
+            raise gymnasium.error.ResetNeeded("call reset() first: no episode has started")
         a = _array(actions, (self.num_envs, 4), "actions")
         obs, reward, terminated, truncated = self._core.step(a)
         return obs, reward, terminated, truncated, {}

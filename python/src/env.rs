@@ -74,6 +74,10 @@ const INIT_NOISE_LIMITS: [(&str, &str, f64); 4] = [
     ("rates", "rad/s", 1e6),
 ];
 
+/// Draws of a campaign's samples at a reset, one after the other invalid, before
+/// the reset gives up (a campaign whose samples are almost all invalid).
+const MAX_INVALID_DRAWS: usize = 1000;
+
 /// N vehicles on one scenario (optionally drawn from a campaign at each reset).
 #[pyclass(module = "rotorsim._native")]
 pub struct EnvCore {
@@ -129,12 +133,23 @@ impl EnvCore {
         let rng = &mut self.rngs[i];
         let mut s = match &self.sampler {
             Some(sm) => {
-                // one of the campaign's samples, as a sweep of it runs them
-                let k = rng.gen_range(0..sm.campaign.samples);
-                let mut x = sm
-                    .sample(k)
-                    .map_err(|e| anyhow::anyhow!("campaign sample {k}: {e}"))?
-                    .scenario;
+                // one of the campaign's samples, as a sweep of it runs them; an
+                // invalid one (a draw the scenario refuses, which a sweep counts
+                // apart and does not fly) is drawn again
+                let mut tries = 0;
+                let mut x = loop {
+                    let k = rng.gen_range(0..sm.campaign.samples);
+                    match sm.sample(k) {
+                        Ok(x) => break x.scenario,
+                        Err(e) if tries + 1 >= MAX_INVALID_DRAWS => {
+                            anyhow::bail!(
+                                "campaign: {MAX_INVALID_DRAWS} draws in a row were invalid \
+                                 samples, the last sample {k}: {e}"
+                            )
+                        }
+                        Err(_) => tries += 1,
+                    }
+                };
                 x.controller = self.base.controller.clone();
                 x
             }

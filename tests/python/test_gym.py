@@ -103,6 +103,36 @@ seed = 1
     assert len(falls) == samples, falls
 
 
+def test_an_invalid_campaign_sample_is_drawn_again(tmp_path):
+    """A draw the scenario refuses (a negative mass from a normal draw) is not
+    flown, as a sweep does not fly it: the reset draws another sample, and a
+    vector environment's autoresets go on (they raised in mid-episode)."""
+    camp = tmp_path / "neg.toml"
+    camp.write_text("""name = "neg"
+base = "hover"
+controllers = ["pd"]
+samples = 6
+seed = 3
+[set]
+"sim.duration" = 0.005
+"sim.metrics_start" = 0.0
+[vary]
+"plant.mass" = { normal = [0.5, 0.5] }
+""")
+    env = rotorsim.gym.HoverEnv(campaign=str(camp), init_noise=(0, 0, 0, 0))
+    for seed in range(40):
+        env.reset(seed=seed)
+    vec = rotorsim.gym.HoverVecEnv(num_envs=2, campaign=str(camp))
+    vec.reset(seed=[0, 1])
+    for _ in range(300):
+        obs, *_ = vec.step(np.zeros((2, 4)))
+    assert np.isfinite(obs).all()
+    # a campaign of invalid samples only is refused at once, as a sweep refuses it
+    camp.write_text(camp.read_text().replace("normal = [0.5, 0.5]", "uniform = [-2.0, -1.0]"))
+    with pytest.raises(ValueError, match=r"plant\.mass.*each of the first 6 samples is invalid"):
+        rotorsim.gym.HoverEnv(campaign=str(camp))
+
+
 def test_vector_env_matches_its_single_vehicles_and_autoresets():
     n = 8
     envs = gym.make_vec("rotorsim/Hover-v0", num_envs=n, vectorization_mode="vector_entry_point")
@@ -268,6 +298,23 @@ def test_a_single_env_steps_only_inside_an_episode():
         env.step(hover)
     env.reset()
     env.step(hover)
+    # a non-finite action is named as the single environment's argument
+    bad = hover.copy()
+    bad[2] = np.nan
+    with pytest.raises(ValueError, match=r"^action\[2\]: must be finite, got nan"):
+        env.step(bad)
+
+
+def test_a_vector_env_steps_only_after_a_reset():
+    # its first step began every vehicle's episode silently, from one fixed seed
+    import gymnasium
+    from rotorsim.gym import HoverVecEnv
+    vec = HoverVecEnv(num_envs=2)
+    with pytest.raises(gymnasium.error.ResetNeeded):
+        vec.step(np.zeros((2, 4)))
+    vec.reset(seed=1)
+    obs, *_ = vec.step(np.zeros((2, 4)))
+    assert np.isfinite(obs).all()
 
 
 def test_a_forked_child_steps_a_large_vector_env():
