@@ -250,6 +250,25 @@ fn bad_input_names_the_field() {
     assert!(String::from_utf8_lossy(&o.stderr).contains("samples"));
     let o = sweep(&["--campaign", "no-such-campaign"]);
     assert!(String::from_utf8_lossy(&o.stderr).contains("robustness"));
+    // --controller without --replay or --export flew every controller without a word
+    let o = sweep(&[
+        "--campaign",
+        s(&c),
+        "--controller",
+        "pd",
+        "--out",
+        s(&d.path().join("p")),
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        e.contains("--controller `pd` selects the controller of --replay or --export"),
+        "{e}"
+    );
+    assert!(!d.path().join("p").exists(), "nothing is flown");
+    // --list lists the built-in campaigns, and takes no --campaign
+    let o = sweep(&["--list", "--campaign", s(&c)]);
+    assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("--list"));
 }
 
 /// The built-in campaigns run over every registry controller (a short slice

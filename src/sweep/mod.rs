@@ -53,7 +53,7 @@ pub struct SweepArgs {
     #[arg(long, required_unless_present = "list")]
     pub campaign: Option<String>,
     /// List the built-in campaigns.
-    #[arg(long)]
+    #[arg(long, conflicts_with = "campaign")]
     pub list: bool,
     /// Number of samples (overrides the campaign's `samples`).
     #[arg(long)]
@@ -212,6 +212,14 @@ pub fn run(args: &SweepArgs) -> Result<i32> {
             );
         }
         return Ok(0);
+    }
+    if let (Some(c), None, None) = (&args.controller, args.replay, args.export) {
+        // it flew every controller of the campaign without a word
+        bail!(
+            "--controller `{c}` selects the controller of --replay or --export; a campaign \
+             flies the controllers of its `controllers` list (for fewer, write a campaign \
+             file that names them)"
+        );
     }
     let l = load(args)?;
     let out = args
