@@ -46,7 +46,7 @@ fi
 export PATH="$PWD/.venv/bin:$PATH"
 
 # 3. Rust: formatting first; then the CLI and the published campaign sections'
-#    test (tests/published_campaigns.rs: about 5 CPU-minutes on the two cores),
+#    test (tests/published_campaigns.rs: about 10 CPU-minutes, 5.3 minutes alone),
 #    which run in the background at idle priority (SCHED_IDLE) from here to step 6,
 #    on whatever CPU the lints, the builds and the other tests leave (most of the
 #    Python tests wait on a bridge flying in real time). Its test binary is run
