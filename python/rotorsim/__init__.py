@@ -137,6 +137,15 @@ def _whole(value: Any, name: str) -> int:
     return int(value)
 
 
+def _workers(value: Any, name: str) -> int:
+    """A worker-thread count; a negative one is refused here, with the words the
+    native check gives 0 (the command line's parser read "-1" as a bad digit)."""
+    n = _whole(value, name)
+    if n < 0:
+        raise ValueError(f"{name}: {n} worker threads; give 1 to 1024, or leave it out for one per core")
+    return n
+
+
 def _flag(value: Any, name: str) -> bool:
     if not isinstance(value, (bool, np.bool_)):
         raise TypeError(f"{name}: expected True or False, got {_type(value)}")
@@ -367,7 +376,7 @@ def compare(
         if names:
             argv.append(_opt("--controllers", ",".join(names)))
         if jobs is not None:
-            argv.append(_opt("--jobs", _whole(jobs, "jobs")))
+            argv.append(_opt("--jobs", _workers(jobs, "jobs")))
         code = _cli(_native.compare, argv)
         if code == 130:
             raise KeyboardInterrupt("compare interrupted; no table written")
@@ -552,7 +561,7 @@ def sweep(
             if resume:
                 argv.append("--resume")
             if threads is not None:
-                argv.append(_opt("--threads", _whole(threads, "threads")))
+                argv.append(_opt("--threads", _workers(threads, "threads")))
             if results is not None:
                 argv.append(_opt("--results", results))
             code, summary = _cli(_native.sweep_local, argv)

@@ -310,12 +310,14 @@ def test_bad_arguments_of_the_commands(tmp_path, monkeypatch):
     with pytest.raises(ValueError, match="invalid value '-1' for 'seed'"):
         rotorsim.identify(seed=-1)
     # worker threads: 0 and counts in the billions are refused before any thread starts
+    # (a negative one read "invalid digit found in string")
     for jobs in (0, -1, 10**11):
-        with pytest.raises(ValueError, match="jobs") as e:
+        with pytest.raises(ValueError, match="jobs: .* give 1 to 1024") as e:
             rotorsim.compare(scenarios=["hover"], controllers=["pd"], jobs=jobs)
         assert "--" not in str(e.value), str(e.value)
-    with pytest.raises(ValueError, match="threads: .* give 1 to 1024"):
-        rotorsim.sweep("robustness", samples=1, threads=10**11)
+    for threads in (-1, 10**11):
+        with pytest.raises(ValueError, match="threads: .* give 1 to 1024"):
+            rotorsim.sweep("robustness", samples=1, threads=threads)
     # an empty list is not the default
     for kw in ({"controllers": []}, {"scenarios": []}):
         with pytest.raises(ValueError, match="an empty list"):
