@@ -13,10 +13,11 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 TARGET="${CARGO_TARGET_DIR:-target}"
 
-# The README's build selection: after `cargo build --release --workspace --all-targets`
-# (the test command's) nothing is rebuilt. A narrower `-p` selection unifies the
-# dependencies' features differently and recompiles them (about 2 min here).
-BUILD=(cargo build --release --workspace --all-targets)
+# The test command's build selection (scripts/test-all.sh): after it nothing is
+# rebuilt. A narrower `-p` selection, or one without the tests (whose
+# dev-dependencies turn on more features), unifies the dependencies' features
+# differently and recompiles them (about 2 min here).
+BUILD=(cargo build --release --workspace --lib --bins --tests --examples)
 "${BUILD[@]}"
 LIB="$TARGET/release/librotorsim_fmu.so"
 TOOL="$TARGET/release/fmu-tool"

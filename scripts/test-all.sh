@@ -21,7 +21,10 @@ fi
 #    build script reads it; a different one would rebuild the Python module's
 #    crates). Its packages install (mostly download) while step 3 compiles, at
 #    the lowest CPU priority so that the compiler keeps both cores; the log is
-#    printed when it is waited for.
+#    printed when it is waited for. `--no-compile`: Python compiles a module when
+#    it is first imported; compiling all of them at install (Ray, pandas, pyarrow
+#    …) doubled the install's CPU time (35 → 14 s user), almost all for modules
+#    no test imports.
 venv_log=$(mktemp)
 campaigns_log=$(mktemp)
 cleanup() {
@@ -38,8 +41,8 @@ campaigns_pid=""
 if [ ! -x .venv/bin/python ] || ! .venv/bin/python -c "import fmpy, libcosimpy, ecospy, pymavlink, mavsdk, pytest, xdist, numpy, pandas, pyarrow, gymnasium, ray, maturin" 2>/dev/null; then
   python3 -m venv .venv
   nice -n 19 bash -c '
-    .venv/bin/pip install -q --upgrade pip
-    .venv/bin/pip install -q -r tests/python/requirements.txt
+    .venv/bin/pip install -q --no-compile --upgrade pip
+    .venv/bin/pip install -q --no-compile -r tests/python/requirements.txt
   ' >"$venv_log" 2>&1 &
   venv_pid=$!
 fi
@@ -52,8 +55,10 @@ export PATH="$PWD/.venv/bin:$PATH"
 #    Python tests wait on a bridge flying in real time). Its test binary is run
 #    directly, since `cargo test` would hold the build directory's lock against the
 #    builds below; the other tests skip it. Then the lints (any warning fails), the
-#    build of everything and every other Rust test; then the behaviour fingerprint.
-#    `--workspace` everywhere, so that every step builds the same units.
+#    build of everything the tests run (the criterion benchmarks are linted, and so
+#    type-checked, by clippy, but not built: nothing here runs them) and every other
+#    Rust test; then the behaviour fingerprint. `--workspace` everywhere, so that
+#    every step builds the same units.
 cargo fmt --all --check
 campaigns_test=campaign_sections_of_results_md_are_what_sweep_and_claims_write_today
 campaigns_bin=$(cargo test --release --workspace --test published_campaigns --no-run 2>&1 |
@@ -64,7 +69,7 @@ command -v chrt >/dev/null 2>&1 && chrt --idle 0 true 2>/dev/null && idle="chrt 
 $idle "$campaigns_bin" --exact "$campaigns_test" >"$campaigns_log" 2>&1 &
 campaigns_pid=$!
 cargo clippy --release --workspace --all-targets -- -D warnings
-cargo build --release --workspace --all-targets
+cargo build --release --workspace --lib --bins --tests --examples
 if [ -n "$venv_pid" ] && ! wait "$venv_pid"; then
   cat "$venv_log"
   echo "installing the Python packages into .venv failed" >&2

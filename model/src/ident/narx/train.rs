@@ -29,6 +29,15 @@ struct NarxProblem<'a> {
     /// The network models increments of an integrating output: parallel-mode and
     /// validation errors are measured on the summed (integrated) output.
     integrating: bool,
+    /// The last parallel-mode free run, (θ, ŷ[..n_train]). The validation free run
+    /// from the same θ computes the same ŷ over the training part, so it continues
+    /// this one from n_train (Levenberg–Marquardt validates the θ it just accepted).
+    last_free_run: Option<(Vec<f64>, Vec<f64>)>,
+}
+
+/// Bit-for-bit equality of two parameter vectors.
+fn same_bits(a: &[f64], b: &[f64]) -> bool {
+    a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
 }
 
 fn cumsum_in_place(v: &mut [f64]) {
@@ -52,13 +61,17 @@ impl<'a> NarxProblem<'a> {
         }
         // Free run over the whole record from its first samples; the error is measured
         // on the held-out tail only (no re-initialisation from noisy measurements there).
+        let (y_init, k0) = match &self.last_free_run {
+            Some((t, yh)) if same_bits(t, theta) => (yh.as_slice(), self.n_train),
+            _ => (self.y, self.s.start()),
+        };
         let yh = simulate_scaled(
             theta,
             self.hidden,
             &self.s,
             self.u,
-            self.y,
-            self.s.start(),
+            y_init,
+            k0,
             self.n_val_end,
         );
         Some(match yh {
@@ -89,6 +102,7 @@ impl<'a> LeastSquaresProblem for NarxProblem<'a> {
             if self.integrating {
                 cumsum_in_place(r.as_mut_slice());
             }
+            self.last_free_run = Some((th.to_vec(), yh));
             Some(r)
         } else {
             let mut x = vec![0.0; self.s.n_inputs()];
@@ -316,6 +330,7 @@ fn train_from(
         n_val_end: un.len(),
         parallel: false,
         integrating: cfg.integrating_output,
+        last_free_run: None,
     };
     let sp = levenberg_marquardt(&mut prob, theta0, &cfg.lm);
     let sp_val = prob.validation_mse(&sp.theta).unwrap_or(sp.final_mse);
@@ -383,5 +398,55 @@ fn train_from(
         candidates: Vec::new(),
         settles: ok,
         ensemble: Vec::new(),
+    }
+}
+
+#[cfg(test)]
+mod free_run_reuse {
+    use super::*;
+
+    /// The validation run continued from the last parallel-mode residual pass gives,
+    /// bit for bit, what the run from the record's first samples gives.
+    #[test]
+    fn validation_after_a_parallel_pass_is_the_full_free_run() {
+        let n = 400;
+        let u: Vec<f64> = (0..n).map(|k| (0.05 * k as f64).sin()).collect();
+        let y: Vec<f64> = (0..n)
+            .map(|k| 0.3 * (0.05 * k as f64 - 0.2).sin())
+            .collect();
+        let s = NarxStructure::SEED;
+        for integrating in [false, true] {
+            let problem = |u, y| NarxProblem {
+                s,
+                hidden: 3,
+                u,
+                y,
+                n_train: 300,
+                n_val_end: n,
+                parallel: true,
+                integrating,
+                last_free_run: None,
+            };
+            let mut rng = ChaCha8Rng::seed_from_u64(7);
+            let theta = DVector::from_vec(init_theta(s.n_inputs(), 3, &mut rng));
+            let other = theta.map(|v| v * 0.9);
+            let mut warm = problem(&u, &y);
+            warm.residuals(&theta).expect("admissible");
+            assert!(warm.last_free_run.is_some());
+            for th in [&theta, &other] {
+                let cold = problem(&u, &y).validation_stats(th.as_slice()).unwrap();
+                let reused = warm.validation_stats(th.as_slice()).unwrap();
+                assert_eq!(
+                    cold.0.to_bits(),
+                    reused.0.to_bits(),
+                    "integrating {integrating}"
+                );
+                assert_eq!(
+                    cold.1.to_bits(),
+                    reused.1.to_bits(),
+                    "integrating {integrating}"
+                );
+            }
+        }
     }
 }
