@@ -192,6 +192,12 @@ fn sigint_then_resume_equals_an_uninterrupted_run() {
     common::interrupt(&child);
     let out = child.wait_with_output().unwrap();
     common::assert_exit(&out, 130);
+    let said = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        said.contains("interrupted: ")
+            && said.contains("continue with the same command and --resume"),
+        "{said}"
+    );
     let partial = std::fs::read_to_string(&csv).unwrap().lines().count();
     assert!(partial > 20 && partial < 601, "{partial} rows");
     // the same command without --resume refuses to overwrite

@@ -566,7 +566,10 @@ def sweep(
                 argv.append(_opt("--results", results))
             code, summary = _cli(_native.sweep_local, argv)
             if code == 130:
-                raise KeyboardInterrupt(f"sweep interrupted; finished rows are in {out}/samples.csv")
+                raise KeyboardInterrupt(
+                    f"sweep interrupted; the finished rows are in {out}/samples.csv: "
+                    f"continue with the same call, out={out!r} and resume=True"
+                )
             if code != 0:
                 raise RuntimeError(f"sweep ended with exit code {code}")
         elif backend == "ray":

@@ -308,10 +308,15 @@ pub fn append_rows(out: &Path, records: &[Vec<String>]) -> Result<()> {
 /// Run (or resume) the campaign into `out/samples.csv`. 0 when complete, 130
 /// when interrupted by SIGINT (the file then holds every finished row).
 pub fn campaign(l: &Loaded, args: &SweepArgs, out: &Path) -> Result<i32> {
-    crate::interrupt::on_sigint(|stop| campaign_until(l, args, out, stop))
+    let code = crate::interrupt::on_sigint(|stop| campaign_until(l, args, out, stop))?;
+    if code == 130 {
+        eprintln!("continue with the same command and --resume");
+    }
+    Ok(code)
 }
 
-/// [`campaign`], stopped between runs once `stop` is set (130).
+/// [`campaign`], stopped between runs once `stop` is set (130). The caller says
+/// how to continue (the command line's flag, the Python keyword).
 pub fn campaign_until(l: &Loaded, args: &SweepArgs, out: &Path, stop: &AtomicBool) -> Result<i32> {
     // before samples.csv is created: a refused count leaves no file behind
     // that the next run would have to --resume
@@ -393,7 +398,7 @@ pub fn campaign_until(l: &Loaded, args: &SweepArgs, out: &Path, stop: &AtomicBoo
     let _ = std::io::stderr().flush();
     if stop.load(Ordering::SeqCst) && s.done < total {
         eprintln!(
-            "interrupted: {} of {total} runs are in {}; continue with the same command and --resume",
+            "interrupted: {} of {total} runs are in {}",
             s.done,
             csv_path.display()
         );

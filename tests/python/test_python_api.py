@@ -394,6 +394,21 @@ def test_ctrl_c_stops_a_long_comparison_with_keyboard_interrupt(tmp_path):
     assert len(r["rows"]) == 1
 
 
+def test_ctrl_c_stops_a_sweep_and_resume_true_finishes_it(tmp_path, capfd):
+    out = tmp_path / "s"
+    # 20 samples x the campaign's controllers on one thread: a few seconds of work
+    with _ctrl_c_after(0.3), pytest.raises(KeyboardInterrupt, match=r"resume=True") as e:
+        rotorsim.sweep("robustness", samples=20, threads=1, out=out)
+    assert str(out) in str(e.value)
+    # the command line's flag is not what a Python caller passes
+    assert "--resume" not in capfd.readouterr().err
+    done = (out / "samples.csv").read_text().count("\n")
+    # the call the message names continues the campaign, skipping the finished rows
+    s = rotorsim.sweep("robustness", samples=20, threads=1, out=out, resume=True)
+    rows = (out / "samples.csv").read_text().count("\n")
+    assert rows > done and s["out"] == str(out)
+
+
 def _long_hover(d, duration):
     f = d / f"hover{duration:.0f}.toml"
     f.write_text(f'preset = "hover"\nname = "hover{duration:.0f}"\n[sim]\nduration = {duration}\n'
