@@ -23,8 +23,8 @@ fi
 #    the lowest CPU priority so that the compiler keeps both cores; the log is
 #    printed when it is waited for. `--no-compile`: Python compiles a module when
 #    it is first imported; compiling all of them at install (Ray, pandas, pyarrow
-#    …) doubled the install's CPU time (35 → 14 s user), almost all for modules
-#    no test imports.
+#    …) took the install 35 s of user CPU against 14 s without (download cache
+#    warm), almost all for modules no test imports.
 venv_log=$(mktemp)
 campaigns_log=$(mktemp)
 cleanup() {
