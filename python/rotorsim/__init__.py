@@ -531,10 +531,13 @@ def sweep(
             samples.csv, summary.json and report.html, the same files for both
             backends.
         resume: continue an interrupted campaign in ``out``, skipping its
-            finished (sample, controller) pairs.
+            finished (sample, controller) pairs (a folder without one starts
+            the campaign, as ``rotorsim sweep --resume`` does).
         threads: local backend: worker threads (default every core).
         chunk_size: Ray backend: (sample, controller) pairs per task (default:
-            about four tasks per CPU of the cluster).
+            about four tasks per CPU of the cluster, at most 64 pairs each). A
+            chunk's rows reach samples.csv when it finishes: Ctrl-C loses the
+            running chunks' work.
         results: also write (or replace) the campaign's section of this results file. It
             is checked before the campaign runs: not a folder, its folder
             created, an existing file writable.
@@ -548,6 +551,8 @@ def sweep(
     if samples is not None:
         samples = _whole(samples, "samples")
     resume = _flag(resume, "resume")
+    if resume and out is None:
+        raise ValueError("resume: needs out=, the folder of the campaign to continue")
     results = _results_file(results)
     if threads is not None and backend != "local":
         raise ValueError("threads: only with backend='local' (chunk_size= divides a Ray sweep)")
@@ -588,6 +593,11 @@ def sweep(
                 samples = _whole(samples, "samples")
             try:
                 summary = _ray.sweep(campaign, out, samples, resume, chunk_size, results)
+            except KeyboardInterrupt:
+                raise KeyboardInterrupt(
+                    f"sweep interrupted; the finished chunks' rows are in {out}/samples.csv: "
+                    f"continue with the same call, out={out!r} and resume=True"
+                ) from None
             except OverflowError:
                 raise ValueError(f"samples: {samples} is past the largest count") from None
             except ValueError as e:

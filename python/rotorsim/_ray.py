@@ -6,6 +6,7 @@ that calls the native module. The campaign travels with the task as text, so
 workers on other machines need only the ``rotorsim`` package, not the campaign's
 files. Records stream back into ``samples.csv`` as chunks finish, in the format
 of the local backend; the end sorts them, so both backends give the same file.
+On Ctrl-C the pending chunks are cancelled; the finished ones stay for a resume.
 """
 
 from __future__ import annotations
@@ -29,6 +30,17 @@ def _run_chunk(
     return _native.sweep_run_pairs(source, text, base, samples, jobs)
 
 
+# The most (sample, controller) pairs a chunk takes by default: a chunk's records
+# reach samples.csv only when it finishes, so on Ctrl-C a running chunk's work is
+# lost. At this size a chunk of the built-in campaigns is a second or two of work.
+MAX_DEFAULT_CHUNK = 64
+
+
+def default_chunk_size(pairs: int, cpus: int) -> int:
+    """About four chunks per CPU, at most MAX_DEFAULT_CHUNK pairs each."""
+    return max(1, min(MAX_DEFAULT_CHUNK, math.ceil(pairs / (4 * max(1, cpus)))))
+
+
 def sweep(
     campaign: str,
     out: str,
@@ -44,8 +56,7 @@ def sweep(
         ray.init()
     if jobs:
         if chunk_size is None:
-            cpus = max(1, int(ray.cluster_resources().get("CPU", 1)))
-            chunk_size = max(1, math.ceil(len(jobs) / (4 * cpus)))
+            chunk_size = default_chunk_size(len(jobs), int(ray.cluster_resources().get("CPU", 1)))
         pending = [
             _run_chunk.remote(campaign, text, base, samples, jobs[i : i + chunk_size])
             for i in range(0, len(jobs), chunk_size)
