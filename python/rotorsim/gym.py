@@ -198,6 +198,18 @@ class RotorsimEnv(gymnasium.Env):
         return self._core.rotor_speeds(0)
 
 
+def _in_use(e: RuntimeError) -> RuntimeError:
+    """PyO3's "Already borrowed" (a call while another thread's call is in the
+    native core, whose vector step runs without the GIL), said in words."""
+    if "borrowed" not in str(e):
+        return e
+    return RuntimeError(
+        "this vector environment is in use by another thread (its step releases "
+        "the GIL from 64 vehicles on): call it from one thread at a time, or give "
+        "each thread its own environment"
+    )
+
+
 class RotorsimVecEnv(VectorEnv):
     """``num_envs`` vehicles stepped in one native call (same arguments as
     :class:`RotorsimEnv`). Next-step autoreset: a vehicle that terminated or was
@@ -238,24 +250,30 @@ class RotorsimVecEnv(VectorEnv):
         """``seed``: an int seeds the vector (vehicle i draws from stream i of
         it); a list gives each vehicle its own, as ``RotorsimEnv.reset(seed=)``
         seeds a single vehicle (``None`` in it: a fresh seed for that one)."""
-        if seed is None or isinstance(seed, (int, np.integer)):
-            super().reset(seed=None if seed is None else int(seed))
-            self._core.seed(int(self.np_random.integers(0, 2**63)))
-        else:
-            seeds = _seed_list(seed, self.num_envs)
-            super().reset(seed=None)
-            self._core.seed_each([
-                int((self.np_random if s is None else seeding.np_random(s)[0]).integers(0, 2**63))
-                for s in seeds
-            ])
-        self._started = True
-        return self._core.reset(), {}
+        try:
+            if seed is None or isinstance(seed, (int, np.integer)):
+                super().reset(seed=None if seed is None else int(seed))
+                self._core.seed(int(self.np_random.integers(0, 2**63)))
+            else:
+                seeds = _seed_list(seed, self.num_envs)
+                super().reset(seed=None)
+                self._core.seed_each([
+                    int((self.np_random if s is None else seeding.np_random(s)[0]).integers(0, 2**63))
+                    for s in seeds
+                ])
+            self._started = True
+            return self._core.reset(), {}
+        except RuntimeError as e:
+            raise _in_use(e) from None
 
     def step(self, actions: Any) -> Tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, Dict[str, Any]]:
         if not self._started:
             raise gymnasium.error.ResetNeeded("call reset() first: no episode has started")
         a = _array(actions, (self.num_envs, 4), "actions")
-        obs, reward, terminated, truncated = self._core.step(a)
+        try:
+            obs, reward, terminated, truncated = self._core.step(a)
+        except RuntimeError as e:
+            raise _in_use(e) from None
         return obs, reward, terminated, truncated, {}
 
 

@@ -353,3 +353,32 @@ def test_a_forked_child_steps_a_large_vector_env():
         pytest.fail("the forked child did not finish its steps within 30 s")
     # and the parent's env still steps
     v.step(np.zeros((n, 4)))
+
+
+def test_a_vector_env_stepped_from_two_threads_says_so():
+    """A large vector env's step releases the GIL; a second thread's call then met
+    PyO3's bare "Already borrowed"."""
+    import threading
+
+    env = rotorsim.gym.HoverVecEnv(128)
+    env.reset(seed=0)
+    errors = []
+
+    def worker():
+        for _ in range(100):
+            try:
+                env.step(np.zeros((128, 4)))
+            except RuntimeError as e:
+                errors.append(str(e))
+
+    threads = [threading.Thread(target=worker) for _ in range(2)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    # the two threads meet in most of their steps (a step of 128 vehicles is
+    # about 0.2 ms, mostly without the GIL)
+    assert errors and all("in use by another thread" in e for e in errors), errors[:1]
+    # and it steps on from one thread
+    obs, *_ = env.step(np.zeros((128, 4)))
+    assert obs.shape[0] == 128 and np.isfinite(obs).all()
