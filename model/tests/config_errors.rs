@@ -141,6 +141,30 @@ fn the_full_path_of_a_bad_value_inside_a_kind_table_is_named() {
         "[disturbance]\nkind = \"sum\"\n[[disturbance.parts]]\nkind = \"constant\"\nvalue = [1.0]\n",
     );
     assert_eq!(f, "disturbance.parts[0].value");
+    // a key or a kind inside one part is named at that part (serde gives the sum's
+    // table only: `disturbance.acel`, `disturbance`)
+    let (f, m) = field_err(
+        "[disturbance]\nkind = \"sum\"\nparts = [{ kind = \"seed000\" }, { kind = \"wind\", acel = 1.0 }]\n",
+    );
+    assert_eq!(f, "disturbance.parts[1].acel", "{m}");
+    assert!(m.contains("did you mean `accel`?"), "{m}");
+    let (f, m) = field_err(
+        "[disturbance]\nkind = \"sum\"\nparts = [{ kind = \"seed000\" }, { kind = \"wnd\" }]\n",
+    );
+    assert_eq!(f, "disturbance.parts[1].kind", "{m}");
+    assert!(
+        m.contains("unknown variant `wnd`") && m.contains("did you mean `wind`?"),
+        "{m}"
+    );
+    // a sum inside a sum
+    let (f, m) = field_err(
+        "[disturbance]\nkind = \"sum\"\nparts = [{ kind = \"sum\", parts = [{ kind = \"wind\", accel = 1.0, direction = 0.0, gust = 2.0 }] }]\n",
+    );
+    assert_eq!(f, "disturbance.parts[0].parts[0].gust", "{m}");
+    // a bad key beside the parts is the sum table's
+    let (f, m) =
+        field_err("[disturbance]\nkind = \"sum\"\nscale = 2.0\nparts = [{ kind = \"seed000\" }]\n");
+    assert_eq!(f, "disturbance.scale", "{m}");
     let (f, m) = field_err(
         "[reference]\nkind = \"waypoints\"\npoints = [[0.0, 0.0, 1.0, 0.0], [1.0, 0.0, 1.0]]\nsegment_time = 2.0\n",
     );

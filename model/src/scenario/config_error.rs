@@ -17,6 +17,9 @@ const TOP_LEVEL_EXTRA: &[&str] = &["preset"];
 /// The error for `message` at serde's `path` (`.` for the top level), with the
 /// merged document `doc` the scenario was deserialised from.
 pub(super) fn explain(path: &str, message: &str, doc: &toml::Value) -> ConfigError {
+    if let Some((part, own)) = part_at_fault(path, doc) {
+        return explain(&part, &own, doc);
+    }
     // toml's value deserializer appends "\nin `key`" (the path we already give)
     let message = message.split("\nin `").next().unwrap_or(message).trim_end();
     let mut field = if path == "." {
@@ -50,6 +53,27 @@ pub(super) fn explain(path: &str, message: &str, doc: &toml::Value) -> ConfigErr
         message: with_suggestion(&field, message),
         field,
     }
+}
+
+/// An error in one of a sum's `parts` (`[[disturbance.parts]]`, each an
+/// internally tagged table of its own) arrives at the sum's table: the first
+/// part that does not read alone, at its own path (`disturbance.parts[1]`), and
+/// its own error. `None` when every part reads (the error is the sum table's).
+fn part_at_fault(path: &str, doc: &toml::Value) -> Option<(String, String)> {
+    if path != "disturbance" && !path.ends_with(']') {
+        return None;
+    }
+    let parts = lookup(doc, path)?.get("parts")?.as_array()?;
+    parts.iter().enumerate().find_map(|(i, part)| {
+        serde_path_to_error::deserialize::<_, crate::disturbance::Disturbance>(part.clone())
+            .err()
+            .map(|e| {
+                let at = join(path, &format!("parts[{i}]"));
+                let inner = e.path().to_string();
+                let at = if inner == "." { at } else { join(&at, &inner) };
+                (at, e.inner().to_string())
+            })
+    })
 }
 
 /// For "unknown field/variant `x`, expected one of `a`, `b`": the full list of
