@@ -121,3 +121,27 @@ fn a_refused_number_reads_as_it_was_written() {
         "config field `sim.control_dt`: 2.5e-7 is out of range [1e-6, 1] s"
     );
 }
+
+/// A file on a preset keeps the preset's description only where it changes
+/// nothing but the name: otherwise the description says which tables the file
+/// sets (the figure-8's "no disturbance" stood over a file's Dryden turbulence).
+#[test]
+fn a_file_that_changes_a_preset_says_so_in_its_description() {
+    let s = Scenario::from_toml(
+        "preset = \"figure8\"\n[disturbance]\nkind = \"dryden\"\nw20 = 7.72\n[sim]\nduration = 2.0\nmetrics_start = 1.0\n",
+    )
+    .unwrap();
+    let base = rotorsim_model::scenario::preset("figure8").unwrap();
+    assert_eq!(
+        s.description,
+        format!(
+            "{} (preset figure8; the file sets [disturbance], [sim])",
+            base.description
+        )
+    );
+    assert_eq!(s.name, "figure8+file");
+    let own = Scenario::from_toml("preset = \"figure8\"\ndescription = \"mine\"\n[sim]\nduration = 2.0\nmetrics_start = 1.0\n").unwrap();
+    assert_eq!(own.description, "mine");
+    let renamed = Scenario::from_toml("preset = \"figure8\"\nname = \"f8\"\n").unwrap();
+    assert_eq!(renamed.description, base.description);
+}

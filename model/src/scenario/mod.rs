@@ -217,6 +217,23 @@ impl Scenario {
             field: "preset".into(),
             message: crate::params::unknown_name_message("preset", &base_name, preset_names()),
         })?;
+        // the preset's description would describe what the file may have changed
+        // ("no disturbance" under the file's [disturbance]): it says which tables
+        let changed: Vec<String> = user
+            .keys()
+            .filter(|k| !matches!(k.as_str(), "name" | "description"))
+            .map(|k| format!("[{k}]"))
+            .collect();
+        if !user.contains_key("description") && !changed.is_empty() {
+            user.insert(
+                "description".into(),
+                toml::Value::String(format!(
+                    "{} (preset {base_name}; the file sets {})",
+                    base.description,
+                    changed.join(", ")
+                )),
+            );
+        }
         if !user.contains_key("name") {
             user.insert(
                 "name".into(),
