@@ -170,7 +170,7 @@ pub const PX4_PARAMS: &[(&str, Kind, f64, f64, f64, &str)] = &[
         1.0,
         1.0,
         255.0,
-        "MAVLink system id (set at start: --instance N gives N + 1; a write has no effect)",
+        "MAVLink system id (set at start: --instance N gives N + 1; a write of another value is refused)",
     ),
     (
         "BAT1_N_CELLS",

@@ -296,7 +296,13 @@ impl Vehicle {
         };
         match m {
             // PX4: orbit is entered with DO_ORBIT only, not selectable as a mode
-            Mode::Orbit => return MAV_RESULT_DENIED,
+            Mode::Orbit => {
+                self.text(
+                    MavSeverity::MAV_SEVERITY_WARNING,
+                    "Orbit denied: it is entered with DO_ORBIT, not as a mode",
+                );
+                return MAV_RESULT_DENIED;
+            }
             Mode::Offboard => {
                 if !self.offboard_alive() {
                     self.text(
@@ -315,6 +321,10 @@ impl Vehicle {
             Mode::Rtl => return self.start_rtl(),
             Mode::Mission => {
                 if self.mission.items[0].is_empty() {
+                    self.text(
+                        MavSeverity::MAV_SEVERITY_WARNING,
+                        "Mission denied: no mission uploaded",
+                    );
                     return MAV_RESULT_DENIED;
                 }
                 self.mission.done = false;
@@ -326,6 +336,10 @@ impl Vehicle {
             }
             Mode::Takeoff => {
                 if !self.armed {
+                    self.text(
+                        MavSeverity::MAV_SEVERITY_WARNING,
+                        "Takeoff denied: not armed",
+                    );
                     return MAV_RESULT_DENIED;
                 }
                 let pos = self.ref_or_pos();
@@ -435,6 +449,7 @@ impl Vehicle {
     /// RTL: climb, return, descend; only in the air.
     pub(super) fn start_rtl(&mut self) -> MavResult {
         if !self.flying {
+            self.text(MavSeverity::MAV_SEVERITY_WARNING, "RTL denied: not flying");
             return MavResult::MAV_RESULT_DENIED;
         }
         self.rtl_phase = RtlPhase::Climb;

@@ -65,6 +65,8 @@ impl Vehicle {
         match msg {
             MavMessage::MISSION_COUNT(c) => self.mission_count(link, from, &c),
             MavMessage::MISSION_ITEM_INT(it) => self.mission_item(link, from, it),
+            // the float form (deprecated, still sent by older tools; PX4 takes both)
+            MavMessage::MISSION_ITEM(it) => self.mission_item(link, from, item_int(&it)),
             MavMessage::MISSION_REQUEST_LIST(r) => {
                 let n = self.mission_list(r.mission_type).len() as u16;
                 self.send(
@@ -101,7 +103,18 @@ impl Vehicle {
                 let mc = self.mission_current();
                 self.send(None, mc);
             }
-            _ => {} // MISSION_ACK, a MISSION_SET_CURRENT past the end: nothing to do
+            MavMessage::MISSION_SET_CURRENT(s) => {
+                // past the end: the current item stays, and the sender is told
+                // (PX4's "seq out of bounds")
+                let n = self.mission.items[0].len();
+                self.text(
+                    MavSeverity::MAV_SEVERITY_WARNING,
+                    &format!("Mission set current refused: item {} of {n}", s.seq),
+                );
+                let mc = self.mission_current();
+                self.send(None, mc);
+            }
+            _ => {} // MISSION_ACK: nothing to do
         }
     }
 
@@ -198,6 +211,16 @@ impl Vehicle {
             return self.request_item(link, from, n, t);
         }
         let up = self.mission.upload.take().expect("upload in progress");
+        if up.mission_type == MavMissionType::MAV_MISSION_TYPE_MISSION {
+            if let Some((result, why)) = up.items.iter().find_map(|i| self.nav_item_problem(i)) {
+                inc(&self.counters.rejected_values);
+                self.text(
+                    MavSeverity::MAV_SEVERITY_ERROR,
+                    &format!("Mission refused: {why}"),
+                );
+                return self.mission_ack(link, from, up.mission_type, result);
+            }
+        }
         // geofence check of the navigation items
         if up.mission_type == MavMissionType::MAV_MISSION_TYPE_MISSION {
             for item in &up.items {
@@ -366,6 +389,15 @@ impl Vehicle {
     pub(super) fn mission_start(&mut self, first: f32) -> MavResult {
         let n = self.mission.items[0].len();
         if n == 0 || !self.armed {
+            let why = if n == 0 {
+                "no mission uploaded"
+            } else {
+                "not armed"
+            };
+            self.text(
+                MavSeverity::MAV_SEVERITY_WARNING,
+                &format!("Mission start denied: {why}"),
+            );
             return MavResult::MAV_RESULT_DENIED;
         }
         if first.is_finite() && first >= 0.0 && (first as usize) < n {
@@ -375,17 +407,37 @@ impl Vehicle {
         self.request_mode((main_sub >> 16) & 0xff, (main_sub >> 24) & 0xff)
     }
 
+    /// Why a navigation item cannot be flown, refusing the upload as PX4's
+    /// mission feasibility check does: a frame whose coordinates we do not read
+    /// (it was stored, and its waypoint then counted as reached at once), or a
+    /// position below the ground (the vehicle flew into it and stayed there with
+    /// its rotors saturated).
+    fn nav_item_problem(&self, it: &MISSION_ITEM_INT_DATA) -> Option<(MavMissionResult, String)> {
+        if !is_nav(it.command) {
+            return None;
+        }
+        let Some(p) = self.item_local(it) else {
+            return Some((
+                MavMissionResult::MAV_MISSION_UNSUPPORTED_FRAME,
+                format!("item {}: frame {} not supported", it.seq, it.frame as u8),
+            ));
+        };
+        // a landing's altitude is not flown to: it descends to the ground
+        if it.command == MavCmd::MAV_CMD_NAV_LAND {
+            return None;
+        }
+        let z = self.item_position(it).map_or(p[2], |q| q[2]);
+        (!z.is_finite() || z < 0.0).then(|| {
+            (
+                MavMissionResult::MAV_MISSION_DENIED,
+                format!("item {}: {:.1} m below ground", it.seq, z),
+            )
+        })
+    }
+
     /// Position (ENU) of a navigation item, None for items without one.
     pub(super) fn item_position(&self, it: &MISSION_ITEM_INT_DATA) -> Option<[f64; 3]> {
-        use MavCmd::*;
-        if !matches!(
-            it.command,
-            MAV_CMD_NAV_WAYPOINT
-                | MAV_CMD_NAV_TAKEOFF
-                | MAV_CMD_NAV_LAND
-                | MAV_CMD_NAV_LOITER_UNLIM
-                | MAV_CMD_NAV_LOITER_TIME
-        ) {
+        if !is_nav(it.command) {
             return None;
         }
         let enu = self.item_local(it)?;
@@ -443,6 +495,50 @@ impl Vehicle {
     }
 }
 
+/// A MISSION_ITEM (coordinates as floats: degrees, or metres in a local frame)
+/// as the MISSION_ITEM_INT it stands for (1e-7 degrees, or 1e-4 m in LOCAL_NED),
+/// which is how every list is stored.
+fn item_int(it: &MISSION_ITEM_DATA) -> MISSION_ITEM_INT_DATA {
+    let scale = if it.frame == MavFrame::MAV_FRAME_LOCAL_NED {
+        1e4
+    } else {
+        1e7
+    };
+    // out of i32 (a latitude past the range, or NaN) stays out of range for the
+    // checks after: NaN becomes 0, a large value saturates
+    let fixed = |v: f32| (v as f64 * scale).round() as i32;
+    MISSION_ITEM_INT_DATA {
+        param1: it.param1,
+        param2: it.param2,
+        param3: it.param3,
+        param4: it.param4,
+        x: fixed(it.x),
+        y: fixed(it.y),
+        z: it.z,
+        seq: it.seq,
+        command: it.command,
+        target_system: it.target_system,
+        target_component: it.target_component,
+        frame: it.frame,
+        current: it.current,
+        autocontinue: it.autocontinue,
+        mission_type: it.mission_type,
+    }
+}
+
+/// The navigation commands: those with a position to fly to.
+fn is_nav(c: MavCmd) -> bool {
+    use MavCmd::*;
+    matches!(
+        c,
+        MAV_CMD_NAV_WAYPOINT
+            | MAV_CMD_NAV_TAKEOFF
+            | MAV_CMD_NAV_LAND
+            | MAV_CMD_NAV_LOITER_UNLIM
+            | MAV_CMD_NAV_LOITER_TIME
+    )
+}
+
 #[cfg(test)]
 mod tests {
     use super::super::test_util::*;
@@ -481,6 +577,131 @@ mod tests {
                 _ => None,
             })
             .collect()
+    }
+
+    /// A waypoint in a frame the vehicle does not read was stored and then
+    /// counted as reached at once; one below the ground was flown into. Both
+    /// refuse the upload, with the reason, and keep the mission before.
+    #[test]
+    fn an_unreadable_frame_or_a_waypoint_below_the_ground_refuses_the_upload() {
+        let mut v = vehicle();
+        v.out.clear();
+        v.handle(inbound(mission_count(1), 255));
+        v.handle(inbound(
+            item(0, MavCmd::MAV_CMD_NAV_WAYPOINT, 0, 0, -2.0),
+            255,
+        ));
+        assert_eq!(acks(&v), [MavMissionResult::MAV_MISSION_ACCEPTED]);
+        for (frame, z, result, why) in [
+            (
+                MavFrame::MAV_FRAME_GLOBAL_TERRAIN_ALT_INT,
+                5.0,
+                MavMissionResult::MAV_MISSION_UNSUPPORTED_FRAME,
+                "Mission refused: item 1: frame 11 not supported",
+            ),
+            (
+                MavFrame::MAV_FRAME_MISSION,
+                5.0,
+                MavMissionResult::MAV_MISSION_UNSUPPORTED_FRAME,
+                "Mission refused: item 1: frame 2 not supported",
+            ),
+            (
+                MavFrame::MAV_FRAME_LOCAL_NED,
+                50.0,
+                MavMissionResult::MAV_MISSION_DENIED,
+                "Mission refused: item 1: -50.0 m below ground",
+            ),
+            (
+                MavFrame::MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
+                -3.0,
+                MavMissionResult::MAV_MISSION_DENIED,
+                "Mission refused: item 1: -3.0 m below ground",
+            ),
+        ] {
+            v.out.clear();
+            v.handle(inbound(mission_count(2), 255));
+            v.handle(inbound(
+                item(0, MavCmd::MAV_CMD_NAV_TAKEOFF, 0, 0, -3.0),
+                255,
+            ));
+            let wp = MavMessage::MISSION_ITEM_INT(MISSION_ITEM_INT_DATA {
+                frame,
+                ..match item(1, MavCmd::MAV_CMD_NAV_WAYPOINT, 1000, 0, z) {
+                    MavMessage::MISSION_ITEM_INT(d) => d,
+                    _ => unreachable!(),
+                }
+            });
+            v.handle(inbound(wp, 255));
+            assert_eq!(acks(&v), [result], "{frame:?}");
+            assert!(
+                texts(&v).iter().any(|t| t.starts_with(why)),
+                "{:?}",
+                texts(&v)
+            );
+            assert_eq!(v.mission.items[0].len(), 1, "the mission before is kept");
+        }
+        // a landing's altitude is not flown to: 0 m AMSL lands, below home or not
+        v.out.clear();
+        v.handle(inbound(mission_count(1), 255));
+        let land = MavMessage::MISSION_ITEM_INT(MISSION_ITEM_INT_DATA {
+            frame: MavFrame::MAV_FRAME_GLOBAL_INT,
+            ..match item(0, MavCmd::MAV_CMD_NAV_LAND, 0, 0, 0.0) {
+                MavMessage::MISSION_ITEM_INT(d) => d,
+                _ => unreachable!(),
+            }
+        });
+        v.handle(inbound(land, 255));
+        assert_eq!(acks(&v), [MavMissionResult::MAV_MISSION_ACCEPTED]);
+    }
+
+    /// Older tools answer MISSION_REQUEST_INT with the float MISSION_ITEM: its
+    /// items were ignored and the upload was cancelled after the retries.
+    #[test]
+    fn a_mission_of_float_items_is_taken_as_its_int_form() {
+        let mut v = vehicle();
+        v.out.clear();
+        v.handle(inbound(mission_count(2), 255));
+        let float = |seq, command, frame, x: f32, y: f32, z: f32| {
+            MavMessage::MISSION_ITEM(MISSION_ITEM_DATA {
+                seq,
+                command,
+                frame,
+                x,
+                y,
+                z,
+                target_system: 1,
+                mission_type: MavMissionType::MAV_MISSION_TYPE_MISSION,
+                autocontinue: 1,
+                ..MISSION_ITEM_DATA::DEFAULT
+            })
+        };
+        v.handle(inbound(
+            float(
+                0,
+                MavCmd::MAV_CMD_NAV_TAKEOFF,
+                MavFrame::MAV_FRAME_GLOBAL_RELATIVE_ALT,
+                0.0,
+                0.0,
+                3.0,
+            ),
+            255,
+        ));
+        v.handle(inbound(
+            float(
+                1,
+                MavCmd::MAV_CMD_NAV_WAYPOINT,
+                MavFrame::MAV_FRAME_LOCAL_NED,
+                1.5,
+                -2.0,
+                -4.0,
+            ),
+            255,
+        ));
+        assert_eq!(acks(&v), [MavMissionResult::MAV_MISSION_ACCEPTED]);
+        let wp = &v.mission.items[0][1];
+        assert_eq!((wp.x, wp.y, wp.z), (15000, -20000, -4.0));
+        // LOCAL_NED x north, y east, z down: ENU (east, north, up)
+        assert_eq!(v.item_position(wp), Some([-2.0, 1.5, 4.0]));
     }
 
     #[test]

@@ -82,6 +82,11 @@ pub enum GcsLoss {
     Land,
 }
 
+/// Log lines per window of [`LOG_WINDOW`] simulated seconds.
+const LOG_LINES: u32 = 50;
+/// The log budget's window [s].
+const LOG_WINDOW: f64 = 10.0;
+
 #[derive(Clone, Debug)]
 pub struct VehicleConfig {
     /// MAVLink system id (PX4 instance N: N + 1).
@@ -141,7 +146,11 @@ pub struct Vehicle {
     pub epoch_us: u64,
     link: failsafe::LinkWatch,
     battery: failsafe::Battery,
+    /// Log lines left in the current window of [`LOG_WINDOW`] simulated
+    /// seconds (the window's index), and the lines it suppressed.
     log_budget: u32,
+    log_window: u64,
+    log_suppressed: u64,
     last_warn: f64,
     /// The `id` of the last chunked STATUSTEXT (0 is a text in one message).
     text_id: u16,
@@ -203,7 +212,9 @@ impl Vehicle {
             epoch_us: 0,
             link: failsafe::LinkWatch::default(),
             battery: failsafe::Battery::default(),
-            log_budget: 200,
+            log_budget: LOG_LINES,
+            log_window: 0,
+            log_suppressed: 0,
             last_warn: -10.0,
             text_id: 0,
             log_tx: None,
@@ -228,15 +239,31 @@ impl Vehicle {
         self.ticks as f64 * self.cl.control_dt
     }
 
+    /// A log line, at most [`LOG_LINES`] per [`LOG_WINDOW`] simulated seconds:
+    /// a flood of bad frames cannot fill the disk, and the state events after
+    /// it (modes, arming) are logged again from the next window on.
     fn log(&mut self, s: &str) {
+        let window = (self.t() / LOG_WINDOW) as u64;
+        if window != self.log_window {
+            if self.log_suppressed > 0 {
+                self.emit(format!(
+                    "rotorsim-bridge t={:.3}: {} log lines suppressed in the last window; see the counters in --stats",
+                    self.t(),
+                    self.log_suppressed
+                ));
+            }
+            (self.log_window, self.log_budget, self.log_suppressed) = (window, LOG_LINES, 0);
+        }
         if self.log_budget > 0 {
             self.log_budget -= 1;
             self.emit(format!("rotorsim-bridge t={:.3}: {s}", self.t()));
             if self.log_budget == 0 {
-                self.emit(
-                    "rotorsim-bridge: log budget exhausted; see the counters in --stats".into(),
-                );
+                self.emit(format!(
+                    "rotorsim-bridge: log budget of {LOG_LINES} lines per {LOG_WINDOW} s exhausted; see the counters in --stats"
+                ));
             }
+        } else {
+            self.log_suppressed += 1;
         }
     }
 
@@ -562,6 +589,29 @@ fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::test_util::*;
+
+    /// A flood's log lines spent the budget for the rest of the run, and the
+    /// mode changes after it were never logged: the budget is per window.
+    #[test]
+    fn the_log_budget_is_spent_per_window_and_the_next_window_counts_what_it_suppressed() {
+        let mut v = vehicle();
+        let (tx, rx) = std::sync::mpsc::channel();
+        v.log_tx = Some(tx);
+        for k in 0..80 {
+            v.log(&format!("bad set-point {k}"));
+        }
+        let first: Vec<String> = rx.try_iter().collect();
+        assert_eq!(first.len(), 51, "{first:?}");
+        assert!(first[50].contains("log budget of 50 lines per 10 s exhausted"));
+        // the next window (ticks set directly: time is a step count)
+        v.ticks = (10.0 / v.cl.control_dt).round() as u64;
+        v.log("mode TAKEOFF");
+        let next: Vec<String> = rx.try_iter().collect();
+        assert_eq!(next.len(), 2, "{next:?}");
+        assert!(next[0]
+            .ends_with("30 log lines suppressed in the last window; see the counters in --stats"));
+        assert!(next[1].ends_with("mode TAKEOFF"));
+    }
 
     #[test]
     fn a_long_statustext_goes_in_chunks() {

@@ -115,6 +115,11 @@ impl Vehicle {
             ))
         } else if !p.tunable {
             Some(format!("{id}={shown} refused: fixed parameter"))
+        } else if id == "MAV_SYS_ID" && v != p.value {
+            // PX4 takes a new id at its reboot; this vehicle's id is its UDP
+            // identity, chosen by the command line (a write was stored, read back
+            // and never applied, also after a reboot)
+            Some(format!("{id}={shown} refused: set at start (--instance)"))
         } else {
             let set = match p.source {
                 Source::Own => Ok(()),
@@ -281,6 +286,32 @@ mod tests {
                 assert!(refused.is_empty(), "{id} = {x}: {refused:?}");
             }
         }
+    }
+
+    #[test]
+    fn the_system_id_is_the_command_lines_and_a_write_of_another_is_refused() {
+        let mut v = vehicle();
+        let int = |x: u32| f32::from_bits(x);
+        let echo = set_as(
+            &mut v,
+            "MAV_SYS_ID",
+            int(5),
+            MavParamType::MAV_PARAM_TYPE_INT32,
+        );
+        assert_eq!(echo, Some(int(1)), "the unchanged value is echoed");
+        assert_eq!(
+            texts(&v),
+            ["MAV_SYS_ID=5 refused: set at start (--instance)"]
+        );
+        // writing back the value it has (a ground station saving every parameter) is fine
+        let echo = set_as(
+            &mut v,
+            "MAV_SYS_ID",
+            int(1),
+            MavParamType::MAV_PARAM_TYPE_INT32,
+        );
+        assert_eq!(echo, Some(int(1)));
+        assert!(texts(&v).is_empty(), "{:?}", texts(&v));
     }
 
     #[test]

@@ -35,6 +35,7 @@ pub fn is_mission_message(msg: &MavMessage) -> bool {
         msg,
         M::MISSION_COUNT(_)
             | M::MISSION_ITEM_INT(_)
+            | M::MISSION_ITEM(_)
             | M::MISSION_REQUEST_LIST(_)
             | M::MISSION_REQUEST_INT(_)
             | M::MISSION_REQUEST(_)
