@@ -442,3 +442,22 @@ fn a_reference_below_the_ground_is_named() {
     // on the ground is a place a route may go (a landing)
     Scenario::from_toml("[reference]\nkind = \"hover\"\nposition = [0.0, 0.0, 0.0]\n").unwrap();
 }
+
+/// A seed past the largest TOML integer (a float in a file, or a Python int past
+/// i64) gives the range a file can hold, not serde's `expected u64` alone.
+#[test]
+fn a_seed_out_of_the_toml_integer_range_gives_the_range() {
+    let (f, m) = field_err("[sim]\nseed = 1.8446744073709552e19\n");
+    assert_eq!(f, "sim.seed", "{m}");
+    assert!(
+        m.ends_with("(a whole number from 0 to 9223372036854775807, the largest TOML integer)"),
+        "{m}"
+    );
+    let e = Scenario::from_toml("[sim]\nseed = 9223372036854775808\n").unwrap_err();
+    assert!(
+        e.message.contains("line 2")
+            && e.message
+                .ends_with("a TOML integer is at most 9223372036854775807)"),
+        "{e}"
+    );
+}

@@ -50,8 +50,21 @@ pub(super) fn explain(path: &str, message: &str, doc: &toml::Value) -> ConfigErr
         }
     }
     ConfigError {
-        message: with_suggestion(&field, message),
+        message: whole_number_range(&with_suggestion(&field, message)),
         field,
+    }
+}
+
+/// serde names an unsigned integer field's type (`expected u64`); a TOML file
+/// can hold integers up to i64::MAX only, so that is the range to give.
+fn whole_number_range(message: &str) -> String {
+    if message.ends_with("expected u64") {
+        format!(
+            "{message} (a whole number from 0 to {}, the largest TOML integer)",
+            i64::MAX
+        )
+    } else {
+        message.to_string()
     }
 }
 

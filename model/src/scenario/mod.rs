@@ -201,7 +201,11 @@ impl Scenario {
     pub fn from_toml(text: &str) -> Result<Scenario, ConfigError> {
         let mut user: toml::Table = text.parse().map_err(|e: toml::de::Error| ConfigError {
             field: String::new(),
-            message: format!("TOML syntax: {e}"),
+            message: if e.message().contains("number too large") {
+                format!("TOML syntax: {e}(a TOML integer is at most {})", i64::MAX)
+            } else {
+                format!("TOML syntax: {e}")
+            },
         })?;
         let base_name = match user.remove("preset") {
             None => "seed000".to_string(),
