@@ -298,7 +298,10 @@ def _out_dir(out: Optional[Union[str, "os.PathLike[str]"]], prefix: str) -> Iter
     call that fails before writing anything there removes the temporary folder
     it made; one that wrote something (an interrupted sweep's rows) keeps it."""
     if out is not None:
-        yield _path(out, "out", "a folder")
+        path = _path(out, "out", "a folder")
+        if os.path.exists(path) and not os.path.isdir(path):
+            raise ValueError(f"out: {path} is a file, not a folder")
+        yield path
         return
     made = tempfile.mkdtemp(prefix=f"rotorsim-{prefix}-")
     try:
@@ -550,6 +553,8 @@ def sweep(
     campaign = _path(campaign, "campaign", "a campaign name or file")
     if samples is not None:
         samples = _whole(samples, "samples")
+        if samples > 2**64 - 1:
+            raise ValueError(f"samples: {samples} is past the largest count (2^64 - 1)")
     resume = _flag(resume, "resume")
     if resume and out is None:
         raise ValueError("resume: needs out=, the folder of the campaign to continue")

@@ -611,8 +611,13 @@ impl ControllerCore {
                         setpoint.as_array().len()
                     ))
                 })?;
-            if !t.is_finite() || x.iter().chain(&r).any(|v| !v.is_finite()) {
-                return Err(bad("t, state and setpoint must be finite".into()));
+            if !t.is_finite() {
+                return Err(bad(format!("t: must be finite, got {}", Num(t))));
+            }
+            for (name, v) in [("state", &x), ("setpoint", &r)] {
+                if let Some((i, v)) = v.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+                    return Err(bad(format!("{name}[{i}]: must be finite, got {}", Num(*v))));
+                }
             }
             let sp = setpoint_from_signals(&r);
             let ctrl = self.ctrl.get_mut().unwrap_or_else(|p| p.into_inner());

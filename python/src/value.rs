@@ -72,8 +72,19 @@ fn to_toml_at(v: &Bound<'_, PyAny>, path: &str, depth: usize) -> PyResult<toml::
 }
 
 /// A dict as a TOML table; a dotted key (`"sim.duration"`) is a nested one.
-pub fn table(d: &Bound<'_, PyDict>, path: &str) -> PyResult<toml::Table> {
-    table_at(d, path, 0)
+/// The dict `d` as a TOML table; `what` names it in errors about its own keys
+/// (`overrides`, `scenario`).
+pub fn table(d: &Bound<'_, PyDict>, what: &str) -> PyResult<toml::Table> {
+    for (k, _) in d.iter() {
+        if k.extract::<String>().is_err() {
+            return Err(PyTypeError::new_err(format!(
+                "{what}: every key must be a string, got {} ({})",
+                k.repr()?,
+                k.get_type().name()?
+            )));
+        }
+    }
+    table_at(d, "", 0)
 }
 
 fn table_at(d: &Bound<'_, PyDict>, path: &str, depth: usize) -> PyResult<toml::Table> {
@@ -140,7 +151,7 @@ pub fn scenario_and_metrics_start(
         }
         None => (None, Vec::new()),
     };
-    let mut over = over.map(|d| table(&d, "")).transpose()?;
+    let mut over = over.map(|d| table(&d, "overrides")).transpose()?;
     let metrics_start = over
         .as_ref()
         .and_then(|o| o.get("sim"))
@@ -199,7 +210,7 @@ pub fn scenario_and_metrics_start(
             }
         }
         Some(v) => match v.cast::<PyDict>() {
-            Ok(d) => table(d, "")?,
+            Ok(d) => table(d, "scenario")?,
             Err(_) => {
                 return Err(PyTypeError::new_err(format!(
                     "scenario: expected a preset name, a TOML path or a dict, got a {}",

@@ -445,6 +445,13 @@ def test_a_scenario_path_with_an_equals_sign_is_a_file(tmp_path):
 @pytest.mark.parametrize(
     "call, exc, pattern",
     [
+        (lambda: rotorsim.simulate("hover", overrides={5: 1.0}), TypeError, r"^overrides: every key must be a string, got 5 \(int\)"),
+        (lambda: rotorsim.simulate({"preset": "hover", 5: 1.0}), TypeError, r"^scenario: every key must be a string"),
+        (lambda: rotorsim.sweep("robustness", samples=1e308), ValueError, r"^samples: 1000.* is past the largest count \(2\^64 - 1\)"),
+        (lambda: rotorsim.sweep("robustness", out=__file__), ValueError, r"^out: .* is a file, not a folder"),
+        (lambda: rotorsim.Controller("pd").update(float("nan"), np.zeros(12), np.zeros(12)), ValueError, r"^t: must be finite, got NaN"),
+        (lambda: rotorsim.Controller("pd").update(0.0, np.array([0.0] * 4 + [float("inf")] + [0.0] * 7), np.zeros(12)), ValueError, r"^state\[4\]: must be finite, got inf"),
+        (lambda: rotorsim.Controller("pd").update(0.0, np.zeros(12), np.array([float("nan")] * 12)), ValueError, r"^setpoint\[0\]: must be finite, got NaN"),
         (lambda: rotorsim.simulate("hover", controller=5), TypeError, r"controller: expected a registry name \(str\), got int"),
         (lambda: rotorsim.simulate("hover", duration=True), TypeError, r"duration: expected a number, got bool"),
         (lambda: rotorsim.simulate("hover", overrides=[("plant.mass", 1.0)]), TypeError, r"overrides: expected a dict"),
