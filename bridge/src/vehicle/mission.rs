@@ -212,7 +212,8 @@ impl Vehicle {
         }
         let up = self.mission.upload.take().expect("upload in progress");
         if up.mission_type == MavMissionType::MAV_MISSION_TYPE_MISSION {
-            if let Some((result, why)) = up.items.iter().find_map(|i| self.nav_item_problem(i)) {
+            let n = up.items.len();
+            if let Some((result, why)) = up.items.iter().find_map(|i| self.item_problem(i, n)) {
                 inc(&self.counters.rejected_values);
                 self.text(
                     MavSeverity::MAV_SEVERITY_ERROR,
@@ -407,12 +408,27 @@ impl Vehicle {
         self.request_mode((main_sub >> 16) & 0xff, (main_sub >> 24) & 0xff)
     }
 
-    /// Why a navigation item cannot be flown, refusing the upload as PX4's
+    /// Why an item cannot be flown, refusing the upload as PX4's
     /// mission feasibility check does: a frame whose coordinates we do not read
     /// (it was stored, and its waypoint then counted as reached at once), or a
     /// position below the ground (the vehicle flew into it and stayed there with
     /// its rotors saturated).
-    fn nav_item_problem(&self, it: &MISSION_ITEM_INT_DATA) -> Option<(MavMissionResult, String)> {
+    /// A DO_JUMP to an item the mission does not have (it was skipped in flight)
+    /// is refused too.
+    fn item_problem(
+        &self,
+        it: &MISSION_ITEM_INT_DATA,
+        n: usize,
+    ) -> Option<(MavMissionResult, String)> {
+        if it.command == MavCmd::MAV_CMD_DO_JUMP {
+            let target = it.param1;
+            return (!(target >= 0.0 && (target as usize) < n)).then(|| {
+                (
+                    MavMissionResult::MAV_MISSION_INVALID_PARAM1,
+                    format!("item {}: DO_JUMP to {target} of {n}", it.seq),
+                )
+            });
+        }
         if !is_nav(it.command) {
             return None;
         }
@@ -640,6 +656,24 @@ mod tests {
             );
             assert_eq!(v.mission.items[0].len(), 1, "the mission before is kept");
         }
+        // a jump past the end
+        v.out.clear();
+        v.handle(inbound(mission_count(2), 255));
+        v.handle(inbound(
+            item(0, MavCmd::MAV_CMD_NAV_TAKEOFF, 0, 0, -3.0),
+            255,
+        ));
+        let jump = MavMessage::MISSION_ITEM_INT(MISSION_ITEM_INT_DATA {
+            param1: 50.0,
+            param2: 1.0,
+            ..match item(1, MavCmd::MAV_CMD_DO_JUMP, 0, 0, 0.0) {
+                MavMessage::MISSION_ITEM_INT(d) => d,
+                _ => unreachable!(),
+            }
+        });
+        v.handle(inbound(jump, 255));
+        assert_eq!(acks(&v), [MavMissionResult::MAV_MISSION_INVALID_PARAM1]);
+        assert_eq!(texts(&v), ["Mission refused: item 1: DO_JUMP to 50 of 2"]);
         // a landing's altitude is not flown to: 0 m AMSL lands, below home or not
         v.out.clear();
         v.handle(inbound(mission_count(1), 255));
