@@ -572,7 +572,11 @@ mod tests {
     }
 
     fn item(seq: u16, command: MavCmd, x_dm: i32, y_dm: i32, z: f32) -> MavMessage {
-        MavMessage::MISSION_ITEM_INT(MISSION_ITEM_INT_DATA {
+        MavMessage::MISSION_ITEM_INT(item_data(seq, command, x_dm, y_dm, z))
+    }
+
+    fn item_data(seq: u16, command: MavCmd, x_dm: i32, y_dm: i32, z: f32) -> MISSION_ITEM_INT_DATA {
+        MISSION_ITEM_INT_DATA {
             seq,
             command,
             x: x_dm,
@@ -583,7 +587,7 @@ mod tests {
             mission_type: MavMissionType::MAV_MISSION_TYPE_MISSION,
             autocontinue: 1,
             ..MISSION_ITEM_INT_DATA::DEFAULT
-        })
+        }
     }
 
     fn acks(v: &Vehicle) -> Vec<MavMissionResult> {
@@ -642,10 +646,7 @@ mod tests {
             ));
             let wp = MavMessage::MISSION_ITEM_INT(MISSION_ITEM_INT_DATA {
                 frame,
-                ..match item(1, MavCmd::MAV_CMD_NAV_WAYPOINT, 1000, 0, z) {
-                    MavMessage::MISSION_ITEM_INT(d) => d,
-                    _ => unreachable!(),
-                }
+                ..item_data(1, MavCmd::MAV_CMD_NAV_WAYPOINT, 1000, 0, z)
             });
             v.handle(inbound(wp, 255));
             assert_eq!(acks(&v), [result], "{frame:?}");
@@ -666,10 +667,7 @@ mod tests {
         let jump = MavMessage::MISSION_ITEM_INT(MISSION_ITEM_INT_DATA {
             param1: 50.0,
             param2: 1.0,
-            ..match item(1, MavCmd::MAV_CMD_DO_JUMP, 0, 0, 0.0) {
-                MavMessage::MISSION_ITEM_INT(d) => d,
-                _ => unreachable!(),
-            }
+            ..item_data(1, MavCmd::MAV_CMD_DO_JUMP, 0, 0, 0.0)
         });
         v.handle(inbound(jump, 255));
         assert_eq!(acks(&v), [MavMissionResult::MAV_MISSION_INVALID_PARAM1]);
@@ -679,10 +677,7 @@ mod tests {
         v.handle(inbound(mission_count(1), 255));
         let land = MavMessage::MISSION_ITEM_INT(MISSION_ITEM_INT_DATA {
             frame: MavFrame::MAV_FRAME_GLOBAL_INT,
-            ..match item(0, MavCmd::MAV_CMD_NAV_LAND, 0, 0, 0.0) {
-                MavMessage::MISSION_ITEM_INT(d) => d,
-                _ => unreachable!(),
-            }
+            ..item_data(0, MavCmd::MAV_CMD_NAV_LAND, 0, 0, 0.0)
         });
         v.handle(inbound(land, 255));
         assert_eq!(acks(&v), [MavMissionResult::MAV_MISSION_ACCEPTED]);
