@@ -76,7 +76,11 @@ fn part_at_fault(path: &str, doc: &toml::Value) -> Option<(String, String)> {
     if path != "disturbance" && !path.ends_with(']') {
         return None;
     }
-    let parts = lookup(doc, path)?.get("parts")?.as_array()?;
+    let table = lookup(doc, path)?;
+    if table.get("kind")?.as_str()? != "sum" {
+        return None;
+    }
+    let parts = table.get("parts")?.as_array()?;
     parts.iter().enumerate().find_map(|(i, part)| {
         serde_path_to_error::deserialize::<_, crate::disturbance::Disturbance>(part.clone())
             .err()
