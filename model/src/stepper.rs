@@ -92,11 +92,22 @@ impl QuadPlant {
             Actuator::MotorLag { tau } => Some((1.0 / tau, *omega_cmd)),
             Actuator::ThrustLag { omega_a } => Some((omega_a, omega_cmd.map(|w| w * w))),
         };
+        // e^{-k s} at RK4's stage times 0, h/2 and h (`rk4_step` passes 0 + 0.5 h and
+        // 0 + h), the same in every sub-step: computed once per call
+        let decay = lag.map(|(k, _)| [(-k * 0.0).exp(), (-k * (0.5 * h)).exp(), (-k * h).exp()]);
+        let decay_at = |s: f64, k: f64| -> f64 {
+            match decay {
+                Some([e0, _, _]) if s == 0.0 => e0,
+                Some([_, e_half, _]) if s == 0.5 * h => e_half,
+                Some([_, _, e_h]) if s == h => e_h,
+                _ => (-k * s).exp(),
+            }
+        };
         let mut status = StepStatus::Ok;
         for _ in 0..substeps {
             let a0: [f64; 4] = std::array::from_fn(|i| x[ix::ACT + i]);
             let exact = |s: f64, k: f64, target: [f64; 4]| -> [f64; 4] {
-                let e = (-k * s).exp();
+                let e = decay_at(s, k);
                 std::array::from_fn(|i| target[i] + (a0[i] - target[i]) * e)
             };
             x = rk4_step(

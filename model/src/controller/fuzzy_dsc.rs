@@ -147,7 +147,8 @@ impl DscChannel {
         }
     }
 
-    /// One DSC step for ẍ = U + f: returns (U, S1, S2, ϑ̂ᵀψ).
+    /// One DSC step for ẍ = U + f: returns (U, S1, S2, ϑ̂ᵀψ). `decay` is the
+    /// filter's e^(−dt/τ) over the step (the same for every channel of a loop).
     #[allow(clippy::too_many_arguments)]
     fn step(
         &mut self,
@@ -157,6 +158,7 @@ impl DscChannel {
         k1: f64,
         k2: f64,
         tau: f64,
+        decay: f64,
         r: f64,
         sigma: f64,
         dt: f64,
@@ -177,7 +179,7 @@ impl DscChannel {
             *t = crate::subnormal::flush_tiny(*t + dt * r * (p * s2 - sigma * *t));
         }
         // exact update of the first-order filter over the step
-        self.z = alpha + (self.z - alpha) * (-dt / tau).exp();
+        self.z = alpha + (self.z - alpha) * decay;
         (u, s2, y)
     }
 
@@ -255,6 +257,9 @@ impl CascadeLaw for FuzzyDscGains {
         let (sp, x, dt) = (input.setpoint, input.state, input.dt);
         let (g, p) = (self, &parts.nominal);
         // position: output feedback through the high-gain observers
+        // the DSC filters' e^(−dt/τ) over this step (seed 002 §IV, τ ż + z = α)
+        let decay_pos = (-dt / g.tau_pos).exp();
+        let decay_att = (-dt / g.tau_att).exp();
         let mut u = [0.0; 3];
         for i in 0..3 {
             // ε is tunable: the observers take it from the gains at every step
@@ -267,7 +272,7 @@ impl CascadeLaw for FuzzyDscGains {
             };
             let s1 = x[i] - sp.pos[i];
             let (ui, s2, _) = st.channels[i].step(
-                s1, v_hat, sp.vel[i], k1, k2, g.tau_pos, g.r_pos, g.sigma, dt,
+                s1, v_hat, sp.vel[i], k1, k2, g.tau_pos, decay_pos, g.r_pos, g.sigma, dt,
             );
             u[i] = ui;
             parts.signals[i] = v_hat;
@@ -296,6 +301,7 @@ impl CascadeLaw for FuzzyDscGains {
                 g.k1_att,
                 g.k2_att,
                 g.tau_att,
+                decay_att,
                 g.r_att,
                 g.sigma,
                 dt,

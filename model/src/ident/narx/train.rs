@@ -121,23 +121,22 @@ impl<'a> LeastSquaresProblem for NarxProblem<'a> {
         let m = self.n_train - st;
         let p = th.len();
         let ni = self.s.n_inputs();
-        let mut jac = DMatrix::<f64>::zeros(m, p);
+        // Built row by row (one row per sample) in a row-major buffer: the
+        // sensitivity recursion reads the previous rows, which are then adjacent.
+        let mut rows = vec![0.0; m * p];
         let mut x = vec![0.0; ni];
-        let mut gth = vec![0.0; p];
         let mut gx = vec![0.0; ni];
         if !self.parallel {
-            for (i, k) in (st..self.n_train).enumerate() {
+            for (row, k) in rows.chunks_exact_mut(p).zip(st..self.n_train) {
                 regressor(&self.s, k, self.y, self.u, &mut x);
-                forward(th, self.hidden, &x, Some(&mut gth), None);
-                for c in 0..p {
-                    jac[(i, c)] = gth[c];
-                }
+                forward(th, self.hidden, &x, Some(row), None);
             }
-            return Some(jac);
+            return Some(DMatrix::from_row_slice(m, p, &rows));
         }
         // Parallel: forward sensitivity recursion S(k) = ∂f/∂θ + Σᵢ ∂f/∂x_i S(k−i).
         let mut yh = vec![0.0; self.n_train];
         yh[..st].copy_from_slice(&self.y[..st]);
+        let mut gth = vec![0.0; p];
         for (i, k) in (st..self.n_train).enumerate() {
             regressor(&self.s, k, &yh, self.u, &mut x);
             let v = forward(th, self.hidden, &x, Some(&mut gth), Some(&mut gx));
@@ -145,26 +144,28 @@ impl<'a> LeastSquaresProblem for NarxProblem<'a> {
                 return None;
             }
             yh[k] = v;
+            // output lag l+1 → sample k−1−l → Jacobian row i−1−l if simulated
+            let lags = self.s.ny.min(i);
+            let (done, rest) = rows.split_at_mut(i * p);
+            let row = &mut rest[..p];
             for c in 0..p {
                 let mut acc = gth[c];
-                for l in 0..self.s.ny {
-                    // output lag l+1 → sample k−1−l → Jacobian row i−1−l if simulated
-                    if k >= st + 1 + l {
-                        acc += gx[l] * jac[(i - 1 - l, c)];
-                    }
+                for l in 0..lags {
+                    acc += gx[l] * done[(i - 1 - l) * p + c];
                 }
-                jac[(i, c)] = acc;
+                row[c] = acc;
             }
         }
         if self.integrating {
             // Residuals are cumulative sums, so are their Jacobian rows.
             for i in 1..m {
-                for c in 0..p {
-                    jac[(i, c)] += jac[(i - 1, c)];
+                let (done, rest) = rows.split_at_mut(i * p);
+                for (v, prev) in rest[..p].iter_mut().zip(&done[(i - 1) * p..]) {
+                    *v += *prev;
                 }
             }
         }
-        Some(jac)
+        Some(DMatrix::from_row_slice(m, p, &rows))
     }
 
     fn validation(&mut self, theta: &DVector<f64>) -> Option<f64> {
