@@ -63,11 +63,21 @@ pub fn n_params(n_in: usize, hidden: usize) -> usize {
     }
 }
 
+/// The hidden layer's tanh outputs for one regressor: computed, computed and kept, or
+/// reused from a pass with the same θ and regressor (the same values bit for bit:
+/// the Jacobian pass of Levenberg–Marquardt follows a residual pass at its θ).
+pub(super) enum Hidden<'a> {
+    Compute,
+    Keep(&'a mut [f64]),
+    Reuse(&'a [f64]),
+}
+
 /// Network output for regressor `x`; optionally fills ∂f/∂θ and ∂f/∂x.
 pub(super) fn forward(
     theta: &[f64],
     hidden: usize,
     x: &[f64],
+    mut act: Hidden,
     mut d_theta: Option<&mut [f64]>,
     mut d_x: Option<&mut [f64]>,
 ) -> f64 {
@@ -95,8 +105,13 @@ pub(super) fn forward(
     }
     for j in 0..hidden {
         let row = &w[j * n..(j + 1) * n];
-        let a: f64 = b1[j] + row.iter().zip(x).map(|(p, q)| p * q).sum::<f64>();
-        let h = a.tanh();
+        let h = match &mut act {
+            Hidden::Reuse(kept) => kept[j],
+            _ => (b1[j] + row.iter().zip(x).map(|(p, q)| p * q).sum::<f64>()).tanh(),
+        };
+        if let Hidden::Keep(kept) = &mut act {
+            kept[j] = h;
+        }
         out += w2[j] * h;
         let dh = w2[j] * (1.0 - h * h);
         if let Some(g) = d_theta.as_deref_mut() {
@@ -133,19 +148,25 @@ pub(super) const DIVERGED: f64 = 1e6;
 
 /// Free run in scaled units: ŷ(k) for k ∈ [k0, yh.len()) from the outputs already in
 /// `yh` before k0. Stops at the first sample that leaves the divergence guard and
-/// returns its index.
-fn free_run(
+/// returns its index. With `keep`, the hidden outputs of sample k0 + i go to
+/// `keep[i·hidden..]`.
+pub(super) fn free_run(
     theta: &[f64],
     hidden: usize,
     s: &NarxStructure,
     u: &[f64],
     yh: &mut [f64],
     k0: usize,
+    mut keep: Option<&mut [f64]>,
 ) -> Result<(), usize> {
     let mut x = vec![0.0; s.n_inputs()];
     for k in k0..yh.len() {
         regressor(s, k, yh, u, &mut x);
-        let v = forward(theta, hidden, &x, None, None);
+        let act = match keep.as_deref_mut() {
+            Some(kept) => Hidden::Keep(&mut kept[(k - k0) * hidden..]),
+            None => Hidden::Compute,
+        };
+        let v = forward(theta, hidden, &x, act, None, None);
         if !v.is_finite() || v.abs() > DIVERGED {
             return Err(k);
         }
@@ -168,7 +189,7 @@ pub(super) fn simulate_scaled(
 ) -> Option<Vec<f64>> {
     let mut yh = vec![0.0; k1];
     yh[..k0].copy_from_slice(&y_init[..k0]);
-    free_run(theta, hidden, s, u, &mut yh, k0).ok()?;
+    free_run(theta, hidden, s, u, &mut yh, k0, None).ok()?;
     Some(yh)
 }
 
@@ -240,7 +261,7 @@ impl NarxNet {
             *v = (y0.get(k).copied().unwrap_or(self.scaling.y_mean) - self.scaling.y_mean)
                 / self.scaling.y_std;
         }
-        if let Err(k) = free_run(&self.theta, self.hidden, &s, &un, &mut yh, k0) {
+        if let Err(k) = free_run(&self.theta, self.hidden, &s, &un, &mut yh, k0, None) {
             yh[k..].iter_mut().for_each(|v| *v = f64::NAN);
         }
         self.scaling.unscale_y(&yh)
@@ -256,7 +277,7 @@ impl NarxNet {
         let mut x = vec![0.0; s.n_inputs()];
         for (k, o) in out.iter_mut().enumerate().skip(s.start()) {
             regressor(&s, k, &yn, &un, &mut x);
-            *o = forward(&self.theta, self.hidden, &x, None, None);
+            *o = forward(&self.theta, self.hidden, &x, Hidden::Compute, None, None);
         }
         self.scaling.unscale_y(&out)
     }

@@ -2,8 +2,8 @@
 //! least-squares problems, initialisation, and the loop over hidden sizes and restarts.
 
 use super::net::{
-    forward, n_params, regressor, settles, simulate_scaled, NarxNet, NarxStructure, Scaling,
-    DIVERGED,
+    forward, free_run, n_params, regressor, settles, simulate_scaled, Hidden, NarxNet,
+    NarxStructure, Scaling, DIVERGED,
 };
 use super::select::{ensemble_members, select_candidate};
 use super::{
@@ -33,6 +33,10 @@ struct NarxProblem<'a> {
     /// from the same θ computes the same ŷ over the training part, so it continues
     /// this one from n_train (Levenberg–Marquardt validates the θ it just accepted).
     last_free_run: Option<(Vec<f64>, Vec<f64>)>,
+    /// The hidden outputs of the last residual pass, (θ, h of rows [start, n_train),
+    /// `hidden` per row): the Jacobian pass at the θ Levenberg–Marquardt just
+    /// accepted computes the same regressors, so it reuses them.
+    last_hidden: Option<(Vec<f64>, Vec<f64>)>,
 }
 
 /// Bit-for-bit equality of two parameter vectors.
@@ -96,8 +100,16 @@ impl<'a> LeastSquaresProblem for NarxProblem<'a> {
         let th = theta.as_slice();
         let st = self.s.start();
         let m = self.n_train - st;
+        let mut kept = match self.last_hidden.take() {
+            Some((_, h)) if h.len() == m * self.hidden => h,
+            _ => vec![0.0; m * self.hidden],
+        };
         if self.parallel {
-            let yh = simulate_scaled(th, self.hidden, &self.s, self.u, self.y, st, self.n_train)?;
+            let mut yh = vec![0.0; self.n_train];
+            yh[..st].copy_from_slice(&self.y[..st]);
+            let kept_rows = Some(kept.as_mut_slice());
+            free_run(th, self.hidden, &self.s, self.u, &mut yh, st, kept_rows).ok()?;
+            self.last_hidden = Some((th.to_vec(), kept));
             let mut r = DVector::from_iterator(m, (st..self.n_train).map(|k| yh[k] - self.y[k]));
             if self.integrating {
                 cumsum_in_place(r.as_mut_slice());
@@ -109,8 +121,10 @@ impl<'a> LeastSquaresProblem for NarxProblem<'a> {
             let mut r = DVector::zeros(m);
             for (i, k) in (st..self.n_train).enumerate() {
                 regressor(&self.s, k, self.y, self.u, &mut x);
-                r[i] = forward(th, self.hidden, &x, None, None) - self.y[k];
+                let act = Hidden::Keep(&mut kept[i * self.hidden..]);
+                r[i] = forward(th, self.hidden, &x, act, None, None) - self.y[k];
             }
+            self.last_hidden = Some((th.to_vec(), kept));
             Some(r)
         }
     }
@@ -126,10 +140,19 @@ impl<'a> LeastSquaresProblem for NarxProblem<'a> {
         let mut rows = vec![0.0; m * p];
         let mut x = vec![0.0; ni];
         let mut gx = vec![0.0; ni];
+        let h = self.hidden;
+        let kept = match &self.last_hidden {
+            Some((t, kept)) if same_bits(t, th) => Some(kept.as_slice()),
+            _ => None,
+        };
+        let act = |i: usize| match kept {
+            Some(kept) => Hidden::Reuse(&kept[i * h..]),
+            None => Hidden::Compute,
+        };
         if !self.parallel {
-            for (row, k) in rows.chunks_exact_mut(p).zip(st..self.n_train) {
+            for (i, (row, k)) in rows.chunks_exact_mut(p).zip(st..self.n_train).enumerate() {
                 regressor(&self.s, k, self.y, self.u, &mut x);
-                forward(th, self.hidden, &x, Some(row), None);
+                forward(th, h, &x, act(i), Some(row), None);
             }
             return Some(DMatrix::from_row_slice(m, p, &rows));
         }
@@ -139,7 +162,7 @@ impl<'a> LeastSquaresProblem for NarxProblem<'a> {
         let mut gth = vec![0.0; p];
         for (i, k) in (st..self.n_train).enumerate() {
             regressor(&self.s, k, &yh, self.u, &mut x);
-            let v = forward(th, self.hidden, &x, Some(&mut gth), Some(&mut gx));
+            let v = forward(th, h, &x, act(i), Some(&mut gth), Some(&mut gx));
             if !v.is_finite() || v.abs() > DIVERGED {
                 return None;
             }
@@ -332,6 +355,7 @@ fn train_from(
         parallel: false,
         integrating: cfg.integrating_output,
         last_free_run: None,
+        last_hidden: None,
     };
     let sp = levenberg_marquardt(&mut prob, theta0, &cfg.lm);
     let sp_val = prob.validation_mse(&sp.theta).unwrap_or(sp.final_mse);
@@ -427,6 +451,7 @@ mod free_run_reuse {
                 parallel: true,
                 integrating,
                 last_free_run: None,
+                last_hidden: None,
             };
             let mut rng = ChaCha8Rng::seed_from_u64(7);
             let theta = DVector::from_vec(init_theta(s.n_inputs(), 3, &mut rng));
