@@ -74,7 +74,9 @@ impl CommonArgs {
             let v: f64 = v
                 .parse()
                 .with_context(|| format!("--sensor {k}: `{v}` is not a number"))?;
-            p.set_checked(i, v, "sensor")?;
+            // a command-line option, not a config file: named as given
+            p.set_checked(i, v, "sensor")
+                .map_err(|e| anyhow!("--sensor {kv}: {}", e.message))?;
         }
         Ok(if self.no_sensor_noise {
             p.noiseless()
@@ -126,7 +128,7 @@ fn sim_duration(d: Option<f64>) -> anyhow::Result<Option<f64>> {
 pub struct Px4SimArgs {
     #[command(flatten)]
     pub common: CommonArgs,
-    /// Write the messages the simulator sends as a .tlog (simulated-time stamps).
+    /// Write the exchange as a .tlog, stamped with simulated time: what the simulator sends and what it takes from PX4.
     #[arg(long)]
     pub tlog: Option<PathBuf>,
 }

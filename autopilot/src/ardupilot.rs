@@ -53,9 +53,10 @@ pub struct ServoPacket {
 /// Why a packet was dropped.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum BadPacket {
-    /// Shorter than its magic's layout, or not that length.
+    /// Shorter than its magic's layout, or not that length (`magic` None: too
+    /// short to hold one).
     Size {
-        magic: u16,
+        magic: Option<u16>,
         len: usize,
     },
     Magic(u16),
@@ -66,8 +67,12 @@ pub enum BadPacket {
 impl std::fmt::Display for BadPacket {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
-            BadPacket::Size { magic, len } => {
-                write!(f, "servo packet of {len} bytes for magic {magic}")
+            BadPacket::Size {
+                magic: Some(magic),
+                len,
+            } => write!(f, "servo packet of {len} bytes for magic {magic}"),
+            BadPacket::Size { magic: None, len } => {
+                write!(f, "servo packet of {len} bytes (too short for its magic)")
             }
             BadPacket::Magic(m) => write!(
                 f,
@@ -82,7 +87,7 @@ impl std::fmt::Display for BadPacket {
 pub fn parse_servo(b: &[u8]) -> Result<ServoPacket, BadPacket> {
     if b.len() < 2 {
         return Err(BadPacket::Size {
-            magic: 0,
+            magic: None,
             len: b.len(),
         });
     }
@@ -95,7 +100,7 @@ pub fn parse_servo(b: &[u8]) -> Result<ServoPacket, BadPacket> {
     };
     if b.len() != 8 + 2 * channels {
         return Err(BadPacket::Size {
-            magic,
+            magic: Some(magic),
             len: b.len(),
         });
     }
@@ -133,8 +138,14 @@ pub struct ArduSim {
     pub plant: QuadPlant,
     pub map: AirframeMap,
     pub sensors: SensorModel,
-    /// Simulated time [µs], the sum of the frames' whole-microsecond steps.
+    seed: u64,
+    /// Simulated time [µs] since SITL (re)started, the sum of the frames'
+    /// whole-microsecond steps: the JSON `timestamp`.
     pub t_us: u64,
+    /// Simulated time [µs] flown in the sessions before the last restart.
+    pub t_before_us: u64,
+    /// What the last packet did that the log should say (a restart, a crash).
+    pub event: Option<String>,
     last_frame: Option<u32>,
     last_reply: String,
     omega_plant: [f64; 4],
@@ -148,7 +159,10 @@ impl ArduSim {
             params,
             map,
             sensors: SensorModel::new(sensors, seed),
+            seed,
             t_us: 0,
+            t_before_us: 0,
+            event: None,
             last_frame: None,
             last_reply: String::new(),
             omega_plant: [0.0; 4],
@@ -169,9 +183,18 @@ impl ArduSim {
                 return Ok(&self.last_reply);
             }
             Some(last) if pkt.frame_count < last => {
-                // SITL restarted: start the vehicle again
+                // SITL restarted (ArduPilot's JSON example backends do the same on
+                // a smaller frame_count): the vehicle, its sensors and the clock
+                // start again as at the first packet
                 self.stats.resets += 1;
+                self.event = Some(format!(
+                    "ardupilot-sim: frame_count {} after {last}: SITL restarted; the vehicle \
+                     starts again on the ground at t = 0 ({} us flown before)",
+                    pkt.frame_count, self.t_us
+                ));
                 self.plant = QuadPlant::new(self.params.clone(), &[0.0; 12]);
+                self.sensors = SensorModel::new(self.sensors.p.clone(), self.seed);
+                self.t_before_us += self.t_us;
                 self.t_us = 0;
             }
             Some(last) => self.stats.missed += (pkt.frame_count - last - 1) as u64,
@@ -190,12 +213,23 @@ impl ArduSim {
             dt,
             substeps(dt, INTEGRATION_DT),
         );
-        if matches!(st, StepStatus::Crashed { .. }) {
-            self.stats.crashes += 1;
-        }
         self.t_us += step_us;
+        if let StepStatus::Crashed { impact_speed } = st {
+            self.stats.crashes += 1;
+            let c = self.plant.params.crash_speed;
+            let line = crate::crash_line("ardupilot-sim", impact_speed, c, self.t_us);
+            self.event = Some(match self.event.take() {
+                Some(reset) => format!("{reset}\n{line}"),
+                None => line,
+            });
+        }
         self.last_reply = self.reply(dt);
         Ok(&self.last_reply)
+    }
+
+    /// Simulated time flown over every session [µs].
+    pub fn flown_us(&self) -> u64 {
+        self.t_before_us + self.t_us
     }
 
     fn reply(&mut self, dt: f64) -> String {
@@ -319,15 +353,18 @@ pub fn serve(
             }
             Err(e) => writeln!(log, "ardupilot-sim: dropped: {e}")?,
         }
+        if let Some(e) = sim.event.take() {
+            writeln!(log, "{e}")?;
+        }
         if cfg
             .duration
-            .is_some_and(|d| sim.t_us as f64 * 1e-6 >= d - 1e-9)
+            .is_some_and(|d| sim.flown_us() as f64 * 1e-6 >= d - 1e-9)
         {
             break;
         }
     }
     let wall = start.map_or(0.0, |s| s.elapsed().as_secs_f64());
-    let sim_time_s = sim.t_us as f64 * 1e-6;
+    let sim_time_s = sim.flown_us() as f64 * 1e-6;
     Ok(Summary {
         sim_time_s,
         wall_s: wall,
@@ -376,9 +413,14 @@ mod tests {
         assert_eq!(
             parse_servo(&t),
             Err(BadPacket::Size {
-                magic: MAGIC_16,
+                magic: Some(MAGIC_16),
                 len: 30
             })
+        );
+        let empty = parse_servo(&[]).unwrap_err();
+        assert_eq!(
+            empty.to_string(),
+            "servo packet of 0 bytes (too short for its magic)"
         );
         assert_eq!(
             parse_servo(&packet(MAGIC_16, 0, 1, &[1000; 16])),
@@ -415,8 +457,40 @@ mod tests {
             s.handle(&packet(MAGIC_16, 400, k, &[1900; 16])).unwrap();
         }
         assert!(s.plant.x[2] > 0.5, "{}", s.plant.x[2]);
-        s.handle(&packet(MAGIC_16, 400, 0, &[1000; 16])).unwrap();
+        let flown = s.t_us;
+        let first = s.handle(&packet(MAGIC_16, 400, 0, &[1000; 16])).unwrap();
+        // vehicle, sensors and clock as at the first packet: the same reply
+        assert_eq!(first, line);
         assert_eq!((s.stats.resets, s.t_us), (1, 2500));
         assert_eq!(s.plant.x[2], 0.0);
+        assert_eq!(s.flown_us(), flown + 2500);
+        let e = s.event.take().expect("the restart is told");
+        assert!(e.contains("frame_count 0 after 403: SITL restarted"), "{e}");
+    }
+
+    #[test]
+    fn a_hard_touchdown_is_told() {
+        let mut s = sim();
+        let mut k = 1;
+        let mut step = |s: &mut ArduSim, pwm: u16| {
+            s.handle(&packet(MAGIC_16, 400, k, &[pwm; 16])).unwrap();
+            k += 1;
+        };
+        for _ in 0..800 {
+            step(&mut s, 2000);
+        }
+        assert!(s.event.take().is_none() && s.plant.x[2] > 5.0);
+        let mut told = None;
+        for _ in 0..8000 {
+            step(&mut s, 1000);
+            if let Some(e) = s.event.take() {
+                told = Some(e);
+                break;
+            }
+        }
+        let e = told.expect("a crash line");
+        assert!(e.starts_with("ardupilot-sim: crashed at t = "), "{e}");
+        assert!(e.contains("faster than crash_speed 3 m/s"), "{e}");
+        assert_eq!(s.stats.crashes, 1);
     }
 }

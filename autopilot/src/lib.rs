@@ -24,3 +24,13 @@ pub const SUBSTEPS: usize = 4;
 /// looks at the stop flag again, so that SIGINT or SIGTERM ends a run within
 /// this time and its summary is still printed.
 pub const STOP_POLL: std::time::Duration = std::time::Duration::from_millis(50);
+
+/// The log line of a touchdown faster than the plant's `crash_speed`: the plant
+/// then rests on the ground, level and still, which an autopilot reads as a
+/// landing, so the line is the user's only sign of it before the summary.
+pub fn crash_line(sim: &str, impact_speed: f64, crash_speed: f64, t_us: u64) -> String {
+    format!(
+        "{sim}: crashed at t = {t_us} us: touchdown at {impact_speed:.2} m/s, faster than \
+         crash_speed {crash_speed} m/s; the vehicle now rests on the ground"
+    )
+}

@@ -771,7 +771,14 @@ pub fn serve(sim: &mut Px4Sim, cfg: &ServeConfig, log: &mut dyn Write) -> anyhow
         if lockstep && lock_start.is_none() {
             lock_start = Some((Instant::now(), sim.ticks));
         }
-        sim.step();
+        if let StepStatus::Crashed { impact_speed } = sim.step() {
+            let c = sim.plant.params.crash_speed;
+            writeln!(
+                log,
+                "{}",
+                crate::crash_line("px4-sim", impact_speed, c, sim.time_us())
+            )?;
+        }
     }
     if let Some(w) = &mut link.tlog {
         w.flush()?;
@@ -859,9 +866,10 @@ mod tests {
             }
             s.step();
         }
-        // t = 4 ms .. 1 s: every stream at the first step, then 20 mag, 50 baro,
-        // 5 GPS (none at the first step: the 120 ms delay) and 1 heartbeat
-        assert_eq!(n, [21, 51, 5, 2]);
+        // t = 4 ms .. 1 s: every stream at the first step, then 100 mag (one per
+        // 10 ms crossed on the 4 ms grid), 50 baro, 5 GPS (none at the first step:
+        // the 120 ms delay) and 1 heartbeat
+        assert_eq!(n, [101, 51, 5, 2]);
         assert!(times.windows(2).all(|w| w[1] - w[0] == STEP_US));
     }
 

@@ -20,22 +20,25 @@ use rotorsim_model::param_table;
 use rotorsim_model::QuadPlant;
 
 param_table! {
-    /// Sensor rates, errors and the earth field at home. Noise and random-walk
-    /// defaults are PX4's Gazebo Classic defaults (IMU, GPS rate and delay, baro and
-    /// mag rates); the barometer and GPS noise magnitudes are rotorsim's choice.
+    /// Sensor rates, errors and the earth field at home. IMU and magnetometer
+    /// noise, random walk and rate are those PX4 SITL's Gazebo Classic iris sets
+    /// (PX4-SITL_gazebo-classic `models/iris/iris.sdf`, its IMU and magnetometer
+    /// plugins); GPS rate and delay and the baro rate are Gazebo Classic's; the
+    /// barometer and GPS noise magnitudes are rotorsim's choice.
     pub struct SensorParams {
-        gyro_noise_density: "rad/(s.Hz0.5)" = 3.39e-4, [0.0, 1.0], fixed, "Gyroscope white-noise density (Gazebo Classic default)";
-        gyro_random_walk: "rad/(s2.Hz0.5)" = 3.9e-5, [0.0, 1.0], fixed, "Gyroscope bias random walk (Gazebo Classic default)";
-        accel_noise_density: "m/(s2.Hz0.5)" = 4e-3, [0.0, 10.0], fixed, "Accelerometer white-noise density (Gazebo Classic default)";
-        accel_random_walk: "m/(s3.Hz0.5)" = 6e-3, [0.0, 10.0], fixed, "Accelerometer bias random walk (Gazebo Classic default)";
-        mag_noise_density: "G/Hz0.5" = 0.01, [0.0, 1.0], fixed, "Magnetometer white-noise density (Gazebo Classic default)";
+        gyro_noise_density: "rad/(s.Hz0.5)" = 1.8665e-4, [0.0, 1.0], fixed, "Gyroscope white-noise density (Gazebo Classic iris)";
+        gyro_random_walk: "rad/(s2.Hz0.5)" = 3.8785e-5, [0.0, 1.0], fixed, "Gyroscope bias random walk (Gazebo Classic iris)";
+        accel_noise_density: "m/(s2.Hz0.5)" = 1.86e-3, [0.0, 10.0], fixed, "Accelerometer white-noise density (Gazebo Classic iris)";
+        accel_random_walk: "m/(s3.Hz0.5)" = 6e-3, [0.0, 10.0], fixed, "Accelerometer bias random walk (Gazebo Classic iris)";
+        mag_noise_density: "G/Hz0.5" = 4e-4, [0.0, 1.0], fixed, "Magnetometer white-noise density (Gazebo Classic iris)";
+        mag_random_walk: "G.Hz0.5" = 6.4e-6, [0.0, 1.0], fixed, "Magnetometer bias random walk, a step of mag_random_walk sqrt(1/mag_rate) N(0, 1) per sample (Gazebo Classic iris)";
         baro_noise: "hPa" = 0.01, [0.0, 100.0], fixed, "Barometer white noise per sample, 1 Pa (about 8 cm; rotorsim's choice)";
         gps_pos_noise: "m" = 0.05, [0.0, 100.0], fixed, "GPS position white noise per fix and axis (rotorsim's choice)";
         gps_vel_noise: "m/s" = 0.05, [0.0, 100.0], fixed, "GPS velocity white noise per fix and axis (rotorsim's choice)";
         gps_delay: "s" = 0.12, [0.0, 2.0], fixed, "GPS measurement delay (Gazebo Classic default)";
         gps_rate: "Hz" = 5.0, [0.1, 250.0], fixed, "GPS fix rate (Gazebo Classic default)";
         baro_rate: "Hz" = 50.0, [0.1, 250.0], fixed, "Barometer rate (Gazebo Classic default)";
-        mag_rate: "Hz" = 20.0, [0.1, 250.0], fixed, "Magnetometer rate (Gazebo Classic default)";
+        mag_rate: "Hz" = 100.0, [0.1, 250.0], fixed, "Magnetometer rate (Gazebo Classic iris)";
         mag_declination: "deg" = 3.0, [-180.0, 180.0], fixed, "Magnetic declination at home, east positive (about the WMM value at 47.40 N, 8.55 E)";
         mag_inclination: "deg" = 63.4, [-90.0, 90.0], fixed, "Magnetic inclination at home, down positive (about the WMM value at 47.40 N, 8.55 E)";
         mag_strength: "G" = 0.48, [0.0, 1.0], fixed, "Magnetic field strength at home (about the WMM value at 47.40 N, 8.55 E)";
@@ -51,6 +54,7 @@ impl SensorParams {
             accel_noise_density: 0.0,
             accel_random_walk: 0.0,
             mag_noise_density: 0.0,
+            mag_random_walk: 0.0,
             baro_noise: 0.0,
             gps_pos_noise: 0.0,
             gps_vel_noise: 0.0,
@@ -91,6 +95,7 @@ pub struct SensorModel {
     rng: ChaCha8Rng,
     gyro_bias: [f64; 3],
     accel_bias: [f64; 3],
+    mag_bias: [f64; 3],
     /// (time [µs], true position and velocity NED) for the GPS delay.
     history: VecDeque<(u64, Fix)>,
 }
@@ -102,6 +107,7 @@ impl SensorModel {
             rng: ChaCha8Rng::seed_from_u64(seed),
             gyro_bias: [0.0; 3],
             accel_bias: [0.0; 3],
+            mag_bias: [0.0; 3],
             history: VecDeque::new(),
         }
     }
@@ -140,8 +146,12 @@ impl SensorModel {
     /// Magnetometer reading [gauss] from the true body field.
     pub fn mag(&mut self, true_mag: [f64; 3]) -> [f64; 3] {
         let s = self.p.mag_noise_density * self.p.mag_rate.sqrt();
+        let walk = self.n3(self.p.mag_random_walk / self.p.mag_rate.sqrt());
+        for (b, w) in self.mag_bias.iter_mut().zip(walk) {
+            *b += w;
+        }
         let e = self.n3(s);
-        std::array::from_fn(|i| true_mag[i] + e[i])
+        std::array::from_fn(|i| true_mag[i] + self.mag_bias[i] + e[i])
     }
 
     /// Barometer reading at `amsl` [m].

@@ -66,7 +66,9 @@ def test_px4_sim_rejects_an_unknown_airframe_and_sensor_parameter():
     assert r.returncode == 1 and "unknown airframe `irs` (did you mean `iris`?)" in r.stderr
     r = subprocess.run([str(s.BIN), "px4-sim", "--sensor", "gyro_noise_density=-1"],
                        capture_output=True, text=True, timeout=10)
-    assert r.returncode == 1 and "sensor.gyro_noise_density" in r.stderr
+    assert r.returncode == 1, r.stderr
+    # named as the option was given, not as a config-file field
+    assert "--sensor gyro_noise_density=-1: -1 is out of range" in r.stderr, r.stderr
 
 
 def test_px4_tlog_is_a_tlog_pymavlink_reads():
