@@ -726,6 +726,11 @@ pub fn serve(sim: &mut Px4Sim, cfg: &ServeConfig, log: &mut dyn Write) -> anyhow
                 }
             };
             if let Wait::Closed = got {
+                writeln!(
+                    log,
+                    "px4-sim: the peer closed the connection at t = {} us",
+                    sim.time_us()
+                )?;
                 break 'run;
             }
             sim.stats.lockstep_steps += 1;
@@ -753,7 +758,6 @@ pub fn serve(sim: &mut Px4Sim, cfg: &ServeConfig, log: &mut dyn Write) -> anyhow
                 link.stream.set_read_timeout(Some(deadline - now))?;
                 match link.fill() {
                     Ok(true) => {}
-                    Ok(false) => break 'run,
                     Err(e)
                         if matches!(
                             e.kind(),
@@ -763,7 +767,18 @@ pub fn serve(sim: &mut Px4Sim, cfg: &ServeConfig, log: &mut dyn Write) -> anyhow
                     {
                         break
                     }
-                    Err(e) if e.kind() == ErrorKind::ConnectionReset => break 'run,
+                    Ok(false) => {
+                        writeln!(
+                            log,
+                            "px4-sim: the peer closed the connection at t = {} us",
+                            sim.time_us()
+                        )?;
+                        break 'run;
+                    }
+                    Err(e) if e.kind() == ErrorKind::ConnectionReset => {
+                        writeln!(log, "px4-sim: peer gone: {e}")?;
+                        break 'run;
+                    }
                     Err(e) => return Err(e.into()),
                 }
             }
