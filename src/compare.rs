@@ -7,7 +7,9 @@
 use std::fmt::Write as _;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::time::Instant;
+use std::sync::mpsc::{self, RecvTimeoutError};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
 
 use anyhow::{bail, Context, Result};
 use rayon::prelude::*;
@@ -79,7 +81,7 @@ pub fn run_until(args: &CompareArgs, stop: &AtomicBool) -> Result<i32> {
     let jobs: Vec<(usize, usize)> = (0..scenarios.len())
         .flat_map(|i| (0..controllers.len()).map(move |j| (i, j)))
         .collect();
-    let pool = crate::worker_pool::build("--jobs", args.jobs)?;
+    let pool = Arc::new(crate::worker_pool::build("--jobs", args.jobs)?);
     // Ctrl-C stops every run within 1000 steps and writes nothing (exit 130),
     // as `sweep` does
     let stopped = || stop.load(Ordering::SeqCst);
@@ -99,10 +101,23 @@ pub fn run_until(args: &CompareArgs, stop: &AtomicBool) -> Result<i32> {
     };
     let wall = start.elapsed().as_secs_f64();
     let rows: Vec<Row> = results.iter().map(|(r, _)| r.clone()).collect();
+    let md = markdown_tables(&rows, &scenarios);
+    // the results file's sections first, so that an interrupt still writes nothing
+    let doc = match &args.results {
+        Some(_) => {
+            match results_doc_until(&rows, &scenarios, &controllers, &md, args, &pool, stop)? {
+                Some(doc) => Some(doc),
+                None => {
+                    eprintln!("interrupted: no table written");
+                    return Ok(130);
+                }
+            }
+        }
+        None => None,
+    };
 
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating {}", args.out.display()))?;
-    let md = markdown_tables(&rows, &scenarios);
     crate::write_file(args.out.join("compare.md"), &md)?;
     crate::write_file(args.out.join("compare.csv"), csv_table(&rows))?;
     crate::write_file(
@@ -118,15 +133,12 @@ pub fn run_until(args: &CompareArgs, stop: &AtomicBool) -> Result<i32> {
         let _ = writeln!(timing, "| {} | {} | {w:.3} |", r.scenario, r.controller);
     }
     crate::write_file(args.out.join("timing.md"), timing)?;
-    if let Some(path) = &args.results {
+    if let (Some(path), Some(doc)) = (&args.results, doc) {
         if let Some(dir) = path.parent() {
             std::fs::create_dir_all(dir).ok();
         }
         // keep the `rotorsim sweep --results` sections across regeneration
         let kept = crate::sweep::results_section_of(path);
-        // in the --jobs pool: its sections fly their own runs, side by side
-        let doc =
-            pool.install(|| results_doc(&rows, &scenarios, &controllers, &md, full_matrix(args)));
         std::fs::write(path, doc + &kept).with_context(|| format!("writing {}", path.display()))?;
         eprintln!("wrote {}", path.display());
     }
@@ -138,6 +150,41 @@ pub fn run_until(args: &CompareArgs, stop: &AtomicBool) -> Result<i32> {
         args.out.display()
     );
     Ok(0)
+}
+
+/// The text of `--results`, or `None` once `stop` is set. Its sections fly runs of
+/// their own (minutes for the full matrix) that do not look at `stop`: they run on
+/// a thread of their own, in the `--jobs` pool, while this one looks at `stop`
+/// every 50 ms. An interrupt returns at once; the sections' runs then end unseen
+/// (with the process, for the CLI).
+fn results_doc_until(
+    rows: &[Row],
+    scenarios: &[rotorsim_model::Scenario],
+    controllers: &[String],
+    md: &str,
+    args: &CompareArgs,
+    pool: &Arc<rayon::ThreadPool>,
+    stop: &AtomicBool,
+) -> Result<Option<String>> {
+    eprintln!(
+        "{} runs done; the results file's sections fly their own runs",
+        rows.len()
+    );
+    let (tx, rx) = mpsc::channel();
+    let (rows, scenarios, controllers) = (rows.to_vec(), scenarios.to_vec(), controllers.to_vec());
+    let (md, full, pool) = (md.to_string(), full_matrix(args), Arc::clone(pool));
+    std::thread::spawn(move || {
+        let doc = pool.install(|| results_doc(&rows, &scenarios, &controllers, &md, full));
+        let _ = tx.send(doc);
+    });
+    loop {
+        match rx.recv_timeout(Duration::from_millis(50)) {
+            Ok(doc) => return Ok(Some(doc)),
+            Err(RecvTimeoutError::Timeout) if stop.load(Ordering::SeqCst) => return Ok(None),
+            Err(RecvTimeoutError::Timeout) => {}
+            Err(RecvTimeoutError::Disconnected) => bail!("writing the results sections failed"),
+        }
+    }
 }
 
 /// The first line of every results file `compare --results` writes.

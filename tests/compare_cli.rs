@@ -297,3 +297,38 @@ fn ctrl_c_stops_a_comparison_at_once_and_writes_nothing() {
     );
     assert!(!out.join("compare.csv").exists());
 }
+
+#[test]
+fn ctrl_c_while_the_results_sections_fly_stops_at_once_and_writes_nothing() {
+    // the full matrix's single runs take seconds; its results sections fly their
+    // own runs for minutes, and an interrupt there once went unheeded until they
+    // had all flown and every file was written
+    use std::io::{BufRead, BufReader};
+    let d = tempfile::tempdir().unwrap();
+    let (out, results) = (d.path().join("out"), d.path().join("r").join("results.md"));
+    let mut child = common::rotorsim()
+        .args(["compare", "--out"])
+        .arg(&out)
+        .arg("--results")
+        .arg(&results)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut err = BufReader::new(child.stderr.take().unwrap());
+    let mut line = String::new();
+    while err.read_line(&mut line).unwrap() > 0 && !line.contains("runs done") {
+        line.clear();
+    }
+    assert!(line.contains("runs done"), "{line}");
+    std::thread::sleep(std::time::Duration::from_millis(300));
+    let t0 = std::time::Instant::now();
+    common::interrupt(&child);
+    let status = child.wait().unwrap();
+    let mut rest = String::new();
+    std::io::Read::read_to_string(&mut err, &mut rest).unwrap();
+    assert_eq!(status.code(), Some(130), "{rest}");
+    assert!(t0.elapsed().as_secs_f64() < 2.0, "{:?}", t0.elapsed());
+    assert!(rest.contains("interrupted: no table written"), "{rest}");
+    assert!(!out.join("compare.md").exists() && !results.exists());
+}
