@@ -589,3 +589,42 @@ fn the_wide_envelope_figures_of_the_readme_hold() {
         "{feasible_crash_lags:?}"
     );
 }
+
+#[test]
+fn a_resume_after_the_base_file_changed_is_refused() {
+    let d = tempfile::tempdir().unwrap();
+    let base = d.path().join("base.toml");
+    std::fs::write(&base, "preset = \"hover\"\n[sim]\nduration = 6.0\n").unwrap();
+    let c = write_campaign(
+        d.path(),
+        "c.toml",
+        "name = \"b\"\nbase = \"base.toml\"\nsamples = 2\ncontrollers = [\"pd\"]\n[vary]\n\"plant.mass\" = { uniform = [0.9, 1.1], relative = true }\n",
+    );
+    let out = d.path().join("out");
+    ok(&sweep_threads(&c, 1, &out));
+    // the same files: a resume of a finished campaign is taken
+    ok(&sweep(&[
+        "--campaign",
+        s(&c),
+        "--threads",
+        "1",
+        "--out",
+        s(&out),
+        "--resume",
+    ]));
+    // the base scenario edited (its name kept): refused, not mixed
+    std::fs::write(&base, "preset = \"hover\"\n[sim]\nduration = 7.0\n").unwrap();
+    let o = sweep(&[
+        "--campaign",
+        s(&c),
+        "--threads",
+        "1",
+        "--out",
+        s(&out),
+        "--resume",
+    ]);
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("holds a different campaign"), "{err}");
+    assert!(err.contains("base scenario file"), "{err}");
+}

@@ -225,7 +225,12 @@ pub fn begin(l: &Loaded, out: &Path, resume: bool) -> Result<Pending> {
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let csv_path = out.join("samples.csv");
     let id_path = out.join("campaign.id");
-    let id = format!("{:#?}\n", l.campaign);
+    let mut id = format!("{:#?}\n", l.campaign);
+    if rotorsim_model::scenario::preset(&l.campaign.base).is_none() {
+        // a base file: what it holds too, so that a resume after it changed is
+        // refused (its name alone let one run mix the old and the new file)
+        id += &format!("base file:\n{}\n", l.sampler.base_toml());
+    }
     let header = header(l);
     let nc = l.campaign.controllers.len();
     let mut done: HashSet<(u64, usize)> = HashSet::new();
@@ -240,7 +245,7 @@ pub fn begin(l: &Loaded, out: &Path, resume: bool) -> Result<Pending> {
         let old = std::fs::read_to_string(&id_path).unwrap_or_default();
         if old != id {
             bail!(
-                "{} holds a different campaign (other file, seed or --samples); use another --out",
+                "{} holds a different campaign (other file, seed, --samples or base scenario file); use another --out",
                 out.display()
             );
         }

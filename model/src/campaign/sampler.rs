@@ -62,6 +62,11 @@ fn draw(d: &Dist, rng: &mut ChaCha8Rng) -> toml::Value {
 }
 
 impl Sampler {
+    /// The base scenario the draws start from, as its TOML.
+    pub fn base_toml(&self) -> String {
+        self.base.to_string()
+    }
+
     /// What the campaign's flights are judged on: an attitude task when the base
     /// flies one and `[reference]` draws no routes (its families are all
     /// position tasks).
