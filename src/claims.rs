@@ -62,6 +62,11 @@ pub fn run(args: &ClaimsArgs) -> Result<i32> {
     let pool = crate::worker_pool::build("--threads", args.threads)?;
     crate::sweep::check_results_target(&args.results)?;
     for name in CAMPAIGNS {
+        if args.only.is_empty() || args.only.iter().any(|o| o == name) {
+            crate::sweep::check_section_writer(&args.results, name, "rotorsim claims")?;
+        }
+    }
+    for name in CAMPAIGNS {
         if !args.only.is_empty() && !args.only.iter().any(|o| o == name) {
             continue;
         }

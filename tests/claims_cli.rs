@@ -116,3 +116,52 @@ fn bad_arguments_name_what_is_wrong() {
     assert!(String::from_utf8_lossy(&o.stderr).contains("--samples"));
     assert!(!p.exists(), "nothing is written on bad input");
 }
+
+#[test]
+fn sweep_and_claims_do_not_replace_each_others_section_of_one_name() {
+    // the built-in sweep campaign `seed000-uncertainty` and the claim campaign of
+    // that name share its markers; each refuses, before any run, the other's section
+    let d = tempfile::tempdir().unwrap();
+    let results = common::copy_of_committed_results(d.path());
+    let before = std::fs::read_to_string(&results).unwrap();
+    let o = common::rotorsim()
+        .args([
+            "sweep",
+            "--campaign",
+            "seed000-uncertainty",
+            "--samples",
+            "2",
+            "--quiet",
+        ])
+        .arg("--out")
+        .arg(d.path().join("out"))
+        .arg("--results")
+        .arg(&results)
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    let err = common::stderr(&o);
+    assert!(
+        err.contains("its section `seed000-uncertainty` was written by `rotorsim claims`"),
+        "{err}"
+    );
+    assert!(!d.path().join("out").join("samples.csv").exists());
+    assert_eq!(std::fs::read_to_string(&results).unwrap(), before);
+    // and claims refuses a sweep section of one of its names
+    let sweep_only = d.path().join("sweep.md");
+    std::fs::write(
+        &sweep_only,
+        "<!-- sweep:seed002-quantizer:begin -->\n## Monte Carlo campaign `seed002-quantizer` (generated)\n<!-- sweep:seed002-quantizer:end -->\n",
+    )
+    .unwrap();
+    let o = claims(
+        &sweep_only,
+        &["--only", "seed002-quantizer", "--samples", "2"],
+    );
+    assert!(!o.status.success());
+    assert!(
+        common::stderr(&o).contains("was written by `rotorsim sweep`"),
+        "{}",
+        common::stderr(&o)
+    );
+}

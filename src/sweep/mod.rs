@@ -16,7 +16,10 @@ use clap::Args;
 use rotorsim_model::campaign::{Campaign, Sampler};
 use rotorsim_model::scenario::{self, Scenario};
 
-pub use report::{check_results_target, replace_results_section, results_section_of, Summary};
+pub use report::{
+    check_results_target, check_section_writer, replace_results_section, results_section_of,
+    Summary,
+};
 pub use runner::{
     append_rows, begin, campaign as run_campaign, campaign_until as run_campaign_until, run_pair,
     Pending,
@@ -251,6 +254,7 @@ pub fn run(args: &SweepArgs) -> Result<i32> {
     }
     if let Some(path) = &args.results {
         report::check_results_target(path)?;
+        report::check_section_writer(path, &l.campaign.name, "rotorsim sweep")?;
     }
     let code = runner::campaign(&l, args, &out)?;
     if code != 0 {

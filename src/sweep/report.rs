@@ -597,6 +597,42 @@ pub fn check_results_target(path: &Path) -> Result<()> {
     Ok(())
 }
 
+/// The commands that write sections of a results file, each by the start of its
+/// sections' heading. `sweep` and `claims` share the markers of a name (the
+/// built-in campaign `seed000-uncertainty` is a claim campaign too).
+const SECTION_WRITERS: [(&str, &str); 2] = [
+    ("## Monte Carlo campaign", "rotorsim sweep"),
+    ("## Claim campaign", "rotorsim claims"),
+];
+
+/// Refuse, before any run, a `--results` file whose section `name` another
+/// command wrote (`writer`, one of [`SECTION_WRITERS`]): replacing it would lose
+/// that command's figures.
+pub fn check_section_writer(path: &Path, name: &str, writer: &str) -> Result<()> {
+    let (begin, _) = markers(name);
+    let Some(i) = std::fs::read_to_string(path).ok().and_then(|t| {
+        let i = t.find(&begin)?;
+        Some(
+            t[i + begin.len()..]
+                .trim_start()
+                .lines()
+                .next()
+                .unwrap_or("")
+                .to_string(),
+        )
+    }) else {
+        return Ok(());
+    };
+    match SECTION_WRITERS.iter().find(|(head, _)| i.starts_with(head)) {
+        Some((_, other)) if *other != writer => anyhow::bail!(
+            "--results {}: its section `{name}` was written by `{other}`, and `{writer}` would \
+             replace it; give another --results file",
+            path.display()
+        ),
+        _ => Ok(()),
+    }
+}
+
 /// Write (or replace) the generated section `name` of the results file: `body`
 /// between its markers, where the markers stood, else appended. The rest of
 /// the file is kept as it is.
