@@ -310,7 +310,13 @@ fn check_index(k: u64, c: &Campaign) -> Result<()> {
 
 /// A complete scenario file: every table given, so nothing comes from the preset.
 pub fn export_toml(s: &Scenario) -> String {
-    format!("preset = \"seed000\"\n{}", s.to_toml())
+    // every table of the scenario is written, so nothing of the preset a file
+    // starts from (`seed000` without a `preset` key) is left: no `preset` line,
+    // which read as the campaign's base whatever that was
+    format!(
+        "# one drawn sample, every table set (`rotorsim simulate --config FILE`)\n{}",
+        s.to_toml()
+    )
 }
 
 #[cfg(test)]

@@ -441,6 +441,18 @@ impl Campaign {
             },
         };
         let name = string(&mut t, "name", Some("campaign"))?;
+        // the name makes a folder (`out/sweep-<name>`) and the markers of a results
+        // section (`<!-- sweep:<name>:begin -->`): "" and "x-->y" broke them
+        let name_char = |c: char| c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '.');
+        if name.is_empty() || !name.chars().all(name_char) || name.contains("--") {
+            return err(
+                "name",
+                format!(
+                    "`{name}`: a campaign name is letters, digits, `_`, `.` and single `-` \
+                     (it names the output folder and the results section)"
+                ),
+            );
+        }
         let description = string(&mut t, "description", Some(""))?;
         let base = string(&mut t, "base", Some("seed000"))?;
         let controllers = match t.remove("controllers") {

@@ -69,6 +69,10 @@ fn errors_name_the_field() {
         "plant.mass",
     );
     check("samples = 0", "samples");
+    // the name makes a folder and a results section's markers
+    for bad in ["", "x-->y", "a/b", "a b"] {
+        check(&format!("name = \"{bad}\""), "name");
+    }
     // 10^10 samples would exhaust the memory before the first flight
     check("samples = 10000000000", "samples");
     check("controllers = [\"nope\"]", "controllers");
