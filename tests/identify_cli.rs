@@ -725,3 +725,29 @@ fn an_input_delay_outside_the_search_is_named_with_its_flag() {
         stderr(&o)
     );
 }
+
+#[test]
+fn a_short_record_fits_arx_and_says_why_the_narx_cannot_follow() {
+    // 40 rows of a second-order record: the order search once failed on its own
+    // largest orders ("ARX: 28 samples are too few for order (na=6, nb=10 …)");
+    // now it skips them, and the NARX's own limit is named
+    let tmp = tempfile::tempdir().unwrap();
+    let csv = tmp.path().join("short.csv");
+    let (mut y1, mut y2, mut u1) = (0.0f64, 0.0f64, 0.0f64);
+    let mut text = String::from("t,u,y\n");
+    for k in 0..40 {
+        let u = if (k / 7) % 2 == 1 { 1.0 } else { -1.0 };
+        let y = 1.5 * y1 - 0.7 * y2 + 0.3 * u1 + 1e-3 * ((k * 7919 % 13) as f64 - 6.0);
+        text += &format!("{},{u},{y}\n", k as f64 * 0.1);
+        (y2, y1, u1) = (y1, y, u);
+    }
+    std::fs::write(&csv, text).unwrap();
+    let o = identify_u_y(&csv, &tmp.path().join("id"), &[]);
+    assert!(!o.status.success());
+    let e = stderr(&o);
+    assert!(!e.contains("failed: ARX:"), "{e}");
+    assert!(
+        e.contains("NARX:") && e.contains("the comparison needs a longer record"),
+        "{e}"
+    );
+}

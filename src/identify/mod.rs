@@ -151,7 +151,21 @@ pub fn run(args: &IdentifyArgs) -> Result<()> {
     let (summary, reports) = if let Some(csv) = &args.csv {
         let data = read_csv_data(csv, args)?;
         let cfg = csv_config(args)?;
-        let r = identify_siso(&data, &cfg).map_err(|e| anyhow!("identification failed: {e}"))?;
+        let r = identify_siso(&data, &cfg).map_err(|e| {
+            let e = e.to_string();
+            // the NARX takes the lags of the ARX order the search chose, and trains
+            // on the estimation part alone: a record can hold the one and not the other
+            let hint = if e.starts_with("NARX:") && e.contains("too few") {
+                format!(
+                    " ({} estimation samples of the record's rows; the NARX's lags are those \
+                     of the ARX order chosen, so the comparison needs a longer record)",
+                    data.records.y_est.len()
+                )
+            } else {
+                String::new()
+            };
+            anyhow!("identification failed: {e}{hint}")
+        })?;
         let mut s = summarize(
             &format!("csv:{}", csv.display()),
             None,

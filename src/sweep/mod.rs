@@ -207,10 +207,11 @@ pub fn run(args: &SweepArgs) -> Result<i32> {
     if args.list {
         for (name, text) in BUILTIN {
             let c = Campaign::from_toml(text).map_err(|e| anyhow::anyhow!("{name}: {e}"))?;
+            let n = c.controllers.len();
             println!(
-                "{name:<20} {} samples × {} controllers: {}",
+                "{name:<20} {} samples × {n} controller{}: {}",
                 c.samples,
-                c.controllers.len(),
+                if n == 1 { "" } else { "s" },
                 c.description
             );
         }

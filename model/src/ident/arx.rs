@@ -225,6 +225,12 @@ pub fn arx_order_search(
         for na in 1..=search.na_max {
             for nb in 1..=search.nb_max {
                 let order = ArxOrder { na, nb, nk };
+                // an order with no more residual samples than parameters cannot be
+                // fitted on this record: left out of the search (a short record
+                // failed on the search's largest orders, not on the ones it holds)
+                if y.len() < common_start + n_cols(order, search.offset) + 1 {
+                    continue;
+                }
                 let m = arx_fit_from(u, y, order, ts, common_start, search.offset)?;
                 let c = search.criterion.value(
                     m.loss.max(floor),
@@ -242,7 +248,17 @@ pub fn arx_order_search(
             }
         }
     }
-    let (_, m) = best.ok_or_else(|| IdentError::new("ARX: empty order search"))?;
+    let (_, m) = best.ok_or_else(|| {
+        IdentError::new(format!(
+            "ARX: {} samples are too few for any order of the search (na, nb up to {}, {}; \
+             nk {} to {})",
+            y.len(),
+            search.na_max,
+            search.nb_max,
+            search.nk_min,
+            search.nk_max
+        ))
+    })?;
     // Refit the selected order on every complete regressor.
     let m = arx_fit_from(u, y, m.order, ts, m.order.start(), search.offset)?;
     Ok((m, table))
