@@ -751,3 +751,16 @@ fn a_short_record_fits_arx_and_says_why_the_narx_cannot_follow() {
         "{e}"
     );
 }
+
+#[test]
+fn no_winner_is_named_when_both_models_are_worse_than_the_mean() {
+    // at −20 dB SNR every fit is below 0 %: "the tanh NARX beats ARX (−0.7 % vs
+    // −1.9 %)" named a winner among two non-models
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("id");
+    let o = rotorsim(&["identify", "--snr-db", "-20", "--out", out.to_str().unwrap()]);
+    common::assert_ok(&o);
+    let e = stderr(&o);
+    assert!(e.contains("main_pitch: neither model fits"), "{e}");
+    assert!(!e.contains("main_pitch: the tanh NARX beats ARX"), "{e}");
+}

@@ -596,6 +596,11 @@ pub fn identify_siso(data: &SisoData, cfg: &SisoConfig) -> Result<SisoReport, Id
     let arx_text = status_text(arx_report.status, Some(arx_report.max_pole_modulus));
     let tanh_text = tanh.map_or("missing".to_string(), |r| status_text(r.status, None));
     let verdict = match (arx_ok, tanh_ok) {
+        // a fit below 0 % is worse than the validation record's mean: a "better"
+        // one among two such models is no model of the path
+        (true, true) if tanh_fit <= 0.0 && arx_fit <= 0.0 => format!(
+            "{nm}: neither model fits: both are worse than the record's mean on free-run validation (tanh NARX {tanh_fit:.1} %, ARX {arx_fit:.1} %)"
+        ),
         (true, true) if narx_beats_arx => format!(
             "{nm}: the tanh NARX beats ARX on free-run validation ({tanh_fit:.1} % vs {arx_fit:.1} %)"
         ),
