@@ -758,9 +758,18 @@ fn no_winner_is_named_when_both_models_are_worse_than_the_mean() {
     // −1.9 %)" named a winner among two non-models
     let tmp = tempfile::tempdir().unwrap();
     let out = tmp.path().join("id");
-    let o = rotorsim(&["identify", "--snr-db", "-20", "--out", out.to_str().unwrap()]);
+    let o = rotorsim(&[
+        "identify",
+        "--snr-db",
+        "-20",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
     common::assert_ok(&o);
-    let e = stderr(&o);
-    assert!(e.contains("main_pitch: neither model fits"), "{e}");
-    assert!(!e.contains("main_pitch: the tanh NARX beats ARX"), "{e}");
+    let said = String::from_utf8_lossy(&o.stdout);
+    assert!(said.contains("main_pitch: neither model fits"), "{said}");
+    assert!(
+        !said.contains("main_pitch: the tanh NARX beats ARX"),
+        "{said}"
+    );
 }
