@@ -602,27 +602,22 @@ fn a_resume_after_the_base_file_changed_is_refused() {
     );
     let out = d.path().join("out");
     ok(&sweep_threads(&c, 1, &out));
+    let resume = || {
+        sweep(&[
+            "--campaign",
+            s(&c),
+            "--threads",
+            "1",
+            "--out",
+            s(&out),
+            "--resume",
+        ])
+    };
     // the same files: a resume of a finished campaign is taken
-    ok(&sweep(&[
-        "--campaign",
-        s(&c),
-        "--threads",
-        "1",
-        "--out",
-        s(&out),
-        "--resume",
-    ]));
+    ok(&resume());
     // the base scenario edited (its name kept): refused, not mixed
     std::fs::write(&base, "preset = \"hover\"\n[sim]\nduration = 7.0\n").unwrap();
-    let o = sweep(&[
-        "--campaign",
-        s(&c),
-        "--threads",
-        "1",
-        "--out",
-        s(&out),
-        "--resume",
-    ]);
+    let o = resume();
     assert!(!o.status.success());
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("holds a different campaign"), "{err}");

@@ -726,11 +726,11 @@ pub fn serve(sim: &mut Px4Sim, cfg: &ServeConfig, log: &mut dyn Write) -> anyhow
                 }
             };
             if let Wait::Closed = got {
-                writeln!(
-                    log,
-                    "px4-sim: the peer closed the connection at t = {} us",
-                    sim.time_us()
-                )?;
+                // (also the way out on SIGINT or SIGTERM, which is not the peer's doing)
+                if !cfg.stop.load(Ordering::Relaxed) {
+                    let t = sim.time_us();
+                    writeln!(log, "px4-sim: the peer closed the connection at t = {t} us")?;
+                }
                 break 'run;
             }
             sim.stats.lockstep_steps += 1;
@@ -768,11 +768,8 @@ pub fn serve(sim: &mut Px4Sim, cfg: &ServeConfig, log: &mut dyn Write) -> anyhow
                         break
                     }
                     Ok(false) => {
-                        writeln!(
-                            log,
-                            "px4-sim: the peer closed the connection at t = {} us",
-                            sim.time_us()
-                        )?;
+                        let t = sim.time_us();
+                        writeln!(log, "px4-sim: the peer closed the connection at t = {t} us")?;
                         break 'run;
                     }
                     Err(e) if e.kind() == ErrorKind::ConnectionReset => {
