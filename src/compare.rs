@@ -7,9 +7,8 @@
 use std::fmt::Write as _;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::mpsc::{self, RecvTimeoutError};
 use std::sync::Arc;
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
 use anyhow::{bail, Context, Result};
 use rayon::prelude::*;
@@ -102,18 +101,26 @@ pub fn run_until(args: &CompareArgs, stop: &AtomicBool) -> Result<i32> {
     let wall = start.elapsed().as_secs_f64();
     let rows: Vec<Row> = results.iter().map(|(r, _)| r.clone()).collect();
     let md = markdown_tables(&rows, &scenarios);
-    // the results file's sections first, so that an interrupt still writes nothing
-    let doc = match &args.results {
-        Some(_) => {
-            match results_doc_until(&rows, &scenarios, &controllers, &md, args, &pool, stop)? {
-                Some(doc) => Some(doc),
-                None => {
-                    eprintln!("interrupted: no table written");
-                    return Ok(130);
-                }
-            }
-        }
-        None => None,
+    // the results file's sections first, so that an interrupt still writes nothing;
+    // they fly runs of their own (minutes) that do not look at `stop`: on a thread
+    // of their own, in the `--jobs` pool, so that an interrupt returns at once
+    let doc = if args.results.is_some() {
+        eprintln!(
+            "{} runs done; the results file's sections fly their own runs",
+            rows.len()
+        );
+        let (r, sc, c) = (rows.clone(), scenarios.clone(), controllers.clone());
+        let (md, full, pool) = (md.clone(), full_matrix(args), Arc::clone(&pool));
+        let doc = crate::interrupt::unless_stopped(stop, move || {
+            pool.install(|| results_doc(&r, &sc, &c, &md, full))
+        })?;
+        let Some(doc) = doc else {
+            eprintln!("interrupted: no table written");
+            return Ok(130);
+        };
+        Some(doc)
+    } else {
+        None
     };
 
     std::fs::create_dir_all(&args.out)
@@ -150,41 +157,6 @@ pub fn run_until(args: &CompareArgs, stop: &AtomicBool) -> Result<i32> {
         args.out.display()
     );
     Ok(0)
-}
-
-/// The text of `--results`, or `None` once `stop` is set. Its sections fly runs of
-/// their own (minutes for the full matrix) that do not look at `stop`: they run on
-/// a thread of their own, in the `--jobs` pool, while this one looks at `stop`
-/// every 50 ms. An interrupt returns at once; the sections' runs then end unseen
-/// (with the process, for the CLI).
-fn results_doc_until(
-    rows: &[Row],
-    scenarios: &[rotorsim_model::Scenario],
-    controllers: &[String],
-    md: &str,
-    args: &CompareArgs,
-    pool: &Arc<rayon::ThreadPool>,
-    stop: &AtomicBool,
-) -> Result<Option<String>> {
-    eprintln!(
-        "{} runs done; the results file's sections fly their own runs",
-        rows.len()
-    );
-    let (tx, rx) = mpsc::channel();
-    let (rows, scenarios, controllers) = (rows.to_vec(), scenarios.to_vec(), controllers.to_vec());
-    let (md, full, pool) = (md.to_string(), full_matrix(args), Arc::clone(pool));
-    std::thread::spawn(move || {
-        let doc = pool.install(|| results_doc(&rows, &scenarios, &controllers, &md, full));
-        let _ = tx.send(doc);
-    });
-    loop {
-        match rx.recv_timeout(Duration::from_millis(50)) {
-            Ok(doc) => return Ok(Some(doc)),
-            Err(RecvTimeoutError::Timeout) if stop.load(Ordering::SeqCst) => return Ok(None),
-            Err(RecvTimeoutError::Timeout) => {}
-            Err(RecvTimeoutError::Disconnected) => bail!("writing the results sections failed"),
-        }
-    }
 }
 
 /// The first line of every results file `compare --results` writes.
